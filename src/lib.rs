@@ -1,0 +1,1 @@
+//! gaitlab: optimal cyclic gaits for a 3D flat-footed biped and their validation in rapier.
