@@ -1,1 +1,8 @@
-//! gaitlab: optimal cyclic gaits for a 3D flat-footed biped and their validation in rapier.
+//! gaitlab: optimal cyclic gaits for a 3D flat-footed biped (paper: Tlalolini, Aoustin,
+//! Chevallereau, "Modeling and optimal trajectory planning of a biped robot using Newton–Euler
+//! formulation") and their validation in an independent physics engine (rapier).
+
+pub mod dynamics;
+pub mod kinematics;
+pub mod model;
+pub mod scalar;

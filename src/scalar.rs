@@ -1,0 +1,33 @@
+//! The scalar type the model is generic over: `f64` for evaluation, forward-mode dual numbers
+//! (num-dual) for exact Jacobians of the gait with respect to its parameters.
+
+use nalgebra::RealField;
+
+/// A real scalar: `f64`, or a dual number carrying derivatives.
+pub trait Real: RealField + Copy {
+    /// Lifts a constant.
+    #[inline(always)]
+    fn c(x: f64) -> Self {
+        nalgebra::convert(x)
+    }
+    /// The real (value) part.
+    fn re(self) -> f64;
+}
+
+impl Real for f64 {
+    #[inline(always)]
+    fn c(x: f64) -> Self {
+        x
+    }
+    #[inline(always)]
+    fn re(self) -> f64 {
+        self
+    }
+}
+
+impl<const N: usize> Real for num_dual::DualSVec64<N> {
+    #[inline(always)]
+    fn re(self) -> f64 {
+        self.re
+    }
+}
