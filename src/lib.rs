@@ -3,6 +3,9 @@
 //! formulation") and their validation in an independent physics engine (rapier).
 
 pub mod dynamics;
+pub mod gait;
+pub mod ik;
+pub mod io;
 pub mod kinematics;
 pub mod model;
 pub mod scalar;

@@ -4,7 +4,7 @@
 use nalgebra::RealField;
 
 /// A real scalar: `f64`, or a dual number carrying derivatives.
-pub trait Real: RealField + Copy {
+pub trait Real: RealField + Copy + 'static {
     /// Lifts a constant.
     #[inline(always)]
     fn c(x: f64) -> Self {

@@ -203,7 +203,11 @@ impl Robot {
     /// The robot as a TOML robot file (for `gaitlab model --write`): the embedded file verbatim
     /// for SPEJBL so the reasons stay with the values, a regenerated file otherwise.
     pub fn to_toml(&self) -> String {
-        file::RobotFile::from_robot(self).to_toml()
+        if *self == Robot::spejbl() {
+            SPEJBL_TOML.to_string()
+        } else {
+            file::RobotFile::from_robot(self).to_toml()
+        }
     }
 
     /// Returns a copy with one link's mass, inertia tensor and centre-of-mass offset multiplied

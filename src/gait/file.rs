@@ -1,0 +1,276 @@
+//! The gait directory: `gait.json` (parameters, settings, results, impact), `samples.csv` (the
+//! half step sampled in time) and `robot.toml` (the robot it was planned for), so a gait
+//! directory is self-contained for the validation harness.
+
+use super::constraints::{Family, Instant};
+use super::evaluation::Evaluation;
+use super::params::{name, NP};
+use super::GaitSettings;
+use crate::io::{write_atomic, WriteError};
+use crate::model::{ModelError, Robot, NJ};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// Number of sampling intervals in `samples.csv`.
+pub const SAMPLES: usize = 116;
+
+/// The impact summary in gait.json.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct ImpactRecord {
+    /// Joint rates just before touchdown (rad/s).
+    pub dq_minus: Vec<f64>,
+    /// Joint rates just after, before relabelling (rad/s).
+    pub dq_plus: Vec<f64>,
+    /// Ground impulse on the landing foot: ix, iy, iz (N·s), jx, jy, jz (N·m·s, about O13), R0.
+    pub impulse: Vec<f64>,
+    /// Kinetic energy lost (J).
+    pub energy_lost: f64,
+}
+
+/// Solver outcome, when the gait came from the optimiser.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct SolverRecord {
+    pub status: String,
+    pub iterations: usize,
+    pub evaluations: usize,
+    pub seconds: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub speed_target: Option<f64>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub log: Vec<serde_json::Value>,
+}
+
+/// gait.json.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct GaitFile {
+    /// Robot name; the robot itself is in `robot.toml` beside this file.
+    pub robot: String,
+    pub ts: f64,
+    pub params: BTreeMap<String, f64>,
+    /// Half-step length d (m).
+    pub step_length: f64,
+    /// Average speed v = d / T_s (m/s).
+    pub speed: f64,
+    /// J = (1/d) ∫ ΓᵀΓ dt (N²·m·s).
+    pub criterion: f64,
+    /// Worst scaled constraint value (≤ 0 means feasible).
+    pub max_violation: f64,
+    /// Family → worst scaled value.
+    pub violations: BTreeMap<String, f64>,
+    /// Family → where the worst value sits (e.g. `torque[3] t=0.410s`).
+    pub worst_rows: BTreeMap<String, String>,
+    pub impact: ImpactRecord,
+    /// Mean vertical stance reaction over the half step (N).
+    pub mean_vertical_reaction: f64,
+    /// Smallest distance from the CoP to the sole's edge over the grid (m).
+    pub min_cop_margin: f64,
+    pub settings: GaitSettings,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub solver: Option<SolverRecord>,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum GaitFileError {
+    #[error("{file}: cannot read: {source}")]
+    Io {
+        file: String,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{file}: malformed gait file: {message}")]
+    Parse { file: String, message: String },
+    #[error("{file}: params: {problem}")]
+    Params { file: String, problem: String },
+    #[error(transparent)]
+    Robot(#[from] ModelError),
+    #[error(transparent)]
+    Write(#[from] WriteError),
+}
+
+impl GaitFile {
+    /// The record of an evaluation.
+    pub fn new(
+        robot: &Robot,
+        settings: &GaitSettings,
+        ev: &Evaluation,
+        solver: Option<SolverRecord>,
+    ) -> Self {
+        let hs = &ev.half_step;
+        let imp = &hs.impact;
+        let stats = stance_statistics(robot, ev);
+        GaitFile {
+            robot: robot.name.clone(),
+            ts: settings.ts,
+            params: (0..NP).map(|k| (name(k), ev.params[k])).collect(),
+            step_length: ev.step_length,
+            speed: ev.speed,
+            criterion: ev.criterion,
+            max_violation: ev.max_violation,
+            violations: ev
+                .worst
+                .iter()
+                .map(|w| (w.family.key().to_string(), w.value))
+                .collect(),
+            worst_rows: ev
+                .worst
+                .iter()
+                .map(|w| (w.family.key().to_string(), w.row.describe()))
+                .collect(),
+            impact: ImpactRecord {
+                dq_minus: hs.dq_minus.to_vec(),
+                dq_plus: imp.dq_plus.to_vec(),
+                impulse: imp.impulse.to_array().to_vec(),
+                energy_lost: imp.energy_lost(),
+            },
+            mean_vertical_reaction: stats.0,
+            min_cop_margin: stats.1,
+            settings: settings.clone(),
+            solver,
+        }
+    }
+
+    /// The parameter vector.
+    pub fn param_vector(&self, file: &str) -> Result<[f64; NP], GaitFileError> {
+        let mut p = [0.0; NP];
+        for (k, v) in p.iter_mut().enumerate() {
+            let n = name(k);
+            *v = *self.params.get(&n).ok_or_else(|| GaitFileError::Params {
+                file: file.to_string(),
+                problem: format!("missing parameter {n}"),
+            })?;
+            if !v.is_finite() {
+                return Err(GaitFileError::Params {
+                    file: file.to_string(),
+                    problem: format!("{n} is not finite"),
+                });
+            }
+        }
+        if let Some(extra) = self
+            .params
+            .keys()
+            .find(|k| !(0..NP).any(|i| name(i) == **k))
+        {
+            return Err(GaitFileError::Params {
+                file: file.to_string(),
+                problem: format!("unknown parameter {extra}"),
+            });
+        }
+        Ok(p)
+    }
+}
+
+/// Mean vertical stance reaction (quadrature over the half step) and the smallest CoP margin to
+/// the sole edge on the constraint grid.
+pub fn stance_statistics(robot: &Robot, ev: &Evaluation) -> (f64, f64) {
+    let hs = &ev.half_step;
+    let ts = hs.spline.duration();
+    let nodes = super::criterion::nodes(&hs.spline.knots, 8);
+    let mean = nodes
+        .iter()
+        .map(|&(t, w)| w * Instant::at(robot, hs, t).dynamics.reaction.force.x)
+        .sum::<f64>()
+        / ts;
+    let foot = &robot.foot;
+    let (hy, hz) = (0.5 * foot.width, 0.5 * foot.length);
+    let mut margin = f64::INFINITY;
+    for k in 0..=SAMPLES {
+        let t = ts * k as f64 / SAMPLES as f64;
+        let (y, z) = Instant::at(robot, hs, t).dynamics.reaction.cop();
+        let m = (hy - (y - foot.center[0]).abs()).min(hz - (z - foot.center[1]).abs());
+        margin = margin.min(m);
+    }
+    (mean, margin)
+}
+
+/// The columns of samples.csv.
+pub fn sample_header() -> Vec<String> {
+    let mut h = vec!["t".to_string()];
+    for p in ["q", "dq", "ddq", "tau"] {
+        h.extend((1..=NJ).map(|j| format!("{p}{j}")));
+    }
+    h.extend(["fx", "fy", "fz", "mx", "my", "mz", "cop_y", "cop_z"].map(String::from));
+    h
+}
+
+/// samples.csv as text: the half step at `SAMPLES + 1` equally spaced times.
+pub fn samples_csv(robot: &Robot, ev: &Evaluation) -> String {
+    let hs = &ev.half_step;
+    let ts = hs.spline.duration();
+    let mut s = sample_header().join(",");
+    s.push('\n');
+    for k in 0..=SAMPLES {
+        let t = ts * k as f64 / SAMPLES as f64;
+        let ins = Instant::at(robot, hs, t);
+        let r = &ins.dynamics.reaction;
+        let (cy, cz) = r.cop();
+        let mut row = vec![t];
+        row.extend_from_slice(&ins.state.q);
+        row.extend_from_slice(&ins.state.dq);
+        row.extend_from_slice(&ins.state.ddq);
+        row.extend_from_slice(&ins.dynamics.tau);
+        row.extend_from_slice(&r.to_array());
+        row.extend([cy, cz]);
+        s.push_str(
+            &row.iter()
+                .map(|v| format!("{v:.10e}"))
+                .collect::<Vec<_>>()
+                .join(","),
+        );
+        s.push('\n');
+    }
+    s
+}
+
+/// Writes gait.json, samples.csv and robot.toml into `dir`; returns the paths.
+pub fn write_gait_dir(
+    dir: &Path,
+    robot: &Robot,
+    record: &GaitFile,
+    ev: &Evaluation,
+) -> Result<Vec<PathBuf>, WriteError> {
+    let json = serde_json::to_string_pretty(record).expect("gait record serialises");
+    let paths = [
+        dir.join("gait.json"),
+        dir.join("samples.csv"),
+        dir.join("robot.toml"),
+    ];
+    write_atomic(&paths[0], json.as_bytes())?;
+    write_atomic(&paths[1], samples_csv(robot, ev).as_bytes())?;
+    write_atomic(&paths[2], robot.to_toml().as_bytes())?;
+    Ok(paths.to_vec())
+}
+
+/// Reads a gait directory (or a gait.json path): the record, its parameters and its robot.
+pub fn read_gait(path: &Path) -> Result<(GaitFile, [f64; NP], Robot), GaitFileError> {
+    let json_path = if path.is_dir() {
+        path.join("gait.json")
+    } else {
+        path.to_path_buf()
+    };
+    let file = json_path.display().to_string();
+    let text = std::fs::read_to_string(&json_path).map_err(|source| GaitFileError::Io {
+        file: file.clone(),
+        source,
+    })?;
+    let record: GaitFile = serde_json::from_str(&text).map_err(|e| GaitFileError::Parse {
+        file: file.clone(),
+        message: e.to_string(),
+    })?;
+    let p = record.param_vector(&file)?;
+    let robot_path = json_path.with_file_name("robot.toml");
+    let robot = if robot_path.exists() {
+        Robot::load(&robot_path)?
+    } else {
+        Robot::spejbl()
+    };
+    Ok((record, p, robot))
+}
+
+/// Families in report order with their descriptions (for tables).
+pub fn family_table() -> Vec<(&'static str, &'static str)> {
+    Family::ALL
+        .iter()
+        .map(|f| (f.key(), f.description()))
+        .collect()
+}
