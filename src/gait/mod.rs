@@ -8,6 +8,7 @@ pub mod file;
 pub mod half_step;
 pub mod initial;
 pub mod params;
+pub mod report;
 pub mod spline;
 
 pub use constraints::{Family, Layout, Row};

@@ -5,6 +5,7 @@
 
 mod file;
 mod mirror;
+mod summary;
 pub mod urdf;
 
 use nalgebra::{Matrix3, Vector3};
