@@ -1,0 +1,17 @@
+//! Nonlinear programming: the NLP interface (paper eq. (28)) and an SQP solver whose QP
+//! subproblems are solved by Clarabel (paper §4.4).
+//!
+//! - [`problem`]: the [`Problem`] trait, forward-difference derivatives, a derivative checker.
+//! - [`sqp`]: the SQP method ([`solve`], [`SqpSettings`], [`SqpStatus`], [`SqpResult`]).
+//! - [`bfgs`]: the damped BFGS Hessian approximation.
+//! - `qp`: the Clarabel QP subproblem (internal).
+
+pub mod bfgs;
+pub mod problem;
+mod qp;
+pub mod sqp;
+
+pub use problem::{
+    check_derivatives, DerivativeCheck, EvalError, ForwardDifference, Problem, ValueProblem,
+};
+pub use sqp::{solve, IterationLog, SqpResult, SqpSettings, SqpStatus};
