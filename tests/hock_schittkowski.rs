@@ -74,6 +74,11 @@ impl Problem for Hs {
     }
 }
 
+/// `GAITLAB_SQP_VERBOSE=1` prints the iteration logs.
+fn verbose() -> bool {
+    std::env::var_os("GAITLAB_SQP_VERBOSE").is_some()
+}
+
 /// Checks derivatives, solves, prints a table row, asserts the published optimum.
 fn run(mut p: Hs, f_star: f64, tol: f64) -> SqpResult {
     let x0 = p.x0.clone();
@@ -84,7 +89,10 @@ fn run(mut p: Hs, f_star: f64, tol: f64) -> SqpResult {
         p.name,
         chk
     );
-    let settings = SqpSettings::default();
+    let settings = SqpSettings {
+        verbose: verbose(),
+        ..Default::default()
+    };
     let r = solve(&mut p, None, &settings, &mut |_| {});
     let err = (r.f - f_star).abs() / f_star.abs().max(1.0);
     println!(
@@ -125,11 +133,13 @@ fn run(mut p: Hs, f_star: f64, tol: f64) -> SqpResult {
 
 // ---------------------------------------------------------------------------------------
 // HS013: min (x1−2)² + x2²  s.t. (1−x1)³ − x2 ≥ 0, x ≥ 0. x₀ = (−2, −2), f* = 1 at (1, 0).
-// x* is a cusp where LICQ (and every constraint qualification but Guignard's) fails: no KKT
-// multipliers exist, so the iterates approach x* only linearly from the feasible side and
-// the KKT test cannot be met there. The solver is asked for what it can deliver — a feasible
-// point with f within 1e-4 of f* — by a test-local relaxed stationarity tolerance (the
-// bound is 1e-4, not 1e-6, because f − f* ≈ 2·(distance to x*) along the cusp).
+// x* is a cusp where LICQ (and MFCQ) fails: no KKT multipliers exist, so the KKT test can
+// never be met and the run ends on the iteration limit. The linearisation of the cusp gives
+// only linear convergence (rate 2/3) from the feasible side; once x1 ≈ 1 an ℓ1 penalty
+// weight μ makes the merit's minimiser sit at x1 = 1 + δ with 3μδ² = 2 (f = 1 − 2δ), and
+// with μ ≈ |λ| growing as 1/(1−x1)² the iterates wander in |x1 − 1| ≲ 5e-4 while the
+// violation stays ≤ 1e-10. Hence the tolerance 1e-3 on f (not 1e-6), the violation bound
+// 1e-6 as for the others, and no claim of optimality.
 fn hs013() -> Hs {
     Hs {
         name: "HS013",
@@ -158,17 +168,17 @@ fn hs013() -> Hs {
 fn hs013_cusp() {
     let mut p = hs013();
     let x0 = p.x0.clone();
-    // x0 lies outside the bounds; derivatives are checked at the clamped start.
+    // x0 lies outside the bounds (the solver clamps it); check derivatives at the clamped start.
     let chk = check_derivatives(&mut p, &[0.0, 0.0], 1e-6).unwrap();
     assert!(chk.max_rel_error < 1e-5, "{chk:?}");
     let settings = SqpSettings {
-        tol_stationarity: 1e-3,
+        verbose: verbose(),
         ..Default::default()
     };
     let r = solve(&mut p, Some(&x0), &settings, &mut |_| {});
     let err = (r.f - 1.0).abs();
     println!(
-        "| HS013 | {:.10} | 1.0 | {:.1e} | {} | {} | {} | {} | {:.2} ms | {} ({}) |",
+        "| HS013 | {:.10} | 1.0 | {:.1e} | {} | {} | {} | {} | {:.2} ms | {} |",
         r.f,
         err,
         r.iterations,
@@ -177,10 +187,15 @@ fn hs013_cusp() {
         r.qp_solves,
         1e3 * r.seconds,
         r.status,
+    );
+    assert!(
+        matches!(r.status, SqpStatus::Optimal | SqpStatus::IterationLimit),
+        "{}: {}",
+        r.status,
         r.message
     );
     assert!(r.max_violation <= 1e-6, "violation {}", r.max_violation);
-    assert!(err <= 1e-4, "f = {} ({}: {})", r.f, r.status, r.message);
+    assert!(err <= 1e-3, "f = {} ({}: {})", r.f, r.status, r.message);
 }
 
 // HS035: convex QP. f* = 1/9 at (4/3, 7/9, 4/9).
@@ -592,8 +607,9 @@ fn hs113() {
     );
 }
 
-// HS116: 3-stage membrane separation, badly scaled. f* = 97.588409 (H&S: 97.5875096 with
-// rounded x*). Tolerance 1e-4.
+// HS116: 3-stage membrane separation, badly scaled. f* = 97.588409 as in the notes' table
+// (casadi's transcription). The SQP finds 97.5875096, feasible to 1e-6 and 9e-6 lower, which
+// is the value printed by H&S (1981) for this problem. Tolerance 1e-4.
 const A116: f64 = 0.002;
 const B116: f64 = 1.262626;
 const C116: f64 = 1.231059;

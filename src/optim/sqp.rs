@@ -616,6 +616,28 @@ impl<'s> Sqp<'s> {
                     // Null step: x is a QP-KKT point; take the new multipliers.
                     break 'attempt None;
                 }
+                // A short step whose Dφ lost its sign to the QP's round-off: accept it if the
+                // merit does not rise beyond round-off, else treat it as a null step.
+                let round_off_step = !(dphi < 0.0) && dnorm <= 1e-6 * (1.0 + xnorm);
+                if round_off_step {
+                    let phi0 = self.merit(self.cur.f, &self.cur.c, &self.cur.h);
+                    self.set_trial(&d, 1.0);
+                    let ok = match self.eval_trial(p) {
+                        Ok(ft) => {
+                            let phit = self.merit(ft, &self.trial.c, &self.trial.h);
+                            phit <= phi0 + 1e-12 * (1.0 + phi0.abs())
+                        }
+                        Err(_) => false,
+                    };
+                    if !ok {
+                        break 'attempt None;
+                    }
+                    self.new.x.copy_from_slice(&self.trial.x);
+                    match Self::eval_derivs(p, &mut self.new, &mut self.deriv_evals) {
+                        Ok(()) => break 'attempt Some(1.0),
+                        Err(_) => break 'attempt None,
+                    }
+                }
                 if !(dphi < 0.0) {
                     if !self.bfgs.is_fresh() && resets_this_iter < 2 {
                         resets_this_iter += 1;

@@ -1,0 +1,306 @@
+//! Status reporting of the SQP: local infeasibility, evaluation errors, limits, bad input.
+
+use gaitlab::optim::{
+    solve, EvalError, ForwardDifference, Problem, SqpSettings, SqpStatus, ValueProblem,
+};
+
+fn verbose() -> bool {
+    std::env::var_os("GAITLAB_SQP_VERBOSE").is_some()
+}
+
+fn settings() -> SqpSettings {
+    SqpSettings {
+        verbose: verbose(),
+        ..Default::default()
+    }
+}
+
+/// min (x−1)² + (y−2)² s.t. x² + y² ≤ 1 and x + y ≥ 3: the disc and the half-plane are
+/// disjoint. The ℓ1 violation `max(0, x²+y²−1) + max(0, 3−x−y)` is stationary at
+/// x = y = 1/√2 (on the circle, where its value is 3 − √2).
+struct Disjoint;
+
+impl ValueProblem for Disjoint {
+    fn num_vars(&self) -> usize {
+        2
+    }
+    fn num_ineq(&self) -> usize {
+        2
+    }
+    fn num_eq(&self) -> usize {
+        0
+    }
+    fn bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
+        lower.fill(f64::NEG_INFINITY);
+        upper.fill(f64::INFINITY);
+    }
+    fn initial_point(&self, x: &mut [f64]) {
+        x.copy_from_slice(&[0.0, 0.0]);
+    }
+    fn eval(&mut self, x: &[f64], c: &mut [f64], _h: &mut [f64]) -> Result<f64, EvalError> {
+        c[0] = x[0] * x[0] + x[1] * x[1] - 1.0;
+        c[1] = 3.0 - x[0] - x[1];
+        Ok((x[0] - 1.0).powi(2) + (x[1] - 2.0).powi(2))
+    }
+}
+
+/// Exact derivatives of [`Disjoint`].
+struct DisjointExact;
+
+impl Problem for DisjointExact {
+    fn num_vars(&self) -> usize {
+        2
+    }
+    fn num_ineq(&self) -> usize {
+        2
+    }
+    fn num_eq(&self) -> usize {
+        0
+    }
+    fn bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
+        Disjoint.bounds(lower, upper)
+    }
+    fn initial_point(&self, x: &mut [f64]) {
+        Disjoint.initial_point(x)
+    }
+    fn eval(&mut self, x: &[f64], c: &mut [f64], h: &mut [f64]) -> Result<f64, EvalError> {
+        Disjoint.eval(x, c, h)
+    }
+    fn eval_with_derivatives(
+        &mut self,
+        x: &[f64],
+        c: &mut [f64],
+        h: &mut [f64],
+        grad: &mut [f64],
+        jc: &mut [f64],
+        _jh: &mut [f64],
+    ) -> Result<f64, EvalError> {
+        grad[0] = 2.0 * (x[0] - 1.0);
+        grad[1] = 2.0 * (x[1] - 2.0);
+        jc.copy_from_slice(&[2.0 * x[0], 2.0 * x[1], -1.0, -1.0]);
+        Disjoint.eval(x, c, h)
+    }
+}
+
+#[test]
+fn disjoint_constraints_are_locally_infeasible() {
+    let r = solve(&mut DisjointExact, None, &settings(), &mut |_| {});
+    println!(
+        "{} ({}) x = {:?} after {} iterations",
+        r.status, r.message, r.x, r.iterations
+    );
+    assert_eq!(r.status, SqpStatus::LocallyInfeasible, "{}", r.message);
+    assert_ne!(r.status.exit_code(), 0);
+    // It stops near the stationary point of the violation.
+    let s = std::f64::consts::FRAC_1_SQRT_2;
+    assert!(
+        (r.x[0] - s).abs() < 1e-3 && (r.x[1] - s).abs() < 1e-3,
+        "x = {:?}",
+        r.x
+    );
+    assert!(r.max_violation > 1.0);
+}
+
+#[test]
+fn disjoint_constraints_with_finite_differences() {
+    let mut p = ForwardDifference::new(Disjoint);
+    let r = solve(&mut p, Some(&[2.0, -1.0]), &settings(), &mut |_| {});
+    assert_eq!(r.status, SqpStatus::LocallyInfeasible, "{}", r.message);
+}
+
+/// min 2(x−1)² + 2(y−1)² s.t. x² + y² ≤ 4, from (−1, −1). The evaluation fails outside the
+/// box |x|, |y| ≤ 1.5 ("unreachable posture"). With B₀ = I the first QP step goes to (7, 7);
+/// the solver must shrink it (to α = ¼, the point (1, 1)) instead of failing.
+struct Fragile {
+    failures: usize,
+}
+
+impl Problem for Fragile {
+    fn num_vars(&self) -> usize {
+        2
+    }
+    fn num_ineq(&self) -> usize {
+        1
+    }
+    fn num_eq(&self) -> usize {
+        0
+    }
+    fn bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
+        lower.fill(f64::NEG_INFINITY);
+        upper.fill(f64::INFINITY);
+    }
+    fn initial_point(&self, x: &mut [f64]) {
+        x.copy_from_slice(&[-1.0, -1.0]);
+    }
+    fn eval(&mut self, x: &[f64], c: &mut [f64], _h: &mut [f64]) -> Result<f64, EvalError> {
+        if x[0].abs() > 1.5 || x[1].abs() > 1.5 {
+            self.failures += 1;
+            return Err(EvalError(format!("unreachable posture at {x:?}")));
+        }
+        c[0] = x[0] * x[0] + x[1] * x[1] - 4.0;
+        Ok(2.0 * (x[0] - 1.0).powi(2) + 2.0 * (x[1] - 1.0).powi(2))
+    }
+    fn eval_with_derivatives(
+        &mut self,
+        x: &[f64],
+        c: &mut [f64],
+        h: &mut [f64],
+        grad: &mut [f64],
+        jc: &mut [f64],
+        _jh: &mut [f64],
+    ) -> Result<f64, EvalError> {
+        let f = self.eval(x, c, h)?;
+        grad[0] = 4.0 * (x[0] - 1.0);
+        grad[1] = 4.0 * (x[1] - 1.0);
+        jc.copy_from_slice(&[2.0 * x[0], 2.0 * x[1]]);
+        Ok(f)
+    }
+}
+
+#[test]
+fn evaluation_errors_shrink_the_step() {
+    let mut p = Fragile { failures: 0 };
+    let r = solve(&mut p, None, &settings(), &mut |_| {});
+    assert_eq!(r.status, SqpStatus::Optimal, "{}", r.message);
+    assert!(p.failures >= 1, "the test should exercise the error path");
+    assert!(r.f.abs() <= 1e-10, "f = {}", r.f);
+    assert!((r.x[0] - 1.0).abs() < 1e-6 && (r.x[1] - 1.0).abs() < 1e-6);
+}
+
+/// Rosenbrock's function with x₁² + x₂² ≤ 2.5 and |x_i| ≤ 5; the minimiser (1, 1) is interior, f* = 0.
+struct RosenbrockDisc;
+
+impl ValueProblem for RosenbrockDisc {
+    fn num_vars(&self) -> usize {
+        2
+    }
+    fn num_ineq(&self) -> usize {
+        1
+    }
+    fn num_eq(&self) -> usize {
+        0
+    }
+    fn bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
+        lower.fill(-5.0);
+        upper.fill(5.0);
+    }
+    fn initial_point(&self, x: &mut [f64]) {
+        x.copy_from_slice(&[-1.2, 1.0]);
+    }
+    fn eval(&mut self, x: &[f64], c: &mut [f64], _h: &mut [f64]) -> Result<f64, EvalError> {
+        c[0] = x[0] * x[0] + x[1] * x[1] - 2.5;
+        Ok(100.0 * (x[1] - x[0] * x[0]).powi(2) + (1.0 - x[0]).powi(2))
+    }
+}
+
+#[test]
+fn iteration_limit_is_reported() {
+    let mut p = ForwardDifference::new(RosenbrockDisc);
+    let s = SqpSettings {
+        max_iter: 3,
+        ..settings()
+    };
+    let mut calls = 0;
+    let r = solve(&mut p, None, &s, &mut |_| calls += 1);
+    assert_eq!(r.status, SqpStatus::IterationLimit, "{}", r.message);
+    assert_eq!(r.status.exit_code(), 4);
+    assert_eq!(r.iterations, 3);
+    assert_eq!(calls, 4, "one progress call for x0 and one per iteration");
+    assert_eq!(r.log.len(), 4);
+}
+
+#[test]
+fn forward_differences_reach_the_rosenbrock_minimum() {
+    let mut p = ForwardDifference::new(RosenbrockDisc);
+    let r = solve(&mut p, None, &settings(), &mut |_| {});
+    assert_eq!(r.status, SqpStatus::Optimal, "{}", r.message);
+    assert!(r.f < 1e-8, "f = {}", r.f);
+}
+
+#[test]
+fn evaluation_limit_is_reported() {
+    let mut p = ForwardDifference::new(RosenbrockDisc);
+    let s = SqpSettings {
+        max_evals: 5,
+        ..settings()
+    };
+    let r = solve(&mut p, None, &s, &mut |_| {});
+    assert_eq!(r.status, SqpStatus::IterationLimit, "{}", r.message);
+}
+
+#[test]
+fn time_limit_is_reported() {
+    let mut p = ForwardDifference::new(RosenbrockDisc);
+    let s = SqpSettings {
+        time_limit: 0.0,
+        ..settings()
+    };
+    let r = solve(&mut p, None, &s, &mut |_| {});
+    assert_eq!(r.status, SqpStatus::TimeLimit, "{}", r.message);
+    assert_eq!(r.status.exit_code(), 5);
+}
+
+/// NaN in c at x₀.
+struct NanAtStart;
+
+impl ValueProblem for NanAtStart {
+    fn num_vars(&self) -> usize {
+        1
+    }
+    fn num_ineq(&self) -> usize {
+        1
+    }
+    fn num_eq(&self) -> usize {
+        0
+    }
+    fn bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
+        lower[0] = f64::NEG_INFINITY;
+        upper[0] = f64::INFINITY;
+    }
+    fn initial_point(&self, x: &mut [f64]) {
+        x[0] = -1.0;
+    }
+    fn ineq_name(&self, _i: usize) -> String {
+        "sqrt row".into()
+    }
+    fn eval(&mut self, x: &[f64], c: &mut [f64], _h: &mut [f64]) -> Result<f64, EvalError> {
+        c[0] = x[0].sqrt() - 1.0;
+        Ok(x[0] * x[0])
+    }
+}
+
+#[test]
+fn nan_at_x0_is_a_numerical_failure() {
+    let mut p = ForwardDifference::new(NanAtStart);
+    let r = solve(&mut p, None, &settings(), &mut |_| {});
+    assert_eq!(r.status, SqpStatus::NumericalFailure);
+    assert_eq!(r.status.exit_code(), 6);
+    assert!(r.message.contains("sqrt row"), "{}", r.message);
+}
+
+#[test]
+fn wrong_x0_length_is_a_numerical_failure() {
+    let mut p = ForwardDifference::new(NanAtStart);
+    let r = solve(&mut p, Some(&[1.0, 2.0]), &settings(), &mut |_| {});
+    assert_eq!(r.status, SqpStatus::NumericalFailure);
+}
+
+#[test]
+fn statuses_have_distinct_exit_codes_and_names() {
+    let all = [
+        SqpStatus::Optimal,
+        SqpStatus::LocallyInfeasible,
+        SqpStatus::IterationLimit,
+        SqpStatus::TimeLimit,
+        SqpStatus::NumericalFailure,
+    ];
+    for (i, a) in all.iter().enumerate() {
+        for b in &all[i + 1..] {
+            assert_ne!(a.exit_code(), b.exit_code());
+            assert_ne!(a.to_string(), b.to_string());
+        }
+    }
+    assert_eq!(SqpStatus::Optimal.exit_code(), 0);
+    let json = serde_json::to_string(&SqpStatus::LocallyInfeasible).unwrap();
+    assert_eq!(json, "\"LocallyInfeasible\"");
+}
