@@ -304,3 +304,41 @@ fn statuses_have_distinct_exit_codes_and_names() {
     let json = serde_json::to_string(&SqpStatus::LocallyInfeasible).unwrap();
     assert_eq!(json, "\"LocallyInfeasible\"");
 }
+
+/// Row screening must not change the answer on a gait-sized problem (43 × 400).
+#[test]
+fn screening_keeps_the_optimum_of_the_dense_problem() {
+    use gaitlab::optim::check_derivatives;
+    use gaitlab::optim::synthetic::DenseNonconvex;
+    let mut p = DenseNonconvex::new(43, 400, 1);
+    let x = vec![0.3; 43];
+    let chk = check_derivatives(&mut p, &x, 1e-6).unwrap();
+    assert!(chk.max_rel_error < 1e-6, "{chk:?}");
+    let screened = solve(&mut p, None, &settings(), &mut |_| {});
+    let full = solve(
+        &mut p,
+        None,
+        &SqpSettings {
+            screen_margin: f64::INFINITY,
+            ..settings()
+        },
+        &mut |_| {},
+    );
+    let rows = |r: &gaitlab::optim::SqpResult| r.log.iter().map(|l| l.qp_rows).max().unwrap_or(0);
+    println!(
+        "screened: f = {:.10} in {} it, {:.1} ms, max {} QP rows; full: f = {:.10} in {} it, {:.1} ms, {} rows",
+        screened.f,
+        screened.iterations,
+        1e3 * screened.seconds,
+        rows(&screened),
+        full.f,
+        full.iterations,
+        1e3 * full.seconds,
+        rows(&full)
+    );
+    assert_eq!(screened.status, SqpStatus::Optimal, "{}", screened.message);
+    assert_eq!(full.status, SqpStatus::Optimal, "{}", full.message);
+    assert!((screened.f - full.f).abs() <= 1e-6 * full.f.abs().max(1.0));
+    assert!(screened.max_violation <= 1e-6);
+    assert!(rows(&screened) < 400);
+}

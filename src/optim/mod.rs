@@ -5,11 +5,13 @@
 //! - [`sqp`]: the SQP method ([`solve`], [`SqpSettings`], [`SqpStatus`], [`SqpResult`]).
 //! - [`bfgs`]: the damped BFGS Hessian approximation.
 //! - `qp`: the Clarabel QP subproblem (internal).
+//! - [`synthetic`]: a dense 43×400 test problem shaped like the gait NLP.
 
 pub mod bfgs;
 pub mod problem;
 mod qp;
 pub mod sqp;
+pub mod synthetic;
 
 pub use problem::{
     check_derivatives, DerivativeCheck, EvalError, ForwardDifference, Problem, ValueProblem,

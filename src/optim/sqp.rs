@@ -807,6 +807,9 @@ impl<'s> Sqp<'s> {
                     }
                     self.bfgs.update(&self.sv, &self.yv);
                     if self.bfgs.condition_number() > 1e10 {
+                        if self.set.verbose {
+                            eprintln!("B reset: cond {:.1e}", self.bfgs.condition_number());
+                        }
                         self.bfgs.reset();
                     }
                     std::mem::swap(&mut self.cur, &mut self.new);
