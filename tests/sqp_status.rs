@@ -342,3 +342,99 @@ fn screening_keeps_the_optimum_of_the_dense_problem() {
     assert!(screened.max_violation <= 1e-6);
     assert!(rows(&screened) < 400);
 }
+
+/// One-variable problem from closures: min f(x) s.t. c(x) ≤ 0, h(x) = 0 (at most one row each).
+struct Scalar {
+    f: fn(f64) -> (f64, f64),
+    c: Option<fn(f64) -> (f64, f64)>,
+    h: Option<fn(f64) -> (f64, f64)>,
+    lo: f64,
+    hi: f64,
+    x0: f64,
+}
+
+impl Problem for Scalar {
+    fn num_vars(&self) -> usize {
+        1
+    }
+    fn num_ineq(&self) -> usize {
+        self.c.is_some() as usize
+    }
+    fn num_eq(&self) -> usize {
+        self.h.is_some() as usize
+    }
+    fn bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
+        lower[0] = self.lo;
+        upper[0] = self.hi;
+    }
+    fn initial_point(&self, x: &mut [f64]) {
+        x[0] = self.x0;
+    }
+    fn eval(&mut self, x: &[f64], c: &mut [f64], h: &mut [f64]) -> Result<f64, EvalError> {
+        let (mut g, mut jc, mut jh) = ([0.0], [0.0], [0.0]);
+        self.eval_with_derivatives(x, c, h, &mut g, &mut jc[..c.len()], &mut jh[..h.len()])
+    }
+    fn eval_with_derivatives(
+        &mut self,
+        x: &[f64],
+        c: &mut [f64],
+        h: &mut [f64],
+        grad: &mut [f64],
+        jc: &mut [f64],
+        jh: &mut [f64],
+    ) -> Result<f64, EvalError> {
+        if let Some(cf) = self.c {
+            (c[0], jc[0]) = cf(x[0]);
+        }
+        if let Some(hf) = self.h {
+            (h[0], jh[0]) = hf(x[0]);
+        }
+        let (f, g) = (self.f)(x[0]);
+        grad[0] = g;
+        Ok(f)
+    }
+}
+
+/// min (x − ½)² s.t. x² ≥ 1 from x₀ = 0: the linearisation `1 − 0·d ≤ 0` is inconsistent,
+/// so the first step must come from the elastic QP; the nearest local minimiser is x = 1.
+#[test]
+fn elastic_mode_recovers_from_an_inconsistent_linearisation() {
+    let mut p = Scalar {
+        f: |x| ((x - 0.5).powi(2), 2.0 * (x - 0.5)),
+        c: Some(|x| (1.0 - x * x, -2.0 * x)),
+        h: None,
+        lo: -3.0,
+        hi: 3.0,
+        x0: 0.0,
+    };
+    let r = solve(&mut p, None, &settings(), &mut |_| {});
+    assert_eq!(r.status, SqpStatus::Optimal, "{}", r.message);
+    assert!((r.f - 0.25).abs() <= 1e-8, "f = {}", r.f);
+    assert!((r.x[0] - 1.0).abs() <= 1e-6);
+    // Stationarity 2(x − ½) − 2λx = 0 at x = 1 gives λ = ½.
+    assert!(
+        (r.lambda_ineq[0] - 0.5).abs() <= 1e-5,
+        "λ = {}",
+        r.lambda_ineq[0]
+    );
+}
+
+/// x² + 1 = 0 has no real solution; |x² + 1| is stationary at x = 0.
+#[test]
+fn impossible_equality_is_locally_infeasible() {
+    let mut p = Scalar {
+        f: |x| (x, 1.0),
+        c: None,
+        h: Some(|x| (x * x + 1.0, 2.0 * x)),
+        lo: -10.0,
+        hi: 10.0,
+        x0: 1.0,
+    };
+    let r = solve(&mut p, None, &settings(), &mut |_| {});
+    println!(
+        "{} ({}) x = {:?} in {} iterations",
+        r.status, r.message, r.x, r.iterations
+    );
+    assert_eq!(r.status, SqpStatus::LocallyInfeasible, "{}", r.message);
+    assert!(r.x[0].abs() < 1e-3);
+}

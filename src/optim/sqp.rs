@@ -495,6 +495,7 @@ impl<'s> Sqp<'s> {
         self.report(&log0, progress);
         let mut stat_comp = (stat, comp);
         let mut tiny_steps = 0usize;
+        let mut infeasible_stalls = 0usize;
 
         loop {
             let viol = Self::violation(&self.cur.c, &self.cur.h);
@@ -531,6 +532,9 @@ impl<'s> Sqp<'s> {
             self.mu_w_prev.copy_from_slice(&self.mu_w);
             self.nu_w_prev.copy_from_slice(&self.nu_w);
             let mut reinclusions = 0usize;
+            let mut stuck = false;
+            let mut stuck_msg = String::new();
+            let theta_before = Self::violation_l1(&self.cur.c, &self.cur.h);
             let mut resets_this_iter = 0usize;
             // One attempt = QP + line search; re-included rows or a B reset start another.
             let accepted = 'attempt: loop {
@@ -582,15 +586,14 @@ impl<'s> Sqp<'s> {
                     }
                     let pred = theta - lin;
                     let at_max = self.mu_elastic >= self.set.elastic_penalty_max * self.scale;
-                    if at_max && pred <= 1e-6 * theta.max(1.0) {
-                        return outcome(
-                            SqpStatus::LocallyInfeasible,
-                            format!(
-                                "stationary point of the constraint violation \
-                                 (ℓ1 violation {theta:.3e}, predicted reduction {pred:.1e})"
-                            ),
-                        );
-                    }
+                    // First-order stationary for the violation; confirmed below only if the
+                    // step (which may still use curvature, e.g. off a local maximum of the
+                    // violation) fails to reduce it.
+                    stuck = at_max && pred <= 1e-6 * theta.max(1.0);
+                    stuck_msg = format!(
+                        "stationary point of the constraint violation \
+                         (ℓ1 violation {theta:.3e}, predicted reduction {pred:.1e})"
+                    );
                 }
 
                 // Powell's weights (from the previous iteration's, so a re-solve does not
@@ -774,6 +777,9 @@ impl<'s> Sqp<'s> {
             let qp_rows = self.rows.len();
             let alpha = match accepted {
                 None => {
+                    if stuck {
+                        return outcome(SqpStatus::LocallyInfeasible, stuck_msg);
+                    }
                     tiny_steps += 1;
                     std::mem::swap(&mut self.lam, &mut self.lam_new);
                     std::mem::swap(&mut self.nu, &mut self.nu_new);
@@ -821,6 +827,17 @@ impl<'s> Sqp<'s> {
                     alpha
                 }
             };
+            // Local infeasibility: stationary for the violation and no actual reduction
+            // of it, twice in a row.
+            let theta_after = Self::violation_l1(&self.cur.c, &self.cur.h);
+            if stuck && theta_after >= theta_before - 1e-6 * theta_before.max(1.0) {
+                infeasible_stalls += 1;
+                if infeasible_stalls >= 2 {
+                    return outcome(SqpStatus::LocallyInfeasible, stuck_msg);
+                }
+            } else {
+                infeasible_stalls = 0;
+            }
             // Rows kept in the next working set.
             let lmax = self.lam.iter().fold(1.0f64, |a, v| a.max(*v));
             for i in 0..m {
