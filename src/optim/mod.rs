@@ -7,6 +7,9 @@
 //! - `qp`: the Clarabel QP subproblem (internal).
 //! - [`synthetic`]: a dense 43×400 test problem shaped like the gait NLP.
 
+// `!(a > 0.0)` is deliberate throughout: it is true for NaN. Index loops mirror the maths.
+#![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
+
 pub mod bfgs;
 pub mod problem;
 mod qp;

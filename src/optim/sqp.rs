@@ -544,6 +544,12 @@ impl<'s> Sqp<'s> {
                 let (sol, elastic) = match self.step_qp() {
                     Ok(v) => v,
                     Err(msg) => {
+                        if self.elapsed() >= self.set.time_limit {
+                            return outcome(
+                                SqpStatus::TimeLimit,
+                                format!("{:.3} s (in a QP)", self.elapsed()),
+                            );
+                        }
                         if resets_this_iter == 0 {
                             resets_this_iter += 1;
                             self.bfgs.reset();
