@@ -2,10 +2,12 @@
 //! Chevallereau, "Modeling and optimal trajectory planning of a biped robot using Newton–Euler
 //! formulation") and their validation in an independent physics engine (rapier).
 
+pub mod batch;
 pub mod dynamics;
 pub mod gait;
 pub mod ik;
 pub mod io;
 pub mod kinematics;
 pub mod model;
+pub mod optim;
 pub mod scalar;
