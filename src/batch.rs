@@ -16,9 +16,17 @@ pub enum CsvError {
         source: std::io::Error,
     },
     #[error("{file}: line 1: missing column {column} (need {need})")]
-    MissingColumn { file: String, column: String, need: String },
+    MissingColumn {
+        file: String,
+        column: String,
+        need: String,
+    },
     #[error("{file}: line {line}: {problem}")]
-    Row { file: String, line: usize, problem: String },
+    Row {
+        file: String,
+        line: usize,
+        problem: String,
+    },
     #[error("{file}: no data rows")]
     Empty { file: String },
 }
@@ -43,15 +51,21 @@ pub fn read_columns(text: &str, file: &str, columns: &[String]) -> Result<Vec<Ve
             problem: e.to_string(),
         })?
         .clone();
-    let need = columns.first().map(|f| format!("{f}..{}", columns.last().unwrap())).unwrap_or_default();
+    let need = columns
+        .first()
+        .map(|f| format!("{f}..{}", columns.last().unwrap()))
+        .unwrap_or_default();
     let idx: Vec<usize> = columns
         .iter()
         .map(|c| {
-            headers.iter().position(|h| h == c).ok_or_else(|| CsvError::MissingColumn {
-                file: file.into(),
-                column: c.clone(),
-                need: need.clone(),
-            })
+            headers
+                .iter()
+                .position(|h| h == c)
+                .ok_or_else(|| CsvError::MissingColumn {
+                    file: file.into(),
+                    column: c.clone(),
+                    need: need.clone(),
+                })
         })
         .collect::<Result<_, _>>()?;
     let mut rows = Vec::new();
@@ -66,7 +80,11 @@ pub fn read_columns(text: &str, file: &str, columns: &[String]) -> Result<Vec<Ve
             return Err(CsvError::Row {
                 file: file.into(),
                 line,
-                problem: format!("expected {} fields (as in the header), found {}", headers.len(), rec.len()),
+                problem: format!(
+                    "expected {} fields (as in the header), found {}",
+                    headers.len(),
+                    rec.len()
+                ),
             });
         }
         let mut row = Vec::with_capacity(idx.len());
@@ -102,7 +120,12 @@ fn format_rows(header: &[String], rows: &[Vec<f64>]) -> String {
     let mut s = header.join(",");
     s.push('\n');
     for r in rows {
-        s.push_str(&r.iter().map(|v| format!("{v:.17e}")).collect::<Vec<_>>().join(","));
+        s.push_str(
+            &r.iter()
+                .map(|v| format!("{v:.17e}"))
+                .collect::<Vec<_>>()
+                .join(","),
+        );
         s.push('\n');
     }
     s
@@ -139,7 +162,24 @@ pub fn impact_csv(robot: &Robot, text: &str, file: &str) -> Result<String, CsvEr
     cols.extend(joint_columns("dq"));
     let rows = read_columns(text, file, &cols)?;
     let mut header = joint_columns("dq");
-    header.extend(["v0x", "v0y", "v0z", "w0x", "w0y", "w0z", "ix", "iy", "iz", "jx", "jy", "jz", "energy_lost"].map(String::from));
+    header.extend(
+        [
+            "v0x",
+            "v0y",
+            "v0z",
+            "w0x",
+            "w0y",
+            "w0z",
+            "ix",
+            "iy",
+            "iz",
+            "jx",
+            "jy",
+            "jz",
+            "energy_lost",
+        ]
+        .map(String::from),
+    );
     let mut out = Vec::with_capacity(rows.len());
     for (n, r) in rows.iter().enumerate() {
         let imp = impact_map(robot, &block(r, 0), &block(r, 1)).map_err(|e| CsvError::Row {

@@ -10,4 +10,5 @@ pub mod io;
 pub mod kinematics;
 pub mod model;
 pub mod optim;
+pub mod plan;
 pub mod scalar;

@@ -13,6 +13,9 @@ use serde::Serialize;
 
 /// The dual number carrying derivatives with respect to all 43 parameters.
 pub type Dual = DualSVec64<NP>;
+/// Directions per pass of the Jacobian.
+pub const CHUNK: usize = 4;
+type ChunkDual = DualSVec64<CHUNK>;
 
 /// The gait model as a function of the parameters: fixed robot, settings, row layout and
 /// quadrature nodes.
@@ -54,7 +57,9 @@ impl GaitModel {
         Ok((criterion(&self.robot, &hs, &self.nodes), hs))
     }
 
-    /// J, g, ∇J and the Jacobian of g (row-major rows × 43), exact by dual numbers.
+    /// J, g, ∇J and the Jacobian of g (row-major rows × 43), exact by forward-mode dual numbers.
+    /// The 43 directions are propagated in chunks of [`CHUNK`], which keeps each dual number small
+    /// enough to stay in cache (measured faster than one 43-wide pass).
     pub fn values_and_derivatives(
         &self,
         p: &[f64; NP],
@@ -62,24 +67,68 @@ impl GaitModel {
         grad: &mut [f64],
         jac: &mut [f64],
     ) -> Result<f64, GaitError> {
-        let pd: [Dual; NP] = std::array::from_fn(|k| Dual::from(p[k]).derivative(k));
+        let mut j = 0.0;
+        let mut start = 0;
+        while start < NP {
+            j = self.derivative_chunk(p, start, g, grad, jac)?;
+            start += CHUNK;
+        }
+        Ok(j)
+    }
+
+    /// Derivatives with respect to parameters `start..start + CHUNK` (and the values).
+    fn derivative_chunk(
+        &self,
+        p: &[f64; NP],
+        start: usize,
+        g: &mut [f64],
+        grad: &mut [f64],
+        jac: &mut [f64],
+    ) -> Result<f64, GaitError> {
+        let width = CHUNK.min(NP - start);
+        let pd: [ChunkDual; NP] = std::array::from_fn(|k| {
+            let d = ChunkDual::from(p[k]);
+            if k >= start && k < start + width {
+                d.derivative(k - start)
+            } else {
+                d
+            }
+        });
         let hs = HalfStep::build(&self.robot, &self.settings, &pd)?;
         let mut i = 0;
-        evaluate_rows(&self.robot, &self.settings, &hs, |_, _, _, v: Dual| {
+        evaluate_rows(&self.robot, &self.settings, &hs, |_, _, _, v: ChunkDual| {
             g[i] = v.re;
-            let row = &mut jac[i * NP..(i + 1) * NP];
+            let row = &mut jac[i * NP + start..i * NP + start + width];
             match &v.eps.0 {
-                Some(e) => row.copy_from_slice(e.as_slice()),
+                Some(e) => row.copy_from_slice(&e.as_slice()[..width]),
                 None => row.fill(0.0),
             }
             i += 1;
         });
         let j = criterion(&self.robot, &hs, &self.nodes);
         match &j.eps.0 {
-            Some(e) => grad.copy_from_slice(e.as_slice()),
-            None => grad.fill(0.0),
+            Some(e) => grad[start..start + width].copy_from_slice(&e.as_slice()[..width]),
+            None => grad[start..start + width].fill(0.0),
         }
         Ok(j.re)
+    }
+}
+
+impl GaitModel {
+    /// Average speed d / T_s and its gradient with respect to the parameters.
+    pub fn speed_with_derivatives(&self, p: &[f64; NP]) -> Result<(f64, [f64; NP]), GaitError> {
+        let pd: [Dual; NP] = std::array::from_fn(|k| Dual::from(p[k]).derivative(k));
+        let q_i = crate::ik::solve_posture(&self.robot, &super::params::posture(&pd))?;
+        let q_f = crate::model::exchange(&self.robot, &q_i);
+        let d = crate::kinematics::forward_kinematics(&self.robot, &q_f)[crate::model::NL]
+            .pos
+            .z;
+        let v = d / Dual::from(self.settings.ts);
+        let mut grad = [0.0; NP];
+        if let Some(e) = &v.eps.0 {
+            grad.copy_from_slice(e.as_slice());
+        }
+        Ok((v.re, grad))
     }
 }
 

@@ -7,6 +7,7 @@ pub mod evaluation;
 pub mod file;
 pub mod half_step;
 pub mod initial;
+pub mod nlp;
 pub mod params;
 pub mod report;
 pub mod spline;
