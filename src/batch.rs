@@ -9,7 +9,7 @@ use crate::model::{Robot, NJ};
 
 #[derive(Debug, thiserror::Error)]
 pub enum CsvError {
-    #[error("{file}: cannot read: {source}")]
+    #[error("{file}: cannot read")]
     Io {
         file: String,
         #[source]

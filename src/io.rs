@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 /// An output file could not be written.
 #[derive(Debug, thiserror::Error)]
-#[error("{}: cannot write: {source}", path.display())]
+#[error("{}: cannot write", path.display())]
 pub struct WriteError {
     pub path: PathBuf,
     #[source]

@@ -1,1 +1,247 @@
-fn main() {}
+//! The gaitlab command line: parses arguments and calls the library. Exit status: 0 success,
+//! 1 a validation verdict failed, 2 bad input (file, field and problem are named), 3–6 the
+//! solver did not reach an optimum (3 locally infeasible, 4 iteration limit, 5 time limit,
+//! 6 numerical failure).
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand};
+use gaitlab::gait::evaluation::{evaluate, GaitModel};
+use gaitlab::gait::file::{write_gait_dir, GaitFile};
+use gaitlab::gait::initial::initial_guess;
+use gaitlab::gait::report::constraint_report;
+use gaitlab::gait::{GaitSettings, ParamFile, NP};
+use gaitlab::io::write_atomic;
+use gaitlab::model::Robot;
+use gaitlab::plan::{optimize, PlanRequest};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "gaitlab", version, about = "Optimal cyclic gaits for a 3D biped, validated in rapier.\n\nWith no command: plan the default SPEJBL gait, validate it and write report/.")]
+struct Cli {
+    /// No progress output (for scripts).
+    #[arg(short, long, global = true)]
+    quiet: bool,
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Summary of the robot: total mass, link table, limits.
+    Model {
+        #[arg(long)]
+        robot: Option<PathBuf>,
+        /// Write the robot file (TOML) here for editing.
+        #[arg(long)]
+        write: Option<PathBuf>,
+    },
+    /// The robot as URDF (root link = stance foot, R0 its frame).
+    Urdf {
+        #[arg(long)]
+        robot: Option<PathBuf>,
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+    },
+    /// Newton–Euler on states from CSV (q1..q12,dq1..dq12,ddq1..ddq12).
+    Dynamics {
+        #[arg(long)]
+        robot: Option<PathBuf>,
+        #[arg(long)]
+        input: PathBuf,
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+    },
+    /// Impact map on pre-impact states from CSV (q1..q12,dq1..dq12).
+    Impact {
+        #[arg(long)]
+        robot: Option<PathBuf>,
+        #[arg(long)]
+        input: PathBuf,
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+    },
+    /// Write gait parameters (TOML).
+    Params {
+        /// The built-in initial guess.
+        #[arg(long, required = true)]
+        initial: bool,
+        #[arg(long)]
+        robot: Option<PathBuf>,
+        #[arg(long, default_value_t = 0.58)]
+        ts: f64,
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+    },
+    /// Evaluate a parameter file: J, d, v, constraint table; writes the gait directory.
+    Evaluate {
+        #[arg(long)]
+        robot: Option<PathBuf>,
+        #[arg(long)]
+        params: PathBuf,
+        #[arg(long, default_value_t = 0.58)]
+        ts: f64,
+        #[arg(short, long, default_value = "gait")]
+        output: PathBuf,
+    },
+    /// Plan the optimal gait by SQP; writes the gait directory and figures.
+    Optimize {
+        #[arg(long)]
+        robot: Option<PathBuf>,
+        #[arg(long, default_value_t = 0.58)]
+        ts: f64,
+        /// Impose this average speed (m/s).
+        #[arg(long)]
+        speed: Option<f64>,
+        /// Start from a parameter file (TOML) or a gait directory / gait.json.
+        #[arg(long)]
+        from: Option<PathBuf>,
+        #[arg(short, long, default_value = "gait")]
+        output: PathBuf,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn robot(path: &Option<PathBuf>) -> Result<Robot> {
+    Ok(Robot::load_or_default(path.as_deref())?)
+}
+
+fn settings(ts: f64) -> Result<GaitSettings> {
+    let s = GaitSettings { ts, ..GaitSettings::default() };
+    s.validate()?;
+    Ok(s)
+}
+
+/// Writes `text` to `path`, or stdout when `None`.
+fn emit(path: &Option<PathBuf>, text: &str) -> Result<()> {
+    match path {
+        Some(p) => Ok(write_atomic(p, text.as_bytes())?),
+        None => {
+            print!("{text}");
+            Ok(())
+        }
+    }
+}
+
+fn read(path: &Path) -> Result<String> {
+    std::fs::read_to_string(path).with_context(|| format!("{}: cannot read", path.display()))
+}
+
+/// Parameters from a TOML parameter file or a gait directory / gait.json.
+fn start_params(path: &Path) -> Result<[f64; NP]> {
+    if path.is_dir() || path.extension().is_some_and(|e| e == "json") {
+        Ok(gaitlab::gait::file::read_gait(path)?.1)
+    } else {
+        Ok(ParamFile::load(path)?)
+    }
+}
+
+fn run(cli: Cli) -> Result<ExitCode> {
+    let quiet = cli.quiet;
+    let Some(command) = cli.command else {
+        return main_job(quiet);
+    };
+    match command {
+        Command::Model { robot: path, write } => {
+            let r = robot(&path)?;
+            if let Some(out) = write {
+                write_atomic(&out, r.to_toml().as_bytes())?;
+                if !quiet {
+                    eprintln!("wrote {}", out.display());
+                }
+            } else {
+                print!("{}", r.summary());
+            }
+        }
+        Command::Urdf { robot: path, output } => {
+            let r = robot(&path)?;
+            emit(&output, &gaitlab::model::urdf::to_urdf(&r))?;
+        }
+        Command::Dynamics { robot: path, input, output } => {
+            let r = robot(&path)?;
+            let text = read(&input)?;
+            emit(&output, &gaitlab::batch::dynamics_csv(&r, &text, &input.display().to_string())?)?;
+        }
+        Command::Impact { robot: path, input, output } => {
+            let r = robot(&path)?;
+            let text = read(&input)?;
+            emit(&output, &gaitlab::batch::impact_csv(&r, &text, &input.display().to_string())?)?;
+        }
+        Command::Params { initial: _, robot: path, ts, output } => {
+            let r = robot(&path)?;
+            let p = initial_guess(&r, &settings(ts)?).context("the built-in initial guess does not fit this robot")?;
+            emit(&output, &ParamFile::from_vector(&p).to_toml())?;
+        }
+        Command::Evaluate { robot: path, params, ts, output } => {
+            let r = robot(&path)?;
+            let s = settings(ts)?;
+            let p = ParamFile::load(&params)?;
+            let model = GaitModel::new(r.clone(), s.clone());
+            let ev = evaluate(&model, &p).with_context(|| format!("{}: these parameters do not define a half step", params.display()))?;
+            print!("{}", constraint_report(&r, &ev));
+            let record = GaitFile::new(&r, &s, &ev, None);
+            let files = write_gait_dir(&output, &r, &record, &ev)?;
+            if !quiet {
+                eprintln!("wrote {}", files.iter().map(|f| f.display().to_string()).collect::<Vec<_>>().join(", "));
+            }
+        }
+        Command::Optimize { robot: path, ts, speed, from, output } => {
+            let r = robot(&path)?;
+            let req = PlanRequest {
+                settings: settings(ts)?,
+                speed,
+                start: from.as_deref().map(start_params).transpose()?,
+                ..PlanRequest::default()
+            };
+            return plan_and_write(&r, &req, &output, quiet);
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn progress_printer(quiet: bool) -> impl FnMut(&gaitlab::optim::IterationLog) {
+    move |l| {
+        if !quiet {
+            eprintln!(
+                "  iter {:>3}  J/J0 {:>10.6}  violation {:>9.2e}  step {:>9.2e}  KKT {:>9.2e}  QP rows {:>4}",
+                l.iter, l.f, l.violation, l.step_norm, l.kkt, l.qp_rows
+            );
+        }
+    }
+}
+
+fn plan_and_write(r: &Robot, req: &PlanRequest, output: &Path, quiet: bool) -> Result<ExitCode> {
+    if !quiet {
+        eprintln!("planning {} gait, T_s = {} s{}", r.name, req.settings.ts, req.speed.map(|v| format!(", speed {v} m/s")).unwrap_or_default());
+    }
+    let plan = optimize(r, req, &mut progress_printer(quiet))?;
+    let files = write_gait_dir(output, r, &plan.record, &plan.evaluation)?;
+    print!("{}", constraint_report(r, &plan.evaluation));
+    println!(
+        "solver: {} ({}) after {} iterations, {} evaluations, {:.2} s",
+        plan.result.status,
+        plan.result.message,
+        plan.result.iterations,
+        plan.result.evaluations + plan.result.derivative_evaluations,
+        plan.result.seconds
+    );
+    if !quiet {
+        eprintln!("wrote {}", files.iter().map(|f| f.display().to_string()).collect::<Vec<_>>().join(", "));
+    }
+    Ok(ExitCode::from(plan.result.status.exit_code() as u8))
+}
+
+fn main_job(quiet: bool) -> Result<ExitCode> {
+    let r = Robot::spejbl();
+    plan_and_write(&r, &PlanRequest::default(), Path::new("report/gait"), quiet)
+}

@@ -72,7 +72,7 @@ pub struct GaitFile {
 
 #[derive(Debug, thiserror::Error)]
 pub enum GaitFileError {
-    #[error("{file}: cannot read: {source}")]
+    #[error("{file}: cannot read")]
     Io {
         file: String,
         #[source]

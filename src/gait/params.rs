@@ -65,7 +65,7 @@ pub struct ParamFile {
 
 #[derive(Debug, thiserror::Error)]
 pub enum ParamError {
-    #[error("{file}: cannot read: {source}")]
+    #[error("{file}: cannot read")]
     Io {
         file: String,
         #[source]
