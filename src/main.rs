@@ -17,7 +17,11 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "gaitlab", version, about = "Optimal cyclic gaits for a 3D biped, validated in rapier.\n\nWith no command: plan the default SPEJBL gait, validate it and write report/.")]
+#[command(
+    name = "gaitlab",
+    version,
+    about = "Optimal cyclic gaits for a 3D biped, validated in rapier.\n\nWith no command: plan the default SPEJBL gait, validate it and write report/."
+)]
 struct Cli {
     /// No progress output (for scripts).
     #[arg(short, long, global = true)]
@@ -117,7 +121,10 @@ fn robot(path: &Option<PathBuf>) -> Result<Robot> {
 }
 
 fn settings(ts: f64) -> Result<GaitSettings> {
-    let s = GaitSettings { ts, ..GaitSettings::default() };
+    let s = GaitSettings {
+        ts,
+        ..GaitSettings::default()
+    };
     s.validate()?;
     Ok(s)
 }
@@ -163,39 +170,85 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 print!("{}", r.summary());
             }
         }
-        Command::Urdf { robot: path, output } => {
+        Command::Urdf {
+            robot: path,
+            output,
+        } => {
             let r = robot(&path)?;
             emit(&output, &gaitlab::model::urdf::to_urdf(&r))?;
         }
-        Command::Dynamics { robot: path, input, output } => {
+        Command::Dynamics {
+            robot: path,
+            input,
+            output,
+        } => {
             let r = robot(&path)?;
             let text = read(&input)?;
-            emit(&output, &gaitlab::batch::dynamics_csv(&r, &text, &input.display().to_string())?)?;
+            emit(
+                &output,
+                &gaitlab::batch::dynamics_csv(&r, &text, &input.display().to_string())?,
+            )?;
         }
-        Command::Impact { robot: path, input, output } => {
+        Command::Impact {
+            robot: path,
+            input,
+            output,
+        } => {
             let r = robot(&path)?;
             let text = read(&input)?;
-            emit(&output, &gaitlab::batch::impact_csv(&r, &text, &input.display().to_string())?)?;
+            emit(
+                &output,
+                &gaitlab::batch::impact_csv(&r, &text, &input.display().to_string())?,
+            )?;
         }
-        Command::Params { initial: _, robot: path, ts, output } => {
+        Command::Params {
+            initial: _,
+            robot: path,
+            ts,
+            output,
+        } => {
             let r = robot(&path)?;
-            let p = initial_guess(&r, &settings(ts)?).context("the built-in initial guess does not fit this robot")?;
+            let p = initial_guess(&r, &settings(ts)?)
+                .context("the built-in initial guess does not fit this robot")?;
             emit(&output, &ParamFile::from_vector(&p).to_toml())?;
         }
-        Command::Evaluate { robot: path, params, ts, output } => {
+        Command::Evaluate {
+            robot: path,
+            params,
+            ts,
+            output,
+        } => {
             let r = robot(&path)?;
             let s = settings(ts)?;
             let p = ParamFile::load(&params)?;
             let model = GaitModel::new(r.clone(), s.clone());
-            let ev = evaluate(&model, &p).with_context(|| format!("{}: these parameters do not define a half step", params.display()))?;
+            let ev = evaluate(&model, &p).with_context(|| {
+                format!(
+                    "{}: these parameters do not define a half step",
+                    params.display()
+                )
+            })?;
             print!("{}", constraint_report(&r, &ev));
             let record = GaitFile::new(&r, &s, &ev, None);
             let files = write_gait_dir(&output, &r, &record, &ev)?;
             if !quiet {
-                eprintln!("wrote {}", files.iter().map(|f| f.display().to_string()).collect::<Vec<_>>().join(", "));
+                eprintln!(
+                    "wrote {}",
+                    files
+                        .iter()
+                        .map(|f| f.display().to_string())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                );
             }
         }
-        Command::Optimize { robot: path, ts, speed, from, output } => {
+        Command::Optimize {
+            robot: path,
+            ts,
+            speed,
+            from,
+            output,
+        } => {
             let r = robot(&path)?;
             let req = PlanRequest {
                 settings: settings(ts)?,
@@ -222,7 +275,14 @@ fn progress_printer(quiet: bool) -> impl FnMut(&gaitlab::optim::IterationLog) {
 
 fn plan_and_write(r: &Robot, req: &PlanRequest, output: &Path, quiet: bool) -> Result<ExitCode> {
     if !quiet {
-        eprintln!("planning {} gait, T_s = {} s{}", r.name, req.settings.ts, req.speed.map(|v| format!(", speed {v} m/s")).unwrap_or_default());
+        eprintln!(
+            "planning {} gait, T_s = {} s{}",
+            r.name,
+            req.settings.ts,
+            req.speed
+                .map(|v| format!(", speed {v} m/s"))
+                .unwrap_or_default()
+        );
     }
     let plan = optimize(r, req, &mut progress_printer(quiet))?;
     let files = write_gait_dir(output, r, &plan.record, &plan.evaluation)?;
@@ -236,7 +296,14 @@ fn plan_and_write(r: &Robot, req: &PlanRequest, output: &Path, quiet: bool) -> R
         plan.result.seconds
     );
     if !quiet {
-        eprintln!("wrote {}", files.iter().map(|f| f.display().to_string()).collect::<Vec<_>>().join(", "));
+        eprintln!(
+            "wrote {}",
+            files
+                .iter()
+                .map(|f| f.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
     }
     Ok(ExitCode::from(plan.result.status.exit_code() as u8))
 }

@@ -25,9 +25,33 @@ fn setup() -> (Robot, GaitSettings, [f64; NP]) {
 fn ik_reproduces_the_posture_with_both_feet_flat() {
     let robot = Robot::spejbl();
     let cases = [
-        Posture { y_lf: -0.14, z_lf: -0.06, phi_lf: 0.0, x_h: 0.25, y_h: -0.035, z_h: -0.03, theta_h: 0.0 },
-        Posture { y_lf: -0.16, z_lf: -0.15, phi_lf: 0.2, x_h: 0.23, y_h: -0.05, z_h: -0.08, theta_h: 0.15 },
-        Posture { y_lf: -0.12, z_lf: -0.20, phi_lf: -0.15, x_h: 0.21, y_h: -0.02, z_h: -0.12, theta_h: -0.1 },
+        Posture {
+            y_lf: -0.14,
+            z_lf: -0.06,
+            phi_lf: 0.0,
+            x_h: 0.25,
+            y_h: -0.035,
+            z_h: -0.03,
+            theta_h: 0.0,
+        },
+        Posture {
+            y_lf: -0.16,
+            z_lf: -0.15,
+            phi_lf: 0.2,
+            x_h: 0.23,
+            y_h: -0.05,
+            z_h: -0.08,
+            theta_h: 0.15,
+        },
+        Posture {
+            y_lf: -0.12,
+            z_lf: -0.20,
+            phi_lf: -0.15,
+            x_h: 0.21,
+            y_h: -0.02,
+            z_h: -0.12,
+            theta_h: -0.1,
+        },
     ];
     for p in &cases {
         let q = solve_posture(&robot, p).unwrap();
@@ -50,7 +74,15 @@ fn ik_reproduces_the_posture_with_both_feet_flat() {
 #[test]
 fn unreachable_posture_reports_the_miss_distance() {
     let robot = Robot::spejbl();
-    let p = Posture { y_lf: -0.14, z_lf: -0.06, phi_lf: 0.0, x_h: 0.40, y_h: -0.07, z_h: -0.03, theta_h: 0.0 };
+    let p = Posture {
+        y_lf: -0.14,
+        z_lf: -0.06,
+        phi_lf: 0.0,
+        x_h: 0.40,
+        y_h: -0.07,
+        z_h: -0.03,
+        theta_h: 0.0,
+    };
     match solve_posture(&robot, &p) {
         Err(IkError::Unreachable { miss, .. }) => {
             // Right hip centre at (0.40, 0, −0.03), ankle at (0.042, 0, 0): 0.35925 m apart, for a
@@ -101,7 +133,11 @@ fn mean_vertical_reaction_equals_weight_plus_momentum_change() {
         .iter()
         .map(|&(t, w)| {
             let s = hs.spline.eval(t);
-            w * (inverse_dynamics(&robot, &s.q, &s.dq, &s.ddq).reaction.force.x - robot.weight())
+            w * (inverse_dynamics(&robot, &s.q, &s.dq, &s.ddq)
+                .reaction
+                .force
+                .x
+                - robot.weight())
         })
         .sum();
     let change = m * (com_rate(settings.ts) - com_rate(0.0));
@@ -149,7 +185,11 @@ fn constraint_values_match_a_direct_recomputation() {
             }
             _ => continue,
         };
-        assert!((g - expect).abs() < 1e-10 * (1.0 + expect.abs()), "{}: {g} vs {expect}", row.describe());
+        assert!(
+            (g - expect).abs() < 1e-10 * (1.0 + expect.abs()),
+            "{}: {g} vs {expect}",
+            row.describe()
+        );
         checked += 1;
     }
     assert!(checked > 70, "{checked}");
@@ -166,13 +206,24 @@ fn criterion_quadrature_converges_fast() {
     let midpoint: f64 = (0..n)
         .map(|k| {
             let s = hs.spline.eval((k as f64 + 0.5) * dt);
-            inverse_dynamics(&robot, &s.q, &s.dq, &s.ddq).tau.iter().map(|t| t * t).sum::<f64>() * dt
+            inverse_dynamics(&robot, &s.q, &s.dq, &s.ddq)
+                .tau
+                .iter()
+                .map(|t| t * t)
+                .sum::<f64>()
+                * dt
         })
         .sum();
-    assert!((reference - midpoint).abs() < 1e-7 * reference, "{reference} vs {midpoint}");
+    assert!(
+        (reference - midpoint).abs() < 1e-7 * reference,
+        "{reference} vs {midpoint}"
+    );
     for q in [2, 3, 4, 5, 6] {
         let v = torque_integral(&robot, &hs, &nodes(&hs.spline.knots, q));
-        println!("Gauss–Legendre {q} points/piece: relative error {:.2e}", (v - reference).abs() / reference);
+        println!(
+            "Gauss–Legendre {q} points/piece: relative error {:.2e}",
+            (v - reference).abs() / reference
+        );
     }
     let default = torque_integral(&robot, &hs, &nodes(&hs.spline.knots, settings.quadrature));
     assert!((default - reference).abs() < 1e-4 * reference);
@@ -182,10 +233,17 @@ fn criterion_quadrature_converges_fast() {
 fn constraints_converge_as_the_grid_grows() {
     let (robot, _, p) = setup();
     let worst = |grid: usize| {
-        let settings = GaitSettings { grid, ..GaitSettings::default() };
+        let settings = GaitSettings {
+            grid,
+            ..GaitSettings::default()
+        };
         let model = GaitModel::new(robot.clone(), settings);
         let ev = evaluate(&model, &p).unwrap();
-        ev.worst.iter().find(|w| w.family == Family::JointVelocity).unwrap().value
+        ev.worst
+            .iter()
+            .find(|w| w.family == Family::JointVelocity)
+            .unwrap()
+            .value
     };
     // The worst joint velocity sits inside the half step, between grid points.
     let (a, b, c) = (worst(6), worst(24), worst(384));
@@ -200,9 +258,21 @@ fn exact_derivatives_match_central_differences() {
     let model = GaitModel::new(robot, settings);
     let m = model.rows();
     let (mut g, mut grad, mut jac) = (vec![0.0; m], vec![0.0; NP], vec![0.0; m * NP]);
-    model.values_and_derivatives(&p, &mut g, &mut grad, &mut jac).unwrap();
+    model
+        .values_and_derivatives(&p, &mut g, &mut grad, &mut jac)
+        .unwrap();
     let mut worst = 0.0f64;
-    for k in [0, 7, 15, 26, 33, POSTURE, POSTURE + 1, POSTURE + 3, POSTURE + 6] {
+    for k in [
+        0,
+        7,
+        15,
+        26,
+        33,
+        POSTURE,
+        POSTURE + 1,
+        POSTURE + 3,
+        POSTURE + 6,
+    ] {
         let h = 1e-6;
         let (mut pp, mut pm) = (p, p);
         pp[k] += h;
@@ -228,14 +298,22 @@ fn infeasible_parameters_are_reported_in_the_right_family() {
     let mut q = p;
     q[POSTURE] = -0.03;
     let ev = evaluate(&model, &q).unwrap();
-    let lat = ev.worst.iter().find(|w| w.family == Family::LateralClearance).unwrap();
+    let lat = ev
+        .worst
+        .iter()
+        .find(|w| w.family == Family::LateralClearance)
+        .unwrap();
     assert!(lat.value > 0.0 && ev.max_violation > 0.0);
     // Absurd pre-impact rates: the joint velocity limit is exceeded.
     for k in 24..36 {
         p[k] *= 8.0;
     }
     let ev = evaluate(&model, &p).unwrap();
-    let vel = ev.worst.iter().find(|w| w.family == Family::JointVelocity).unwrap();
+    let vel = ev
+        .worst
+        .iter()
+        .find(|w| w.family == Family::JointVelocity)
+        .unwrap();
     assert!(vel.value > 0.0, "{}", vel.value);
     // A posture out of reach is an error naming the leg, not a NaN.
     let mut r = p;

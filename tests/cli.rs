@@ -1,0 +1,292 @@
+//! The command line's contract: names, columns, exit statuses and error messages.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn gaitlab() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_gaitlab"))
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("gaitlab-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn header(text: &str) -> Vec<String> {
+    text.lines()
+        .next()
+        .unwrap()
+        .split(',')
+        .map(String::from)
+        .collect()
+}
+
+fn joint_cols(p: &str) -> Vec<String> {
+    (1..=12).map(|j| format!("{p}{j}")).collect()
+}
+
+#[test]
+fn model_summary_and_write_round_trip() {
+    let out = gaitlab().arg("model").output().unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("total mass 2.1385 kg"), "{text}");
+    let dir = scratch("model");
+    let file = dir.join("spejbl.toml");
+    assert!(gaitlab()
+        .args(["model", "--write"])
+        .arg(&file)
+        .status()
+        .unwrap()
+        .success());
+    let again = gaitlab()
+        .args(["model", "--robot"])
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert!(again.status.success());
+    assert_eq!(String::from_utf8(again.stdout).unwrap(), text);
+}
+
+#[test]
+fn bad_robot_file_names_file_field_and_problem() {
+    let dir = scratch("badrobot");
+    let file = dir.join("robot.toml");
+    let text = gaitlab::model::SPEJBL_TOML.replacen("mass = 0.3967", "mass = -0.3967", 1);
+    std::fs::write(&file, text).unwrap();
+    let out = gaitlab()
+        .args(["model", "--robot"])
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(
+        err.contains("robot.toml")
+            && err.contains("link[6] (torso).mass")
+            && err.contains("positive"),
+        "{err}"
+    );
+}
+
+#[test]
+fn dynamics_command_columns_and_values() {
+    let dir = scratch("dyn");
+    let input = dir.join("states.csv");
+    let mut cols = joint_cols("q");
+    cols.extend(joint_cols("dq"));
+    cols.extend(joint_cols("ddq"));
+    let row: Vec<String> = (0..36)
+        .map(|i| format!("{}", 0.01 * (i as f64) - 0.1))
+        .collect();
+    std::fs::write(
+        &input,
+        format!("{}\n{}\n{}\n", cols.join(","), row.join(","), row.join(",")),
+    )
+    .unwrap();
+    let output = dir.join("out.csv");
+    let st = gaitlab()
+        .args(["dynamics", "--input"])
+        .arg(&input)
+        .arg("-o")
+        .arg(&output)
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let text = std::fs::read_to_string(&output).unwrap();
+    let mut expect = joint_cols("tau");
+    expect.extend(["fx", "fy", "fz", "mx", "my", "mz", "cop_y", "cop_z"].map(String::from));
+    assert_eq!(header(&text), expect);
+    assert_eq!(text.lines().count(), 3);
+    // The values are the library's Newton–Euler.
+    let v: Vec<f64> = row.iter().map(|s| s.parse().unwrap()).collect();
+    let blk = |k: usize| -> [f64; 12] { std::array::from_fn(|i| v[12 * k + i]) };
+    let robot = gaitlab::model::Robot::spejbl();
+    let res = gaitlab::dynamics::inverse_dynamics(&robot, &blk(0), &blk(1), &blk(2));
+    let got: Vec<f64> = text
+        .lines()
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .map(|s| s.parse().unwrap())
+        .collect();
+    assert!((got[0] - res.tau[0]).abs() < 1e-15 && (got[12] - res.reaction.force.x).abs() < 1e-12);
+}
+
+#[test]
+fn malformed_csv_gives_the_line_number() {
+    let dir = scratch("badcsv");
+    let input = dir.join("states.csv");
+    let mut cols = joint_cols("q");
+    cols.extend(joint_cols("dq"));
+    cols.extend(joint_cols("ddq"));
+    let good: Vec<String> = (0..36).map(|_| "0.1".to_string()).collect();
+    let mut bad = good.clone();
+    bad[5] = "abc".into();
+    std::fs::write(
+        &input,
+        format!(
+            "{}\n{}\n{}\n",
+            cols.join(","),
+            good.join(","),
+            bad.join(",")
+        ),
+    )
+    .unwrap();
+    let out = gaitlab()
+        .args(["dynamics", "--input"])
+        .arg(&input)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(
+        err.contains("line 3") && err.contains("q6") && err.contains("abc"),
+        "{err}"
+    );
+    // Wrong field count.
+    std::fs::write(
+        &input,
+        format!("{}\n{}\n", cols.join(","), good[..30].join(",")),
+    )
+    .unwrap();
+    let out = gaitlab()
+        .args(["dynamics", "--input"])
+        .arg(&input)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8(out.stderr).unwrap().contains("line 2"));
+    // Missing column.
+    std::fs::write(&input, "q1,q2\n0,0\n").unwrap();
+    let out = gaitlab()
+        .args(["impact", "--input"])
+        .arg(&input)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8(out.stderr)
+        .unwrap()
+        .contains("missing column q3"));
+}
+
+#[test]
+fn impact_command_columns() {
+    let dir = scratch("impact");
+    let input = dir.join("pre.csv");
+    let mut cols = joint_cols("q");
+    cols.extend(joint_cols("dq"));
+    let row: Vec<String> = (0..24)
+        .map(|i| format!("{}", 0.02 * (i as f64) - 0.2))
+        .collect();
+    std::fs::write(&input, format!("{}\n{}\n", cols.join(","), row.join(","))).unwrap();
+    let out = gaitlab()
+        .args(["impact", "--input"])
+        .arg(&input)
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    let mut expect = joint_cols("dq");
+    expect.extend(
+        [
+            "v0x",
+            "v0y",
+            "v0z",
+            "w0x",
+            "w0y",
+            "w0z",
+            "ix",
+            "iy",
+            "iz",
+            "jx",
+            "jy",
+            "jz",
+            "energy_lost",
+        ]
+        .map(String::from),
+    );
+    assert_eq!(header(&text), expect);
+    let vals: Vec<f64> = text
+        .lines()
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .map(|s| s.parse().unwrap())
+        .collect();
+    assert!(
+        *vals.last().unwrap() >= 0.0,
+        "energy lost must be non-negative"
+    );
+}
+
+#[test]
+fn params_then_evaluate_writes_the_gait_directory() {
+    let dir = scratch("eval");
+    let params = dir.join("p.toml");
+    assert!(gaitlab()
+        .args(["params", "--initial", "-o"])
+        .arg(&params)
+        .status()
+        .unwrap()
+        .success());
+    let gait = dir.join("gait");
+    let out = gaitlab()
+        .args(["evaluate", "--params"])
+        .arg(&params)
+        .arg("-o")
+        .arg(&gait)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        report.contains("torque")
+            && report.contains("center_of_pressure")
+            && report.contains("max violation")
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(gait.join("gait.json")).unwrap()).unwrap();
+    for key in [
+        "robot",
+        "ts",
+        "params",
+        "step_length",
+        "speed",
+        "criterion",
+        "max_violation",
+        "violations",
+        "impact",
+    ] {
+        assert!(json.get(key).is_some(), "gait.json lacks {key}");
+    }
+    for key in ["dq_minus", "dq_plus", "impulse", "energy_lost"] {
+        assert!(json["impact"].get(key).is_some(), "impact lacks {key}");
+    }
+    assert_eq!(json["params"].as_object().unwrap().len(), 43);
+    let samples = std::fs::read_to_string(gait.join("samples.csv")).unwrap();
+    let mut expect = vec!["t".to_string()];
+    for p in ["q", "dq", "ddq", "tau"] {
+        expect.extend(joint_cols(p));
+    }
+    expect.extend(["fx", "fy", "fz", "mx", "my", "mz", "cop_y", "cop_z"].map(String::from));
+    assert_eq!(header(&samples), expect);
+    // An unknown key in the parameter file is rejected by name.
+    let text = std::fs::read_to_string(&params).unwrap() + "\nbogus = 1.0\n";
+    std::fs::write(&params, text).unwrap();
+    let out = gaitlab()
+        .args(["evaluate", "--params"])
+        .arg(&params)
+        .arg("-o")
+        .arg(&gait)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8(out.stderr).unwrap().contains("bogus"));
+}
