@@ -6,3 +6,5 @@ pub mod dynamics;
 pub mod kinematics;
 pub mod model;
 pub mod scalar;
+pub mod sim;
+pub mod validate;

@@ -1,0 +1,157 @@
+//! What is measured at each step, and its view in the model's convention of the step's half step.
+//!
+//! [`StepRecord`] holds the raw measurement: physical joint labelling, world axes. [`ModelView`]
+//! maps it into the model frame R0 of its half step (mirrored for a left-foot stance) and into
+//! the model's joint labelling (E for a left-foot stance), with the model's reduction points:
+//! the stance wrench about R0's origin, the swing wrench about the swing sole origin (O13).
+
+use super::contact::FootContact;
+use super::frame::{relabel, ModelFrame, Side};
+use super::world::{foot_index, LEFT, RIGHT};
+use crate::dynamics::Wrench;
+use crate::kinematics::Frame;
+use crate::model::{Robot, NJ};
+use nalgebra::Vector3;
+
+/// One simulated step (the state at its end, the mean contact wrenches over it).
+#[derive(Debug, Clone, Copy)]
+pub struct StepRecord {
+    /// Time at the end of the step since the start of the run (s).
+    pub t: f64,
+    /// Half-step index (0-based).
+    pub half_step: usize,
+    /// Time at the end of the step since the start of its half step (s).
+    pub t_half: f64,
+    /// Stance foot of the half step.
+    pub stance: Side,
+    /// Whether the reference had ended and the final posture was being held.
+    pub holding: bool,
+    /// Physical joint angles and rates (rad, rad/s), from the multibody coordinates.
+    pub q: [f64; NJ],
+    pub dq: [f64; NJ],
+    /// Torque the implicit PD applied over the step (physical labelling, N·m).
+    pub tau: [f64; NJ],
+    /// Feed-forward and targets used for the step (physical labelling).
+    pub tau_ff: [f64; NJ],
+    pub q_ref: [f64; NJ],
+    pub dq_ref: [f64; NJ],
+    /// Planned stance reaction of the reference at this instant (model frame of the half step,
+    /// moment about R0's origin).
+    pub plan_reaction: Wrench<f64>,
+    /// Ground wrench on each foot ([`RIGHT`], [`LEFT`]), world axes, about its sole origin.
+    pub feet: [FootContact; 2],
+    /// World poses of the sole frames (R0 of link 0, R13 of link 12).
+    pub soles: [Frame<f64>; 2],
+    /// Total linear momentum and centre of mass (world).
+    pub momentum: Vector3<f64>,
+    pub com: Vector3<f64>,
+    /// Tangential displacement of the stance sole origin since its half step began (m).
+    pub stance_slip: f64,
+    /// Angle between the stance sole normal and the vertical (rad).
+    pub stance_tilt: f64,
+}
+
+/// A step seen in the model's convention of its half step.
+#[derive(Debug, Clone, Copy)]
+pub struct ModelView {
+    pub q: [f64; NJ],
+    pub dq: [f64; NJ],
+    pub tau: [f64; NJ],
+    pub tau_ff: [f64; NJ],
+    pub q_ref: [f64; NJ],
+    pub dq_ref: [f64; NJ],
+    /// Ground on stance foot: R0 axes, about R0's origin.
+    pub stance: Wrench<f64>,
+    /// Ground on swing foot: R0 axes, about O13 (the swing sole origin).
+    pub swing: Wrench<f64>,
+    /// Each foot's wrench in its own (model-convention, x up) sole frame, about its sole origin:
+    /// [stance, swing].
+    pub local: [Wrench<f64>; 2],
+    /// Centre of pressure (y, z) of each foot in its own sole frame, when it carries load:
+    /// [stance, swing].
+    pub cop: [Option<(f64, f64)>; 2],
+}
+
+impl StepRecord {
+    /// The model frame of this step's half step (the stance sole at this step).
+    pub fn model_frame(&self) -> ModelFrame {
+        self.model_frame_for(self.stance)
+    }
+
+    /// The model frame of a half step with `side` in stance, at this step's foot poses.
+    pub fn model_frame_for(&self, side: Side) -> ModelFrame {
+        ModelFrame::from_sole(side, &self.soles[foot_index(side)])
+    }
+
+    /// The step in the model convention of a half step with `side` in stance (usually
+    /// `self.stance`; the impact comparison also views the first steps of a half step in the
+    /// convention of the one before).
+    pub fn view(&self, robot: &Robot, side: Side, min_normal: f64) -> ModelView {
+        let mf = self.model_frame_for(side);
+        let (si, wi) = match side {
+            Side::Right => (RIGHT, LEFT),
+            Side::Left => (LEFT, RIGHT),
+        };
+        let wrench_in = |mf: &ModelFrame, c: &FootContact, about: &Vector3<f64>| {
+            // Shift the moment from the foot's sole origin to `about` (world), then map.
+            let m = c.moment + (c.point - about).cross(&c.force);
+            Wrench {
+                force: mf.vector(&c.force),
+                moment: mf.pseudo(&m),
+            }
+        };
+        let stance = wrench_in(&mf, &self.feet[si], &mf.origin);
+        let swing = wrench_in(&mf, &self.feet[wi], &self.feet[wi].point);
+        let own = |s: Side, i: usize| {
+            let f = ModelFrame::from_sole(s, &self.soles[i]);
+            wrench_in(&f, &self.feet[i], &f.origin)
+        };
+        let local = [own(side, si), own(side.other(), wi)];
+        let cop = local.map(|w| {
+            if w.force.x > min_normal {
+                Some(w.cop())
+            } else {
+                None
+            }
+        });
+        ModelView {
+            q: relabel(robot, side, &self.q),
+            dq: relabel(robot, side, &self.dq),
+            tau: relabel(robot, side, &self.tau),
+            tau_ff: relabel(robot, side, &self.tau_ff),
+            q_ref: relabel(robot, side, &self.q_ref),
+            dq_ref: relabel(robot, side, &self.dq_ref),
+            stance,
+            swing,
+            local,
+            cop,
+        }
+    }
+
+    /// Whether every number in the record is finite.
+    pub fn is_finite(&self) -> bool {
+        let arr = |a: &[f64; NJ]| a.iter().all(|x| x.is_finite());
+        arr(&self.q)
+            && arr(&self.dq)
+            && arr(&self.tau)
+            && self.feet.iter().all(|f| {
+                f.force.iter().all(|x| x.is_finite()) && f.moment.iter().all(|x| x.is_finite())
+            })
+            && self.momentum.iter().all(|x| x.is_finite())
+            && self.com.iter().all(|x| x.is_finite())
+    }
+}
+
+/// Tangential displacement (m) of `now` relative to `start`, and the tilt (rad) of a sole
+/// whose outward normal (pointing up out of the foot) is `normal`, given the world's `up`.
+pub fn slip_and_tilt(
+    start: &Vector3<f64>,
+    now: &Vector3<f64>,
+    normal: &Vector3<f64>,
+    up: &Vector3<f64>,
+) -> (f64, f64) {
+    let d = now - start;
+    let tangential = d - up * d.dot(up);
+    let c = normal.dot(up).clamp(-1.0, 1.0);
+    (tangential.norm(), c.acos())
+}

@@ -1,0 +1,165 @@
+//! Settings of the replay: time step, solver, friction, PD gains, the half-step schedule, the
+//! touchdown and fall rules, and the windows the comparison leaves out.
+
+use super::frame::Side;
+use super::SimError;
+use crate::model::NJ;
+
+/// Settings of a replay. `Default` gives the values the harness was tuned with.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimSettings {
+    /// Time step (s).
+    pub dt: f64,
+    /// rapier's `num_solver_iterations` (the number of substeps per step).
+    pub solver_iterations: usize,
+    /// Foot–ground friction coefficient μ (the ground's; the feet use 1 with the `Min` rule, so
+    /// μ is the effective coefficient).
+    pub friction: f64,
+    /// Proportional gain of each joint (N·m/rad), physical joint order; must be > 0 (the
+    /// feed-forward is folded into the implicit spring's rest angle).
+    pub kp: [f64; NJ],
+    /// Derivative gain of each joint (N·m·s/rad), physical joint order; ≥ 0.
+    pub kd: [f64; NJ],
+    /// Number of half steps to walk.
+    pub half_steps: usize,
+    /// Which physical foot is in stance during the first half step (the reference is always
+    /// written for a right-foot stance; `Left` replays it mirrored through E).
+    pub first_stance: Side,
+    /// A touchdown is accepted from `T_s − touchdown_early` on (s).
+    pub touchdown_early: f64,
+    /// After `T_s` the final posture is held (gravity-compensated) until the swing foot lands; a
+    /// touchdown later than `T_s + touchdown_late` is reported as late (s).
+    pub touchdown_late: f64,
+    /// If the swing foot has not landed by `T_s + touchdown_timeout` the run stops with
+    /// `fell = true` and a reason (s).
+    pub touchdown_timeout: f64,
+    /// Number of steps after the first contact step over which the impact is measured (the
+    /// state before the first step with impulse is compared with the state this many steps
+    /// after it; the impulse is summed over the same steps).
+    pub impact_window_steps: usize,
+    /// Continuous-phase metrics leave out this long before each touchdown (s).
+    pub exclude_before_impact: f64,
+    /// … and this long after each touchdown (s).
+    pub exclude_after_impact: f64,
+    /// … and this long at the start of the run (contact settling) (s).
+    pub exclude_start: f64,
+    /// The centre of pressure is compared only while the stance normal force exceeds this
+    /// fraction of the weight.
+    pub cop_min_normal_frac: f64,
+    /// Stop the run (normally, not a fall) once this much time has been simulated (s).
+    pub max_time: Option<f64>,
+    /// Fall: pelvis origin lower than this fraction of its initial height.
+    pub fall_height_frac: f64,
+    /// Fall: the pelvis axis that was vertical at the start tilts more than this (deg).
+    pub fall_tilt_deg: f64,
+    /// Fall: a joint origin of a non-foot link comes closer to the ground than this (m).
+    pub fall_clearance: f64,
+}
+
+impl Default for SimSettings {
+    fn default() -> Self {
+        SimSettings {
+            dt: 1e-3,
+            solver_iterations: 4,
+            friction: 0.7,
+            kp: [100.0; NJ],
+            kd: [2.0; NJ],
+            half_steps: 10,
+            first_stance: Side::Right,
+            touchdown_early: 0.05,
+            touchdown_late: 0.15,
+            touchdown_timeout: 1.0,
+            impact_window_steps: 3,
+            exclude_before_impact: 0.005,
+            exclude_after_impact: 0.03,
+            exclude_start: 0.02,
+            cop_min_normal_frac: 0.05,
+            max_time: None,
+            fall_height_frac: 0.5,
+            fall_tilt_deg: 45.0,
+            fall_clearance: 0.005,
+        }
+    }
+}
+
+impl SimSettings {
+    /// Checks every field; the replay refuses invalid settings instead of producing NaN.
+    pub fn validate(&self) -> Result<(), SimError> {
+        let bad = |field: &str, problem: String| {
+            Err(SimError::Settings {
+                field: field.to_string(),
+                problem,
+            })
+        };
+        let pos = |x: f64| x.is_finite() && x > 0.0;
+        let nonneg = |x: f64| x.is_finite() && x >= 0.0;
+        if !pos(self.dt) || self.dt > 0.05 {
+            return bad("dt", format!("must be in (0, 0.05] s, got {}", self.dt));
+        }
+        if self.solver_iterations == 0 || self.solver_iterations > 64 {
+            return bad(
+                "solver_iterations",
+                format!("must be in 1..=64, got {}", self.solver_iterations),
+            );
+        }
+        if !nonneg(self.friction) {
+            return bad("friction", format!("must be ≥ 0, got {}", self.friction));
+        }
+        for j in 0..NJ {
+            if !pos(self.kp[j]) {
+                return bad(
+                    "kp",
+                    format!("joint {}: must be > 0, got {}", j + 1, self.kp[j]),
+                );
+            }
+            if !nonneg(self.kd[j]) {
+                return bad(
+                    "kd",
+                    format!("joint {}: must be ≥ 0, got {}", j + 1, self.kd[j]),
+                );
+            }
+        }
+        for (name, v) in [
+            ("touchdown_early", self.touchdown_early),
+            ("touchdown_late", self.touchdown_late),
+            ("touchdown_timeout", self.touchdown_timeout),
+            ("exclude_before_impact", self.exclude_before_impact),
+            ("exclude_after_impact", self.exclude_after_impact),
+            ("exclude_start", self.exclude_start),
+            ("cop_min_normal_frac", self.cop_min_normal_frac),
+            ("fall_clearance", self.fall_clearance),
+        ] {
+            if !nonneg(v) {
+                return bad(name, format!("must be finite and ≥ 0, got {v}"));
+            }
+        }
+        if !(self.fall_height_frac.is_finite() && (0.0..1.0).contains(&self.fall_height_frac)) {
+            return bad(
+                "fall_height_frac",
+                format!("must be in [0, 1), got {}", self.fall_height_frac),
+            );
+        }
+        if !(pos(self.fall_tilt_deg) && self.fall_tilt_deg <= 180.0) {
+            return bad(
+                "fall_tilt_deg",
+                format!("must be in (0, 180], got {}", self.fall_tilt_deg),
+            );
+        }
+        if let Some(t) = self.max_time {
+            if !pos(t) {
+                return bad("max_time", format!("must be > 0, got {t}"));
+            }
+        }
+        if self.impact_window_steps == 0 {
+            return bad("impact_window_steps", "must be ≥ 1".to_string());
+        }
+        Ok(())
+    }
+
+    /// Sets the same gains on every joint.
+    pub fn with_gains(mut self, kp: f64, kd: f64) -> Self {
+        self.kp = [kp; NJ];
+        self.kd = [kd; NJ];
+        self
+    }
+}

@@ -1,0 +1,233 @@
+//! Per-step comparison of the simulation with the model and with the plan.
+//!
+//! **Model on the simulated motion.** At step n, q̈ₙ = (q̇ₙ₊₁ − q̇ₙ₋₁)/(2 dt) within one half
+//! step (model labelling), and `newton_euler(q_n, q̇_n, q̈_n)` — with the stance foot at rest and
+//! the measured swing-foot wrench as the external wrench (zero in single support) — predicts the
+//! stance reaction and the joint torques. rapier's step n+1 uses the impulses that take q̇ₙ to
+//! q̇ₙ₊₁ at the configuration qₙ, so the central difference matches the MEAN of the measured
+//! wrenches (and applied torques) of steps n and n+1: that mean is what is compared.
+//!
+//! **Plan.** The same mean measured stance wrench against the reference's planned reaction.
+//!
+//! **Excluded from the continuous-phase metrics:** the first `exclude_start` seconds (contact
+//! settling), `[t_td − exclude_before_impact, t_td + exclude_after_impact]` around each
+//! touchdown, and the first and last step of each half step (no central difference).
+
+use super::impact::{compare_impacts, ImpactComparison};
+use super::metrics::{Metrics, Stat};
+use crate::dynamics::{newton_euler, BaseMotion, InverseDynamics, Wrench};
+use crate::model::{Robot, NJ};
+use crate::sim::measure::{ModelView, StepRecord};
+use crate::sim::replay::Touchdown;
+use crate::sim::{Reference, SimSettings};
+
+/// One step: the measurement in the model convention, the model's prediction and the plan.
+#[derive(Debug, Clone, Copy)]
+pub struct ComparedStep {
+    /// The step's own measurement in its half step's model convention.
+    pub view: ModelView,
+    /// Mean of steps n and n+1 (stance wrench, swing wrench, applied torque), the quantity the
+    /// central-difference prediction matches; `None` at the ends of a half step.
+    pub measured: Option<Measured>,
+    /// The model on the simulated motion.
+    pub predicted: Option<InverseDynamics<f64>>,
+    /// Simulated q̈ (central difference, model labelling).
+    pub ddq: Option<[f64; NJ]>,
+    /// The plan's stance reaction.
+    pub plan: Wrench<f64>,
+    /// Whether the step counts in the continuous-phase metrics.
+    pub included: bool,
+}
+
+/// Mean measured quantities over steps n and n+1, model convention of step n.
+#[derive(Debug, Clone, Copy)]
+pub struct Measured {
+    pub stance: Wrench<f64>,
+    pub swing: Wrench<f64>,
+    pub tau: [f64; NJ],
+}
+
+/// The comparison of a whole replay.
+#[derive(Debug, Clone)]
+pub struct Comparison {
+    pub steps: Vec<ComparedStep>,
+    pub impacts: Vec<ImpactComparison>,
+    pub metrics: Metrics,
+}
+
+fn mean_wrench(a: &Wrench<f64>, b: &Wrench<f64>) -> Wrench<f64> {
+    Wrench {
+        force: (a.force + b.force) * 0.5,
+        moment: (a.moment + b.moment) * 0.5,
+    }
+}
+
+/// Compares the replay's records with the model and the plan and computes the metrics.
+pub fn compare(
+    robot: &Robot,
+    reference: &dyn Reference,
+    settings: &SimSettings,
+    records: &[StepRecord],
+    touchdowns: &[Touchdown],
+    min_normal: f64,
+) -> Comparison {
+    let dt = settings.dt;
+    let views: Vec<ModelView> = records
+        .iter()
+        .map(|r| r.view(robot, r.stance, min_normal))
+        .collect();
+    let td_times: Vec<f64> = touchdowns.iter().map(|t| records[t.record].t).collect();
+    let mut steps = Vec::with_capacity(records.len());
+    for (n, rec) in records.iter().enumerate() {
+        let same =
+            |m: usize| records[m].half_step == rec.half_step && records[m].stance == rec.stance;
+        let central = n >= 1 && n + 1 < records.len() && same(n - 1) && same(n + 1);
+        let (mut measured, mut predicted, mut ddq) = (None, None, None);
+        if central {
+            let (a, b) = (&views[n], &views[n + 1]);
+            let m = Measured {
+                stance: mean_wrench(&a.stance, &b.stance),
+                swing: mean_wrench(&a.swing, &b.swing),
+                tau: std::array::from_fn(|j| 0.5 * (a.tau[j] + b.tau[j])),
+            };
+            let acc: [f64; NJ] =
+                std::array::from_fn(|j| (views[n + 1].dq[j] - views[n - 1].dq[j]) / (2.0 * dt));
+            let p = newton_euler(
+                robot,
+                &views[n].q,
+                &views[n].dq,
+                &acc,
+                &BaseMotion::at_rest(),
+                true,
+                Some(&m.swing),
+            );
+            measured = Some(m);
+            predicted = Some(p);
+            ddq = Some(acc);
+        }
+        let near_impact = td_times.iter().any(|&t| {
+            rec.t >= t - settings.exclude_before_impact - 1e-12
+                && rec.t <= t + settings.exclude_after_impact + 1e-12
+        });
+        let included = central && rec.t > settings.exclude_start && !near_impact;
+        steps.push(ComparedStep {
+            view: views[n],
+            measured,
+            predicted,
+            ddq,
+            plan: rec.plan_reaction,
+            included,
+        });
+    }
+    let impacts = compare_impacts(robot, reference, settings, records, touchdowns, min_normal);
+    let metrics = metrics_of(
+        robot,
+        records,
+        &steps,
+        &impacts,
+        touchdowns.len(),
+        min_normal,
+    );
+    Comparison {
+        steps,
+        impacts,
+        metrics,
+    }
+}
+
+fn metrics_of(
+    robot: &Robot,
+    records: &[StepRecord],
+    steps: &[ComparedStep],
+    impacts: &[ImpactComparison],
+    completed: usize,
+    min_normal: f64,
+) -> Metrics {
+    let w = robot.weight();
+    let mut normal = Stat::default();
+    let mut tangential = Stat::default();
+    let mut moment = Stat::default();
+    let mut cop = Stat::default();
+    let mut p_normal = Stat::default();
+    let mut p_tangential = Stat::default();
+    let mut p_moment = Stat::default();
+    let mut p_cop = Stat::default();
+    let mut torque = Stat::default();
+    let mut tracking = Stat::default();
+    let (mut pd2, mut tau2) = (0.0, 0.0);
+    let cop_of = |w: &Wrench<f64>| (w.force.x > min_normal).then(|| w.cop());
+    for s in steps.iter().filter(|s| s.included) {
+        let (Some(m), Some(p)) = (&s.measured, &s.predicted) else {
+            continue;
+        };
+        let against = |r: &Wrench<f64>,
+                       normal: &mut Stat,
+                       tangential: &mut Stat,
+                       moment: &mut Stat,
+                       cop: &mut Stat| {
+            let df = m.stance.force - r.force;
+            normal.push(df.x / w);
+            tangential.push((df.y * df.y + df.z * df.z).sqrt() / w);
+            moment.push((m.stance.moment - r.moment).norm());
+            if let (Some(a), Some(b)) = (cop_of(&m.stance), cop_of(r)) {
+                cop.push(((a.0 - b.0).powi(2) + (a.1 - b.1).powi(2)).sqrt() * 1e3);
+            }
+        };
+        against(
+            &p.reaction,
+            &mut normal,
+            &mut tangential,
+            &mut moment,
+            &mut cop,
+        );
+        against(
+            &s.plan,
+            &mut p_normal,
+            &mut p_tangential,
+            &mut p_moment,
+            &mut p_cop,
+        );
+        for j in 0..NJ {
+            torque.push(m.tau[j] - p.tau[j]);
+            tracking.push(s.view.q_ref[j] - s.view.q[j]);
+            pd2 += (s.view.tau[j] - s.view.tau_ff[j]).powi(2);
+            tau2 += s.view.tau[j].powi(2);
+        }
+    }
+    let slip = records.iter().map(|r| r.stance_slip).fold(0.0, f64::max);
+    let tilt = records.iter().map(|r| r.stance_tilt).fold(0.0, f64::max);
+    let max_of = |f: &dyn Fn(&ImpactComparison) -> Option<f64>| {
+        impacts
+            .iter()
+            .filter_map(f)
+            .fold(None, |acc: Option<f64>, x| {
+                Some(acc.map_or(x, |a| a.max(x)))
+            })
+    };
+    Metrics {
+        normal_force_rms_frac_weight: normal.rms(),
+        normal_force_max_frac_weight: normal.max_abs(),
+        tangential_force_rms_frac_weight: tangential.rms(),
+        moment_rms_nm: moment.rms(),
+        cop_rms_mm: cop.rms(),
+        cop_max_mm: cop.max_abs(),
+        torque_rms_nm: torque.rms(),
+        torque_max_nm: torque.max_abs(),
+        plan_normal_force_rms_frac_weight: p_normal.rms(),
+        plan_normal_force_max_frac_weight: p_normal.max_abs(),
+        plan_tangential_force_rms_frac_weight: p_tangential.rms(),
+        plan_moment_rms_nm: p_moment.rms(),
+        plan_cop_rms_mm: p_cop.rms(),
+        plan_cop_max_mm: p_cop.max_abs(),
+        impact_velocity_jump_rel_err: max_of(&|i| i.velocity_jump_rel_err),
+        impact_impulse_rel_err: max_of(&|i| i.impulse_rel_err),
+        plan_impact_velocity_jump_rel_err: max_of(&|i| i.plan_velocity_jump_rel_err),
+        plan_impact_impulse_rel_err: max_of(&|i| i.plan_impulse_rel_err),
+        tracking_rms_rad: tracking.rms(),
+        pd_torque_share: (tau2 > 0.0).then(|| (pd2 / tau2).sqrt()),
+        stance_slip_max_mm: Some(slip * 1e3),
+        stance_tilt_max_deg: Some(tilt.to_degrees()),
+        half_steps_completed: Some(completed as f64),
+        compared_steps: Some(steps.iter().filter(|s| s.included).count() as f64),
+    }
+}

@@ -1,0 +1,129 @@
+//! The summary metrics of a replay. Field names are the JSON keys and carry their units; a
+//! metric with nothing to measure (no impact, no loaded CoP) is `None` (JSON `null`), never NaN.
+//!
+//! Unprefixed force/moment/CoP/torque metrics compare the simulation with the model evaluated on
+//! the simulated motion; `plan_` ones compare it with the reference's planned reaction. Both
+//! cover the continuous phase only (see [`super::compare`] for the excluded windows). Impact
+//! metrics are the worst over the touchdowns.
+
+use serde::Serialize;
+
+/// Summary metrics (see the module doc).
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct Metrics {
+    /// RMS of (simulated − predicted) stance normal force, as a fraction of the weight.
+    pub normal_force_rms_frac_weight: Option<f64>,
+    /// Largest |simulated − predicted| stance normal force / weight.
+    pub normal_force_max_frac_weight: Option<f64>,
+    /// RMS of the tangential force difference / weight.
+    pub tangential_force_rms_frac_weight: Option<f64>,
+    /// RMS of |ΔM| about R0's origin (N·m).
+    pub moment_rms_nm: Option<f64>,
+    /// RMS and largest CoP distance (mm), over steps where both carry load.
+    pub cop_rms_mm: Option<f64>,
+    pub cop_max_mm: Option<f64>,
+    /// RMS and largest (applied − predicted) joint torque (N·m).
+    pub torque_rms_nm: Option<f64>,
+    pub torque_max_nm: Option<f64>,
+    pub plan_normal_force_rms_frac_weight: Option<f64>,
+    pub plan_normal_force_max_frac_weight: Option<f64>,
+    pub plan_tangential_force_rms_frac_weight: Option<f64>,
+    pub plan_moment_rms_nm: Option<f64>,
+    pub plan_cop_rms_mm: Option<f64>,
+    pub plan_cop_max_mm: Option<f64>,
+    /// |Δq̇_sim − Δq̇_pred| / |Δq̇_pred| with `impact_map` on the simulated pre-impact state.
+    pub impact_velocity_jump_rel_err: Option<f64>,
+    /// |I_sim − I_pred| / |I_pred| on the impulse force (N·s), summed over the impact window.
+    pub impact_impulse_rel_err: Option<f64>,
+    /// The same against the planned impact.
+    pub plan_impact_velocity_jump_rel_err: Option<f64>,
+    pub plan_impact_impulse_rel_err: Option<f64>,
+    /// RMS of q_ref − q over joints and steps (rad).
+    pub tracking_rms_rad: Option<f64>,
+    /// ‖τ − τ_ff‖ / ‖τ‖ over the continuous phase.
+    pub pd_torque_share: Option<f64>,
+    /// Largest tangential displacement of the stance sole origin within a half step (mm).
+    pub stance_slip_max_mm: Option<f64>,
+    /// Largest angle between the stance sole normal and the vertical (deg).
+    pub stance_tilt_max_deg: Option<f64>,
+    pub half_steps_completed: Option<f64>,
+    /// Number of steps in the continuous-phase metrics.
+    pub compared_steps: Option<f64>,
+}
+
+impl Metrics {
+    /// (name, value) pairs in declaration order.
+    pub fn pairs(&self) -> Vec<(String, Option<f64>)> {
+        match serde_json::to_value(self) {
+            Ok(serde_json::Value::Object(map)) => {
+                // serde_json's map is sorted unless preserve_order is on; keep declaration order
+                // by re-reading the field list.
+                FIELDS
+                    .iter()
+                    .map(|k| (k.to_string(), map.get(*k).and_then(|v| v.as_f64())))
+                    .collect()
+            }
+            _ => Vec::new(),
+        }
+    }
+
+    /// Looks a metric up by name.
+    pub fn get(&self, name: &str) -> Option<f64> {
+        self.pairs()
+            .into_iter()
+            .find(|(k, _)| k == name)
+            .and_then(|(_, v)| v)
+    }
+}
+
+/// Metric names in declaration order.
+pub const FIELDS: &[&str] = &[
+    "normal_force_rms_frac_weight",
+    "normal_force_max_frac_weight",
+    "tangential_force_rms_frac_weight",
+    "moment_rms_nm",
+    "cop_rms_mm",
+    "cop_max_mm",
+    "torque_rms_nm",
+    "torque_max_nm",
+    "plan_normal_force_rms_frac_weight",
+    "plan_normal_force_max_frac_weight",
+    "plan_tangential_force_rms_frac_weight",
+    "plan_moment_rms_nm",
+    "plan_cop_rms_mm",
+    "plan_cop_max_mm",
+    "impact_velocity_jump_rel_err",
+    "impact_impulse_rel_err",
+    "plan_impact_velocity_jump_rel_err",
+    "plan_impact_impulse_rel_err",
+    "tracking_rms_rad",
+    "pd_torque_share",
+    "stance_slip_max_mm",
+    "stance_tilt_max_deg",
+    "half_steps_completed",
+    "compared_steps",
+];
+
+/// Running RMS and largest magnitude of a series.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Stat {
+    n: usize,
+    sum2: f64,
+    max: f64,
+}
+
+impl Stat {
+    pub fn push(&mut self, x: f64) {
+        if x.is_finite() {
+            self.n += 1;
+            self.sum2 += x * x;
+            self.max = self.max.max(x.abs());
+        }
+    }
+    pub fn rms(&self) -> Option<f64> {
+        (self.n > 0).then(|| (self.sum2 / self.n as f64).sqrt())
+    }
+    pub fn max_abs(&self) -> Option<f64> {
+        (self.n > 0).then_some(self.max)
+    }
+}

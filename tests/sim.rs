@@ -1,0 +1,460 @@
+//! The rapier replay harness: the world matches the model's kinematics, standing still gives the
+//! weight and a CoP under the centre of mass, the contact wrench closes the momentum balance,
+//! the left-foot labelling mirrors the right, runs are bit-identical, and a short replay of a
+//! synthetic reference completes. Measured numbers are printed
+//! (`cargo test --release --test sim -- --nocapture`).
+
+use gaitlab::dynamics::inverse_dynamics;
+use gaitlab::kinematics::{center_of_mass, forward_kinematics, Frame};
+use gaitlab::model::{Robot, NJ, NL};
+use gaitlab::sim::frame::relabel;
+use gaitlab::sim::world::{foot_link, LEFT, RIGHT};
+use gaitlab::sim::{
+    replay, HoldPosture, ReplayResult, Side, SimError, SimSettings, SimWorld, Sway,
+};
+use nalgebra::{Matrix3, Vector3};
+
+/// A single-support posture on the right foot: slightly bent right leg, left foot lifted ~3 cm
+/// with its sole flat, pelvis level, centre of mass above the sole centre (found by Newton on
+/// the right ankle roll/hip roll pair and the ankle/hip pitch pair).
+fn one_leg_posture(robot: &Robot) -> [f64; NJ] {
+    let build = |a: f64, b: f64| {
+        let mut q = [0.0; NJ];
+        q[0] = a; // ankle roll
+        q[4] = -a; // hip roll keeps the pelvis level
+        q[1] = -0.1 + b; // ankle pitch
+        q[2] = 0.2; // knee
+        q[3] = -0.1 - b; // hip pitch: pitches sum to 0, torso upright
+        q[8] = 0.6; // left hip pitch
+        q[9] = -1.2; // left knee
+        q[10] = 0.6; // left ankle pitch: sole flat
+        q
+    };
+    let (mut a, mut b) = (0.0, 0.0);
+    for _ in 0..20 {
+        let c = center_of_mass(robot, &build(a, b));
+        let h = 1e-7;
+        let ca = center_of_mass(robot, &build(a + h, b));
+        let cb = center_of_mass(robot, &build(a, b + h));
+        let j = nalgebra::Matrix2::new(
+            (ca.y - c.y) / h,
+            (cb.y - c.y) / h,
+            (ca.z - c.z) / h,
+            (cb.z - c.z) / h,
+        );
+        let d = j.try_inverse().expect("invertible") * nalgebra::Vector2::new(c.y, c.z);
+        a -= d.x;
+        b -= d.y;
+    }
+    build(a, b)
+}
+
+/// A double-support posture symmetric under E (both feet flat on the ground), knees bent.
+fn two_leg_posture(robot: &Robot, bend: f64) -> [f64; NJ] {
+    let mut q = [0.0; NJ];
+    q[1] = -bend;
+    q[2] = 2.0 * bend;
+    q[3] = -bend;
+    for k in 0..6 {
+        q[NJ - 1 - k] = robot.exchange_signs[NJ - 1 - k] * q[k];
+    }
+    q
+}
+
+fn standing_settings(duration: f64) -> SimSettings {
+    SimSettings {
+        half_steps: 1,
+        max_time: Some(duration),
+        ..SimSettings::default()
+    }
+}
+
+fn run(robot: &Robot, reference: &dyn gaitlab::sim::Reference, s: &SimSettings) -> ReplayResult {
+    replay(robot, reference, s, &mut |_, _| {}).expect("replay runs")
+}
+
+fn world_frame_of(side: Side, wf: &gaitlab::sim::WorldFrame) -> Frame<f64> {
+    Frame {
+        rot: wf.sole_rotation(side),
+        pos: Vector3::zeros(),
+    }
+}
+
+#[test]
+fn world_matches_model_kinematics_and_inertia() {
+    let robot = Robot::spejbl();
+    let s = SimSettings::default();
+    let q: [f64; NJ] = std::array::from_fn(|j| 0.3 * ((j as f64) * 1.7).sin());
+    let dq: [f64; NJ] = std::array::from_fn(|j| 1.5 * ((j as f64) * 0.9 + 0.4).cos());
+    let mut worst_pose = 0.0f64;
+    let mut worst_vel = 0.0f64;
+    for side in [Side::Right, Side::Left] {
+        let mut sim = SimWorld::new(&robot, &s).unwrap();
+        let sole = world_frame_of(side, &sim.frame);
+        sim.set_state(side, &q, &dq, &sole).unwrap();
+        let (qs, dqs) = sim.joint_state();
+        for j in 0..NJ {
+            assert!((qs[j] - q[j]).abs() < 1e-12 && (dqs[j] - dq[j]).abs() < 1e-12);
+        }
+        // Link frames against forward kinematics placed through the stance sole.
+        let f = forward_kinematics(&robot, &q);
+        let stance_in_r0 = if side == Side::Right {
+            Frame::identity()
+        } else {
+            f[NL]
+        };
+        let inv = Frame {
+            rot: stance_in_r0.rot.transpose(),
+            pos: -(stance_in_r0.rot.transpose() * stance_in_r0.pos),
+        };
+        let t0 = sole.compose(&inv);
+        for k in 0..NL {
+            let want = t0.compose(&f[k]);
+            let got = sim.link_frame(k);
+            worst_pose = worst_pose
+                .max((want.pos - got.pos).norm())
+                .max((want.rot - got.rot).abs().max());
+        }
+        let got_sole = sim.sole_frame(side);
+        assert!((got_sole.pos - sole.pos).norm() < 1e-12);
+        assert!((got_sole.rot - sole.rot).abs().max() < 1e-12);
+        // The stance foot is at rest.
+        let (v, w) = sim.link_twist(foot_link(side));
+        worst_vel = worst_vel.max(v.norm()).max(w.norm());
+        // The full inertia tensor survives rapier's principal-axes form.
+        for k in 0..NL {
+            let mp = sim.world.bodies[sim.bodies[k]]
+                .mass_properties()
+                .local_mprops;
+            let d = mp.principal_inertia();
+            let r = glam_rot(mp.principal_inertia_local_frame);
+            let i = r * Matrix3::from_diagonal(&Vector3::new(d.x, d.y, d.z)) * r.transpose();
+            let err = (i - robot.links[k].inertia).abs().max();
+            if err > 1e-9 {
+                println!(
+                    "link {k}: principal {d:?} frame {:?}\n{i}",
+                    mp.principal_inertia_local_frame
+                );
+            }
+            assert!(err < 1e-12 * 1e3, "link {k}: inertia off by {err}");
+            assert!((mp.mass() - robot.links[k].mass).abs() < 1e-12);
+            assert!(mp.local_com.length() < 1e-15);
+        }
+    }
+    println!("world vs FK: pose {worst_pose:.2e}, stance foot speed {worst_vel:.2e}");
+    assert!(worst_pose < 1e-9, "{worst_pose}");
+    assert!(worst_vel < 1e-9, "{worst_vel}");
+}
+
+fn glam_rot(q: rapier3d_f64::math::Rotation) -> Matrix3<f64> {
+    let m = rapier3d_f64::math::Matrix::from_quat(q);
+    Matrix3::new(
+        m.x_axis.x, m.y_axis.x, m.z_axis.x, m.x_axis.y, m.y_axis.y, m.z_axis.y, m.x_axis.z,
+        m.y_axis.z, m.z_axis.z,
+    )
+}
+
+/// Standing checks shared by the right- and left-foot runs. Returns (worst normal error/W,
+/// worst CoP–COM distance in m, worst momentum-balance residual/W).
+fn standing_checks(robot: &Robot, res: &ReplayResult, skip: usize) -> (f64, f64, f64) {
+    let w = robot.weight();
+    let up = gaitlab::sim::WorldFrame::new(robot.gravity).up();
+    let g = gaitlab::sim::WorldFrame::new(robot.gravity).gravity;
+    let m = robot.total_mass();
+    let dt = res.settings.dt;
+    let (mut fn_err, mut cop_err, mut mom_err) = (0.0f64, 0.0f64, 0.0f64);
+    for (n, (r, c)) in res.records.iter().zip(&res.comparison.steps).enumerate() {
+        if n < skip {
+            continue;
+        }
+        let f = r.feet[RIGHT].force + r.feet[LEFT].force;
+        fn_err = fn_err.max((f.dot(&up) - w).abs() / w);
+        let mf = r.model_frame();
+        let com = mf.point(&r.com);
+        let cop = c.view.cop[0].expect("stance foot loaded");
+        cop_err = cop_err.max(((cop.0 - com.y).powi(2) + (cop.1 - com.z).powi(2)).sqrt());
+        let dp = (r.momentum - res.records[n - 1].momentum) / dt;
+        mom_err = mom_err.max((dp - (f + g * m)).norm() / w);
+    }
+    (fn_err, cop_err, mom_err)
+}
+
+#[test]
+fn standing_on_the_right_foot_carries_the_weight_under_the_com() {
+    let robot = Robot::spejbl();
+    let q = one_leg_posture(&robot);
+    let reference = HoldPosture::new(&robot, q, 0.5);
+    let res = run(&robot, &reference, &standing_settings(0.5));
+    assert!(!res.fell, "{:?}", res.fall_reason);
+    let (fn_err, cop_err, mom_err) = standing_checks(&robot, &res, 20);
+    let m = &res.comparison.metrics;
+    println!(
+        "standing right: |ΣFn − W|/W ≤ {fn_err:.2e}, |CoP − COM| ≤ {:.3} mm, momentum residual \
+         ≤ {mom_err:.2e} W; model vs sim: normal rms {:.2e} W, CoP rms {:.3} mm, torque rms {:.2e} \
+         N·m, tracking {:.2e} rad, slip {:.4} mm, tilt {:.4}°",
+        cop_err * 1e3,
+        m.normal_force_rms_frac_weight.unwrap(),
+        m.cop_rms_mm.unwrap(),
+        m.torque_rms_nm.unwrap(),
+        m.tracking_rms_rad.unwrap(),
+        m.stance_slip_max_mm.unwrap(),
+        m.stance_tilt_max_deg.unwrap(),
+    );
+    assert!(fn_err < 1e-3, "normal force error {fn_err}");
+    assert!(cop_err < 1e-3, "CoP–COM {cop_err}");
+    assert!(mom_err < 1e-3, "momentum balance {mom_err}");
+    // The swing foot never touched.
+    assert!(res.records.iter().all(|r| !r.feet[LEFT].touching()));
+}
+
+#[test]
+fn standing_on_the_left_foot_mirrors_the_right() {
+    let robot = Robot::spejbl();
+    let q = one_leg_posture(&robot);
+    let reference = HoldPosture::new(&robot, q, 0.3);
+    let right = run(&robot, &reference, &standing_settings(0.3));
+    let left = run(
+        &robot,
+        &reference,
+        &SimSettings {
+            first_stance: Side::Left,
+            ..standing_settings(0.3)
+        },
+    );
+    assert!(!left.fell, "{:?}", left.fall_reason);
+    assert_eq!(right.records.len(), left.records.len());
+    let (fn_err, cop_err, mom_err) = standing_checks(&robot, &left, 20);
+    println!("standing left: |ΣFn − W|/W ≤ {fn_err:.2e}, |CoP − COM| ≤ {:.3} mm, momentum ≤ {mom_err:.2e} W", cop_err * 1e3);
+    assert!(fn_err < 1e-3 && cop_err < 1e-3 && mom_err < 1e-3);
+    // Physical left-stance joints are E · model joints.
+    let r0 = &left.records[0];
+    let back = relabel(&robot, Side::Left, &r0.q_ref);
+    for j in 0..NJ {
+        assert!((back[j] - q[j]).abs() < 1e-12);
+    }
+    // In the model convention the two runs agree.
+    let w = robot.weight();
+    let (mut df, mut dm, mut dc, mut dq) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    for (a, b) in right
+        .comparison
+        .steps
+        .iter()
+        .zip(&left.comparison.steps)
+        .skip(5)
+    {
+        df = df.max((a.view.stance.force - b.view.stance.force).norm() / w);
+        dm = dm.max((a.view.stance.moment - b.view.stance.moment).norm());
+        let (ca, cb) = (a.view.cop[0].unwrap(), b.view.cop[0].unwrap());
+        dc = dc.max(((ca.0 - cb.0).powi(2) + (ca.1 - cb.1).powi(2)).sqrt());
+        for j in 0..NJ {
+            dq = dq.max((a.view.q[j] - b.view.q[j]).abs());
+        }
+    }
+    // And the mirrored numbers have the right sign: the stance force is up (+x) in both, and
+    // the CoP's lateral coordinate is the same (not flipped).
+    let (a, b) = (
+        &right.comparison.steps[100].view,
+        &left.comparison.steps[100].view,
+    );
+    println!(
+        "right vs left (model frame): ΔF ≤ {df:.2e} W, ΔM ≤ {dm:.2e} N·m, ΔCoP ≤ {:.2e} mm, Δq ≤ \
+         {dq:.2e} rad; CoP right {:?}, left {:?}",
+        dc * 1e3,
+        a.cop[0],
+        b.cop[0]
+    );
+    assert!(a.stance.force.x > 0.9 * w && b.stance.force.x > 0.9 * w);
+    assert!(df < 1e-4 && dm < 1e-5 && dc < 1e-5 && dq < 1e-6);
+}
+
+#[test]
+fn model_matches_simulation_when_standing() {
+    let robot = Robot::spejbl();
+    let q = one_leg_posture(&robot);
+    let reference = HoldPosture::new(&robot, q, 0.3);
+    let res = run(&robot, &reference, &standing_settings(0.3));
+    let m = &res.comparison.metrics;
+    assert!(m.normal_force_rms_frac_weight.unwrap() < 1e-3);
+    assert!(m.plan_normal_force_rms_frac_weight.unwrap() < 1e-3);
+    assert!(m.cop_rms_mm.unwrap() < 1.0);
+    assert!(m.plan_cop_rms_mm.unwrap() < 1.0);
+    // Applied torques equal gravity compensation.
+    let id = inverse_dynamics(&robot, &q, &[0.0; NJ], &[0.0; NJ]);
+    let last = res.comparison.steps.last().unwrap();
+    for j in 0..NJ {
+        assert!(
+            (last.view.tau[j] - id.tau[j]).abs() < 1e-2,
+            "joint {}",
+            j + 1
+        );
+    }
+}
+
+#[test]
+fn the_same_run_twice_is_bit_identical() {
+    let robot = Robot::spejbl();
+    let q = two_leg_posture(&robot, 0.2);
+    let mut amp = [0.0; NJ];
+    amp[2] = 0.2;
+    amp[NJ - 3] = robot.exchange_signs[NJ - 3] * 0.2;
+    let reference = Sway::new(&robot, q, amp, 0.2);
+    let s = SimSettings {
+        half_steps: 2,
+        ..SimSettings::default()
+    };
+    let a = run(&robot, &reference, &s);
+    let b = run(&robot, &reference, &s);
+    assert_eq!(a.timeseries_csv(), b.timeseries_csv());
+    assert_eq!(a.summary_json(), b.summary_json());
+}
+
+#[test]
+fn a_synthetic_double_support_sway_replays_without_falling() {
+    let robot = Robot::spejbl();
+    let q = two_leg_posture(&robot, 0.2);
+    let mut amp = [0.0; NJ];
+    // Bend the knees a little more and come back, symmetric in both legs.
+    amp[1] = -0.1;
+    amp[2] = 0.2;
+    amp[3] = -0.1;
+    for k in 0..6 {
+        amp[NJ - 1 - k] = robot.exchange_signs[NJ - 1 - k] * amp[k];
+    }
+    let reference = Sway::new(&robot, q, amp, 0.4);
+    let s = SimSettings {
+        half_steps: 3,
+        ..SimSettings::default()
+    };
+    let mut calls = 0usize;
+    let res = replay(&robot, &reference, &s, &mut |_, _| calls += 1).unwrap();
+    let m = &res.comparison.metrics;
+    println!(
+        "sway: {} half steps, fell {:?}, tracking {:.2e} rad, pd share {:.3}, slip {:.3} mm, \
+         model-vs-sim normal rms {:.2e} W",
+        res.half_steps_completed,
+        res.fall_reason,
+        m.tracking_rms_rad.unwrap(),
+        m.pd_torque_share.unwrap(),
+        m.stance_slip_max_mm.unwrap(),
+        m.normal_force_rms_frac_weight.unwrap()
+    );
+    assert!(!res.fell, "{:?}", res.fall_reason);
+    assert_eq!(res.half_steps_completed, 3);
+    assert_eq!(calls, res.records.len());
+    assert!(res.touchdowns.iter().all(|t| t.double_support));
+    // The stance alternates.
+    assert_eq!(
+        res.records.last().unwrap().stance,
+        Side::Right.other().other().other()
+    );
+    // Outputs.
+    let dir = std::env::temp_dir().join(format!("gaitlab-sim-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    res.write_timeseries_csv(&dir.join("ts.csv")).unwrap();
+    res.write_summary_json(&dir.join("summary.json")).unwrap();
+    let text = std::fs::read_to_string(dir.join("summary.json")).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(v["half_steps_completed"], 3);
+    assert_eq!(v["fell"], false);
+    assert!(v["metrics"]["tracking_rms_rad"].is_number());
+    let csv = std::fs::read_to_string(dir.join("ts.csv")).unwrap();
+    assert_eq!(csv.lines().count(), res.records.len() + 1);
+    assert!(!csv.contains("NaN") && !csv.contains("inf"));
+    assert!(!dir.join("ts.csv.tmp").exists());
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn bad_settings_and_references_are_errors() {
+    let robot = Robot::spejbl();
+    let reference = HoldPosture::new(&robot, [0.0; NJ], 0.1);
+    for s in [
+        SimSettings {
+            dt: 0.0,
+            ..SimSettings::default()
+        },
+        SimSettings {
+            dt: f64::NAN,
+            ..SimSettings::default()
+        },
+        SimSettings::default().with_gains(0.0, 1.0),
+        SimSettings {
+            solver_iterations: 0,
+            ..SimSettings::default()
+        },
+    ] {
+        assert!(matches!(
+            replay(&robot, &reference, &s, &mut |_, _| {}),
+            Err(SimError::Settings { .. })
+        ));
+    }
+    let bad = HoldPosture::new(&robot, [f64::NAN; NJ], 0.1);
+    assert!(matches!(
+        replay(&robot, &bad, &SimSettings::default(), &mut |_, _| {}),
+        Err(SimError::Reference(_))
+    ));
+}
+
+#[test]
+fn a_fall_is_reported_not_an_error() {
+    let robot = Robot::spejbl();
+    // Straight legs, standing on the right foot only with the COM far outside it: tips over.
+    let mut q = [0.0; NJ];
+    q[8] = 0.3;
+    q[9] = -0.6;
+    q[10] = 0.3;
+    let reference = HoldPosture::new(&robot, q, 2.0);
+    let s = SimSettings {
+        half_steps: 1,
+        max_time: Some(3.0),
+        ..SimSettings::default().with_gains(30.0, 1.0)
+    };
+    let res = run(&robot, &reference, &s);
+    println!(
+        "fall: {:?} after {} steps",
+        res.fall_reason,
+        res.records.len()
+    );
+    assert!(res.fell);
+    assert!(res.records.iter().all(|r| r.is_finite()));
+}
+
+#[test]
+#[ignore]
+fn debug_standing() {
+    let robot = Robot::spejbl();
+    let q = one_leg_posture(&robot);
+    println!("posture {q:?}");
+    let reference = HoldPosture::new(&robot, q, 0.5);
+    let res = run(&robot, &reference, &standing_settings(0.5));
+    println!("fell {:?} n {}", res.fall_reason, res.records.len());
+    for (n, (r, c)) in res.records.iter().zip(&res.comparison.steps).enumerate() {
+        if n < 30 || n % 50 == 0 {
+            println!(
+                "{n} t {:.3} F {:?} Fl {:?} pts {} cop {:?} q1 {:.5} slip {:.2e}",
+                r.t,
+                r.feet[RIGHT].force.as_slice(),
+                r.feet[LEFT].force.as_slice(),
+                r.feet[RIGHT].active_points,
+                c.view.cop[0],
+                r.q[0],
+                r.stance_slip
+            );
+        }
+    }
+}
+
+#[test]
+#[ignore]
+fn debug_posture() {
+    let robot = Robot::spejbl();
+    let q = one_leg_posture(&robot);
+    let f = forward_kinematics(&robot, &q);
+    println!(
+        "f13 {:?} x13 {:?} com {:?}",
+        f[13].pos.as_slice(),
+        f[13].rot.column(0).as_slice(),
+        center_of_mass(&robot, &q).as_slice()
+    );
+    println!("f6 {:?}", f[6].pos.as_slice());
+}
