@@ -42,6 +42,8 @@ pub struct StepRecord {
     pub feet: [FootContact; 2],
     /// World poses of the sole frames (R0 of link 0, R13 of link 12).
     pub soles: [Frame<f64>; 2],
+    /// Each foot's centre-of-mass velocity and angular velocity (world), from the multibody.
+    pub foot_twists: [(Vector3<f64>, Vector3<f64>); 2],
     /// Total linear momentum and centre of mass (world).
     pub momentum: Vector3<f64>,
     pub com: Vector3<f64>,

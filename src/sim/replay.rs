@@ -155,6 +155,10 @@ pub fn replay(
             )
         });
         let (momentum, com) = sim.momentum_and_com();
+        let foot_twists = [
+            sim.link_twist(foot_link(Side::Right)),
+            sim.link_twist(foot_link(Side::Left)),
+        ];
         let st = &soles[foot_index(side)];
         let normal = match side {
             Side::Right => st.rot.column(0).into_owned(),
@@ -176,6 +180,7 @@ pub fn replay(
             plan_reaction: plan,
             feet,
             soles,
+            foot_twists,
             momentum,
             com,
             stance_slip,

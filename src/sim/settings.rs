@@ -15,6 +15,13 @@ pub struct SimSettings {
     /// Foot–ground friction coefficient μ (the ground's; the feet use 1 with the `Min` rule, so
     /// μ is the effective coefficient).
     pub friction: f64,
+    /// Natural frequency (Hz) and damping ratio of rapier's soft contacts (both the dynamic
+    /// and the static contact softness); `None` keeps rapier's defaults (30/60 Hz, ζ = 10).
+    /// Default (240 Hz, ζ = 1): with rapier's defaults the standing stance foot rocks in a
+    /// slowly decaying ~300 Hz mode (±1% of the weight for 0.1 s, ±50 mm swings of the
+    /// fixed-foot model's CoP); at 240 Hz, ζ = 1 the normal force is within 2·10⁻⁴ of the
+    /// weight after 50 ms. rapier's notes report more rebound at impacts with stiffer contacts.
+    pub contact_softness: Option<(f64, f64)>,
     /// Proportional gain of each joint (N·m/rad), physical joint order; must be > 0 (the
     /// feed-forward is folded into the implicit spring's rest angle).
     pub kp: [f64; NJ],
@@ -62,6 +69,7 @@ impl Default for SimSettings {
             dt: 1e-3,
             solver_iterations: 4,
             friction: 0.7,
+            contact_softness: Some((240.0, 1.0)),
             kp: [100.0; NJ],
             kd: [2.0; NJ],
             half_steps: 10,
@@ -104,6 +112,14 @@ impl SimSettings {
         }
         if !nonneg(self.friction) {
             return bad("friction", format!("must be ≥ 0, got {}", self.friction));
+        }
+        if let Some((f, z)) = self.contact_softness {
+            if !pos(f) || !pos(z) {
+                return bad(
+                    "contact_softness",
+                    format!("frequency and damping ratio must be > 0, got ({f}, {z})"),
+                );
+            }
         }
         for j in 0..NJ {
             if !pos(self.kp[j]) {

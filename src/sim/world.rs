@@ -27,7 +27,7 @@ use crate::model::{Robot, NJ, NL};
 use nalgebra::{Matrix3, Vector3};
 use rapier3d_f64::dynamics::{
     CoefficientCombineRule, FrictionModel, GenericJointBuilder, JointAxesMask, MassProperties,
-    Multibody, MultibodyJointHandle, RigidBodyBuilder, RigidBodyHandle,
+    Multibody, MultibodyJointHandle, RigidBodyBuilder, RigidBodyHandle, SpringCoefficients,
 };
 use rapier3d_f64::geometry::{ColliderBuilder, ColliderHandle, Group, InteractionGroups};
 use rapier3d_f64::math::Vector;
@@ -108,6 +108,14 @@ impl SimWorld {
         ip.dt = settings.dt;
         ip.num_solver_iterations = settings.solver_iterations;
         ip.friction_model = FrictionModel::Coulomb;
+        if let Some((f, z)) = settings.contact_softness {
+            let c = SpringCoefficients {
+                natural_frequency: f,
+                damping_ratio: z,
+            };
+            ip.contact_softness = c;
+            ip.static_contact_softness = c;
+        }
 
         let com: [Vector3<f64>; NL] = std::array::from_fn(|k| robot.links[k].com);
         let mass: [f64; NL] = std::array::from_fn(|k| robot.links[k].mass);

@@ -16,9 +16,11 @@
 use super::impact::{compare_impacts, ImpactComparison};
 use super::metrics::{Metrics, Stat};
 use crate::dynamics::{newton_euler, BaseMotion, InverseDynamics, Wrench};
+use crate::kinematics::{dh_transform, Frame};
 use crate::model::{Robot, NJ};
 use crate::sim::measure::{ModelView, StepRecord};
 use crate::sim::replay::Touchdown;
+use crate::sim::world::{foot_index, foot_link};
 use crate::sim::{Reference, SimSettings};
 
 /// One step: the measurement in the model convention, the model's prediction and the plan.
@@ -29,8 +31,11 @@ pub struct ComparedStep {
     /// Mean of steps n and n+1 (stance wrench, swing wrench, applied torque), the quantity the
     /// central-difference prediction matches; `None` at the ends of a half step.
     pub measured: Option<Measured>,
-    /// The model on the simulated motion.
+    /// The model on the simulated motion, stance foot at rest (the planner's assumption).
     pub predicted: Option<InverseDynamics<f64>>,
+    /// The same with the stance foot's measured motion (ω₀, ω̇₀, V̇₀ by central differences) as
+    /// the base motion: separates the model from its fixed-foot assumption.
+    pub predicted_moving_base: Option<InverseDynamics<f64>>,
     /// Simulated q̈ (central difference, model labelling).
     pub ddq: Option<[f64; NJ]>,
     /// The plan's stance reaction.
@@ -83,6 +88,7 @@ pub fn compare(
             |m: usize| records[m].half_step == rec.half_step && records[m].stance == rec.stance;
         let central = n >= 1 && n + 1 < records.len() && same(n - 1) && same(n + 1);
         let (mut measured, mut predicted, mut ddq) = (None, None, None);
+        let mut predicted_moving_base = None;
         if central {
             let (a, b) = (&views[n], &views[n + 1]);
             let m = Measured {
@@ -101,6 +107,16 @@ pub fn compare(
                 true,
                 Some(&m.swing),
             );
+            let base = stance_motion(robot, records, n, dt);
+            predicted_moving_base = Some(newton_euler(
+                robot,
+                &views[n].q,
+                &views[n].dq,
+                &acc,
+                &base,
+                true,
+                Some(&m.swing),
+            ));
             measured = Some(m);
             predicted = Some(p);
             ddq = Some(acc);
@@ -114,6 +130,7 @@ pub fn compare(
             view: views[n],
             measured,
             predicted,
+            predicted_moving_base,
             ddq,
             plan: rec.plan_reaction,
             included,
@@ -135,6 +152,35 @@ pub fn compare(
     }
 }
 
+/// The stance foot's motion at record n (central differences over n ± 1), in the model frame
+/// of record n: ω₀, ω̇₀ and the acceleration of the sole origin.
+fn stance_motion(robot: &Robot, records: &[StepRecord], n: usize, dt: f64) -> BaseMotion<f64> {
+    let side = records[n].stance;
+    let i = foot_index(side);
+    let link = foot_link(side);
+    let sole_in_link = if i == 0 {
+        Frame::identity()
+    } else {
+        dh_transform(robot.dh(NJ), 0.0)
+    };
+    // Foot centre of mass in the sole frame.
+    let c_sole = sole_in_link.rot.transpose() * (robot.links[link].com - sole_in_link.pos);
+    let origin_velocity = |r: &StepRecord| {
+        let (vc, w) = r.foot_twists[i];
+        let sole = &r.soles[i];
+        let c = sole.apply(&c_sole);
+        (vc + w.cross(&(sole.pos - c)), w)
+    };
+    let (va, wa) = origin_velocity(&records[n - 1]);
+    let (vb, wb) = origin_velocity(&records[n + 1]);
+    let mf = records[n].model_frame();
+    BaseMotion {
+        omega: mf.pseudo(&records[n].foot_twists[i].1),
+        domega: mf.pseudo(&((wb - wa) / (2.0 * dt))),
+        dv: mf.vector(&((vb - va) / (2.0 * dt))),
+    }
+}
+
 fn metrics_of(
     robot: &Robot,
     records: &[StepRecord],
@@ -153,11 +199,19 @@ fn metrics_of(
     let mut p_moment = Stat::default();
     let mut p_cop = Stat::default();
     let mut torque = Stat::default();
+    let (mut mb_normal, mut mb_tangential, mut mb_moment, mut mb_cop) = (
+        Stat::default(),
+        Stat::default(),
+        Stat::default(),
+        Stat::default(),
+    );
+    let mut mb_torque = Stat::default();
     let mut tracking = Stat::default();
     let (mut pd2, mut tau2) = (0.0, 0.0);
     let cop_of = |w: &Wrench<f64>| (w.force.x > min_normal).then(|| w.cop());
     for s in steps.iter().filter(|s| s.included) {
-        let (Some(m), Some(p)) = (&s.measured, &s.predicted) else {
+        let (Some(m), Some(p), Some(b)) = (&s.measured, &s.predicted, &s.predicted_moving_base)
+        else {
             continue;
         };
         let against = |r: &Wrench<f64>,
@@ -189,6 +243,7 @@ fn metrics_of(
         );
         for j in 0..NJ {
             torque.push(m.tau[j] - p.tau[j]);
+            mb_torque.push(m.tau[j] - b.tau[j]);
             tracking.push(s.view.q_ref[j] - s.view.q[j]);
             pd2 += (s.view.tau[j] - s.view.tau_ff[j]).powi(2);
             tau2 += s.view.tau[j].powi(2);
@@ -213,6 +268,9 @@ fn metrics_of(
         cop_max_mm: cop.max_abs(),
         torque_rms_nm: torque.rms(),
         torque_max_nm: torque.max_abs(),
+        mb_normal_force_rms_frac_weight: mb_normal.rms(),
+        mb_cop_rms_mm: mb_cop.rms(),
+        mb_torque_rms_nm: mb_torque.rms(),
         plan_normal_force_rms_frac_weight: p_normal.rms(),
         plan_normal_force_max_frac_weight: p_normal.max_abs(),
         plan_tangential_force_rms_frac_weight: p_tangential.rms(),

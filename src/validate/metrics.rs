@@ -25,6 +25,11 @@ pub struct Metrics {
     /// RMS and largest (applied − predicted) joint torque (N·m).
     pub torque_rms_nm: Option<f64>,
     pub torque_max_nm: Option<f64>,
+    /// The same three with the model given the stance foot's measured motion (`mb_` = moving
+    /// base): what remains is the model, not its fixed-foot assumption.
+    pub mb_normal_force_rms_frac_weight: Option<f64>,
+    pub mb_cop_rms_mm: Option<f64>,
+    pub mb_torque_rms_nm: Option<f64>,
     pub plan_normal_force_rms_frac_weight: Option<f64>,
     pub plan_normal_force_max_frac_weight: Option<f64>,
     pub plan_tangential_force_rms_frac_weight: Option<f64>,
@@ -86,6 +91,9 @@ pub const FIELDS: &[&str] = &[
     "cop_max_mm",
     "torque_rms_nm",
     "torque_max_nm",
+    "mb_normal_force_rms_frac_weight",
+    "mb_cop_rms_mm",
+    "mb_torque_rms_nm",
     "plan_normal_force_rms_frac_weight",
     "plan_normal_force_max_frac_weight",
     "plan_tangential_force_rms_frac_weight",
