@@ -545,3 +545,146 @@ fn debug_base() {
         }
     }
 }
+
+#[test]
+#[ignore]
+fn debug_speed() {
+    let robot = Robot::spejbl();
+    let q = two_leg_posture(&robot, 0.2);
+    let tau = inverse_dynamics(&robot, &q, &[0.0; NJ], &[0.0; NJ]).tau;
+    for it in [1usize, 2, 4] {
+        let s = SimSettings {
+            solver_iterations: it,
+            ..SimSettings::default()
+        };
+        let mut sim = SimWorld::new(&robot, &s).unwrap();
+        let sole = world_frame_of(Side::Right, &sim.frame);
+        sim.set_state(Side::Right, &q, &[0.0; NJ], &sole).unwrap();
+        sim.set_targets(&q, &[0.0; NJ], &tau);
+        for _ in 0..100 {
+            sim.step();
+        }
+        let t = std::time::Instant::now();
+        for _ in 0..1000 {
+            sim.step();
+        }
+        let step = t.elapsed().as_secs_f64() * 1e3;
+        let t = std::time::Instant::now();
+        for _ in 0..1000 {
+            sim.set_targets(&q, &[0.0; NJ], &tau);
+            let _ = sim.joint_state();
+            let _ = sim.momentum_and_com();
+            let _ = sim.sole_frame(Side::Left);
+        }
+        let other = t.elapsed().as_secs_f64() * 1e3;
+        println!("substeps {it}: {step:.1} µs/step, bookkeeping {other:.1} µs/step");
+    }
+}
+
+/// The swing foot of the one-leg posture comes down flat and lands at T_s with a downward
+/// speed (a cubic in time with a non-zero end rate), then the landing posture is held.
+struct Landing {
+    robot: Robot,
+    q_a: [f64; NJ],
+    q_b: [f64; NJ],
+    ts: f64,
+    end_rate: f64,
+}
+
+impl Landing {
+    fn new(robot: &Robot, ts: f64) -> Self {
+        let q_a = one_leg_posture(robot);
+        // Fold factor λ of the left leg (hip −0.6λ, knee 1.2λ, ankle −0.6λ) that puts the left
+        // sole on the ground (bisection on the sole height).
+        let with = |l: f64| {
+            let mut q = q_a;
+            q[8] = -0.6 * l;
+            q[9] = 1.2 * l;
+            q[10] = -0.6 * l;
+            q
+        };
+        let h = |l: f64| forward_kinematics(robot, &with(l))[NL].pos.x;
+        let (mut lo, mut hi) = (0.0, 1.0);
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if h(mid) < 0.0 {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        Landing {
+            robot: robot.clone(),
+            q_a,
+            q_b: with(0.5 * (lo + hi)),
+            ts,
+            end_rate: 1.5,
+        }
+    }
+}
+
+impl gaitlab::sim::Reference for Landing {
+    fn ts(&self) -> f64 {
+        self.ts
+    }
+    fn sample(&self, t: f64) -> gaitlab::sim::RefSample {
+        let tau = (t / self.ts).clamp(0.0, 1.0);
+        let (a, b) = (3.0 - self.end_rate, self.end_rate - 2.0);
+        let s = a * tau * tau + b * tau * tau * tau;
+        let ds = (2.0 * a * tau + 3.0 * b * tau * tau) / self.ts;
+        let dds = (2.0 * a + 6.0 * b * tau) / (self.ts * self.ts);
+        let d: [f64; NJ] = std::array::from_fn(|j| self.q_b[j] - self.q_a[j]);
+        gaitlab::sim::reference::sample_from_motion(
+            &self.robot,
+            std::array::from_fn(|j| self.q_a[j] + d[j] * s),
+            std::array::from_fn(|j| d[j] * ds),
+            std::array::from_fn(|j| d[j] * dds),
+        )
+    }
+    fn impact(&self) -> gaitlab::sim::PlannedImpact {
+        let s = self.sample(self.ts);
+        let i = gaitlab::dynamics::impact_map(&self.robot, &s.q, &s.dq).unwrap();
+        gaitlab::sim::PlannedImpact {
+            dq_minus: s.dq,
+            dq_plus: i.dq_plus,
+            impulse: i.impulse,
+        }
+    }
+}
+
+#[test]
+fn a_landing_swing_foot_is_detected_and_its_impact_compared() {
+    let robot = Robot::spejbl();
+    let reference = Landing::new(&robot, 0.3);
+    let s = SimSettings {
+        half_steps: 1,
+        ..SimSettings::default()
+    };
+    let res = run(&robot, &reference, &s);
+    assert!(!res.fell, "{:?}", res.fall_reason);
+    assert_eq!(res.half_steps_completed, 1);
+    let td = res.touchdowns[0];
+    assert!(!td.double_support);
+    assert_eq!(res.comparison.impacts.len(), 1);
+    let imp = &res.comparison.impacts[0];
+    let pred = imp.impulse_pred.unwrap();
+    let m = &res.comparison.metrics;
+    println!(
+        "landing at t = {:.3} s (T_s = 0.3): impulse sim {:?} N·s, predicted {:?} N·s; velocity \
+         jump rel err {:.3}, impulse rel err {:.3} (plan: {:.3}, {:.3}); continuous phase: normal \
+         rms {:?} W, CoP rms {:?} mm, moving-base normal rms {:?} W",
+        td.t_half,
+        imp.impulse_sim.force.as_slice(),
+        pred.force.as_slice(),
+        m.impact_velocity_jump_rel_err.unwrap(),
+        m.impact_impulse_rel_err.unwrap(),
+        m.plan_impact_velocity_jump_rel_err.unwrap(),
+        m.plan_impact_impulse_rel_err.unwrap(),
+        m.normal_force_rms_frac_weight,
+        m.cop_rms_mm,
+        m.mb_normal_force_rms_frac_weight,
+    );
+    // The normal impulse is upward in the model frame and of the predicted order.
+    assert!(imp.impulse_sim.force.x > 0.0 && pred.force.x > 0.0);
+    assert!(m.impact_impulse_rel_err.unwrap() < 1.0);
+}

@@ -10,8 +10,8 @@
 //!   at `t ≥ T_s − touchdown_early`; a foot already in contact (double support) ends the half
 //!   step at `T_s`. After `T_s` the final posture is held with gravity-compensating
 //!   feed-forward; no touchdown by `T_s + touchdown_timeout` stops the run.
-//! * After the last touchdown the run continues for `impact_window_steps` so the last impact
-//!   can be measured.
+//! * After the last touchdown the run continues for `impact_window_steps`, holding the final
+//!   posture of the last half step (same labelling), so the last impact can be measured.
 //! * Fall: non-finite state, pelvis below `fall_height_frac` of its initial height, the pelvis
 //!   axis that was vertical tilted beyond `fall_tilt_deg`, or a joint origin or centre of mass
 //!   of a non-foot link within `fall_clearance` of the ground.
@@ -123,7 +123,7 @@ pub fn replay(
     loop {
         // Targets for the end of the coming step.
         let kk = k + 1;
-        let holding = kk > ts_steps;
+        let holding = kk > ts_steps || tail.is_some();
         let (q_d, dq_d, tau_ff, plan) = if holding {
             (s_end.q, [0.0; NJ], hold.tau, hold.reaction)
         } else {
@@ -224,14 +224,17 @@ pub fn replay(
                 late: k > ts_steps + late_steps,
                 double_support: double,
             });
+            if half + 1 == settings.half_steps {
+                // Last touchdown: hold the final posture of this half step while the impact is
+                // measured; there is no next half step to start.
+                tail = Some(settings.impact_window_steps);
+                continue;
+            }
             half += 1;
             side = side.other();
             k = 0;
             stance_start = sim.sole_frame(side).pos;
             prev_swing_touching = rec.feet[foot_index(side.other())].touching();
-            if half == settings.half_steps {
-                tail = Some(settings.impact_window_steps);
-            }
             continue;
         }
         prev_swing_touching = touching;

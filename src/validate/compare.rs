@@ -241,6 +241,13 @@ fn metrics_of(
             &mut p_moment,
             &mut p_cop,
         );
+        against(
+            &b.reaction,
+            &mut mb_normal,
+            &mut mb_tangential,
+            &mut mb_moment,
+            &mut mb_cop,
+        );
         for j in 0..NJ {
             torque.push(m.tau[j] - p.tau[j]);
             mb_torque.push(m.tau[j] - b.tau[j]);

@@ -1,0 +1,62 @@
+//! The replay harness's speed: `sim/half_step` replays 0.58 s (one SPEJBL half step) at the
+//! default settings (dt = 1 ms, 4 substeps) — world construction, stepping, contact
+//! measurement and the model comparison included; target ≤ 29 ms (20× real time).
+//! `sim/step` is one bare rapier step of the standing robot.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use gaitlab::kinematics::center_of_mass;
+use gaitlab::model::{Robot, NJ};
+use gaitlab::sim::{replay, HoldPosture, Side, SimSettings, SimWorld, Sway};
+use std::hint::black_box;
+
+/// Both feet flat, knees bent, symmetric under the leg exchange.
+fn two_leg_posture(robot: &Robot) -> [f64; NJ] {
+    let mut q = [0.0; NJ];
+    q[1] = 0.2;
+    q[2] = -0.4;
+    q[3] = 0.2;
+    for k in 0..6 {
+        q[NJ - 1 - k] = robot.exchange_signs[NJ - 1 - k] * q[k];
+    }
+    q
+}
+
+fn bench(c: &mut Criterion) {
+    let robot = Robot::spejbl();
+    let q = two_leg_posture(&robot);
+    let _ = center_of_mass(&robot, &q);
+    let mut amp = [0.0; NJ];
+    amp[2] = -0.1;
+    amp[NJ - 3] = robot.exchange_signs[NJ - 3] * -0.1;
+    let reference = Sway::new(&robot, q, amp, 0.58);
+    let settings = SimSettings {
+        half_steps: 1,
+        max_time: Some(0.58),
+        ..SimSettings::default()
+    };
+    let mut g = c.benchmark_group("sim");
+    g.sample_size(10);
+    g.bench_function("half_step", |b| {
+        b.iter(|| {
+            let r = replay(&robot, &reference, &settings, &mut |_, _| {}).expect("replay");
+            black_box(r.records.len())
+        })
+    });
+    let hold = HoldPosture::new(&robot, q, 1.0);
+    let _ = &hold;
+    let mut sim = SimWorld::new(&robot, &settings).expect("world");
+    let sole = gaitlab::kinematics::Frame {
+        rot: sim.frame.sole_rotation(Side::Right),
+        pos: nalgebra::Vector3::zeros(),
+    };
+    sim.set_state(Side::Right, &q, &[0.0; NJ], &sole)
+        .expect("state");
+    let tau = gaitlab::dynamics::inverse_dynamics(&robot, &q, &[0.0; NJ], &[0.0; NJ]).tau;
+    sim.set_targets(&q, &[0.0; NJ], &tau);
+    g.sample_size(30);
+    g.bench_function("step", |b| b.iter(|| sim.step()));
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
