@@ -367,11 +367,14 @@ fn a_synthetic_double_support_sway_replays_without_falling() {
     assert_eq!(res.half_steps_completed, 3);
     assert_eq!(calls, res.records.len());
     assert!(res.touchdowns.iter().all(|t| t.double_support));
-    // The stance alternates.
-    assert_eq!(
-        res.records.last().unwrap().stance,
-        Side::Right.other().other().other()
-    );
+    // The stance alternates: R, L, R (the final hold keeps the last half step's labelling).
+    for (h, side) in [(0, Side::Right), (1, Side::Left), (2, Side::Right)] {
+        assert!(res
+            .records
+            .iter()
+            .filter(|r| r.half_step == h)
+            .all(|r| r.stance == side));
+    }
     // Outputs.
     let dir = std::env::temp_dir().join(format!("gaitlab-sim-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
