@@ -1,12 +1,12 @@
 //! The replay harness's speed: `sim/half_step` replays 0.58 s (one SPEJBL half step) at the
 //! default settings (dt = 1 ms, 4 substeps) — world construction, stepping, contact
 //! measurement and the model comparison included; target ≤ 29 ms (20× real time).
-//! `sim/step` is one bare rapier step of the standing robot.
+//! `sim/half_step_1_substep` is the same with one substep; `sim/step` is one bare rapier step of
+//! the standing robot.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use gaitlab::kinematics::center_of_mass;
 use gaitlab::model::{Robot, NJ};
-use gaitlab::sim::{replay, HoldPosture, Side, SimSettings, SimWorld, Sway};
+use gaitlab::sim::{replay, Side, SimSettings, SimWorld, Sway};
 use std::hint::black_box;
 
 /// Both feet flat, knees bent, symmetric under the leg exchange.
@@ -24,7 +24,6 @@ fn two_leg_posture(robot: &Robot) -> [f64; NJ] {
 fn bench(c: &mut Criterion) {
     let robot = Robot::spejbl();
     let q = two_leg_posture(&robot);
-    let _ = center_of_mass(&robot, &q);
     let mut amp = [0.0; NJ];
     amp[2] = -0.1;
     amp[NJ - 3] = robot.exchange_signs[NJ - 3] * -0.1;
@@ -42,8 +41,16 @@ fn bench(c: &mut Criterion) {
             black_box(r.records.len())
         })
     });
-    let hold = HoldPosture::new(&robot, q, 1.0);
-    let _ = &hold;
+    let one = SimSettings {
+        solver_iterations: 1,
+        ..settings.clone()
+    };
+    g.bench_function("half_step_1_substep", |b| {
+        b.iter(|| {
+            let r = replay(&robot, &reference, &one, &mut |_, _| {}).expect("replay");
+            black_box(r.records.len())
+        })
+    });
     let mut sim = SimWorld::new(&robot, &settings).expect("world");
     let sole = gaitlab::kinematics::Frame {
         rot: sim.frame.sole_rotation(Side::Right),

@@ -107,8 +107,10 @@ pub fn replay(
     let cos_tilt_max = settings.fall_tilt_deg.to_radians().cos();
     let min_normal = settings.cop_min_normal_frac * robot.weight();
 
-    let total_steps_est =
-        settings.half_steps * (ts_steps + late_steps) + settings.impact_window_steps + 8;
+    let total_steps_est = match settings.max_time {
+        Some(t) => (t / dt).ceil() as usize + 2,
+        None => settings.half_steps * (ts_steps + late_steps) + settings.impact_window_steps + 8,
+    };
     let mut records: Vec<StepRecord> = Vec::with_capacity(total_steps_est);
     let mut touchdowns = Vec::with_capacity(settings.half_steps);
     let (mut q_prev, mut dq_prev) = sim.joint_state();
