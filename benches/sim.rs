@@ -1,8 +1,8 @@
 //! The replay harness's speed: `sim/half_step` replays 0.58 s (one SPEJBL half step) at the
-//! default settings (dt = 1 ms, 4 substeps) — world construction, stepping, contact
+//! default settings (dt = 1 ms, 1 substep) — world construction, stepping, contact
 //! measurement and the model comparison included; target ≤ 29 ms (20× real time).
-//! `sim/half_step_1_substep` is the same with one substep; `sim/step` is one bare rapier step of
-//! the standing robot.
+//! `sim/half_step_4_substeps` is the same with 4 substeps (rapier's default); `sim/step` is one
+//! bare rapier step of the standing robot at the default settings.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use gaitlab::model::{Robot, NJ};
@@ -41,13 +41,13 @@ fn bench(c: &mut Criterion) {
             black_box(r.records.len())
         })
     });
-    let one = SimSettings {
-        solver_iterations: 1,
+    let four = SimSettings {
+        solver_iterations: 4,
         ..settings.clone()
     };
-    g.bench_function("half_step_1_substep", |b| {
+    g.bench_function("half_step_4_substeps", |b| {
         b.iter(|| {
-            let r = replay(&robot, &reference, &one, &mut |_, _| {}).expect("replay");
+            let r = replay(&robot, &reference, &four, &mut |_, _| {}).expect("replay");
             black_box(r.records.len())
         })
     });

@@ -10,7 +10,11 @@ use crate::model::NJ;
 pub struct SimSettings {
     /// Time step (s).
     pub dt: f64,
-    /// rapier's `num_solver_iterations` (the number of substeps per step).
+    /// rapier's `num_solver_iterations` (the number of substeps per step). Default 1: measured
+    /// on SPEJBL, one substep is both faster (0.58 s in ≈ 29 ms vs ≈ 89 ms for 4, contended
+    /// 2-core VM) and closer to the model (standing: model-vs-sim normal force 2·10⁻⁷ W vs
+    /// 2·10⁻⁵ W, torque 6·10⁻⁶ vs 1·10⁻⁴ N·m — with one substep the implicit spring's torque is
+    /// reconstructed exactly; landing test: impulse error 6% vs 46%).
     pub solver_iterations: usize,
     /// Foot–ground friction coefficient μ (the ground's; the feet use 1 with the `Min` rule, so
     /// μ is the effective coefficient).
@@ -67,7 +71,7 @@ impl Default for SimSettings {
     fn default() -> Self {
         SimSettings {
             dt: 1e-3,
-            solver_iterations: 4,
+            solver_iterations: 1,
             friction: 0.7,
             contact_softness: Some((240.0, 1.0)),
             kp: [100.0; NJ],
