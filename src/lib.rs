@@ -13,3 +13,5 @@ pub mod optim;
 pub mod plan;
 pub mod scalar;
 pub mod scenario;
+pub mod sim;
+pub mod validate;
