@@ -8,11 +8,14 @@ use clap::{Parser, Subcommand};
 use gaitlab::gait::evaluation::{evaluate, GaitModel};
 use gaitlab::gait::file::{write_gait_dir, GaitFile};
 use gaitlab::gait::initial::initial_guess;
+use gaitlab::gait::reference::PlannedGait;
 use gaitlab::gait::report::constraint_report;
 use gaitlab::gait::{GaitSettings, ParamFile, NP};
 use gaitlab::io::write_atomic;
 use gaitlab::model::Robot;
 use gaitlab::plan::{optimize, PlanRequest};
+use gaitlab::sim::replay::replay;
+use gaitlab::sim::settings::SimSettings;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -101,6 +104,20 @@ enum Command {
         #[arg(long)]
         from: Option<PathBuf>,
         #[arg(short, long, default_value = "gait")]
+        output: PathBuf,
+    },
+    /// Replay a planned gait in rapier and compare it with the analytic model.
+    Replay {
+        /// Gait directory (or gait.json).
+        #[arg(long)]
+        gait: PathBuf,
+        /// Half steps to walk.
+        #[arg(long, default_value_t = 10)]
+        steps: usize,
+        /// Simulator time step (s).
+        #[arg(long)]
+        dt: Option<f64>,
+        #[arg(short, long, default_value = "replay")]
         output: PathBuf,
     },
 }
@@ -258,8 +275,52 @@ fn run(cli: Cli) -> Result<ExitCode> {
             };
             return plan_and_write(&r, &req, &output, quiet);
         }
+        Command::Replay {
+            gait,
+            steps,
+            dt,
+            output,
+        } => {
+            let (planned, _) = PlannedGait::load(&gait)?;
+            let mut settings = SimSettings {
+                half_steps: steps,
+                ..SimSettings::default()
+            };
+            if let Some(dt) = dt {
+                settings.dt = dt;
+            }
+            let result = replay(
+                &planned.robot,
+                &planned,
+                &settings,
+                &mut replay_progress(quiet, steps),
+            )?;
+            if !quiet {
+                eprintln!();
+            }
+            result.write_timeseries_csv(&output.join("timeseries.csv"))?;
+            result.write_summary_json(&output.join("summary.json"))?;
+            print!("{}", result.summary_text());
+            if !quiet {
+                eprintln!(
+                    "wrote {}/timeseries.csv, {}/summary.json",
+                    output.display(),
+                    output.display()
+                );
+            }
+        }
     }
     Ok(ExitCode::SUCCESS)
+}
+
+fn replay_progress(quiet: bool, steps: usize) -> impl FnMut(usize, f64) {
+    let mut last = usize::MAX;
+    move |k, _t| {
+        if !quiet && k != last {
+            last = k;
+            eprint!("\r  simulating half step {}/{steps}", (k + 1).min(steps));
+        }
+    }
 }
 
 fn progress_printer(quiet: bool) -> impl FnMut(&gaitlab::optim::IterationLog) {

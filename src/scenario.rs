@@ -125,7 +125,11 @@ pub enum ScenarioError {
     #[error("{file}: malformed scenario: {message}")]
     Parse { file: String, message: String },
     #[error("{file}: {key}: {problem}")]
-    Invalid { file: String, key: String, problem: String },
+    Invalid {
+        file: String,
+        key: String,
+        problem: String,
+    },
 }
 
 /// A loaded, checked scenario with paths resolved against its file.
@@ -140,7 +144,10 @@ pub struct Scenario {
 impl Scenario {
     pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io { file: file.clone(), source })?;
+        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
+            file: file.clone(),
+            source,
+        })?;
         Self::parse(&text, path)
     }
 
@@ -150,19 +157,38 @@ impl Scenario {
             file: file.clone(),
             message: e.to_string().trim_end().replace('\n', "\n  "),
         })?;
-        let bad = |key: &str, problem: String| ScenarioError::Invalid { file: file.clone(), key: key.to_string(), problem };
+        let bad = |key: &str, problem: String| ScenarioError::Invalid {
+            file: file.clone(),
+            key: key.to_string(),
+            problem,
+        };
         let base = path.parent().unwrap_or(Path::new("."));
         match (&spec.gait.file, spec.gait.ts) {
-            (Some(_), Some(_)) => return Err(bad("gait", "give either `file` or `ts` (plan it), not both".into())),
-            (None, None) => return Err(bad("gait", "give `file` (a gait directory) or `ts` (plan it)".into())),
+            (Some(_), Some(_)) => {
+                return Err(bad(
+                    "gait",
+                    "give either `file` or `ts` (plan it), not both".into(),
+                ))
+            }
+            (None, None) => {
+                return Err(bad(
+                    "gait",
+                    "give `file` (a gait directory) or `ts` (plan it)".into(),
+                ))
+            }
             (Some(_), None) if spec.gait.speed.is_some() => {
-                return Err(bad("gait.speed", "only meaningful when the gait is planned (`ts`)".into()))
+                return Err(bad(
+                    "gait.speed",
+                    "only meaningful when the gait is planned (`ts`)".into(),
+                ))
             }
             _ => {}
         }
         let positive = |key: &str, v: Option<f64>| -> Result<(), ScenarioError> {
             match v {
-                Some(x) if !(x.is_finite() && x > 0.0) => Err(bad(key, format!("must be a positive number, got {x}"))),
+                Some(x) if !(x.is_finite() && x > 0.0) => {
+                    Err(bad(key, format!("must be a positive number, got {x}")))
+                }
                 _ => Ok(()),
             }
         };
@@ -179,7 +205,10 @@ impl Scenario {
             }
         }
         if s.friction.is_some() && s.friction_fraction_of_plan.is_some() {
-            return Err(bad("sim", "give `friction` or `friction_fraction_of_plan`, not both".into()));
+            return Err(bad(
+                "sim",
+                "give `friction` or `friction_fraction_of_plan`, not both".into(),
+            ));
         }
         if s.solver_iterations == Some(0) {
             return Err(bad("sim.solver_iterations", "must be at least 1".into()));
@@ -189,44 +218,69 @@ impl Scenario {
         }
         if let Some(dt) = s.dt {
             if dt > 0.01 {
-                return Err(bad("sim.dt", format!("{dt} s is too coarse for contact (at most 0.01 s)")));
+                return Err(bad(
+                    "sim.dt",
+                    format!("{dt} s is too coarse for contact (at most 0.01 s)"),
+                ));
             }
         }
         for (k, dt) in spec.convergence.iter().enumerate() {
             if !(dt.is_finite() && *dt > 0.0 && *dt <= 0.01) {
-                return Err(bad(&format!("convergence[{k}]"), format!("time step must be in (0, 0.01] s, got {dt}")));
+                return Err(bad(
+                    &format!("convergence[{k}]"),
+                    format!("time step must be in (0, 0.01] s, got {dt}"),
+                ));
             }
         }
         if let Some(m) = &spec.mismatch {
-            for (key, v) in [("mismatch.mass", m.mass), ("mismatch.inertia", m.inertia), ("mismatch.com", m.com)] {
+            for (key, v) in [
+                ("mismatch.mass", m.mass),
+                ("mismatch.inertia", m.inertia),
+                ("mismatch.com", m.com),
+            ] {
                 if !(v.is_finite() && v > 0.0) {
                     return Err(bad(key, format!("scale factor must be positive, got {v}")));
                 }
             }
             for (k, v) in m.detect.iter().enumerate() {
                 if !(v.is_finite() && *v > 0.0) {
-                    return Err(bad(&format!("mismatch.detect[{k}]"), format!("scale factor must be positive, got {v}")));
+                    return Err(bad(
+                        &format!("mismatch.detect[{k}]"),
+                        format!("scale factor must be positive, got {v}"),
+                    ));
                 }
             }
         }
         if let Some(p) = &spec.perturbation {
             if let Some(v) = &p.joint_velocity {
                 if v.len() != 12 {
-                    return Err(bad("perturbation.joint_velocity", format!("need 12 values, got {}", v.len())));
+                    return Err(bad(
+                        "perturbation.joint_velocity",
+                        format!("need 12 values, got {}", v.len()),
+                    ));
                 }
                 if let Some(x) = v.iter().find(|x| !x.is_finite()) {
-                    return Err(bad("perturbation.joint_velocity", format!("{x} is not finite")));
+                    return Err(bad(
+                        "perturbation.joint_velocity",
+                        format!("{x} is not finite"),
+                    ));
                 }
             }
             if let Some(v) = &p.pelvis_velocity {
                 if v.iter().any(|x| !x.is_finite()) {
-                    return Err(bad("perturbation.pelvis_velocity", "values must be finite".into()));
+                    return Err(bad(
+                        "perturbation.pelvis_velocity",
+                        "values must be finite".into(),
+                    ));
                 }
             }
         }
         for (k, v) in &spec.tolerances {
             if !(v.is_finite() && *v >= 0.0) {
-                return Err(bad(&format!("tolerances.{k}"), format!("must be a non-negative number, got {v}")));
+                return Err(bad(
+                    &format!("tolerances.{k}"),
+                    format!("must be a non-negative number, got {v}"),
+                ));
             }
         }
         Ok(Scenario {
@@ -238,22 +292,40 @@ impl Scenario {
     }
 
     /// Resolves the mismatch link to an index, checking it exists on `robot`.
-    pub fn mismatch_link(&self, robot: &crate::model::Robot) -> Result<Option<usize>, ScenarioError> {
-        let Some(m) = &self.spec.mismatch else { return Ok(None) };
+    pub fn mismatch_link(
+        &self,
+        robot: &crate::model::Robot,
+    ) -> Result<Option<usize>, ScenarioError> {
+        let Some(m) = &self.spec.mismatch else {
+            return Ok(None);
+        };
         let file = self.path.display().to_string();
         let idx = match &m.link {
             LinkRef::Index(i) if *i < robot.links.len() => *i,
             LinkRef::Index(i) => {
-                return Err(ScenarioError::Invalid { file, key: "mismatch.link".into(), problem: format!("no link {i} (0..12)") })
+                return Err(ScenarioError::Invalid {
+                    file,
+                    key: "mismatch.link".into(),
+                    problem: format!("no link {i} (0..12)"),
+                })
             }
-            LinkRef::Name(n) => robot.links.iter().position(|l| l.name == *n).ok_or_else(|| ScenarioError::Invalid {
-                file,
-                key: "mismatch.link".into(),
-                problem: format!(
-                    "no link named `{n}` (links: {})",
-                    robot.links.iter().map(|l| l.name.as_str()).collect::<Vec<_>>().join(", ")
-                ),
-            })?,
+            LinkRef::Name(n) => robot
+                .links
+                .iter()
+                .position(|l| l.name == *n)
+                .ok_or_else(|| ScenarioError::Invalid {
+                    file,
+                    key: "mismatch.link".into(),
+                    problem: format!(
+                        "no link named `{n}` (links: {})",
+                        robot
+                            .links
+                            .iter()
+                            .map(|l| l.name.as_str())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                })?,
         };
         Ok(Some(idx))
     }

@@ -20,16 +20,12 @@ use crate::model::NJ;
 use std::fmt::Write as _;
 use std::path::Path;
 
+/// Writes through [`crate::io::write_atomic`] (temporary file, then rename).
 fn write_atomic(path: &Path, text: &str) -> Result<(), SimError> {
-    let mut tmp = path.as_os_str().to_owned();
-    tmp.push(".tmp");
-    let tmp = std::path::PathBuf::from(tmp);
-    let io = |source: std::io::Error| SimError::Io {
+    crate::io::write_atomic(path, text.as_bytes()).map_err(|e| SimError::Io {
         path: path.display().to_string(),
-        source,
-    };
-    std::fs::write(&tmp, text).map_err(io)?;
-    std::fs::rename(&tmp, path).map_err(io)
+        source: e.source,
+    })
 }
 
 fn push_opt(s: &mut String, v: Option<f64>) {
@@ -159,6 +155,28 @@ impl ReplayResult {
             },
             "touchdowns": self.touchdowns,
         })
+    }
+
+    /// The summary as text: outcome and every metric.
+    pub fn summary_text(&self) -> String {
+        let mut s = format!(
+            "half steps completed: {} of {}{}\n",
+            self.half_steps_completed,
+            self.settings.half_steps,
+            if self.fell {
+                format!(
+                    " — FELL: {}",
+                    self.fall_reason.as_deref().unwrap_or("unknown")
+                )
+            } else {
+                String::new()
+            }
+        );
+        for (k, v) in self.comparison.metrics.pairs() {
+            let v = v.map_or("—".to_string(), |x| format!("{x:.6}"));
+            s.push_str(&format!("  {k:<42} {v}\n"));
+        }
+        s
     }
 
     /// Writes the summary (atomically).

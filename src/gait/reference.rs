@@ -1,0 +1,77 @@
+//! The planned half step as the replay's [`Reference`]: the spline's q, q̇, q̈ with the
+//! Newton–Euler torques and stance reaction along it, and the planned impact.
+
+use super::half_step::HalfStep;
+use crate::dynamics::inverse_dynamics;
+use crate::model::Robot;
+use crate::sim::reference::{PlannedImpact, RefSample, Reference};
+
+/// A planned half step, ready to replay.
+#[derive(Debug, Clone)]
+pub struct PlannedGait {
+    pub robot: Robot,
+    pub half_step: HalfStep<f64>,
+}
+
+impl Reference for PlannedGait {
+    fn ts(&self) -> f64 {
+        self.half_step.spline.duration()
+    }
+
+    fn sample(&self, t: f64) -> RefSample {
+        let s = self.half_step.spline.eval(t.clamp(0.0, self.ts()));
+        let id = inverse_dynamics(&self.robot, &s.q, &s.dq, &s.ddq);
+        RefSample {
+            q: s.q,
+            dq: s.dq,
+            ddq: s.ddq,
+            tau: id.tau,
+            reaction: id.reaction,
+        }
+    }
+
+    fn impact(&self) -> PlannedImpact {
+        PlannedImpact {
+            dq_minus: self.half_step.dq_minus,
+            dq_plus: self.half_step.impact.dq_plus,
+            impulse: self.half_step.impact.impulse,
+        }
+    }
+}
+
+/// Why a gait directory cannot be replayed.
+#[derive(Debug, thiserror::Error)]
+pub enum LoadError {
+    #[error(transparent)]
+    File(#[from] super::file::GaitFileError),
+    #[error("{file}: the stored parameters do not define a half step: {source}")]
+    Gait {
+        file: String,
+        #[source]
+        source: super::GaitError,
+    },
+    #[error("{file}: settings: {source}")]
+    Settings {
+        file: String,
+        #[source]
+        source: super::SettingsError,
+    },
+}
+
+impl PlannedGait {
+    /// Rebuilds the planned half step stored in a gait directory (or gait.json).
+    pub fn load(path: &std::path::Path) -> Result<(PlannedGait, super::file::GaitFile), LoadError> {
+        let (record, p, robot) = super::file::read_gait(path)?;
+        let file = path.display().to_string();
+        record
+            .settings
+            .validate()
+            .map_err(|source| LoadError::Settings {
+                file: file.clone(),
+                source,
+            })?;
+        let half_step = HalfStep::build(&robot, &record.settings, &p)
+            .map_err(|source| LoadError::Gait { file, source })?;
+        Ok((PlannedGait { robot, half_step }, record))
+    }
+}
