@@ -8,7 +8,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// Which verdict the scenario is expected to give (the test suite checks it).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Expect {
     Pass,
@@ -107,10 +107,9 @@ pub enum LinkRef {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Perturbation {
-    /// Added to the initial joint rates (rad/s), joints 1..12.
-    pub joint_velocity: Option<Vec<f64>>,
-    /// Added to the initial pelvis velocity (m/s), R0 axes (x up, y right, z forward).
-    pub pelvis_velocity: Option<[f64; 3]>,
+    /// Added to the initial joint rates (rad/s), joints 1..12, model labelling. The stance
+    /// foot stays at rest; the targets are not perturbed, so PD tracking must absorb it.
+    pub joint_velocity: Vec<f64>,
 }
 
 /// A scenario file that cannot be used.
@@ -252,27 +251,18 @@ impl Scenario {
             }
         }
         if let Some(p) = &spec.perturbation {
-            if let Some(v) = &p.joint_velocity {
-                if v.len() != 12 {
-                    return Err(bad(
-                        "perturbation.joint_velocity",
-                        format!("need 12 values, got {}", v.len()),
-                    ));
-                }
-                if let Some(x) = v.iter().find(|x| !x.is_finite()) {
-                    return Err(bad(
-                        "perturbation.joint_velocity",
-                        format!("{x} is not finite"),
-                    ));
-                }
+            let v = &p.joint_velocity;
+            if v.len() != 12 {
+                return Err(bad(
+                    "perturbation.joint_velocity",
+                    format!("need 12 values, got {}", v.len()),
+                ));
             }
-            if let Some(v) = &p.pelvis_velocity {
-                if v.iter().any(|x| !x.is_finite()) {
-                    return Err(bad(
-                        "perturbation.pelvis_velocity",
-                        "values must be finite".into(),
-                    ));
-                }
+            if let Some(x) = v.iter().find(|x| !x.is_finite()) {
+                return Err(bad(
+                    "perturbation.joint_velocity",
+                    format!("{x} is not finite"),
+                ));
             }
         }
         for (k, v) in &spec.tolerances {

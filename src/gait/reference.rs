@@ -10,6 +10,8 @@ use crate::sim::reference::{PlannedImpact, RefSample, Reference};
 #[derive(Debug, Clone)]
 pub struct PlannedGait {
     pub robot: Robot,
+    /// The 43 parameters the half step was built from.
+    pub params: [f64; super::NP],
     pub half_step: HalfStep<f64>,
 }
 
@@ -72,6 +74,22 @@ impl PlannedGait {
             })?;
         let half_step = HalfStep::build(&robot, &record.settings, &p)
             .map_err(|source| LoadError::Gait { file, source })?;
-        Ok((PlannedGait { robot, half_step }, record))
+        Ok((
+            PlannedGait {
+                robot,
+                params: p,
+                half_step,
+            },
+            record,
+        ))
+    }
+
+    /// The gait a plan produced.
+    pub fn from_plan(robot: &Robot, plan: &crate::plan::Plan) -> PlannedGait {
+        PlannedGait {
+            robot: robot.clone(),
+            params: plan.evaluation.params,
+            half_step: plan.evaluation.half_step.clone(),
+        }
     }
 }

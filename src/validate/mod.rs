@@ -6,10 +6,14 @@
 //! * [`impact`] — simulated velocity jumps and impulses across each touchdown against
 //!   `impact_map` applied to the simulated pre-impact state.
 //! * [`metrics`] — the summary numbers (JSON keys with their units).
+//! * [`run`] — a validation scenario: gait, simulator, model mismatch, verdicts and studies.
+//! * [`report`] — the report directory of a scenario.
 
 pub mod compare;
 pub mod impact;
 pub mod metrics;
+pub mod report;
+pub mod run;
 
 pub use compare::{compare, ComparedStep, Comparison};
 pub use impact::ImpactComparison;

@@ -1,0 +1,630 @@
+//! Running a validation scenario: plan or load the gait, build the simulated and the analytic
+//! robot (one of them perturbed by the scenario's model mismatch), replay, compare, and judge
+//! every metric against its tolerance. Also the studies some scenarios ask for: the time-step
+//! convergence of the model error, the smallest detectable mass error, and push recovery.
+
+use crate::gait::half_step::HalfStep;
+use crate::gait::reference::PlannedGait;
+use crate::model::{Robot, NJ};
+use crate::plan::{optimize, PlanRequest};
+use crate::scenario::{Expect, MismatchSide, Scenario, ScenarioError};
+use crate::sim::reference::{PlannedImpact, RefSample, Reference};
+use crate::sim::replay::{replay, ReplayResult};
+use crate::sim::settings::SimSettings;
+use crate::validate::compare::compare;
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+/// The metric the convergence study and the mass-error search watch: the normal-force error
+/// of the model on the simulated motion.
+pub const CENTRAL_METRIC: &str = "normal_force_rms_frac_weight";
+
+/// One metric against its tolerance.
+#[derive(Debug, Clone, Serialize)]
+pub struct Verdict {
+    pub metric: String,
+    pub value: Option<f64>,
+    pub tolerance: f64,
+    pub pass: bool,
+}
+
+/// One time step of the convergence study.
+#[derive(Debug, Clone, Serialize)]
+pub struct ConvergenceRow {
+    pub dt: f64,
+    pub metrics: BTreeMap<String, Option<f64>>,
+    pub half_steps_completed: usize,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct Convergence {
+    pub rows: Vec<ConvergenceRow>,
+    /// Least-squares slope of log(error) against log(dt) for [`CENTRAL_METRIC`].
+    pub observed_order: Option<f64>,
+    /// Whether the error shrinks at every halving of the step.
+    pub monotone: bool,
+    pub note: String,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct DetectionRow {
+    /// Mass factor of the perturbed link (1.05 = 5 % heavier).
+    pub factor: f64,
+    pub detected: bool,
+    pub failing: Vec<String>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct Detection {
+    pub link: String,
+    pub rows: Vec<DetectionRow>,
+    /// Smallest |factor − 1| that fails at least one tolerance.
+    pub smallest_detected: Option<f64>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct Recovery {
+    /// RMS joint tracking error of each half step (rad).
+    pub tracking_rms_per_half_step: Vec<f64>,
+    /// Whether the last half step tracks within twice the first unperturbed level… see `note`.
+    pub recovered: bool,
+    pub note: String,
+}
+
+/// Everything a scenario produced.
+#[derive(Debug, Clone, Serialize)]
+pub struct ScenarioOutcome {
+    pub name: String,
+    pub description: String,
+    pub expect: Expect,
+    pub robot: String,
+    pub gait: String,
+    pub friction: f64,
+    /// Largest |F_t|/F_n the plan needs (stance over the half step, and the impact impulse).
+    pub plan_friction_ratio: f64,
+    pub dt: f64,
+    pub half_steps: usize,
+    pub half_steps_completed: usize,
+    pub fell: bool,
+    pub fall_reason: Option<String>,
+    pub metrics: BTreeMap<String, Option<f64>>,
+    pub verdicts: Vec<Verdict>,
+    /// All verdicts pass and the robot did not fall.
+    pub passed: bool,
+    /// The verdict is the one the scenario expects.
+    pub as_expected: bool,
+    pub convergence: Option<Convergence>,
+    pub detection: Option<Detection>,
+    pub recovery: Option<Recovery>,
+    #[serde(skip)]
+    pub replay: Option<ReplayResult>,
+    #[serde(skip)]
+    pub planned: Option<PlannedGait>,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum ValidateError {
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    #[error(transparent)]
+    Robot(#[from] crate::model::ModelError),
+    #[error("{file}: gait: {source}")]
+    Gait {
+        file: String,
+        #[source]
+        source: crate::gait::reference::LoadError,
+    },
+    #[error("{file}: planning the gait failed: {source}")]
+    Plan {
+        file: String,
+        #[source]
+        source: crate::plan::PlanError,
+    },
+    #[error("{file}: the planner did not find a feasible gait ({status}; max violation {violation:.2e})")]
+    Infeasible {
+        file: String,
+        status: String,
+        violation: f64,
+    },
+    #[error("{file}: the model-mismatched robot does not define the half step: {source}")]
+    Mismatch {
+        file: String,
+        #[source]
+        source: crate::gait::GaitError,
+    },
+    #[error("{file}: simulation: {source}")]
+    Sim {
+        file: String,
+        #[source]
+        source: crate::sim::SimError,
+    },
+}
+
+/// Plans are reused across the scenarios of one run (keyed by robot, T_s and speed).
+#[derive(Default)]
+pub struct PlanCache {
+    plans: BTreeMap<String, PlannedGait>,
+}
+
+impl PlanCache {
+    fn get(
+        &mut self,
+        robot: &Robot,
+        ts: f64,
+        speed: Option<f64>,
+        file: &str,
+        quiet: bool,
+    ) -> Result<PlannedGait, ValidateError> {
+        let key = format!(
+            "{}|{}|{:?}|{ts}|{speed:?}",
+            robot.name,
+            robot.total_mass(),
+            robot.links[6].com
+        );
+        if let Some(p) = self.plans.get(&key) {
+            return Ok(p.clone());
+        }
+        if !quiet {
+            eprintln!(
+                "  planning the {} gait (T_s = {ts} s{})",
+                robot.name,
+                speed.map(|v| format!(", {v} m/s")).unwrap_or_default()
+            );
+        }
+        let mut req = PlanRequest {
+            speed,
+            ..PlanRequest::default()
+        };
+        req.settings.ts = ts;
+        let plan = optimize(robot, &req, &mut |_| {}).map_err(|source| ValidateError::Plan {
+            file: file.into(),
+            source,
+        })?;
+        if plan.evaluation.max_violation > 1e-4 {
+            return Err(ValidateError::Infeasible {
+                file: file.into(),
+                status: plan.result.status.to_string(),
+                violation: plan.evaluation.max_violation,
+            });
+        }
+        let planned = PlannedGait::from_plan(robot, &plan);
+        self.plans.insert(key, planned.clone());
+        Ok(planned)
+    }
+
+    /// Seeds the cache with an already planned gait (the main job plans once, with progress).
+    pub fn insert(&mut self, robot: &Robot, ts: f64, speed: Option<f64>, planned: PlannedGait) {
+        let key = format!(
+            "{}|{}|{:?}|{ts}|{speed:?}",
+            robot.name,
+            robot.total_mass(),
+            robot.links[6].com
+        );
+        self.plans.insert(key, planned);
+    }
+}
+
+/// A reference whose initial joint rates are perturbed (the targets are not): the replay takes
+/// its initial state from `sample(0)` and never samples t = 0 again.
+struct Perturbed<'a> {
+    inner: &'a dyn Reference,
+    dq: [f64; NJ],
+}
+
+impl Reference for Perturbed<'_> {
+    fn ts(&self) -> f64 {
+        self.inner.ts()
+    }
+    fn sample(&self, t: f64) -> RefSample {
+        let mut s = self.inner.sample(t);
+        if t == 0.0 {
+            for j in 0..NJ {
+                s.dq[j] += self.dq[j];
+            }
+        }
+        s
+    }
+    fn impact(&self) -> PlannedImpact {
+        self.inner.impact()
+    }
+}
+
+/// Largest friction ratio the plan needs: stance reaction on a fine grid, and the impulse.
+pub fn plan_friction_ratio(gait: &PlannedGait) -> f64 {
+    let ts = gait.ts();
+    let mut worst: f64 = 0.0;
+    for k in 0..=400 {
+        let r = gait.sample(ts * k as f64 / 400.0).reaction.force;
+        if r.x > 0.0 {
+            worst = worst.max((r.y * r.y + r.z * r.z).sqrt() / r.x);
+        }
+    }
+    let i = gait.half_step.impact.impulse.force;
+    if i.x > 0.0 {
+        worst = worst.max((i.y * i.y + i.z * i.z).sqrt() / i.x);
+    }
+    worst
+}
+
+fn judge(
+    tolerances: &BTreeMap<String, f64>,
+    metrics: &BTreeMap<String, Option<f64>>,
+) -> Vec<Verdict> {
+    tolerances
+        .iter()
+        .map(|(k, tol)| {
+            let value = metrics.get(k).copied().flatten();
+            Verdict {
+                metric: k.clone(),
+                value,
+                tolerance: *tol,
+                pass: value.is_some_and(|v| v <= *tol),
+            }
+        })
+        .collect()
+}
+
+fn metric_map(r: &ReplayResult) -> BTreeMap<String, Option<f64>> {
+    r.comparison.metrics.pairs().into_iter().collect()
+}
+
+/// The robot with the scenario's mismatch applied at `factor` on the mass (and the file's
+/// inertia/COM factors).
+fn perturbed(robot: &Robot, link: usize, m: &crate::scenario::Mismatch, mass: f64) -> Robot {
+    robot.scaled(link, mass, m.inertia, m.com)
+}
+
+/// Runs one scenario. `plans` caches planned gaits across scenarios.
+pub fn run_scenario(
+    scn: &Scenario,
+    plans: &mut PlanCache,
+    quiet: bool,
+) -> Result<ScenarioOutcome, ValidateError> {
+    let file = scn.path.display().to_string();
+    let spec = &scn.spec;
+    let robot = Robot::load_or_default(scn.robot_path.as_deref())?;
+    let planned = match (&scn.gait_path, spec.gait.ts) {
+        (Some(p), _) => {
+            PlannedGait::load(p)
+                .map_err(|source| ValidateError::Gait {
+                    file: file.clone(),
+                    source,
+                })?
+                .0
+        }
+        (None, Some(ts)) => plans.get(&robot, ts, spec.gait.speed, &file, quiet)?,
+        (None, None) => unreachable!("checked when the scenario was parsed"),
+    };
+    let gait_desc = match &scn.gait_path {
+        Some(p) => p.display().to_string(),
+        None => format!(
+            "planned: T_s = {} s{}",
+            planned.ts(),
+            spec.gait
+                .speed
+                .map(|v| format!(", speed {v} m/s"))
+                .unwrap_or_default()
+        ),
+    };
+    let ratio = plan_friction_ratio(&planned);
+
+    // Simulator settings.
+    let mut settings = SimSettings::default();
+    let s = &spec.sim;
+    if let Some(v) = s.dt {
+        settings.dt = v;
+    }
+    if let Some(v) = s.solver_iterations {
+        settings.solver_iterations = v;
+    }
+    if let Some(v) = s.half_steps {
+        settings.half_steps = v;
+    }
+    settings.friction = match (s.friction, s.friction_fraction_of_plan) {
+        (Some(mu), _) => mu,
+        (None, Some(f)) => f * ratio,
+        (None, None) => settings.friction,
+    };
+    if s.kp.is_some() || s.kd.is_some() {
+        settings = settings.clone().with_gains(
+            s.kp.unwrap_or(settings.kp[0]),
+            s.kd.unwrap_or(settings.kd[0]),
+        );
+    }
+
+    // The simulated robot and the analytic model.
+    let link = scn.mismatch_link(&robot)?;
+    let (sim_robot, model_robot) = match (&spec.mismatch, link) {
+        (Some(m), Some(l)) => match m.side {
+            MismatchSide::Model => (robot.clone(), perturbed(&robot, l, m, m.mass)),
+            MismatchSide::Simulator => (perturbed(&robot, l, m, m.mass), robot.clone()),
+        },
+        _ => (robot.clone(), robot.clone()),
+    };
+    let model_gait = model_view(&model_robot, &planned, &file)?;
+
+    let perturbation = spec
+        .perturbation
+        .as_ref()
+        .map(|p| std::array::from_fn(|j| p.joint_velocity[j]));
+    let run =
+        |settings: &SimSettings, model: &PlannedGait| -> Result<ReplayResult, ValidateError> {
+            let mut progress = |k: usize, _t: f64| {
+                if !quiet && k < settings.half_steps {
+                    eprint!(
+                        "\r  {}: half step {}/{}   ",
+                        spec.name,
+                        k + 1,
+                        settings.half_steps
+                    );
+                }
+            };
+            let result = match perturbation {
+                Some(dq) => replay(
+                    &sim_robot,
+                    &Perturbed { inner: model, dq },
+                    settings,
+                    &mut progress,
+                ),
+                None => replay(&sim_robot, model, settings, &mut progress),
+            };
+            if !quiet {
+                eprint!("\r{:60}\r", "");
+            }
+            let mut result = result.map_err(|source| ValidateError::Sim {
+                file: file.clone(),
+                source,
+            })?;
+            if model.robot != sim_robot {
+                // Predictions come from the analytic model, not from the simulated robot.
+                let min_normal = settings.cop_min_normal_frac * sim_robot.weight();
+                result.comparison = compare(
+                    &model.robot,
+                    model,
+                    settings,
+                    &result.records,
+                    &result.touchdowns,
+                    min_normal,
+                );
+            }
+            Ok(result)
+        };
+    let result = run(&settings, &model_gait)?;
+    let metrics = metric_map(&result);
+    let verdicts = judge(&spec.tolerances, &metrics);
+    let passed = !result.fell
+        && result.half_steps_completed >= settings.half_steps
+        && verdicts.iter().all(|v| v.pass);
+
+    let convergence = if spec.convergence.is_empty() {
+        None
+    } else {
+        let mut rows = Vec::new();
+        for &dt in &spec.convergence {
+            let st = SimSettings {
+                dt,
+                ..settings.clone()
+            };
+            let r = run(&st, &model_gait)?;
+            rows.push(ConvergenceRow {
+                dt,
+                metrics: metric_map(&r),
+                half_steps_completed: r.half_steps_completed,
+            });
+        }
+        Some(convergence_summary(rows))
+    };
+
+    let detection = match (&spec.mismatch, link) {
+        (Some(m), Some(l)) if !m.detect.is_empty() => {
+            let mut rows = Vec::new();
+            for &factor in &m.detect {
+                let (sim_r, model_r) = match m.side {
+                    MismatchSide::Model => (robot.clone(), perturbed(&robot, l, m, factor)),
+                    MismatchSide::Simulator => (perturbed(&robot, l, m, factor), robot.clone()),
+                };
+                let r = if sim_r == sim_robot {
+                    // Same simulated robot: only the predictions change.
+                    let g = model_view(&model_r, &planned, &file)?;
+                    let min_normal = settings.cop_min_normal_frac * sim_r.weight();
+                    let mut r = result.clone();
+                    r.comparison = compare(
+                        &g.robot,
+                        &g,
+                        &settings,
+                        &r.records,
+                        &r.touchdowns,
+                        min_normal,
+                    );
+                    r
+                } else {
+                    let g = model_view(&model_r, &planned, &file)?;
+                    replay(&sim_r, &g, &settings, &mut |_, _| {}).map_err(|source| {
+                        ValidateError::Sim {
+                            file: file.clone(),
+                            source,
+                        }
+                    })?
+                };
+                let v = judge(&spec.tolerances, &metric_map(&r));
+                let failing: Vec<String> = v
+                    .iter()
+                    .filter(|x| !x.pass)
+                    .map(|x| x.metric.clone())
+                    .collect();
+                rows.push(DetectionRow {
+                    factor,
+                    detected: !failing.is_empty() || r.fell,
+                    failing,
+                });
+            }
+            let smallest = rows
+                .iter()
+                .filter(|r| r.detected)
+                .map(|r| (r.factor - 1.0).abs())
+                .fold(None, |a: Option<f64>, b| Some(a.map_or(b, |a| a.min(b))));
+            Some(Detection {
+                link: robot.links[l].name.clone(),
+                rows,
+                smallest_detected: smallest,
+            })
+        }
+        _ => None,
+    };
+
+    let recovery = spec
+        .perturbation
+        .as_ref()
+        .map(|_| recovery_summary(&result));
+    let as_expected = match spec.expect {
+        Expect::Pass => passed,
+        Expect::Fail => !passed,
+        Expect::Report => true,
+    };
+    Ok(ScenarioOutcome {
+        name: spec.name.clone(),
+        description: spec.description.clone(),
+        expect: spec.expect,
+        robot: robot.name.clone(),
+        gait: gait_desc,
+        friction: settings.friction,
+        plan_friction_ratio: ratio,
+        dt: settings.dt,
+        half_steps: settings.half_steps,
+        half_steps_completed: result.half_steps_completed,
+        fell: result.fell,
+        fall_reason: result.fall_reason.clone(),
+        metrics,
+        verdicts,
+        passed,
+        as_expected,
+        convergence,
+        detection,
+        recovery,
+        replay: Some(result),
+        planned: Some(model_gait),
+    })
+}
+
+/// The planned parameters seen by another model of the robot: same postures and intermediate
+/// configurations, the model's own impact map and torques.
+fn model_view(
+    model: &Robot,
+    planned: &PlannedGait,
+    file: &str,
+) -> Result<PlannedGait, ValidateError> {
+    if *model == planned.robot {
+        return Ok(planned.clone());
+    }
+    let settings = crate::gait::GaitSettings {
+        ts: planned.ts(),
+        ..crate::gait::GaitSettings::default()
+    };
+    let half_step = HalfStep::build(model, &settings, &planned.params).map_err(|source| {
+        ValidateError::Mismatch {
+            file: file.into(),
+            source,
+        }
+    })?;
+    Ok(PlannedGait {
+        robot: model.clone(),
+        params: planned.params,
+        half_step,
+    })
+}
+
+fn convergence_summary(rows: Vec<ConvergenceRow>) -> Convergence {
+    let pts: Vec<(f64, f64)> = rows
+        .iter()
+        .filter_map(|r| {
+            r.metrics
+                .get(CENTRAL_METRIC)
+                .copied()
+                .flatten()
+                .filter(|v| *v > 0.0)
+                .map(|v| (r.dt.ln(), v.ln()))
+        })
+        .collect();
+    let order = if pts.len() >= 2 {
+        let n = pts.len() as f64;
+        let (mx, my) = (
+            pts.iter().map(|p| p.0).sum::<f64>() / n,
+            pts.iter().map(|p| p.1).sum::<f64>() / n,
+        );
+        let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
+        let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+        Some(sxy / sxx)
+    } else {
+        None
+    };
+    let mut sorted: Vec<&ConvergenceRow> = rows.iter().collect();
+    sorted.sort_by(|a, b| b.dt.total_cmp(&a.dt));
+    let vals: Vec<Option<f64>> = sorted
+        .iter()
+        .map(|r| r.metrics.get(CENTRAL_METRIC).copied().flatten())
+        .collect();
+    let monotone = vals
+        .windows(2)
+        .all(|w| matches!((w[0], w[1]), (Some(a), Some(b)) if b < a));
+    let last_gain = match (
+        vals.len() >= 2,
+        vals.last().copied().flatten(),
+        vals.get(vals.len().saturating_sub(2)).copied().flatten(),
+    ) {
+        (true, Some(b), Some(a)) if a > 0.0 => 1.0 - b / a,
+        _ => 0.0,
+    };
+    let note = if last_gain < 0.2 {
+        format!(
+            "the error plateaus (last halving of dt gained {:.0} %): what remains is not the time step but the \
+             contact model — rapier's compliant contact (the stance foot rocks and sinks by a fraction of a mm, \
+             which the fixed-foot model cannot see; the moving-base `mb_` metrics show how much of it that is) \
+             and impacts spread over several steps instead of an instantaneous jump",
+            100.0 * last_gain
+        )
+    } else {
+        format!(
+            "the error is still shrinking at the smallest step (last halving gained {:.0} %)",
+            100.0 * last_gain
+        )
+    };
+    Convergence {
+        rows,
+        observed_order: order,
+        monotone,
+        note,
+    }
+}
+
+fn recovery_summary(result: &ReplayResult) -> Recovery {
+    let mut per: BTreeMap<usize, (f64, usize)> = BTreeMap::new();
+    for r in &result.records {
+        if r.holding {
+            continue;
+        }
+        let e = per.entry(r.half_step).or_insert((0.0, 0));
+        for j in 0..NJ {
+            e.0 += (r.q[j] - r.q_ref[j]).powi(2);
+        }
+        e.1 += NJ;
+    }
+    let rms: Vec<f64> = per.values().map(|(s, n)| (s / *n as f64).sqrt()).collect();
+    let recovered = !result.fell
+        && rms.len() >= 2
+        && rms.last().is_some_and(|l| *l <= 0.2 * rms[0] || *l < 1e-3);
+    let note = if result.fell {
+        format!(
+            "the robot fell: {}",
+            result.fall_reason.as_deref().unwrap_or("unknown")
+        )
+    } else if recovered {
+        "tracking error in the last half step is below 20 % of the first (or below 1 mrad): the PD tracking recovered".into()
+    } else {
+        "tracking error did not fall below 20 % of the first half step's: not recovered within the run".into()
+    };
+    Recovery {
+        tracking_rms_per_half_step: rms,
+        recovered,
+        note,
+    }
+}
