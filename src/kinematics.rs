@@ -53,6 +53,101 @@ pub fn dh_transform<T: Real>(dh: &Dh, q: T) -> Frame<T> {
     }
 }
 
+/// The rotation ^{j−1}R_j = Rot_x(α) · Rot_z(θ) of one DH row, kept as its four sines and
+/// cosines so that products with a vector cost 8 multiplications instead of 9 and never form
+/// the matrix (the hot loops of Newton–Euler and the CRBA).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct DhRot<T: Real> {
+    pub ct: T,
+    pub st: T,
+    pub ca: T,
+    pub sa: T,
+}
+
+impl<T: Real> DhRot<T> {
+    /// `R v` (child-frame vector expressed in the parent frame).
+    #[inline(always)]
+    pub fn mul(&self, v: &Vector3<T>) -> Vector3<T> {
+        let ux = self.ct * v.x - self.st * v.y;
+        let uy = self.st * v.x + self.ct * v.y;
+        Vector3::new(
+            ux,
+            self.ca * uy - self.sa * v.z,
+            self.sa * uy + self.ca * v.z,
+        )
+    }
+
+    /// `Rᵀ v` (parent-frame vector expressed in the child frame).
+    #[inline(always)]
+    pub fn tmul(&self, v: &Vector3<T>) -> Vector3<T> {
+        let uy = self.ca * v.y + self.sa * v.z;
+        let uz = self.ca * v.z - self.sa * v.y;
+        Vector3::new(
+            self.ct * v.x + self.st * uy,
+            self.ct * uy - self.st * v.x,
+            uz,
+        )
+    }
+
+    /// The matrix R (same entries as [`dh_transform`]).
+    pub fn matrix(&self) -> Matrix3<T> {
+        let (ct, st, ca, sa) = (self.ct, self.st, self.ca, self.sa);
+        Matrix3::new(
+            ct,
+            -st,
+            T::zero(),
+            ca * st,
+            ca * ct,
+            -sa,
+            sa * st,
+            sa * ct,
+            ca,
+        )
+    }
+}
+
+/// The DH transform of one row as ([`DhRot`], ^{j−1}P_j).
+#[inline(always)]
+pub(crate) fn dh_rot<T: Real>(dh: &Dh, q: T) -> (DhRot<T>, Vector3<T>) {
+    let (st, ct) = (q + T::c(dh.theta_offset)).sin_cos();
+    (
+        DhRot {
+            ct,
+            st,
+            ca: T::c(dh.ca),
+            sa: T::c(dh.sa),
+        },
+        Vector3::new(T::c(dh.d), T::c(-dh.sa * dh.r), T::c(dh.ca * dh.r)),
+    )
+}
+
+/// `a × b` written out (what the hot loops use).
+#[inline(always)]
+pub(crate) fn cross<T: Real>(a: &Vector3<T>, b: &Vector3<T>) -> Vector3<T> {
+    Vector3::new(
+        a.y * b.z - a.z * b.y,
+        a.z * b.x - a.x * b.z,
+        a.x * b.y - a.y * b.x,
+    )
+}
+
+/// `M v` for a constant (f64) matrix and a generic vector, without converting M first.
+#[inline(always)]
+pub(crate) fn mat_vec<T: Real>(m: &Matrix3<f64>, v: &Vector3<T>) -> Vector3<T> {
+    let e = |i: usize, j: usize| T::c(m[(i, j)]);
+    Vector3::new(
+        v.x * e(0, 0) + v.y * e(0, 1) + v.z * e(0, 2),
+        v.x * e(1, 0) + v.y * e(1, 1) + v.z * e(1, 2),
+        v.x * e(2, 0) + v.y * e(2, 1) + v.z * e(2, 2),
+    )
+}
+
+/// A constant (f64) vector lifted to the scalar T.
+#[inline(always)]
+pub(crate) fn lift<T: Real>(v: &Vector3<f64>) -> Vector3<T> {
+    Vector3::new(T::c(v.x), T::c(v.y), T::c(v.z))
+}
+
 /// Frames 0..13 in R0 (frame 0 is the identity; frame 13 is the swing sole).
 pub fn forward_kinematics<T: Real>(robot: &Robot, q: &[T; NJ]) -> [Frame<T>; NL + 1] {
     let mut f = [Frame::identity(); NL + 1];

@@ -7,65 +7,134 @@
 //! column D_{·,i} (and, down to R0, the coupling with the stance foot's six coordinates).
 
 use super::{FullMassMatrix, MassMatrix};
-use crate::kinematics::{dh_transform, hat};
+use crate::kinematics::{cross, dh_rot, hat, lift, DhRot};
 use crate::model::{Robot, NJ, NL};
 use crate::scalar::Real;
 use nalgebra::{Matrix3, Vector3};
 
+/// A symmetric 3×3 matrix by its six entries.
+#[derive(Clone, Copy)]
+struct Sym3<T: Real> {
+    xx: T,
+    yy: T,
+    zz: T,
+    xy: T,
+    xz: T,
+    yz: T,
+}
+
+impl<T: Real> Sym3<T> {
+    /// `Rot_x(α) · Rot_z(θ) · S · (Rot_x(α) · Rot_z(θ))ᵀ` as two plane rotations of S:
+    /// about z by θ (the xy block turns by 2θ, the (xz, yz) column by θ), then about x by α.
+    #[inline(always)]
+    fn rotate(&self, r: &DhRot<T>) -> Sym3<T> {
+        let (xx, yy, xy, xz, yz) = plane(self.xx, self.yy, self.xy, self.xz, self.yz, r.ct, r.st);
+        let (yy, zz, yz, xy, xz) = plane(yy, self.zz, yz, xy, xz, r.ca, r.sa);
+        Sym3 {
+            xx,
+            yy,
+            zz,
+            xy,
+            xz,
+            yz,
+        }
+    }
+
+    /// S · e_z, the third column.
+    #[inline(always)]
+    fn col_z(&self) -> Vector3<T> {
+        Vector3::new(self.xz, self.yz, self.zz)
+    }
+}
+
+/// Rotates the 2×2 block [[a, b], [b, d]] of a symmetric matrix by the plane rotation
+/// Q = [[c, −s], [s, c]] (Q S Qᵀ), and the off-block column (u, v) by Q. Returns
+/// (a', d', b', u', v').
+#[inline(always)]
+fn plane<T: Real>(a: T, d: T, b: T, u: T, v: T, c: T, s: T) -> (T, T, T, T, T) {
+    let half = T::c(0.5);
+    let c2 = c * c - s * s;
+    let s2 = (s * c) * T::c(2.0);
+    let mean = (a + d) * half;
+    let diff = (a - d) * half;
+    let t = c2 * diff - s2 * b;
+    (
+        mean + t,
+        mean - t,
+        s2 * diff + c2 * b,
+        c * u - s * v,
+        s * u + c * v,
+    )
+}
+
+/// A composite body: mass m, first moment h about O_i and rotational inertia I about O_i, in
+/// frame i.
 struct Composite<T: Real> {
     m: T,
     h: Vector3<T>,
-    i: Matrix3<T>,
+    i: Sym3<T>,
 }
 
-fn chain<T: Real>(robot: &Robot, q: &[T; NJ]) -> ([Matrix3<T>; NJ], [Vector3<T>; NJ]) {
-    let mut rot = [Matrix3::identity(); NJ];
-    let mut pos = [Vector3::zeros(); NJ];
-    for j in 0..NJ {
-        let f = dh_transform(robot.dh(j), q[j]);
-        rot[j] = f.rot;
-        pos[j] = f.pos;
-    }
-    (rot, pos)
-}
-
-/// Link k's own (m, h, I about O_k) in frame k.
+/// Link k's own (m, h, I about O_k) in frame k: I_O = I_c + m (|c|² 1 − c cᵀ).
 fn link_body<T: Real>(robot: &Robot, k: usize) -> Composite<T> {
     let l = &robot.links[k];
-    let c = l.com.map(T::c);
-    let m = T::c(l.mass);
-    let hc = hat(&c);
+    let (c, ic, m) = (&l.com, &l.inertia, l.mass);
+    let e = |i: usize, j: usize| T::c(0.5 * (ic[(i, j)] + ic[(j, i)]));
+    let cc = |a: f64, b: f64| T::c(m * a * b);
     Composite {
-        m,
-        h: c * m,
-        i: l.inertia.map(T::c) - hc * hc * m,
+        m: T::c(m),
+        h: lift(&(c * m)),
+        i: Sym3 {
+            xx: e(0, 0) + cc(c.y, c.y) + cc(c.z, c.z),
+            yy: e(1, 1) + cc(c.x, c.x) + cc(c.z, c.z),
+            zz: e(2, 2) + cc(c.x, c.x) + cc(c.y, c.y),
+            xy: e(0, 1) - cc(c.x, c.y),
+            xz: e(0, 2) - cc(c.x, c.z),
+            yz: e(1, 2) - cc(c.y, c.z),
+        },
     }
 }
 
-/// Adds `child` (in frame j+1) to `acc` (in frame j), with ^jR_{j+1} = r, ^jP_{j+1} = p.
-fn accumulate<T: Real>(
-    acc: &mut Composite<T>,
-    child: &Composite<T>,
-    r: &Matrix3<T>,
-    p: &Vector3<T>,
-) {
-    let rh = r * child.h;
-    let hp = hat(p);
-    let hh = hat(&rh);
-    acc.m += child.m;
-    acc.h += rh + p * child.m;
-    acc.i += r * child.i * r.transpose() - hp * hh - hh * hp - hp * hp * child.m;
+/// Adds `child` (in frame j+1) to `acc` (in frame j), with ^jR_{j+1} = r, ^jP_{j+1} = p:
+/// I += R I_child Rᵀ + 2 (p·h) 1 − h pᵀ − p hᵀ + m (|p|² 1 − p pᵀ), h = R h_child.
+#[inline(always)]
+fn accumulate<T: Real>(acc: &mut Composite<T>, child: &Composite<T>, r: &DhRot<T>, p: &Vector3<T>) {
+    let h = r.mul(&child.h);
+    let m = child.m;
+    let ri = child.i.rotate(r);
+    // a = m p + h (so that −h pᵀ − p hᵀ − m p pᵀ = −a pᵀ − p hᵀ), diagonal term 2 p·h + m|p|².
+    let mp = p * m;
+    let a = mp + h;
+    let diag = p.dot(&(h + a));
+    acc.m += m;
+    acc.h += a;
+    acc.i.xx += ri.xx + diag - (a.x * p.x + p.x * h.x);
+    acc.i.yy += ri.yy + diag - (a.y * p.y + p.y * h.y);
+    acc.i.zz += ri.zz + diag - (a.z * p.z + p.z * h.z);
+    acc.i.xy += ri.xy - (a.x * p.y + p.x * h.y);
+    acc.i.xz += ri.xz - (a.x * p.z + p.x * h.z);
+    acc.i.yz += ri.yz - (a.y * p.z + p.y * h.z);
 }
 
 /// Runs the CRBA; `set(row, col, value)` receives the upper triangle of D in 18-coordinate
 /// numbering (0..6 base, 6..18 joints) when `with_base`, else of D_s (0..12).
+#[inline(always)]
 fn crba_core<T: Real>(
     robot: &Robot,
     q: &[T; NJ],
     with_base: bool,
     mut set: impl FnMut(usize, usize, T),
 ) {
-    let (rot, pos) = chain(robot, q);
+    let mut rot = [DhRot {
+        ct: T::one(),
+        st: T::zero(),
+        ca: T::one(),
+        sa: T::zero(),
+    }; NJ];
+    let mut pos = [Vector3::zeros(); NJ];
+    for j in 0..NJ {
+        (rot[j], pos[j]) = dh_rot(robot.dh(j), q[j]);
+    }
     let off = if with_base { 6 } else { 0 };
     // Composite bodies, built from link 12 down; column i is produced as soon as composite i is.
     let mut comp = link_body::<T>(robot, NL - 1);
@@ -75,20 +144,19 @@ fn crba_core<T: Real>(
             accumulate(&mut acc, &comp, &rot[i], &pos[i]);
             comp = acc;
         }
-        // Unit acceleration of joint i about z_i at O_i.
-        let z = Vector3::new(T::zero(), T::zero(), T::one());
-        let mut f = z.cross(&comp.h);
-        let mut n = comp.i * z;
+        // Unit acceleration of joint i about z_i at O_i: wrench (z × h, I z).
+        let mut f = Vector3::new(-comp.h.y, comp.h.x, T::zero());
+        let mut n = comp.i.col_z();
         set(off + i - 1, off + i - 1, n.z);
         for j in (1..i).rev() {
             // Carry (f, n) from frame j+1 into frame j.
-            f = rot[j] * f;
-            n = rot[j] * n + pos[j].cross(&f);
+            f = rot[j].mul(&f);
+            n = rot[j].mul(&n) + cross(&pos[j], &f);
             set(off + j - 1, off + i - 1, n.z);
         }
         if with_base {
-            let f0 = rot[0] * f;
-            let n0 = rot[0] * n + pos[0].cross(&f0);
+            let f0 = rot[0].mul(&f);
+            let n0 = rot[0].mul(&n) + cross(&pos[0], &f0);
             for k in 0..3 {
                 set(k, off + i - 1, f0[k]);
                 set(3 + k, off + i - 1, n0[k]);
@@ -99,12 +167,16 @@ fn crba_core<T: Real>(
         let mut acc = link_body::<T>(robot, 0);
         accumulate(&mut acc, &comp, &rot[0], &pos[0]);
         let hh = hat(&acc.h);
+        let ai = &acc.i;
+        let inertia = Matrix3::new(
+            ai.xx, ai.xy, ai.xz, ai.xy, ai.yy, ai.yz, ai.xz, ai.yz, ai.zz,
+        );
         for r in 0..3 {
             set(r, r, acc.m);
             for c in 0..3 {
                 set(r, 3 + c, -hh[(r, c)]);
                 if c >= r {
-                    set(3 + r, 3 + c, acc.i[(r, c)]);
+                    set(3 + r, 3 + c, inertia[(r, c)]);
                 }
             }
         }

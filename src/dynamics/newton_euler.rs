@@ -6,7 +6,7 @@
 //! enters as the base acceleration V̇₀ = −g (the paper's initial condition). Everything is in
 //! link frames, on the stack: no allocation.
 
-use crate::kinematics::dh_transform;
+use crate::kinematics::{cross, dh_rot, dh_transform, lift, mat_vec, DhRot};
 use crate::model::{Robot, NJ, NL};
 use crate::scalar::Real;
 use nalgebra::{Matrix3, Vector3};
@@ -85,6 +85,11 @@ pub struct InverseDynamics<T: Real> {
 /// * `gravity` — whether to include gravity (false for the unit-acceleration columns of D).
 /// * `swing` — optional wrench exerted **by the ground on the swing foot**, R0 axes, moment
 ///   about the origin of R13.
+///
+/// The rotations ^{j}R_{j+1} = Rot_x(α) · Rot_z(θ) are applied as two plane rotations (their
+/// sines and cosines are all that is stored), the inertial constants are used as `f64` without
+/// conversion, and each link's velocity state lives only for its step of the forward pass:
+/// the call touches a few hundred bytes of stack and no heap.
 pub fn newton_euler<T: Real>(
     robot: &Robot,
     q: &[T; NJ],
@@ -95,53 +100,51 @@ pub fn newton_euler<T: Real>(
     swing: Option<&Wrench<T>>,
 ) -> InverseDynamics<T> {
     let zero = Vector3::<T>::zeros();
-    // Local transforms ^{j}R_{j+1}, ^{j}P_{j+1} for j = 0..12 (the last is link 12 → R13).
-    let mut rot = [Matrix3::<T>::identity(); NL];
-    let mut pos = [zero; NL];
-    // Link velocities/accelerations and the inertial wrenches F, N (link frames, N about COM).
-    let mut w = [zero; NL];
-    let mut dw = [zero; NL];
-    let mut dv = [zero; NL];
+    // Local transforms ^{j}R_{j+1}, ^{j}P_{j+1} for j = 0..11.
+    let mut rot = [DhRot {
+        ct: T::one(),
+        st: T::zero(),
+        ca: T::one(),
+        sa: T::zero(),
+    }; NJ];
+    let mut pos = [zero; NJ];
+    // Inertial wrench of each link in its own frame: F = m a_c and N + c × F (moment about O_j).
     let mut f_in = [zero; NL];
     let mut n_in = [zero; NL];
 
-    w[0] = base.omega;
-    dw[0] = base.domega;
-    dv[0] = base.dv;
+    let inertial = |k: usize, w: &Vector3<T>, dw: &Vector3<T>, dv: &Vector3<T>| {
+        let l = &robot.links[k];
+        let c = lift::<T>(&l.com);
+        let dvc = cross(dw, &c) + cross(w, &cross(w, &c)) + dv;
+        let f = dvc * T::c(l.mass);
+        let n = mat_vec(&l.inertia, dw) + cross(w, &mat_vec(&l.inertia, w)) + cross(&c, &f);
+        (f, n)
+    };
+
+    let mut w = base.omega;
+    let mut dw = base.domega;
+    let mut dv = base.dv;
     if gravity {
-        dv[0] += Vector3::new(T::c(robot.gravity), T::zero(), T::zero());
+        dv.x += T::c(robot.gravity);
     }
-    {
-        let l = &robot.links[0];
-        let c = l.com.map(T::c);
-        let dvc = dw[0].cross(&c) + w[0].cross(&w[0].cross(&c)) + dv[0];
-        f_in[0] = dvc * T::c(l.mass);
-        let iw = l.inertia.map(T::c) * w[0];
-        n_in[0] = l.inertia.map(T::c) * dw[0] + w[0].cross(&iw);
-    }
+    (f_in[0], n_in[0]) = inertial(0, &w, &dw, &dv);
 
     // Forward pass, links 1..12.
     for j in 0..NJ {
-        let fr = dh_transform(robot.dh(j), q[j]);
-        rot[j] = fr.rot;
-        pos[j] = fr.pos;
-        let rt = fr.rot.transpose();
-        let wp = rt * w[j];
-        let z = Vector3::new(T::zero(), T::zero(), T::one());
-        w[j + 1] = wp + z * dq[j];
-        dw[j + 1] = rt * dw[j] + wp.cross(&(z * dq[j])) + z * ddq[j];
-        dv[j + 1] = rt * (dw[j].cross(&fr.pos) + w[j].cross(&w[j].cross(&fr.pos)) + dv[j]);
-        let l = &robot.links[j + 1];
-        let c = l.com.map(T::c);
-        let (wj, dwj) = (w[j + 1], dw[j + 1]);
-        let dvc = dwj.cross(&c) + wj.cross(&wj.cross(&c)) + dv[j + 1];
-        f_in[j + 1] = dvc * T::c(l.mass);
-        let inertia = l.inertia.map(T::c);
-        n_in[j + 1] = inertia * dwj + wj.cross(&(inertia * wj));
+        let (r, p) = dh_rot(robot.dh(j), q[j]);
+        rot[j] = r;
+        pos[j] = p;
+        let (qd, qdd) = (dq[j], ddq[j]);
+        // Acceleration of O_{j+1} in frame j, then everything rotated into frame j+1.
+        let dvp = cross(&dw, &p) + cross(&w, &cross(&w, &p)) + dv;
+        let wp = r.tmul(&w);
+        let dwp = r.tmul(&dw);
+        dv = r.tmul(&dvp);
+        // ω_{j+1} = ω' + q̇ z,  ω̇_{j+1} = ω̇' + ω' × q̇ z + q̈ z.
+        w = Vector3::new(wp.x, wp.y, wp.z + qd);
+        dw = Vector3::new(dwp.x + wp.y * qd, dwp.y - wp.x * qd, dwp.z + qdd);
+        (f_in[j + 1], n_in[j + 1]) = inertial(j + 1, &w, &dw, &dv);
     }
-    let last = dh_transform(robot.dh(NJ), T::zero());
-    rot[NJ] = last.rot;
-    pos[NJ] = last.pos;
 
     // External wrench on link 12, in R12 axes, moment about O12.
     let (mut f, mut n) = (zero, zero);
@@ -150,32 +153,30 @@ pub fn newton_euler<T: Real>(
         let mut o12 = zero;
         for j in 0..NJ {
             o12 += r0_12 * pos[j];
-            r0_12 *= rot[j];
+            r0_12 *= rot[j].matrix();
         }
-        let o13 = o12 + r0_12 * pos[NJ];
+        let last = dh_transform(robot.dh(NJ), T::zero());
+        let o13 = o12 + r0_12 * last.pos;
         let m12 = ext.moment + (o13 - o12).cross(&ext.force);
-        f = -(r0_12.transpose() * ext.force);
-        n = -(r0_12.transpose() * m12);
+        f = -(r0_12.tr_mul(&ext.force));
+        n = -(r0_12.tr_mul(&m12));
     }
 
     // Backward pass: f, n = wrench exerted by link j−1 on link j, in frame j, about O_j.
     let mut tau = [T::zero(); NJ];
-    for j in (1..NL).rev() {
-        let c = robot.links[j].com.map(T::c);
-        let (rf, rn) = if j < NJ {
-            (rot[j] * f, rot[j] * n + pos[j].cross(&(rot[j] * f)))
-        } else {
-            (f, n)
-        };
+    f += f_in[NJ];
+    n += n_in[NJ];
+    tau[NJ - 1] = n.z;
+    for j in (1..NJ).rev() {
+        let rf = rot[j].mul(&f);
+        n = rot[j].mul(&n) + cross(&pos[j], &rf) + n_in[j];
         f = rf + f_in[j];
-        n = rn + n_in[j] + c.cross(&f_in[j]);
         tau[j - 1] = n.z;
     }
     // Link 0: the ground supplies its inertial wrench plus what it transmits to link 1.
-    let c0 = robot.links[0].com.map(T::c);
-    let f1 = rot[0] * f;
+    let f1 = rot[0].mul(&f);
     let force = f1 + f_in[0];
-    let moment = rot[0] * n + pos[0].cross(&f1) + n_in[0] + c0.cross(&f_in[0]);
+    let moment = rot[0].mul(&n) + cross(&pos[0], &f1) + n_in[0];
     InverseDynamics {
         tau,
         reaction: Wrench { force, moment },
