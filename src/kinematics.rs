@@ -53,35 +53,82 @@ pub fn dh_transform<T: Real>(dh: &Dh, q: T) -> Frame<T> {
     }
 }
 
-/// The rotation ^{j−1}R_j = Rot_x(α) · Rot_z(θ) of one DH row, kept as its four sines and
-/// cosines so that products with a vector cost 8 multiplications instead of 9 and never form
-/// the matrix (the hot loops of Newton–Euler and the CRBA).
+/// How Rot_x(α) of a DH row is applied: SPEJBL's rows (like most robots') have α = 0 or
+/// ±π/2, where the rotation is the identity or a signed swap of y and z (cos α = 6e-17 in
+/// `f64` is taken as the exact 0 it stands for).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Twist {
+    Zero,
+    PlusHalfPi,
+    MinusHalfPi,
+    General,
+}
+
+impl Twist {
+    #[inline(always)]
+    pub fn of(dh: &Dh) -> Twist {
+        if dh.sa == 0.0 && dh.ca == 1.0 {
+            Twist::Zero
+        } else if dh.ca.abs() < 1e-15 && dh.sa == 1.0 {
+            Twist::PlusHalfPi
+        } else if dh.ca.abs() < 1e-15 && dh.sa == -1.0 {
+            Twist::MinusHalfPi
+        } else {
+            Twist::General
+        }
+    }
+}
+
+/// The rotation ^{j−1}R_j = Rot_x(α) · Rot_z(θ) of one DH row, kept as its sines and cosines
+/// so that a product with a vector is two plane rotations (4 multiplications when α is 0 or
+/// ±π/2, 8 otherwise) and the matrix is never formed (the hot loops of Newton–Euler and the
+/// CRBA).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct DhRot<T: Real> {
     pub ct: T,
     pub st: T,
     pub ca: T,
     pub sa: T,
+    pub twist: Twist,
 }
 
 impl<T: Real> DhRot<T> {
+    pub fn identity() -> Self {
+        DhRot {
+            ct: T::one(),
+            st: T::zero(),
+            ca: T::one(),
+            sa: T::zero(),
+            twist: Twist::Zero,
+        }
+    }
+
     /// `R v` (child-frame vector expressed in the parent frame).
     #[inline(always)]
     pub fn mul(&self, v: &Vector3<T>) -> Vector3<T> {
         let ux = self.ct * v.x - self.st * v.y;
         let uy = self.st * v.x + self.ct * v.y;
-        Vector3::new(
-            ux,
-            self.ca * uy - self.sa * v.z,
-            self.sa * uy + self.ca * v.z,
-        )
+        match self.twist {
+            Twist::Zero => Vector3::new(ux, uy, v.z),
+            Twist::PlusHalfPi => Vector3::new(ux, -v.z, uy),
+            Twist::MinusHalfPi => Vector3::new(ux, v.z, -uy),
+            Twist::General => Vector3::new(
+                ux,
+                self.ca * uy - self.sa * v.z,
+                self.sa * uy + self.ca * v.z,
+            ),
+        }
     }
 
     /// `Rᵀ v` (parent-frame vector expressed in the child frame).
     #[inline(always)]
     pub fn tmul(&self, v: &Vector3<T>) -> Vector3<T> {
-        let uy = self.ca * v.y + self.sa * v.z;
-        let uz = self.ca * v.z - self.sa * v.y;
+        let (uy, uz) = match self.twist {
+            Twist::Zero => (v.y, v.z),
+            Twist::PlusHalfPi => (v.z, -v.y),
+            Twist::MinusHalfPi => (-v.z, v.y),
+            Twist::General => (self.ca * v.y + self.sa * v.z, self.ca * v.z - self.sa * v.y),
+        };
         Vector3::new(
             self.ct * v.x + self.st * uy,
             self.ct * uy - self.st * v.x,
@@ -89,7 +136,7 @@ impl<T: Real> DhRot<T> {
         )
     }
 
-    /// The matrix R (same entries as [`dh_transform`]).
+    /// The matrix R (the entries of [`dh_transform`]).
     pub fn matrix(&self) -> Matrix3<T> {
         let (ct, st, ca, sa) = (self.ct, self.st, self.ca, self.sa);
         Matrix3::new(
@@ -106,9 +153,37 @@ impl<T: Real> DhRot<T> {
     }
 }
 
-/// The DH transform of one row as ([`DhRot`], ^{j−1}P_j).
+/// The origin ^{j−1}P_j = (d, −r sin α, r cos α) of one DH row; `on_x` when r = 0 (the
+/// usual case), where `p × v` costs two multiplications.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Lever<T: Real> {
+    pub p: Vector3<T>,
+    pub on_x: bool,
+}
+
+impl<T: Real> Lever<T> {
+    pub fn zero() -> Self {
+        Lever {
+            p: Vector3::zeros(),
+            on_x: true,
+        }
+    }
+
+    /// `p × v`.
+    #[inline(always)]
+    pub fn cross(&self, v: &Vector3<T>) -> Vector3<T> {
+        if self.on_x {
+            let d = self.p.x;
+            Vector3::new(T::zero(), -(d * v.z), d * v.y)
+        } else {
+            cross(&self.p, v)
+        }
+    }
+}
+
+/// The DH transform of one row as ([`DhRot`], [`Lever`]).
 #[inline(always)]
-pub(crate) fn dh_rot<T: Real>(dh: &Dh, q: T) -> (DhRot<T>, Vector3<T>) {
+pub(crate) fn dh_rot<T: Real>(dh: &Dh, q: T) -> (DhRot<T>, Lever<T>) {
     let (st, ct) = (q + T::c(dh.theta_offset)).sin_cos();
     (
         DhRot {
@@ -116,8 +191,12 @@ pub(crate) fn dh_rot<T: Real>(dh: &Dh, q: T) -> (DhRot<T>, Vector3<T>) {
             st,
             ca: T::c(dh.ca),
             sa: T::c(dh.sa),
+            twist: Twist::of(dh),
         },
-        Vector3::new(T::c(dh.d), T::c(-dh.sa * dh.r), T::c(dh.ca * dh.r)),
+        Lever {
+            p: Vector3::new(T::c(dh.d), T::c(-dh.sa * dh.r), T::c(dh.ca * dh.r)),
+            on_x: dh.r == 0.0,
+        },
     )
 }
 

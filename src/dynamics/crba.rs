@@ -7,7 +7,7 @@
 //! column D_{·,i} (and, down to R0, the coupling with the stance foot's six coordinates).
 
 use super::{FullMassMatrix, MassMatrix};
-use crate::kinematics::{cross, dh_rot, hat, lift, DhRot};
+use crate::kinematics::{dh_rot, hat, lift, DhRot, Lever, Twist};
 use crate::model::{Robot, NJ, NL};
 use crate::scalar::Real;
 use nalgebra::{Matrix3, Vector3};
@@ -29,7 +29,14 @@ impl<T: Real> Sym3<T> {
     #[inline(always)]
     fn rotate(&self, r: &DhRot<T>) -> Sym3<T> {
         let (xx, yy, xy, xz, yz) = plane(self.xx, self.yy, self.xy, self.xz, self.yz, r.ct, r.st);
-        let (yy, zz, yz, xy, xz) = plane(yy, self.zz, yz, xy, xz, r.ca, r.sa);
+        let zz = self.zz;
+        let (yy, zz, yz, xy, xz) = match r.twist {
+            Twist::Zero => (yy, zz, yz, xy, xz),
+            // Rot_x(±π/2): y ← ∓z, z ← ±y.
+            Twist::PlusHalfPi => (zz, yy, -yz, -xz, xy),
+            Twist::MinusHalfPi => (zz, yy, -yz, xz, -xy),
+            Twist::General => plane(yy, zz, yz, xy, xz, r.ca, r.sa),
+        };
         Sym3 {
             xx,
             yy,
@@ -98,15 +105,35 @@ fn link_body<T: Real>(robot: &Robot, k: usize) -> Composite<T> {
 /// Adds `child` (in frame j+1) to `acc` (in frame j), with ^jR_{j+1} = r, ^jP_{j+1} = p:
 /// I += R I_child Rᵀ + 2 (p·h) 1 − h pᵀ − p hᵀ + m (|p|² 1 − p pᵀ), h = R h_child.
 #[inline(always)]
-fn accumulate<T: Real>(acc: &mut Composite<T>, child: &Composite<T>, r: &DhRot<T>, p: &Vector3<T>) {
+fn accumulate<T: Real>(
+    acc: &mut Composite<T>,
+    child: &Composite<T>,
+    r: &DhRot<T>,
+    lever: &Lever<T>,
+) {
+    let p = &lever.p;
     let h = r.mul(&child.h);
     let m = child.m;
     let ri = child.i.rotate(r);
+    acc.m += m;
+    if lever.on_x {
+        // p = (d, 0, 0): the x moment is unchanged, y and z gain 2 d h_x + m d².
+        let d = p.x;
+        let hx = h.x;
+        let diag = d * (hx + hx + m * d);
+        acc.h += Vector3::new(hx + m * d, h.y, h.z);
+        acc.i.xx += ri.xx;
+        acc.i.yy += ri.yy + diag;
+        acc.i.zz += ri.zz + diag;
+        acc.i.xy += ri.xy - d * h.y;
+        acc.i.xz += ri.xz - d * h.z;
+        acc.i.yz += ri.yz;
+        return;
+    }
     // a = m p + h (so that −h pᵀ − p hᵀ − m p pᵀ = −a pᵀ − p hᵀ), diagonal term 2 p·h + m|p|².
     let mp = p * m;
     let a = mp + h;
     let diag = p.dot(&(h + a));
-    acc.m += m;
     acc.h += a;
     acc.i.xx += ri.xx + diag - (a.x * p.x + p.x * h.x);
     acc.i.yy += ri.yy + diag - (a.y * p.y + p.y * h.y);
@@ -125,13 +152,8 @@ fn crba_core<T: Real>(
     with_base: bool,
     mut set: impl FnMut(usize, usize, T),
 ) {
-    let mut rot = [DhRot {
-        ct: T::one(),
-        st: T::zero(),
-        ca: T::one(),
-        sa: T::zero(),
-    }; NJ];
-    let mut pos = [Vector3::zeros(); NJ];
+    let mut rot = [DhRot::identity(); NJ];
+    let mut pos = [Lever::zero(); NJ];
     for j in 0..NJ {
         (rot[j], pos[j]) = dh_rot(robot.dh(j), q[j]);
     }
@@ -151,12 +173,12 @@ fn crba_core<T: Real>(
         for j in (1..i).rev() {
             // Carry (f, n) from frame j+1 into frame j.
             f = rot[j].mul(&f);
-            n = rot[j].mul(&n) + cross(&pos[j], &f);
+            n = rot[j].mul(&n) + pos[j].cross(&f);
             set(off + j - 1, off + i - 1, n.z);
         }
         if with_base {
             let f0 = rot[0].mul(&f);
-            let n0 = rot[0].mul(&n) + cross(&pos[0], &f0);
+            let n0 = rot[0].mul(&n) + pos[0].cross(&f0);
             for k in 0..3 {
                 set(k, off + i - 1, f0[k]);
                 set(3 + k, off + i - 1, n0[k]);

@@ -6,7 +6,7 @@
 //! enters as the base acceleration V̇₀ = −g (the paper's initial condition). Everything is in
 //! link frames, on the stack: no allocation.
 
-use crate::kinematics::{cross, dh_rot, dh_transform, lift, mat_vec, DhRot};
+use crate::kinematics::{cross, dh_rot, dh_transform, lift, mat_vec, DhRot, Lever};
 use crate::model::{Robot, NJ, NL};
 use crate::scalar::Real;
 use nalgebra::{Matrix3, Vector3};
@@ -99,27 +99,28 @@ pub fn newton_euler<T: Real>(
     gravity: bool,
     swing: Option<&Wrench<T>>,
 ) -> InverseDynamics<T> {
+    newton_euler_impl(robot, q, dq, ddq, base, gravity, swing)
+}
+
+/// The body of [`newton_euler`], inlined into each caller so that constant arguments (base at
+/// rest, gravity on, no swing wrench in [`inverse_dynamics`]) fold away.
+#[inline(always)]
+fn newton_euler_impl<T: Real>(
+    robot: &Robot,
+    q: &[T; NJ],
+    dq: &[T; NJ],
+    ddq: &[T; NJ],
+    base: &BaseMotion<T>,
+    gravity: bool,
+    swing: Option<&Wrench<T>>,
+) -> InverseDynamics<T> {
     let zero = Vector3::<T>::zeros();
     // Local transforms ^{j}R_{j+1}, ^{j}P_{j+1} for j = 0..11.
-    let mut rot = [DhRot {
-        ct: T::one(),
-        st: T::zero(),
-        ca: T::one(),
-        sa: T::zero(),
-    }; NJ];
-    let mut pos = [zero; NJ];
+    let mut rot = [DhRot::identity(); NJ];
+    let mut pos = [Lever::zero(); NJ];
     // Inertial wrench of each link in its own frame: F = m a_c and N + c × F (moment about O_j).
     let mut f_in = [zero; NL];
     let mut n_in = [zero; NL];
-
-    let inertial = |k: usize, w: &Vector3<T>, dw: &Vector3<T>, dv: &Vector3<T>| {
-        let l = &robot.links[k];
-        let c = lift::<T>(&l.com);
-        let dvc = cross(dw, &c) + cross(w, &cross(w, &c)) + dv;
-        let f = dvc * T::c(l.mass);
-        let n = mat_vec(&l.inertia, dw) + cross(w, &mat_vec(&l.inertia, w)) + cross(&c, &f);
-        (f, n)
-    };
 
     let mut w = base.omega;
     let mut dw = base.domega;
@@ -127,7 +128,7 @@ pub fn newton_euler<T: Real>(
     if gravity {
         dv.x += T::c(robot.gravity);
     }
-    (f_in[0], n_in[0]) = inertial(0, &w, &dw, &dv);
+    (f_in[0], n_in[0]) = inertial(robot, 0, &w, &dw, &dv);
 
     // Forward pass, links 1..12.
     for j in 0..NJ {
@@ -136,14 +137,16 @@ pub fn newton_euler<T: Real>(
         pos[j] = p;
         let (qd, qdd) = (dq[j], ddq[j]);
         // Acceleration of O_{j+1} in frame j, then everything rotated into frame j+1.
-        let dvp = cross(&dw, &p) + cross(&w, &cross(&w, &p)) + dv;
+        // dω × p + ω × (ω × p) + v̇ with ω × p = −(p × ω).
+        let wxp = -p.cross(&w);
+        let dvp = cross(&w, &wxp) + dv - p.cross(&dw);
         let wp = r.tmul(&w);
         let dwp = r.tmul(&dw);
         dv = r.tmul(&dvp);
         // ω_{j+1} = ω' + q̇ z,  ω̇_{j+1} = ω̇' + ω' × q̇ z + q̈ z.
         w = Vector3::new(wp.x, wp.y, wp.z + qd);
         dw = Vector3::new(dwp.x + wp.y * qd, dwp.y - wp.x * qd, dwp.z + qdd);
-        (f_in[j + 1], n_in[j + 1]) = inertial(j + 1, &w, &dw, &dv);
+        (f_in[j + 1], n_in[j + 1]) = inertial(robot, j + 1, &w, &dw, &dv);
     }
 
     // External wrench on link 12, in R12 axes, moment about O12.
@@ -152,7 +155,7 @@ pub fn newton_euler<T: Real>(
         let mut r0_12 = Matrix3::<T>::identity();
         let mut o12 = zero;
         for j in 0..NJ {
-            o12 += r0_12 * pos[j];
+            o12 += r0_12 * pos[j].p;
             r0_12 *= rot[j].matrix();
         }
         let last = dh_transform(robot.dh(NJ), T::zero());
@@ -169,18 +172,36 @@ pub fn newton_euler<T: Real>(
     tau[NJ - 1] = n.z;
     for j in (1..NJ).rev() {
         let rf = rot[j].mul(&f);
-        n = rot[j].mul(&n) + cross(&pos[j], &rf) + n_in[j];
+        n = rot[j].mul(&n) + pos[j].cross(&rf) + n_in[j];
         f = rf + f_in[j];
         tau[j - 1] = n.z;
     }
     // Link 0: the ground supplies its inertial wrench plus what it transmits to link 1.
     let f1 = rot[0].mul(&f);
     let force = f1 + f_in[0];
-    let moment = rot[0].mul(&n) + cross(&pos[0], &f1) + n_in[0];
+    let moment = rot[0].mul(&n) + pos[0].cross(&f1) + n_in[0];
     InverseDynamics {
         tau,
         reaction: Wrench { force, moment },
     }
+}
+
+/// Inertial wrench of link k in its own frame from its angular velocity and acceleration and
+/// the acceleration of its origin: F = m a_c and N_c + c × F (moment about the origin).
+#[inline(always)]
+fn inertial<T: Real>(
+    robot: &Robot,
+    k: usize,
+    w: &Vector3<T>,
+    dw: &Vector3<T>,
+    dv: &Vector3<T>,
+) -> (Vector3<T>, Vector3<T>) {
+    let l = &robot.links[k];
+    let c = lift::<T>(&l.com);
+    let dvc = cross(dw, &c) + cross(w, &cross(w, &c)) + dv;
+    let f = dvc * T::c(l.mass);
+    let n = mat_vec(&l.inertia, dw) + cross(w, &mat_vec(&l.inertia, w)) + cross(&c, &f);
+    (f, n)
 }
 
 /// Newton–Euler for the single-support phase: stance foot flat and at rest, gravity on.
@@ -190,5 +211,5 @@ pub fn inverse_dynamics<T: Real>(
     dq: &[T; NJ],
     ddq: &[T; NJ],
 ) -> InverseDynamics<T> {
-    newton_euler(robot, q, dq, ddq, &BaseMotion::at_rest(), true, None)
+    newton_euler_impl(robot, q, dq, ddq, &BaseMotion::at_rest(), true, None)
 }
