@@ -343,6 +343,22 @@ fn rnea(
     Vector6<f64>,
     Vec<(Matrix3<f64>, Vector3<f64>)>,
 ) {
+    rnea_moving_root(m, q, gravity, &Vector6::zeros())
+}
+
+/// [`rnea`] with the root (at rest) given a spatial acceleration `a_root` = [ω̇; v̇ of its
+/// origin] besides gravity.
+#[allow(clippy::type_complexity)]
+fn rnea_moving_root(
+    m: &Model,
+    q: &HashMap<String, (f64, f64, f64)>,
+    gravity: &Vector3<f64>,
+    a_root: &Vector6<f64>,
+) -> (
+    HashMap<String, f64>,
+    Vector6<f64>,
+    Vec<(Matrix3<f64>, Vector3<f64>)>,
+) {
     let n = m.bodies.len() + 1;
     let mut v = vec![Vector6::zeros(); n];
     let mut a = vec![Vector6::zeros(); n];
@@ -350,7 +366,7 @@ fn rnea(
     let mut xup = vec![Matrix6::identity(); n];
     let mut frames = vec![(Matrix3::identity(), Vector3::zeros()); n];
     // The root's spatial acceleration is −a_gravity (gravity as a fictitious base acceleration).
-    a[0] = Vector6::new(0.0, 0.0, 0.0, -gravity.x, -gravity.y, -gravity.z);
+    a[0] = Vector6::new(0.0, 0.0, 0.0, -gravity.x, -gravity.y, -gravity.z) + a_root;
     f[0] = m.root_inertia * a[0];
     let mut s_of = vec![Vector6::zeros(); n];
     for (bi, b) in m.bodies.iter().enumerate() {
@@ -483,17 +499,9 @@ fn urdf_rnea_reproduces_gaitlab_torques_and_reaction() {
 
 #[test]
 fn urdf_of_a_modified_robot_follows_the_modification() {
-    // A robot with off-diagonal inertia and non-zero r (Trans_z along the joint axis): the
-    // export must carry both. Built by editing the file so it stays symmetric enough to load
-    // is not needed here: the URDF writer takes any Robot.
-    let mut robot = Robot::spejbl();
-    robot.links[6].inertia[(0, 1)] = 1.0e-5;
-    robot.links[6].inertia[(1, 0)] = 1.0e-5;
-    robot.links[6].inertia[(1, 2)] = -2.0e-5;
-    robot.links[6].inertia[(2, 1)] = -2.0e-5;
-    robot.links[3].com = Vector3::new(0.05, 0.004, -0.003);
-    robot.joints[3].dh = gaitlab::model::Dh::new(0.3, 0.2, 0.015, 0.12);
-    robot.joints[8].dh = gaitlab::model::Dh::new(-1.2, -0.4, -0.01, 0.01);
+    // Off-diagonal inertia, general twists and r ≠ 0 (Trans_z along the joint axis): the export
+    // must carry them all (the URDF writer takes any Robot, symmetric or not).
+    let robot = general_robot();
     let model = build_model(&to_urdf(&robot));
     let mut rng = ChaCha8Rng::seed_from_u64(11);
     let mut worst = 0.0f64;
@@ -522,6 +530,71 @@ fn urdf_of_a_modified_robot_follows_the_modification() {
     }
     println!("modified robot: URDF RNEA vs gaitlab worst relative residual {worst:.2e}");
     assert!(worst < 1e-10, "{worst:e}");
+}
+
+/// A robot that uses every branch of the DH steps: general twists α, r ≠ 0, off-diagonal
+/// inertia and a centre of mass off the link axes.
+fn general_robot() -> Robot {
+    let mut robot = Robot::spejbl();
+    robot.links[6].inertia[(0, 1)] = 1.0e-5;
+    robot.links[6].inertia[(1, 0)] = 1.0e-5;
+    robot.links[6].inertia[(1, 2)] = -2.0e-5;
+    robot.links[6].inertia[(2, 1)] = -2.0e-5;
+    robot.links[3].com = Vector3::new(0.05, 0.004, -0.003);
+    robot.joints[3].dh = gaitlab::model::Dh::new(0.3, 0.2, 0.015, 0.12);
+    robot.joints[8].dh = gaitlab::model::Dh::new(-1.2, -0.4, -0.01, 0.01);
+    robot.joints[0].dh = gaitlab::model::Dh::new(0.0, 0.1, 0.02, 0.042);
+    robot
+}
+
+/// The 18×18 D of eq. (4) from the URDF model: column k is [root force; root moment; τ] for a
+/// unit acceleration of coordinate k of [⁰V̇₀, ⁰ω̇₀, q̈], at rest, without gravity.
+#[test]
+fn urdf_mass_matrix_matches_crba() {
+    for robot in [Robot::spejbl(), general_robot()] {
+        let model = build_model(&to_urdf(&robot));
+        let mut rng = ChaCha8Rng::seed_from_u64(13);
+        let mut worst = 0.0f64;
+        for _ in 0..20 {
+            let q = random_vec(&mut rng, 1.0);
+            let d = gaitlab::dynamics::crba_full(&robot, &q);
+            let ds = gaitlab::dynamics::crba(&robot, &q);
+            let scale = d.abs().max();
+            for k in 0..18 {
+                let mut a_root = Vector6::zeros();
+                let mut ddq = [0.0; NJ];
+                match k {
+                    0..=2 => a_root[3 + k] = 1.0,
+                    3..=5 => a_root[k - 3] = 1.0,
+                    _ => ddq[k - 6] = 1.0,
+                }
+                let by_name: HashMap<String, (f64, f64, f64)> = robot
+                    .joints
+                    .iter()
+                    .enumerate()
+                    .map(|(j, jt)| (jt.name.clone(), (q[j], 0.0, ddq[j])))
+                    .collect();
+                let (tau, root, _) = rnea_moving_root(&model, &by_name, &Vector3::zeros(), &a_root);
+                let mut col = [0.0; 18];
+                col[..3].copy_from_slice(&[root[3], root[4], root[5]]);
+                col[3..6].copy_from_slice(&[root[0], root[1], root[2]]);
+                for (j, jt) in robot.joints.iter().enumerate() {
+                    col[6 + j] = tau[&jt.name];
+                }
+                for r in 0..18 {
+                    worst = worst.max((col[r] - d[(r, k)]).abs() / scale);
+                    if r >= 6 && k >= 6 {
+                        worst = worst.max((col[r] - ds[(r - 6, k - 6)]).abs() / scale);
+                    }
+                }
+            }
+        }
+        println!(
+            "{}: URDF mass matrix vs crba_full: worst relative {worst:.2e}",
+            robot.name
+        );
+        assert!(worst < 1e-10, "{worst:e}");
+    }
 }
 
 /// Writes the fixture that `tests/pinocchio_check.py` reads: the URDF and a few random states
