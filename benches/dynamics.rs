@@ -6,6 +6,8 @@
 //! * `impact` — the impact map, eq. (11)–(13).
 //!
 //! Run: `cargo bench --bench dynamics -- --warm-up-time 1 --measurement-time 3`.
+//! On a shared 2-core machine the estimates move by ±50 % with the load (check `uptime`):
+//! compare runs made under the same load only.
 //! Peer figures on this kind of machine are in `shared/design.md` (Pinocchio RNEA 1.41 µs,
 //! CRBA 0.75 µs, mass matrix by Newton–Euler 17.0 µs).
 
