@@ -8,7 +8,11 @@ use clap::{Parser, Subcommand};
 use gaitlab::gait::evaluation::{evaluate, GaitModel};
 use gaitlab::gait::file::{write_gait_dir, GaitFile};
 use gaitlab::gait::initial::initial_guess;
+use gaitlab::gait::figures::gait_figures;
 use gaitlab::gait::reference::PlannedGait;
+use gaitlab::scenario::Scenario;
+use gaitlab::validate::report::{verdict_table, write_report};
+use gaitlab::validate::run::{run_scenario, PlanCache};
 use gaitlab::gait::report::constraint_report;
 use gaitlab::gait::{GaitSettings, ParamFile, NP};
 use gaitlab::io::write_atomic;
@@ -104,6 +108,15 @@ enum Command {
         #[arg(long)]
         from: Option<PathBuf>,
         #[arg(short, long, default_value = "gait")]
+        output: PathBuf,
+    },
+    /// Run validation scenarios; writes a report directory per scenario.
+    Validate {
+        /// Scenario files (scenarios/*.toml).
+        #[arg(required = true)]
+        scenarios: Vec<PathBuf>,
+        /// Report root: each scenario writes into <DIR>/<name>/.
+        #[arg(short, long, default_value = "report")]
         output: PathBuf,
     },
     /// Replay a planned gait in rapier and compare it with the analytic model.
@@ -247,7 +260,8 @@ fn run(cli: Cli) -> Result<ExitCode> {
             })?;
             print!("{}", constraint_report(&r, &ev));
             let record = GaitFile::new(&r, &s, &ev, None);
-            let files = write_gait_dir(&output, &r, &record, &ev)?;
+            let mut files = write_gait_dir(&output, &r, &record, &ev)?;
+            files.extend(gait_figures(&output, &r, &ev)?);
             if !quiet {
                 eprintln!(
                     "wrote {}",
@@ -335,6 +349,11 @@ fn progress_printer(quiet: bool) -> impl FnMut(&gaitlab::optim::IterationLog) {
 }
 
 fn plan_and_write(r: &Robot, req: &PlanRequest, output: &Path, quiet: bool) -> Result<ExitCode> {
+    Ok(plan_gait(r, req, output, quiet)?.1)
+}
+
+/// Plans, writes the gait directory and its figures, prints the report.
+fn plan_gait(r: &Robot, req: &PlanRequest, output: &Path, quiet: bool) -> Result<(gaitlab::plan::Plan, ExitCode)> {
     if !quiet {
         eprintln!(
             "planning {} gait, T_s = {} s{}",
@@ -346,7 +365,8 @@ fn plan_and_write(r: &Robot, req: &PlanRequest, output: &Path, quiet: bool) -> R
         );
     }
     let plan = optimize(r, req, &mut progress_printer(quiet))?;
-    let files = write_gait_dir(output, r, &plan.record, &plan.evaluation)?;
+    let mut files = write_gait_dir(output, r, &plan.record, &plan.evaluation)?;
+    files.extend(gait_figures(output, r, &plan.evaluation)?);
     print!("{}", constraint_report(r, &plan.evaluation));
     println!(
         "solver: {} ({}) after {} iterations, {} evaluations, {:.2} s",
@@ -366,10 +386,34 @@ fn plan_and_write(r: &Robot, req: &PlanRequest, output: &Path, quiet: bool) -> R
                 .join(", ")
         );
     }
-    Ok(ExitCode::from(plan.result.status.exit_code() as u8))
+    let code = ExitCode::from(plan.result.status.exit_code() as u8);
+    Ok((plan, code))
 }
 
+/// The nominal scenario, embedded so the main job runs from any directory.
+const NOMINAL: &str = include_str!("../scenarios/nominal.toml");
+
 fn main_job(quiet: bool) -> Result<ExitCode> {
+    let started = std::time::Instant::now();
     let r = Robot::spejbl();
-    plan_and_write(&r, &PlanRequest::default(), Path::new("report/gait"), quiet)
+    let req = PlanRequest::default();
+    let root = Path::new("report");
+    let (plan, code) = plan_gait(&r, &req, &root.join("gait"), quiet)?;
+    let scn = Scenario::parse(NOMINAL, Path::new("scenarios/nominal.toml"))?;
+    let mut plans = PlanCache::default();
+    plans.insert(&r, req.settings.ts, None, PlannedGait::from_plan(&r, &plan));
+    if !quiet {
+        eprintln!("validating in rapier: scenario {}", scn.spec.name);
+    }
+    let outcome = run_scenario(&scn, &mut plans, quiet)?;
+    let dir = root.join(&outcome.name);
+    write_report(&dir, &outcome)?;
+    print!("\n{}", verdict_table(&outcome));
+    println!("\nfigures and data: {}/ (gait: stance_normal_reaction, joint_trajectories, cop_in_foot, torques)", root.join("gait").display());
+    println!("validation report: {}/summary.md (normal_force, moments, cop_paths, impact_velocity_jumps, tracking_error)", dir.display());
+    println!("verdict: {} ({:.1} s)", if outcome.passed { "PASS" } else { "FAIL" }, started.elapsed().as_secs_f64());
+    if code != ExitCode::SUCCESS {
+        return Ok(code);
+    }
+    Ok(if outcome.passed { ExitCode::SUCCESS } else { ExitCode::from(1) })
 }
