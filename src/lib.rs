@@ -11,6 +11,7 @@ pub mod kinematics;
 pub mod model;
 pub mod optim;
 pub mod plan;
+pub mod plot;
 pub mod scalar;
 pub mod scenario;
 pub mod sim;

@@ -4,6 +4,7 @@
 pub mod constraints;
 pub mod criterion;
 pub mod evaluation;
+pub mod figures;
 pub mod file;
 pub mod half_step;
 pub mod initial;

@@ -10,6 +10,7 @@
 //! * [`report`] — the report directory of a scenario.
 
 pub mod compare;
+pub mod figures;
 pub mod impact;
 pub mod metrics;
 pub mod report;
