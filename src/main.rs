@@ -6,20 +6,20 @@
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use gaitlab::gait::evaluation::{evaluate, GaitModel};
+use gaitlab::gait::figures::gait_figures;
 use gaitlab::gait::file::{write_gait_dir, GaitFile};
 use gaitlab::gait::initial::initial_guess;
-use gaitlab::gait::figures::gait_figures;
 use gaitlab::gait::reference::PlannedGait;
-use gaitlab::scenario::Scenario;
-use gaitlab::validate::report::{verdict_table, write_report};
-use gaitlab::validate::run::{run_scenario, PlanCache};
 use gaitlab::gait::report::constraint_report;
 use gaitlab::gait::{GaitSettings, ParamFile, NP};
 use gaitlab::io::write_atomic;
 use gaitlab::model::Robot;
 use gaitlab::plan::{optimize, PlanRequest};
+use gaitlab::scenario::Scenario;
 use gaitlab::sim::replay::replay;
 use gaitlab::sim::settings::SimSettings;
+use gaitlab::validate::report::{verdict_table, write_report};
+use gaitlab::validate::run::{run_scenario, PlanCache};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -289,6 +289,30 @@ fn run(cli: Cli) -> Result<ExitCode> {
             };
             return plan_and_write(&r, &req, &output, quiet);
         }
+        Command::Validate { scenarios, output } => {
+            let loaded = scenarios
+                .iter()
+                .map(|p| Scenario::load(p))
+                .collect::<Result<Vec<_>, _>>()?;
+            let mut plans = PlanCache::default();
+            let mut all_pass = true;
+            for scn in &loaded {
+                if !quiet {
+                    eprintln!("scenario {} ({})", scn.spec.name, scn.path.display());
+                }
+                let outcome = run_scenario(scn, &mut plans, quiet)?;
+                let dir = output.join(&outcome.name);
+                write_report(&dir, &outcome)?;
+                print!("{}", verdict_table(&outcome));
+                println!("  report: {}/summary.md\n", dir.display());
+                all_pass &= outcome.passed;
+            }
+            return Ok(if all_pass {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::from(1)
+            });
+        }
         Command::Replay {
             gait,
             steps,
@@ -353,7 +377,12 @@ fn plan_and_write(r: &Robot, req: &PlanRequest, output: &Path, quiet: bool) -> R
 }
 
 /// Plans, writes the gait directory and its figures, prints the report.
-fn plan_gait(r: &Robot, req: &PlanRequest, output: &Path, quiet: bool) -> Result<(gaitlab::plan::Plan, ExitCode)> {
+fn plan_gait(
+    r: &Robot,
+    req: &PlanRequest,
+    output: &Path,
+    quiet: bool,
+) -> Result<(gaitlab::plan::Plan, ExitCode)> {
     if !quiet {
         eprintln!(
             "planning {} gait, T_s = {} s{}",
@@ -411,9 +440,17 @@ fn main_job(quiet: bool) -> Result<ExitCode> {
     print!("\n{}", verdict_table(&outcome));
     println!("\nfigures and data: {}/ (gait: stance_normal_reaction, joint_trajectories, cop_in_foot, torques)", root.join("gait").display());
     println!("validation report: {}/summary.md (normal_force, moments, cop_paths, impact_velocity_jumps, tracking_error)", dir.display());
-    println!("verdict: {} ({:.1} s)", if outcome.passed { "PASS" } else { "FAIL" }, started.elapsed().as_secs_f64());
+    println!(
+        "verdict: {} ({:.1} s)",
+        if outcome.passed { "PASS" } else { "FAIL" },
+        started.elapsed().as_secs_f64()
+    );
     if code != ExitCode::SUCCESS {
         return Ok(code);
     }
-    Ok(if outcome.passed { ExitCode::SUCCESS } else { ExitCode::from(1) })
+    Ok(if outcome.passed {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
 }

@@ -20,7 +20,13 @@ struct Curves {
 fn curves(robot: &Robot, ev: &Evaluation) -> Curves {
     let hs = &ev.half_step;
     let ts = hs.spline.duration();
-    let mut c = Curves { t: vec![], q: vec![], tau: vec![], fx: vec![], cop: vec![] };
+    let mut c = Curves {
+        t: vec![],
+        q: vec![],
+        tau: vec![],
+        fx: vec![],
+        cop: vec![],
+    };
     for k in 0..=N {
         let t = ts * k as f64 / N as f64;
         let ins = Instant::at(robot, hs, t);
@@ -35,58 +41,124 @@ fn curves(robot: &Robot, ev: &Evaluation) -> Curves {
 
 /// The sole outline (z, y) in mm, for CoP plots with z (forward) along the horizontal axis.
 pub fn sole_outline_mm(robot: &Robot) -> Vec<(f64, f64)> {
-    robot.foot.corners().iter().map(|[y, z]| (z * 1e3, y * 1e3)).collect()
+    robot
+        .foot
+        .corners()
+        .iter()
+        .map(|[y, z]| (z * 1e3, y * 1e3))
+        .collect()
 }
 
 /// Writes the gait figures into `dir`; returns the files.
 pub fn gait_figures(dir: &Path, robot: &Robot, ev: &Evaluation) -> Result<Vec<PathBuf>, PlotError> {
     let c = curves(robot, ev);
     let mut files = Vec::new();
-    let title = format!("{}: d = {:.3} m, v = {:.3} m/s, J = {:.3}", robot.name, ev.step_length, ev.speed, ev.criterion);
+    let title = format!(
+        "{}: d = {:.3} m, v = {:.3} m/s, J = {:.3}",
+        robot.name, ev.step_length, ev.speed, ev.criterion
+    );
 
-    let fig = Figure::new(format!("Stance-foot normal reaction (Fig. 3) — {title}"), "t (s)", "F_x (N)")
-        .line("normal reaction F_x", c.t.clone(), c.fx.clone())
-        .hline(robot.weight(), format!("weight m·g = {:.2} N", robot.weight()));
+    let fig = Figure::new(
+        format!("Stance-foot normal reaction (Fig. 3) — {title}"),
+        "t (s)",
+        "F_x (N)",
+    )
+    .line("normal reaction F_x", c.t.clone(), c.fx.clone())
+    .hline(
+        robot.weight(),
+        format!("weight m·g = {:.2} N", robot.weight()),
+    );
     files.extend(save(&fig, &dir.join("stance_normal_reaction"))?);
 
     let joints: Vec<Figure> = (0..NJ)
         .map(|j| {
             let l = &robot.joints[j].limits;
-            Figure::new(format!("q{} {}", j + 1, robot.joints[j].name), "t (s)", "q (rad)")
-                .line("q", c.t.clone(), c.q.iter().map(|q| q[j]).collect::<Vec<_>>())
-                .hline(l.q_min, "limit")
-                .hline(l.q_max, "limit")
+            Figure::new(
+                format!("q{} {}", j + 1, robot.joints[j].name),
+                "t (s)",
+                "q (rad)",
+            )
+            .line(
+                "q",
+                c.t.clone(),
+                c.q.iter().map(|q| q[j]).collect::<Vec<_>>(),
+            )
+            .hline(l.q_min, "limit")
+            .hline(l.q_max, "limit")
         })
         .collect();
-    files.extend(save_grid(&joints, 3, &format!("Joint trajectories over the half step (Fig. 4) — {title}"), &dir.join("joint_trajectories"))?);
+    files.extend(save_grid(
+        &joints,
+        3,
+        &format!("Joint trajectories over the half step (Fig. 4) — {title}"),
+        &dir.join("joint_trajectories"),
+    )?);
 
     let torques: Vec<Figure> = (0..NJ)
         .map(|j| {
             let l = &robot.joints[j].limits;
-            Figure::new(format!("Γ{} {}", j + 1, robot.joints[j].name), "t (s)", "Γ (N·m)")
-                .line("Γ", c.t.clone(), c.tau.iter().map(|t| t[j]).collect::<Vec<_>>())
-                .hline(l.tau_max, "+Γmax")
-                .hline(-l.tau_max, "−Γmax")
+            Figure::new(
+                format!("Γ{} {}", j + 1, robot.joints[j].name),
+                "t (s)",
+                "Γ (N·m)",
+            )
+            .line(
+                "Γ",
+                c.t.clone(),
+                c.tau.iter().map(|t| t[j]).collect::<Vec<_>>(),
+            )
+            .hline(l.tau_max, "+Γmax")
+            .hline(-l.tau_max, "−Γmax")
         })
         .collect();
-    files.extend(save_grid(&torques, 3, &format!("Joint torques against their limits — {title}"), &dir.join("torques"))?);
+    files.extend(save_grid(
+        &torques,
+        3,
+        &format!("Joint torques against their limits — {title}"),
+        &dir.join("torques"),
+    )?);
 
-    let fig = Figure::new(format!("Centre of pressure in the stance sole (Fig. 5) — {title}"), "z, forward (mm)", "y, right (mm)")
-        .line_points("CoP path over the half step", c.cop.iter().map(|p| p.1 * 1e3).collect::<Vec<_>>(), c.cop.iter().map(|p| p.0 * 1e3).collect::<Vec<_>>())
-        .polygon(sole_outline_mm(robot), "sole")
-        .equal_aspect();
+    let fig = Figure::new(
+        format!("Centre of pressure in the stance sole (Fig. 5) — {title}"),
+        "z, forward (mm)",
+        "y, right (mm)",
+    )
+    .line_points(
+        "CoP path over the half step",
+        c.cop.iter().map(|p| p.1 * 1e3).collect::<Vec<_>>(),
+        c.cop.iter().map(|p| p.0 * 1e3).collect::<Vec<_>>(),
+    )
+    .polygon(sole_outline_mm(robot), "sole")
+    .equal_aspect();
     files.extend(save(&fig, &dir.join("cop_in_foot"))?);
     Ok(files)
 }
 
 /// J against the imposed speed (Fig. 6): feasible points and the rest.
-pub fn criterion_vs_speed(dir: &Path, robot: &str, feasible: &[(f64, f64)], infeasible: &[(f64, f64)]) -> Result<Vec<PathBuf>, PlotError> {
-    let mut fig = Figure::new(format!("{robot}: criterion against speed (Fig. 6)"), "v (m/s)", "J (N²·m·s)");
+pub fn criterion_vs_speed(
+    dir: &Path,
+    robot: &str,
+    feasible: &[(f64, f64)],
+    infeasible: &[(f64, f64)],
+) -> Result<Vec<PathBuf>, PlotError> {
+    let mut fig = Figure::new(
+        format!("{robot}: criterion against speed (Fig. 6)"),
+        "v (m/s)",
+        "J (N²·m·s)",
+    );
     if !feasible.is_empty() {
-        fig = fig.line_points("optimal, feasible", feasible.iter().map(|p| p.0).collect::<Vec<_>>(), feasible.iter().map(|p| p.1).collect::<Vec<_>>());
+        fig = fig.line_points(
+            "optimal, feasible",
+            feasible.iter().map(|p| p.0).collect::<Vec<_>>(),
+            feasible.iter().map(|p| p.1).collect::<Vec<_>>(),
+        );
     }
     if !infeasible.is_empty() {
-        fig = fig.points("not feasible / not optimal", infeasible.iter().map(|p| p.0).collect::<Vec<_>>(), infeasible.iter().map(|p| p.1).collect::<Vec<_>>());
+        fig = fig.points(
+            "not feasible / not optimal",
+            infeasible.iter().map(|p| p.0).collect::<Vec<_>>(),
+            infeasible.iter().map(|p| p.1).collect::<Vec<_>>(),
+        );
     }
     save(&fig, &dir.join("criterion_vs_speed"))
 }

@@ -115,7 +115,11 @@ fn widen_degenerate(log: bool, c: f64) -> Axis {
     } else {
         0.1 * c.abs()
     };
-    Axis { log, t0: c - h, t1: c + h }
+    Axis {
+        log,
+        t0: c - h,
+        t1: c + h,
+    }
 }
 
 /// Running (min, max).

@@ -232,7 +232,9 @@ where
             let anno = anno.label(s.label.as_str());
             match s.style {
                 LineStyle::Solid => {
-                    anno.legend(move |(lx, ly)| PathElement::new(vec![(lx, ly), (lx + 20, ly)], line));
+                    anno.legend(move |(lx, ly)| {
+                        PathElement::new(vec![(lx, ly), (lx + 20, ly)], line)
+                    });
                 }
                 LineStyle::Dashed => {
                     anno.legend(move |(lx, ly)| {

@@ -10,7 +10,10 @@ use crate::plot::{save, save_grid, Figure, PlotError};
 use std::path::{Path, PathBuf};
 
 fn to_write_error(dir: &Path, e: PlotError) -> WriteError {
-    WriteError { path: dir.to_path_buf(), source: std::io::Error::other(e.to_string()) }
+    WriteError {
+        path: dir.to_path_buf(),
+        source: std::io::Error::other(e.to_string()),
+    }
 }
 
 /// Writes the figures of `o` into `dir`.
@@ -30,12 +33,17 @@ fn figures(dir: &Path, o: &ScenarioOutcome) -> Result<Vec<PathBuf>, PlotError> {
     let (mut cop_sim, mut cop_plan) = (Vec::new(), Vec::new());
     let mut track = Vec::new();
     for (rec, st) in r.records.iter().zip(steps) {
-        let err = (0..NJ).map(|j| (st.view.q[j] - st.view.q_ref[j]).powi(2)).sum::<f64>() / NJ as f64;
+        let err = (0..NJ)
+            .map(|j| (st.view.q[j] - st.view.q_ref[j]).powi(2))
+            .sum::<f64>()
+            / NJ as f64;
         track.push((rec.t, err.sqrt() * 1e3));
         if !st.included {
             continue;
         }
-        let (Some(m), Some(p)) = (&st.measured, &st.predicted) else { continue };
+        let (Some(m), Some(p)) = (&st.measured, &st.predicted) else {
+            continue;
+        };
         t.push(rec.t);
         sim_fx.push(m.stance.force.x / w);
         pred_fx.push(p.reaction.force.x / w);
@@ -51,11 +59,26 @@ fn figures(dir: &Path, o: &ScenarioOutcome) -> Result<Vec<PathBuf>, PlotError> {
         let (y, z) = st.plan.cop();
         cop_plan.push((z * 1e3, y * 1e3));
     }
-    let tds: Vec<f64> = r.touchdowns.iter().filter_map(|td| r.records.get(td.record).map(|x| x.t)).collect();
-    let mut fig = Figure::new(format!("{}: stance normal force, simulated vs model on the simulated motion", o.name), "t (s)", "F_x / m·g")
-        .line("simulated (rapier)", t.clone(), sim_fx)
-        .dashed("model on simulated motion (Newton–Euler)", t.clone(), pred_fx)
-        .dashed("plan", t.clone(), plan_fx);
+    let tds: Vec<f64> = r
+        .touchdowns
+        .iter()
+        .filter_map(|td| r.records.get(td.record).map(|x| x.t))
+        .collect();
+    let mut fig = Figure::new(
+        format!(
+            "{}: stance normal force, simulated vs model on the simulated motion",
+            o.name
+        ),
+        "t (s)",
+        "F_x / m·g",
+    )
+    .line("simulated (rapier)", t.clone(), sim_fx)
+    .dashed(
+        "model on simulated motion (Newton–Euler)",
+        t.clone(),
+        pred_fx,
+    )
+    .dashed("plan", t.clone(), plan_fx);
     for td in &tds {
         fig = fig.vline(*td, "touchdown");
     }
@@ -64,46 +87,107 @@ fn figures(dir: &Path, o: &ScenarioOutcome) -> Result<Vec<PathBuf>, PlotError> {
     let names = ["M_x (about the vertical)", "M_y", "M_z"];
     let moments: Vec<Figure> = (0..3)
         .map(|k| {
-            Figure::new(format!("stance moment {} about R0", names[k]), "t (s)", "N·m")
-                .line("simulated", t.clone(), sim_m[k].clone())
-                .dashed("model on simulated motion", t.clone(), pred_m[k].clone())
+            Figure::new(
+                format!("stance moment {} about R0", names[k]),
+                "t (s)",
+                "N·m",
+            )
+            .line("simulated", t.clone(), sim_m[k].clone())
+            .dashed("model on simulated motion", t.clone(), pred_m[k].clone())
         })
         .collect();
-    files.extend(save_grid(&moments, 1, &format!("{}: stance-foot moments, simulated vs predicted", o.name), &dir.join("moments"))?);
+    files.extend(save_grid(
+        &moments,
+        1,
+        &format!("{}: stance-foot moments, simulated vs predicted", o.name),
+        &dir.join("moments"),
+    )?);
 
     if let Some(g) = &o.planned {
-        let fig = Figure::new(format!("{}: CoP in the stance sole (all half steps, model frame)", o.name), "z, forward (mm)", "y, outward (mm)")
-            .points("simulated", cop_sim.iter().map(|p| p.0).collect::<Vec<_>>(), cop_sim.iter().map(|p| p.1).collect::<Vec<_>>())
-            .line("planned", cop_plan.iter().map(|p| p.0).collect::<Vec<_>>(), cop_plan.iter().map(|p| p.1).collect::<Vec<_>>())
-            .polygon(sole_outline_mm(&g.robot), "sole")
-            .equal_aspect();
+        let fig = Figure::new(
+            format!(
+                "{}: CoP in the stance sole (all half steps, model frame)",
+                o.name
+            ),
+            "z, forward (mm)",
+            "y, outward (mm)",
+        )
+        .points(
+            "simulated",
+            cop_sim.iter().map(|p| p.0).collect::<Vec<_>>(),
+            cop_sim.iter().map(|p| p.1).collect::<Vec<_>>(),
+        )
+        .line(
+            "planned",
+            cop_plan.iter().map(|p| p.0).collect::<Vec<_>>(),
+            cop_plan.iter().map(|p| p.1).collect::<Vec<_>>(),
+        )
+        .polygon(sole_outline_mm(&g.robot), "sole")
+        .equal_aspect();
         files.extend(save(&fig, &dir.join("cop_paths"))?);
     }
 
     if let Some(imp) = r.comparison.impacts.first() {
         let joints: Vec<f64> = (1..=NJ).map(|j| j as f64).collect();
-        let sim: Vec<f64> = (0..NJ).map(|j| imp.dq_plus_sim[j] - imp.dq_minus[j]).collect();
-        let mut fig = Figure::new(format!("{}: joint velocity jump at the first touchdown", o.name), "joint", "Δq̇ (rad/s)")
-            .points("simulated (over the impact window)", joints.clone(), sim);
+        let sim: Vec<f64> = (0..NJ)
+            .map(|j| imp.dq_plus_sim[j] - imp.dq_minus[j])
+            .collect();
+        let mut fig = Figure::new(
+            format!("{}: joint velocity jump at the first touchdown", o.name),
+            "joint",
+            "Δq̇ (rad/s)",
+        )
+        .points("simulated (over the impact window)", joints.clone(), sim);
         if let Some(pred) = imp.dq_plus_pred {
-            fig = fig.points("impact map (eq. 11–13) on the simulated pre-impact state", joints, (0..NJ).map(|j| pred[j] - imp.dq_minus[j]).collect::<Vec<_>>());
+            fig = fig.points(
+                "impact map (eq. 11–13) on the simulated pre-impact state",
+                joints,
+                (0..NJ)
+                    .map(|j| pred[j] - imp.dq_minus[j])
+                    .collect::<Vec<_>>(),
+            );
         }
         files.extend(save(&fig, &dir.join("impact_velocity_jumps"))?);
     }
 
-    let mut fig = Figure::new(format!("{}: joint tracking error", o.name), "t (s)", "RMS |q − q_ref| over the joints (mrad)")
-        .line("tracking error", track.iter().map(|p| p.0).collect::<Vec<_>>(), track.iter().map(|p| p.1).collect::<Vec<_>>());
+    let mut fig = Figure::new(
+        format!("{}: joint tracking error", o.name),
+        "t (s)",
+        "RMS |q − q_ref| over the joints (mrad)",
+    )
+    .line(
+        "tracking error",
+        track.iter().map(|p| p.0).collect::<Vec<_>>(),
+        track.iter().map(|p| p.1).collect::<Vec<_>>(),
+    );
     for td in &tds {
         fig = fig.vline(*td, "touchdown");
     }
     files.extend(save(&fig, &dir.join("tracking_error"))?);
 
     if let Some(c) = &o.convergence {
-        let mut fig = Figure::new(format!("{}: model error against time step", o.name), "dt (s)", "error").log_log();
-        for key in [CENTRAL_METRIC, "mb_normal_force_rms_frac_weight", "impact_impulse_rel_err"] {
-            let pts: Vec<(f64, f64)> = c.rows.iter().filter_map(|r| r.metrics.get(key).copied().flatten().map(|v| (r.dt, v))).collect();
+        let mut fig = Figure::new(
+            format!("{}: model error against time step", o.name),
+            "dt (s)",
+            "error",
+        )
+        .log_log();
+        for key in [
+            CENTRAL_METRIC,
+            "mb_normal_force_rms_frac_weight",
+            "impact_impulse_rel_err",
+        ] {
+            let pts: Vec<(f64, f64)> = c
+                .rows
+                .iter()
+                .filter_map(|r| r.metrics.get(key).copied().flatten().map(|v| (r.dt, v)))
+                .collect();
             if !pts.is_empty() {
-                fig = fig.line_points(key, pts.iter().map(|p| p.0).collect::<Vec<_>>(), pts.iter().map(|p| p.1).collect::<Vec<_>>());
+                fig = fig.line_points(
+                    key,
+                    pts.iter().map(|p| p.0).collect::<Vec<_>>(),
+                    pts.iter().map(|p| p.1).collect::<Vec<_>>(),
+                );
             }
         }
         files.extend(save(&fig, &dir.join("convergence"))?);

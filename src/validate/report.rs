@@ -10,31 +10,83 @@ use std::path::{Path, PathBuf};
 pub fn verdict_table(o: &ScenarioOutcome) -> String {
     let mut s = String::new();
     let verdict = if o.passed { "PASS" } else { "FAIL" };
-    let expect = if o.as_expected { "as expected" } else { "NOT AS EXPECTED" };
-    let _ = writeln!(s, "scenario {}: {verdict} (expected {:?}: {expect})", o.name, o.expect);
+    let expect = if o.as_expected {
+        "as expected"
+    } else {
+        "NOT AS EXPECTED"
+    };
+    let _ = writeln!(
+        s,
+        "scenario {}: {verdict} (expected {:?}: {expect})",
+        o.name, o.expect
+    );
     if o.fell {
-        let _ = writeln!(s, "  fell: {}", o.fall_reason.as_deref().unwrap_or("unknown"));
+        let _ = writeln!(
+            s,
+            "  fell: {}",
+            o.fall_reason.as_deref().unwrap_or("unknown")
+        );
     }
-    let _ = writeln!(s, "  half steps completed {}/{}, dt {} s, μ {:.3} (plan needs {:.3})", o.half_steps_completed, o.half_steps, o.dt, o.friction, o.plan_friction_ratio);
-    let _ = writeln!(s, "  {:<40} {:>12} {:>12}  {}", "metric", "value", "tolerance", "verdict");
+    let _ = writeln!(
+        s,
+        "  half steps completed {}/{}, dt {} s, μ {:.3} (plan needs {:.3})",
+        o.half_steps_completed, o.half_steps, o.dt, o.friction, o.plan_friction_ratio
+    );
+    let _ = writeln!(
+        s,
+        "  {:<40} {:>12} {:>12}  {}",
+        "metric", "value", "tolerance", "verdict"
+    );
     for v in &o.verdicts {
         let val = v.value.map_or("—".to_string(), |x| format!("{x:.5}"));
-        let _ = writeln!(s, "  {:<40} {:>12} {:>12.5}  {}", v.metric, val, v.tolerance, if v.pass { "pass" } else { "FAIL" });
+        let _ = writeln!(
+            s,
+            "  {:<40} {:>12} {:>12.5}  {}",
+            v.metric,
+            val,
+            v.tolerance,
+            if v.pass { "pass" } else { "FAIL" }
+        );
     }
     if let Some(c) = &o.convergence {
         let _ = writeln!(s, "  time-step convergence of {CENTRAL_METRIC}:");
         for r in &c.rows {
             let v = r.metrics.get(CENTRAL_METRIC).copied().flatten();
-            let _ = writeln!(s, "    dt {:>9.6} s  {}", r.dt, v.map_or("—".into(), |x| format!("{x:.6}")));
+            let _ = writeln!(
+                s,
+                "    dt {:>9.6} s  {}",
+                r.dt,
+                v.map_or("—".into(), |x| format!("{x:.6}"))
+            );
         }
-        let _ = writeln!(s, "    observed order {}; {}", c.observed_order.map_or("—".into(), |p| format!("{p:.2}")), c.note);
+        let _ = writeln!(
+            s,
+            "    observed order {}; {}",
+            c.observed_order.map_or("—".into(), |p| format!("{p:.2}")),
+            c.note
+        );
     }
     if let Some(d) = &o.detection {
         let _ = writeln!(s, "  mass-error detection ({}):", d.link);
         for r in &d.rows {
-            let _ = writeln!(s, "    ×{:<6} {}  {}", r.factor, if r.detected { "detected" } else { "not detected" }, r.failing.join(", "));
+            let _ = writeln!(
+                s,
+                "    ×{:<6} {}  {}",
+                r.factor,
+                if r.detected {
+                    "detected"
+                } else {
+                    "not detected"
+                },
+                r.failing.join(", ")
+            );
         }
-        let _ = writeln!(s, "    smallest detected mass error: {}", d.smallest_detected.map_or("none".into(), |x| format!("{:.1} %", 100.0 * x)));
+        let _ = writeln!(
+            s,
+            "    smallest detected mass error: {}",
+            d.smallest_detected
+                .map_or("none".into(), |x| format!("{:.1} %", 100.0 * x))
+        );
     }
     if let Some(r) = &o.recovery {
         let _ = writeln!(s, "  push recovery: {}", r.note);
@@ -46,7 +98,13 @@ fn md_table(o: &ScenarioOutcome) -> String {
     let mut s = String::from("| metric | value | tolerance | verdict |\n|---|---|---|---|\n");
     for v in &o.verdicts {
         let val = v.value.map_or("—".to_string(), |x| format!("{x:.5}"));
-        let _ = writeln!(s, "| `{}` | {val} | {:.5} | {} |", v.metric, v.tolerance, if v.pass { "pass" } else { "**FAIL**" });
+        let _ = writeln!(
+            s,
+            "| `{}` | {val} | {:.5} | {} |",
+            v.metric,
+            v.tolerance,
+            if v.pass { "pass" } else { "**FAIL**" }
+        );
     }
     s
 }
@@ -59,40 +117,101 @@ pub fn summary_markdown(o: &ScenarioOutcome, figures: &[PathBuf]) -> String {
     if !o.description.is_empty() {
         let _ = writeln!(s, "{}\n", o.description.trim());
     }
-    let _ = writeln!(s, "Expected verdict: {:?} — {}.\n", o.expect, if o.as_expected { "as expected" } else { "**not as expected**" });
+    let _ = writeln!(
+        s,
+        "Expected verdict: {:?} — {}.\n",
+        o.expect,
+        if o.as_expected {
+            "as expected"
+        } else {
+            "**not as expected**"
+        }
+    );
     let _ = writeln!(s, "* robot: {}; gait: {}", o.robot, o.gait);
     let _ = writeln!(s, "* simulator: dt = {} s, ground friction μ = {:.3} (the plan needs {:.3}), {} half steps requested, {} completed", o.dt, o.friction, o.plan_friction_ratio, o.half_steps, o.half_steps_completed);
     if o.fell {
-        let _ = writeln!(s, "* **the robot fell**: {}", o.fall_reason.as_deref().unwrap_or("unknown"));
+        let _ = writeln!(
+            s,
+            "* **the robot fell**: {}",
+            o.fall_reason.as_deref().unwrap_or("unknown")
+        );
     }
     let _ = writeln!(s, "\n## Verdicts\n\n{}", md_table(o));
     let _ = writeln!(s, "## All metrics\n\nModel on the simulated motion (no prefix), the same with the measured stance-foot motion (`mb_`), and the plan against the simulation (`plan_`).\n");
     let _ = writeln!(s, "| metric | value |\n|---|---|");
     for (k, v) in &o.metrics {
-        let _ = writeln!(s, "| `{k}` | {} |", v.map_or("—".into(), |x| format!("{x:.6}")));
+        let _ = writeln!(
+            s,
+            "| `{k}` | {} |",
+            v.map_or("—".into(), |x| format!("{x:.6}"))
+        );
     }
     if let Some(c) = &o.convergence {
         let _ = writeln!(s, "\n## Time-step convergence\n\n| dt (s) | `{CENTRAL_METRIC}` | `cop_rms_mm` | `impact_impulse_rel_err` |\n|---|---|---|---|");
         for r in &c.rows {
-            let g = |k: &str| r.metrics.get(k).copied().flatten().map_or("—".into(), |x| format!("{x:.6}"));
-            let _ = writeln!(s, "| {} | {} | {} | {} |", r.dt, g(CENTRAL_METRIC), g("cop_rms_mm"), g("impact_impulse_rel_err"));
+            let g = |k: &str| {
+                r.metrics
+                    .get(k)
+                    .copied()
+                    .flatten()
+                    .map_or("—".into(), |x| format!("{x:.6}"))
+            };
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} |",
+                r.dt,
+                g(CENTRAL_METRIC),
+                g("cop_rms_mm"),
+                g("impact_impulse_rel_err")
+            );
         }
-        let _ = writeln!(s, "\nObserved order {} (least-squares slope of log error against log dt); {}.", c.observed_order.map_or("—".into(), |p| format!("{p:.2}")), c.note);
+        let _ = writeln!(
+            s,
+            "\nObserved order {} (least-squares slope of log error against log dt); {}.",
+            c.observed_order.map_or("—".into(), |p| format!("{p:.2}")),
+            c.note
+        );
     }
     if let Some(d) = &o.detection {
         let _ = writeln!(s, "\n## Smallest detectable mass error ({})\n\n| mass factor | detected | failing metrics |\n|---|---|---|", d.link);
         for r in &d.rows {
-            let _ = writeln!(s, "| {} | {} | {} |", r.factor, if r.detected { "yes" } else { "no" }, r.failing.join(", "));
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} |",
+                r.factor,
+                if r.detected { "yes" } else { "no" },
+                r.failing.join(", ")
+            );
         }
-        let _ = writeln!(s, "\nSmallest detected: {}.", d.smallest_detected.map_or("none of the factors tried".into(), |x| format!("{:.1} %", 100.0 * x)));
+        let _ = writeln!(
+            s,
+            "\nSmallest detected: {}.",
+            d.smallest_detected
+                .map_or("none of the factors tried".into(), |x| format!(
+                    "{:.1} %",
+                    100.0 * x
+                ))
+        );
     }
     if let Some(r) = &o.recovery {
-        let per: Vec<String> = r.tracking_rms_per_half_step.iter().map(|x| format!("{:.2}", x * 1e3)).collect();
-        let _ = writeln!(s, "\n## Push recovery\n\nRMS tracking error per half step (mrad): {}.\n\n{}.", per.join(", "), r.note);
+        let per: Vec<String> = r
+            .tracking_rms_per_half_step
+            .iter()
+            .map(|x| format!("{:.2}", x * 1e3))
+            .collect();
+        let _ = writeln!(
+            s,
+            "\n## Push recovery\n\nRMS tracking error per half step (mrad): {}.\n\n{}.",
+            per.join(", "),
+            r.note
+        );
     }
     if !figures.is_empty() {
         let _ = writeln!(s, "\n## Figures\n");
-        for f in figures.iter().filter(|f| f.extension().is_some_and(|e| e == "png")) {
+        for f in figures
+            .iter()
+            .filter(|f| f.extension().is_some_and(|e| e == "png"))
+        {
             let name = f.file_name().unwrap_or_default().to_string_lossy();
             let _ = writeln!(s, "![{name}]({name})\n");
         }
