@@ -26,6 +26,9 @@ pub struct DampedBfgs {
     bs: Vec<f64>,
     r: Vec<f64>,
     fresh: bool,
+    /// Rescale to (yᵀy/sᵀy) I at the first update (after [`DampedBfgs::reset`], not after
+    /// [`DampedBfgs::set`]).
+    rescale: bool,
 }
 
 impl DampedBfgs {
@@ -37,6 +40,7 @@ impl DampedBfgs {
             bs: vec![0.0; n],
             r: vec![0.0; n],
             fresh: true,
+            rescale: true,
         };
         q.reset();
         q
@@ -49,6 +53,32 @@ impl DampedBfgs {
             self.b[k * self.n + k] = 1.0;
         }
         self.fresh = true;
+        self.rescale = true;
+    }
+
+    /// B = `b` (row-major n×n, symmetric positive definite); no rescaling at the next update.
+    pub fn set(&mut self, b: &[f64]) {
+        self.b.copy_from_slice(b);
+        self.fresh = true;
+        self.rescale = false;
+    }
+
+    /// B += `delta` (row-major n×n, symmetric), keeping the update history (structured
+    /// quasi-Newton: the known part of the Hessian moved with x).
+    pub fn shift(&mut self, delta: &[f64]) {
+        for (b, d) in self.b.iter_mut().zip(delta) {
+            *b += d;
+        }
+    }
+
+    /// True if B is positive definite (Cholesky succeeds) and finite.
+    pub fn is_positive_definite(&self) -> bool {
+        if self.b.iter().any(|v| !v.is_finite()) {
+            return false;
+        }
+        DMatrix::from_row_slice(self.n, self.n, &self.b)
+            .cholesky()
+            .is_some()
     }
 
     /// True if no update has been applied since the last reset.
@@ -83,7 +113,7 @@ impl DampedBfgs {
         if !(ss > 0.0) || !sy.is_finite() || !yy.is_finite() {
             return BfgsUpdate::Skipped;
         }
-        if self.fresh && sy > 0.0 {
+        if self.fresh && self.rescale && sy > 0.0 {
             let gamma = yy / sy;
             if gamma.is_finite() && gamma > 0.0 {
                 for k in 0..n {

@@ -42,6 +42,15 @@ pub trait Problem {
         jc: &mut [f64],
         jh: &mut [f64],
     ) -> Result<f64, EvalError>;
+    /// Optional positive semidefinite approximation of the Hessian of f at the point of the
+    /// last successful [`Problem::eval_with_derivatives`] call (row-major n×n), e.g. the
+    /// Gauss–Newton matrix of a least-squares objective. Returns `false` if not provided.
+    ///
+    /// When provided, the SQP uses a structured quasi-Newton matrix B = C(x) + A (C this matrix,
+    /// A a damped-BFGS correction for the rest of the Lagrangian's curvature).
+    fn objective_hessian(&mut self, _h: &mut [f64]) -> bool {
+        false
+    }
 }
 
 /// A problem that provides values only; wrap it in [`ForwardDifference`] to get a [`Problem`].

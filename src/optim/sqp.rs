@@ -281,6 +281,11 @@ struct Sqp<'s> {
     sv: Vec<f64>,
     yv: Vec<f64>,
     bfgs: DampedBfgs,
+    /// Structured quasi-Newton: the problem provides C(x) ≈ ∇²f (Gauss–Newton), B = C + A.
+    structured: bool,
+    /// C at the current point and at the new point.
+    c_cur: Vec<f64>,
+    c_new: Vec<f64>,
     scale: f64,
     mu_elastic: f64,
     kkt: f64,
@@ -324,6 +329,9 @@ impl<'s> Sqp<'s> {
             sv: vec![0.0; n],
             yv: vec![0.0; n],
             bfgs: DampedBfgs::new(n),
+            structured: false,
+            c_cur: Vec::new(),
+            c_new: Vec::new(),
             scale: 1.0,
             mu_elastic: 0.0,
             kkt: f64::INFINITY,
@@ -477,6 +485,13 @@ impl<'s> Sqp<'s> {
             );
         }
         self.started = true;
+        self.c_cur = vec![0.0; n * n];
+        self.structured =
+            p.objective_hessian(&mut self.c_cur) && self.c_cur.iter().all(|v| v.is_finite());
+        if self.structured {
+            self.c_new = vec![0.0; n * n];
+            self.reset_hessian();
+        }
         self.scale = self.cur.g.iter().fold(1.0f64, |a, v| a.max(v.abs()));
         self.mu_elastic = self.set.elastic_penalty_init * self.scale;
         let (stat, comp) = self.kkt_error(&self.cur, &self.lam, &self.nu);
@@ -552,7 +567,7 @@ impl<'s> Sqp<'s> {
                         }
                         if resets_this_iter == 0 {
                             resets_this_iter += 1;
-                            self.bfgs.reset();
+                            self.reset_hessian();
                             continue 'attempt;
                         }
                         return outcome(SqpStatus::NumericalFailure, msg);
@@ -650,7 +665,7 @@ impl<'s> Sqp<'s> {
                 if !(dphi < 0.0) {
                     if !self.bfgs.is_fresh() && resets_this_iter < 2 {
                         resets_this_iter += 1;
-                        self.bfgs.reset();
+                        self.reset_hessian();
                         continue 'attempt;
                     }
                     if elastic && viol > self.set.tol_feasibility {
@@ -765,7 +780,7 @@ impl<'s> Sqp<'s> {
                 // Line search failed.
                 if !self.bfgs.is_fresh() && resets_this_iter < 2 {
                     resets_this_iter += 1;
-                    self.bfgs.reset();
+                    self.reset_hessian();
                     continue 'attempt;
                 }
                 if elastic && viol > self.set.tol_feasibility {
@@ -817,12 +832,29 @@ impl<'s> Sqp<'s> {
                         }
                         self.yv[k] = y;
                     }
+                    if self.structured {
+                        // B = C(x) + A: move the known part to the new point, then update A
+                        // by the secant condition on the whole Lagrangian.
+                        if !p.objective_hessian(&mut self.c_new)
+                            || self.c_new.iter().any(|v| !v.is_finite())
+                        {
+                            self.c_new.copy_from_slice(&self.c_cur);
+                        }
+                        for (a, b) in self.c_new.iter().zip(self.c_cur.iter_mut()) {
+                            *b = a - *b;
+                        }
+                        self.bfgs.shift(&self.c_cur);
+                        std::mem::swap(&mut self.c_cur, &mut self.c_new);
+                        if !self.bfgs.is_positive_definite() {
+                            self.reset_hessian();
+                        }
+                    }
                     self.bfgs.update(&self.sv, &self.yv);
                     if self.bfgs.condition_number() > 1e10 {
                         if self.set.verbose {
                             eprintln!("B reset: cond {:.1e}", self.bfgs.condition_number());
                         }
-                        self.bfgs.reset();
+                        self.reset_hessian();
                     }
                     std::mem::swap(&mut self.cur, &mut self.new);
                     std::mem::swap(&mut self.lam, &mut self.lam_new);
@@ -887,6 +919,26 @@ impl<'s> Sqp<'s> {
         }
         progress(entry);
         self.log.push(entry.clone());
+    }
+
+    /// Back to the initial Hessian approximation: I (rescaled at the next update), or in the
+    /// structured mode C(x) + δI with δ a small fraction of C's mean diagonal.
+    fn reset_hessian(&mut self) {
+        if !self.structured {
+            self.bfgs.reset();
+            return;
+        }
+        let n = self.n;
+        let trace: f64 = (0..n).map(|k| self.c_cur[k * n + k]).sum();
+        let delta = (1e-6 * trace / n as f64).max(1e-12);
+        let mut b = self.c_cur.clone();
+        for k in 0..n {
+            b[k * n + k] += delta;
+        }
+        self.bfgs.set(&b);
+        if !self.bfgs.is_positive_definite() {
+            self.bfgs.reset();
+        }
     }
 
     /// trial.x = clamp(cur.x + α·step) to the bounds.
