@@ -850,7 +850,10 @@ impl<'s> Sqp<'s> {
                         }
                     }
                     self.bfgs.update(&self.sv, &self.yv);
-                    if self.bfgs.condition_number() > 1e10 {
+                    // The Gauss–Newton part is legitimately ill-conditioned (flat directions):
+                    // in the structured mode only a near-singular B is reset.
+                    let cond_max = if self.structured { 1e14 } else { 1e10 };
+                    if self.bfgs.condition_number() > cond_max {
                         if self.set.verbose {
                             eprintln!("B reset: cond {:.1e}", self.bfgs.condition_number());
                         }
