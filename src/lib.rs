@@ -15,4 +15,5 @@ pub mod plot;
 pub mod scalar;
 pub mod scenario;
 pub mod sim;
+pub mod sweep;
 pub mod validate;
