@@ -59,7 +59,7 @@ pub fn gait_figures(dir: &Path, robot: &Robot, ev: &Evaluation) -> Result<Vec<Pa
     );
 
     let fig = Figure::new(
-        format!("Stance-foot normal reaction (Fig. 3) — {title}"),
+        format!("Stance normal reaction (Fig. 3), {title}"),
         "t (s)",
         "F_x (N)",
     )
@@ -90,7 +90,7 @@ pub fn gait_figures(dir: &Path, robot: &Robot, ev: &Evaluation) -> Result<Vec<Pa
     files.extend(save_grid(
         &joints,
         3,
-        &format!("Joint trajectories over the half step (Fig. 4) — {title}"),
+        &format!("Joint trajectories over the half step (Fig. 4), {title}"),
         &dir.join("joint_trajectories"),
     )?);
 
@@ -114,12 +114,12 @@ pub fn gait_figures(dir: &Path, robot: &Robot, ev: &Evaluation) -> Result<Vec<Pa
     files.extend(save_grid(
         &torques,
         3,
-        &format!("Joint torques against their limits — {title}"),
+        &format!("Joint torques and their limits, {title}"),
         &dir.join("torques"),
     )?);
 
     let fig = Figure::new(
-        format!("Centre of pressure in the stance sole (Fig. 5) — {title}"),
+        format!("CoP in the stance sole (Fig. 5), {title}"),
         "z, forward (mm)",
         "y, right (mm)",
     )

@@ -5,6 +5,9 @@ use super::file::stance_statistics;
 use crate::model::Robot;
 use std::fmt::Write;
 
+/// Scaled violation below which a row counts as satisfied (the SQP's feasibility tolerance).
+pub const FEASIBILITY_TOL: f64 = 1e-6;
+
 /// Headline figures and one line per constraint family: worst value, where, feasible or not.
 pub fn constraint_report(robot: &Robot, ev: &Evaluation) -> String {
     let mut s = String::new();
@@ -39,7 +42,11 @@ pub fn constraint_report(robot: &Robot, ev: &Evaluation) -> String {
         "family", "worst", "where", "status", "meaning"
     );
     for w in &ev.worst {
-        let status = if w.value <= 0.0 { "ok" } else { "VIOLATED" };
+        let status = if w.value <= FEASIBILITY_TOL {
+            "ok"
+        } else {
+            "VIOLATED"
+        };
         let _ = writeln!(
             s,
             "{:<20} {:>10.4}  {:<28} {:<10} {}",
@@ -57,7 +64,7 @@ pub fn constraint_report(robot: &Robot, ev: &Evaluation) -> String {
     };
     let _ = writeln!(
         s,
-        "\nmax violation {:.3e}: {verdict} ({} rows, values scaled to order one; ≤ 0 is satisfied)",
+        "\nmax violation {:.3e}: {verdict} ({} rows, values scaled to order one; ≤ 1e-6 counts as satisfied, the optimiser's tolerance)",
         ev.max_violation,
         ev.g.len()
     );

@@ -349,11 +349,14 @@ pub fn run_scenario(
         .map(|p| std::array::from_fn(|j| p.joint_velocity[j]));
     let run =
         |settings: &SimSettings, model: &PlannedGait| -> Result<ReplayResult, ValidateError> {
+            let mut last = usize::MAX;
             let mut progress = |k: usize, _t: f64| {
-                if !quiet && k < settings.half_steps {
+                if !quiet && k < settings.half_steps && k != last {
+                    last = k;
                     eprint!(
-                        "\r  {}: half step {}/{}   ",
+                        "\r  {}: dt {} s, half step {}/{}   ",
                         spec.name,
+                        settings.dt,
                         k + 1,
                         settings.half_steps
                     );
