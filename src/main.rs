@@ -110,6 +110,18 @@ enum Command {
         #[arg(short, long, default_value = "gait")]
         output: PathBuf,
     },
+    /// Optimal gaits at imposed speeds (paper Fig. 6): J against v, and the top speed.
+    Sweep {
+        #[arg(long)]
+        robot: Option<PathBuf>,
+        #[arg(long, default_value_t = 0.58)]
+        ts: f64,
+        /// Speeds as FROM:TO:STEP (inclusive) or a comma-separated list (m/s).
+        #[arg(long, default_value = "0.30:0.75:0.05")]
+        speeds: String,
+        #[arg(short, long, default_value = "sweep")]
+        output: PathBuf,
+    },
     /// Run validation scenarios; writes a report directory per scenario.
     Validate {
         /// Scenario files (scenarios/*.toml).
@@ -288,6 +300,61 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 ..PlanRequest::default()
             };
             return plan_and_write(&r, &req, &output, quiet);
+        }
+        Command::Sweep {
+            robot: path,
+            ts,
+            speeds,
+            output,
+        } => {
+            let r = robot(&path)?;
+            let speeds = gaitlab::sweep::parse_speeds(&speeds)?;
+            let req = PlanRequest {
+                settings: settings(ts)?,
+                ..PlanRequest::default()
+            };
+            if !quiet {
+                eprintln!(
+                    "sweeping {} speeds on {} (T_s = {ts} s, two threads)",
+                    speeds.len(),
+                    r.name
+                );
+            }
+            let result = gaitlab::sweep::sweep(&r, &speeds, &req, &|p| {
+                if !quiet {
+                    eprintln!(
+                        "  v = {:.3} m/s: {} J = {:.4} ({} iterations, {:.2} s)",
+                        p.speed, p.status, p.criterion, p.iterations, p.seconds
+                    );
+                }
+            });
+            write_atomic(&output.join("sweep.csv"), result.to_csv().as_bytes())?;
+            write_atomic(
+                &output.join("sweep.json"),
+                serde_json::to_string_pretty(&result)?.as_bytes(),
+            )?;
+            let (ok, bad): (Vec<_>, Vec<_>) = result.points.iter().partition(|p| p.is_feasible());
+            let pts = |v: &[&gaitlab::sweep::SweepPoint]| {
+                v.iter()
+                    .filter(|p| p.criterion.is_finite())
+                    .map(|p| (p.speed, p.criterion))
+                    .collect::<Vec<_>>()
+            };
+            gaitlab::gait::figures::criterion_vs_speed(&output, &r.name, &pts(&ok), &pts(&bad))?;
+            print!("{}", result.to_csv());
+            match result.max_feasible_speed {
+                Some(v) => println!(
+                    "highest feasible speed {v:.3} m/s, limited by {}",
+                    result
+                        .limiting_family
+                        .map(|f| f.description())
+                        .unwrap_or("no active family")
+                ),
+                None => println!("no speed was feasible"),
+            }
+            if !quiet {
+                eprintln!("wrote {0}/sweep.csv, {0}/sweep.json, {0}/criterion_vs_speed.png/.svg ({1:.1} s)", output.display(), result.seconds);
+            }
         }
         Command::Validate { scenarios, output } => {
             let loaded = scenarios

@@ -178,7 +178,9 @@ pub fn sweep(
 }
 
 /// Walks `indices` in order, warm-starting each solve from the last feasible one of the chain
-/// (the first from `warm`, the free optimum).
+/// (the first from `warm`, the free optimum). After the first speed that cannot be reached, the
+/// remaining speeds of the chain all start from the last feasible solution, so they are
+/// independent and are solved on two threads (same warm starts whatever the timing).
 fn chain(
     robot: &Robot,
     base: &PlanRequest,
@@ -189,16 +191,47 @@ fn chain(
 ) -> Vec<(usize, SweepPoint)> {
     let mut from = None;
     let mut out = Vec::with_capacity(indices.len());
-    for &i in indices {
+    let mut rest = &indices[indices.len()..];
+    for (n, &i) in indices.iter().enumerate() {
         let p = solve_at(robot, base, speeds[i], warm.or(base.start), from);
         progress(&p);
-        if p.is_feasible() {
-            warm = Some(to_params(&p.params));
-            from = Some(i);
-        }
+        let feasible = p.is_feasible();
         out.push((i, p));
+        if feasible {
+            warm = Some(to_params(&p_params(&out)));
+            from = Some(i);
+        } else {
+            rest = &indices[n + 1..];
+            break;
+        }
     }
+    let start = warm.or(base.start);
+    let results: Vec<Vec<(usize, SweepPoint)>> = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..2)
+            .map(|lane| {
+                s.spawn(move || {
+                    rest.iter()
+                        .skip(lane)
+                        .step_by(2)
+                        .map(|&i| {
+                            let p = solve_at(robot, base, speeds[i], start, from);
+                            progress(&p);
+                            (i, p)
+                        })
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        handles.into_iter().filter_map(|h| h.join().ok()).collect()
+    });
+    out.extend(results.into_iter().flatten());
     out
+}
+
+fn p_params(out: &[(usize, SweepPoint)]) -> Vec<f64> {
+    out.last()
+        .map(|(_, p)| p.params.clone())
+        .unwrap_or_default()
 }
 
 fn to_params(v: &[f64]) -> [f64; NP] {
@@ -299,3 +332,40 @@ fn summarize(plan: &Plan, speed: f64, from: Option<usize>, seconds: f64) -> Swee
         params: ev.params.to_vec(),
     }
 }
+
+/// A speed list for the command line: `FROM:TO:STEP` (inclusive, to within half a step) or a
+/// comma-separated list, in m/s.
+pub fn parse_speeds(text: &str) -> Result<Vec<f64>, SpeedListError> {
+    let bad = |why: &str| SpeedListError(format!("--speeds `{text}`: {why}"));
+    let num = |s: &str| {
+        s.trim()
+            .parse::<f64>()
+            .map_err(|_| bad(&format!("`{s}` is not a number")))
+    };
+    let speeds: Vec<f64> = if text.contains(':') {
+        let parts: Vec<&str> = text.split(':').collect();
+        if parts.len() != 3 {
+            return Err(bad("expected FROM:TO:STEP"));
+        }
+        let (a, b, h) = (num(parts[0])?, num(parts[1])?, num(parts[2])?);
+        if !(h > 0.0) || b < a {
+            return Err(bad("need FROM ≤ TO and STEP > 0"));
+        }
+        let n = ((b - a) / h + 0.5).floor() as usize;
+        if n > 1000 {
+            return Err(bad("more than 1000 speeds"));
+        }
+        (0..=n).map(|k| a + h * k as f64).collect()
+    } else {
+        text.split(',').map(num).collect::<Result<_, _>>()?
+    };
+    if speeds.is_empty() || speeds.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
+        return Err(bad("speeds must be positive numbers"));
+    }
+    Ok(speeds)
+}
+
+/// A malformed speed list.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct SpeedListError(pub String);
