@@ -153,7 +153,14 @@ fn degenerate_inputs_still_render() {
     ];
     for (name, fig) in cases {
         let stem = dir.join(name);
-        let paths = save(&fig, &stem).unwrap_or_else(|e| panic!("{name}: {e}"));
+        // Rendered on a worker thread so that a hang fails the test instead of blocking it.
+        let (tx, rx) = std::sync::mpsc::channel();
+        let (f, s) = (fig.clone(), stem.clone());
+        std::thread::spawn(move || tx.send(save(&f, &s)));
+        let paths = rx
+            .recv_timeout(std::time::Duration::from_secs(60))
+            .unwrap_or_else(|_| panic!("{name}: rendering hung or panicked"))
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
         let svg = check_outputs(&paths, &stem, PNG_SIZE);
         assert!(svg.contains(&fig.title), "{name}");
     }

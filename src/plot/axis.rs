@@ -9,8 +9,20 @@ use super::figure::Figure;
 /// overflow the range arithmetic.
 const MAX_MAGNITUDE: f64 = 1e300;
 
+/// Values below this magnitude are not drawable on a log axis (their logarithm would leave
+/// the range of normal floats once padded).
+const MIN_LOG_VALUE: f64 = 1e-300;
+
+/// Largest log-axis span, in decades: plotters' log ticks divide the bounds, which must stay
+/// finite (beyond this the lower part is clipped).
+const MAX_DECADES: f64 = 250.0;
+
 /// Relative span below which a range counts as a single value.
 const MIN_REL_SPAN: f64 = 1e-9;
+
+/// Absolute span below which a linear range counts as a single value (tick arithmetic on
+/// subnormal steps is unreliable).
+const MIN_ABS_SPAN: f64 = 1e-200;
 
 /// Fraction of the data span added on each side of an automatic range.
 const PADDING: f64 = 0.05;
@@ -32,7 +44,7 @@ impl Axis {
             return None;
         }
         if log {
-            (v > 0.0).then(|| v.log10())
+            (v >= MIN_LOG_VALUE).then(|| v.log10())
         } else {
             Some(v)
         }
@@ -65,6 +77,19 @@ impl Axis {
     /// Builds the axis from an explicit range (if usable) or else from the data extent
     /// `(min, max)` in axis space.
     fn build(log: bool, explicit: Option<(f64, f64)>, extent: (f64, f64)) -> Axis {
+        Axis::build_raw(log, explicit, extent).limited()
+    }
+
+    /// Keeps a log axis within [`MAX_DECADES`] and normal floats.
+    fn limited(mut self) -> Axis {
+        if self.log {
+            self.t1 = self.t1.clamp(-290.0, 300.0);
+            self.t0 = self.t0.clamp(-300.0, self.t1 - 1.0).max(self.t1 - MAX_DECADES);
+        }
+        self
+    }
+
+    fn build_raw(log: bool, explicit: Option<(f64, f64)>, extent: (f64, f64)) -> Axis {
         if let Some((a, b)) = explicit {
             if let (Some(a), Some(b)) = (Axis::to_axis(log, a), Axis::to_axis(log, b)) {
                 let (t0, t1) = (a.min(b), a.max(b));
@@ -103,14 +128,14 @@ impl Axis {
 
 fn is_degenerate(lo: f64, hi: f64) -> bool {
     let span = hi - lo;
-    !(span.is_finite() && span > MIN_REL_SPAN * lo.abs().max(hi.abs()) && span > 0.0)
+    !(span.is_finite() && span > MIN_REL_SPAN * lo.abs().max(hi.abs()) && span > MIN_ABS_SPAN)
 }
 
 /// A sensible range around a single value `c` (axis space).
 fn widen_degenerate(log: bool, c: f64) -> Axis {
     let h = if log {
         0.5 // one decade
-    } else if c == 0.0 {
+    } else if c.abs() < 1e-150 {
         1.0
     } else {
         0.1 * c.abs()
@@ -205,6 +230,10 @@ mod tests {
         assert!(l.t1 - l.t0 >= 1.0);
         let e = Axis::build(false, Some((5.0, 1.0)), (0.0, 1.0));
         assert_eq!((e.t0, e.t1), (1.0, 5.0));
+        let wide = Axis::build(true, None, (-250.0, 250.0));
+        assert!(wide.t1 - wide.t0 <= MAX_DECADES && wide.t0 >= -300.0);
+        let tiny = Axis::build(false, None, (1e-310, 2e-310));
+        assert_eq!((tiny.t0, tiny.t1), (-1.0, 1.0));
         let bad = Axis::build(true, Some((-1.0, 10.0)), (0.0, 2.0));
         assert!(bad.t0 < 0.0 && bad.t1 > 2.0);
     }
