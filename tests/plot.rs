@@ -17,7 +17,12 @@ fn scratch(name: &str) -> PathBuf {
 /// Width and height from the IHDR chunk, after checking the PNG signature.
 fn png_dims(path: &Path) -> (u32, u32) {
     let b = fs::read(path).unwrap();
-    assert_eq!(&b[..8], b"\x89PNG\r\n\x1a\n", "{} is not a PNG", path.display());
+    assert_eq!(
+        &b[..8],
+        b"\x89PNG\r\n\x1a\n",
+        "{} is not a PNG",
+        path.display()
+    );
     assert_eq!(&b[12..16], b"IHDR");
     let be = |i: usize| u32::from_be_bytes([b[i], b[i + 1], b[i + 2], b[i + 3]]);
     (be(16), be(20))
@@ -55,12 +60,22 @@ fn writes_png_and_svg_with_labels() {
     let stem = dir.join("knee_torque");
     let paths = save(&torque_figure(), &stem).unwrap();
     let svg = check_outputs(&paths, &stem, PNG_SIZE);
-    for text in ["Knee torque", "t (s)", "τ (N·m)", "left knee", "right knee", "+τmax", "touchdown"] {
+    for text in [
+        "Knee torque",
+        "t (s)",
+        "τ (N·m)",
+        "left knee",
+        "right knee",
+        "+τmax",
+        "touchdown",
+    ] {
         assert!(svg.contains(text), "SVG lacks {text:?}");
     }
     // Only the two figures remain: the temporary files were renamed away.
-    let mut names: Vec<String> =
-        fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name().into_string().unwrap()).collect();
+    let mut names: Vec<String> = fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
     names.sort();
     assert_eq!(names, ["knee_torque.png", "knee_torque.svg"]);
     // Parent directories are created; overwriting works.
@@ -77,13 +92,21 @@ fn output_is_deterministic() {
     let a = save(&fig, &dir.join("a")).unwrap();
     let b = save(&fig, &dir.join("b")).unwrap();
     for (pa, pb) in a.iter().zip(&b) {
-        assert!(fs::read(pa).unwrap() == fs::read(pb).unwrap(), "{} differs", pa.display());
+        assert!(
+            fs::read(pa).unwrap() == fs::read(pb).unwrap(),
+            "{} differs",
+            pa.display()
+        );
     }
     let figs: Vec<Figure> = (0..4).map(|_| torque_figure()).collect();
     let a = save_grid(&figs, 2, "grid", &dir.join("ga")).unwrap();
     let b = save_grid(&figs, 2, "grid", &dir.join("gb")).unwrap();
     for (pa, pb) in a.iter().zip(&b) {
-        assert!(fs::read(pa).unwrap() == fs::read(pb).unwrap(), "{} differs", pa.display());
+        assert!(
+            fs::read(pa).unwrap() == fs::read(pb).unwrap(),
+            "{} differs",
+            pa.display()
+        );
     }
 }
 
@@ -93,25 +116,60 @@ fn degenerate_inputs_still_render() {
     let nan = f64::NAN;
     let inf = f64::INFINITY;
     let cases: Vec<(&str, Figure)> = vec![
-        ("constant", Figure::new("constant", "t (s)", "q (rad)").line("q", vec![0.0, 1.0, 2.0], vec![3.0; 3])),
-        ("zero", Figure::new("zero", "t (s)", "q (rad)").line("q", vec![1.0; 4], vec![0.0; 4])),
+        (
+            "constant",
+            Figure::new("constant", "t (s)", "q (rad)").line(
+                "q",
+                vec![0.0, 1.0, 2.0],
+                vec![3.0; 3],
+            ),
+        ),
+        (
+            "zero",
+            Figure::new("zero", "t (s)", "q (rad)").line("q", vec![1.0; 4], vec![0.0; 4]),
+        ),
         (
             "nan",
             Figure::new("nan", "t (s)", "q (rad)")
-                .line("q", vec![0.0, 1.0, nan, 3.0, 4.0, inf], vec![1.0, nan, 2.0, 3.0, -inf, 1.0])
+                .line(
+                    "q",
+                    vec![0.0, 1.0, nan, 3.0, 4.0, inf],
+                    vec![1.0, nan, 2.0, 3.0, -inf, 1.0],
+                )
                 .points("p", vec![nan, 1.0], vec![1.0, 2.0]),
         ),
-        ("single", Figure::new("single", "t (s)", "q (rad)").line("q", vec![0.5], vec![0.25])),
-        ("single_dashed", Figure::new("single", "t (s)", "q (rad)").dashed("q", vec![0.5], vec![0.25])),
+        (
+            "single",
+            Figure::new("single", "t (s)", "q (rad)").line("q", vec![0.5], vec![0.25]),
+        ),
+        (
+            "single_dashed",
+            Figure::new("single", "t (s)", "q (rad)").dashed("q", vec![0.5], vec![0.25]),
+        ),
         (
             "log_zeros",
             Figure::new("log", "f (Hz)", "|H| (-)")
-                .line("H", vec![0.0, 1.0, 10.0, 100.0, -5.0], vec![1.0, 0.0, 0.1, 0.01, 3.0])
+                .line(
+                    "H",
+                    vec![0.0, 1.0, 10.0, 100.0, -5.0],
+                    vec![1.0, 0.0, 0.1, 0.01, 3.0],
+                )
                 .hline(0.0, "zero")
                 .log_log(),
         ),
-        ("log_narrow", Figure::new("log", "f (Hz)", "y (-)").line("y", vec![2.0, 3.0], vec![5.0, 5.0]).log_x().log_y()),
-        ("log_wide", Figure::new("log", "f (Hz)", "y (-)").line("y", vec![1e-200, 1e200], vec![1e-30, 1e30]).log_log()),
+        (
+            "log_narrow",
+            Figure::new("log", "f (Hz)", "y (-)")
+                .line("y", vec![2.0, 3.0], vec![5.0, 5.0])
+                .log_x()
+                .log_y(),
+        ),
+        (
+            "log_wide",
+            Figure::new("log", "f (Hz)", "y (-)")
+                .line("y", vec![1e-200, 1e200], vec![1e-30, 1e30])
+                .log_log(),
+        ),
         (
             "one_empty",
             Figure::new("one empty", "t (s)", "q (rad)")
@@ -119,8 +177,22 @@ fn degenerate_inputs_still_render() {
                 .line("q", vec![0.0, 1.0], vec![0.0, 1.0])
                 .line("mismatched", vec![0.0, 1.0, 2.0], vec![1.0]),
         ),
-        ("huge", Figure::new("huge", "x (m)", "y (m)").line("h", vec![-1e299, 1e299], vec![1e299, -1e299])),
-        ("tiny", Figure::new("tiny", "x (m)", "y (m)").line("t", vec![1.0, 1.0 + 1e-14], vec![1e-310, 2e-310])),
+        (
+            "huge",
+            Figure::new("huge", "x (m)", "y (m)").line(
+                "h",
+                vec![-1e299, 1e299],
+                vec![1e299, -1e299],
+            ),
+        ),
+        (
+            "tiny",
+            Figure::new("tiny", "x (m)", "y (m)").line(
+                "t",
+                vec![1.0, 1.0 + 1e-14],
+                vec![1e-310, 2e-310],
+            ),
+        ),
         (
             "ranges",
             Figure::new("explicit ranges", "t (s)", "q (rad)")
@@ -139,16 +211,32 @@ fn degenerate_inputs_still_render() {
         (
             "cop",
             Figure::new("CoP in foot", "x (mm)", "y (mm)")
-                .polygon(vec![(-50.0, -40.0), (150.0, -40.0), (150.0, 40.0), (-50.0, 40.0)], "sole")
+                .polygon(
+                    vec![(-50.0, -40.0), (150.0, -40.0), (150.0, 40.0), (-50.0, 40.0)],
+                    "sole",
+                )
                 .line_points("CoP", vec![-20.0, 30.0, 120.0], vec![5.0, -3.0, 2.0])
                 .equal_aspect(),
         ),
-        ("polygon_only", Figure::new("sole", "x (mm)", "y (mm)").polygon(vec![(0.0, 0.0), (1.0, 0.0), (0.0, 2.0)], "").equal_aspect()),
+        (
+            "polygon_only",
+            Figure::new("sole", "x (mm)", "y (mm)")
+                .polygon(vec![(0.0, 0.0), (1.0, 0.0), (0.0, 2.0)], "")
+                .equal_aspect(),
+        ),
         (
             "colors",
             Figure::new("", "", "")
-                .series(Series::new("a", vec![0.0, 1.0], vec![0.0, 1.0], LineStyle::Solid).with_color(123))
-                .series(Series::new("", vec![0.0, 1.0], vec![1.0, 0.0], LineStyle::SolidWithPoints)),
+                .series(
+                    Series::new("a", vec![0.0, 1.0], vec![0.0, 1.0], LineStyle::Solid)
+                        .with_color(123),
+                )
+                .series(Series::new(
+                    "",
+                    vec![0.0, 1.0],
+                    vec![1.0, 0.0],
+                    LineStyle::SolidWithPoints,
+                )),
         ),
     ];
     for (name, fig) in cases {
@@ -172,17 +260,31 @@ fn all_empty_is_an_error_and_writes_nothing() {
     let nan = f64::NAN;
     let figs = [
         Figure::new("no series", "t (s)", "q (rad)"),
-        Figure::new("empty", "t (s)", "q (rad)").line("q", Vec::<f64>::new(), Vec::<f64>::new()).hline(1.0, "ref"),
+        Figure::new("empty", "t (s)", "q (rad)")
+            .line("q", Vec::<f64>::new(), Vec::<f64>::new())
+            .hline(1.0, "ref"),
         Figure::new("nan", "t (s)", "q (rad)").line("q", vec![nan, 1.0], vec![0.0, nan]),
-        Figure::new("log", "t (s)", "q (rad)").line("q", vec![1.0, 2.0], vec![0.0, -1.0]).log_y(),
+        Figure::new("log", "t (s)", "q (rad)")
+            .line("q", vec![1.0, 2.0], vec![0.0, -1.0])
+            .log_y(),
     ];
     for (i, fig) in figs.iter().enumerate() {
         let err = save(fig, &dir.join(format!("f{i}"))).unwrap_err();
-        assert!(matches!(err, PlotError::EmptyData(_)), "{}: {err}", fig.title);
+        assert!(
+            matches!(err, PlotError::EmptyData(_)),
+            "{}: {err}",
+            fig.title
+        );
         assert!(err.to_string().contains("no drawable data"));
     }
-    assert!(matches!(save_grid(&figs, 2, "empty grid", &dir.join("g")), Err(PlotError::EmptyData(_))));
-    assert!(matches!(save_grid(&[], 3, "nothing", &dir.join("g")), Err(PlotError::EmptyData(_))));
+    assert!(matches!(
+        save_grid(&figs, 2, "empty grid", &dir.join("g")),
+        Err(PlotError::EmptyData(_))
+    ));
+    assert!(matches!(
+        save_grid(&[], 3, "nothing", &dir.join("g")),
+        Err(PlotError::EmptyData(_))
+    ));
     assert_eq!(fs::read_dir(&dir).unwrap().count(), 0);
 }
 
@@ -192,8 +294,13 @@ fn grid_of_small_multiples() {
     let t: Vec<f64> = (0..100).map(|i| i as f64 * 0.01).collect();
     let mut figs: Vec<Figure> = (0..12)
         .map(|j| {
-            let q: Vec<f64> = t.iter().map(|t| (2.0 * PI * t + j as f64).sin() * (j + 1) as f64).collect();
-            Figure::new(format!("joint {j}"), "t (s)", "q (rad)").line("q", t.clone(), q).hline(j as f64, "limit")
+            let q: Vec<f64> = t
+                .iter()
+                .map(|t| (2.0 * PI * t + j as f64).sin() * (j + 1) as f64)
+                .collect();
+            Figure::new(format!("joint {j}"), "t (s)", "q (rad)")
+                .line("q", t.clone(), q)
+                .hline(j as f64, "limit")
         })
         .collect();
     figs[7] = Figure::new("joint 7", "t (s)", "q (rad)"); // an empty cell

@@ -84,7 +84,10 @@ impl Axis {
     fn limited(mut self) -> Axis {
         if self.log {
             self.t1 = self.t1.clamp(-290.0, 300.0);
-            self.t0 = self.t0.clamp(-300.0, self.t1 - 1.0).max(self.t1 - MAX_DECADES);
+            self.t0 = self
+                .t0
+                .clamp(-300.0, self.t1 - 1.0)
+                .max(self.t1 - MAX_DECADES);
         }
         self
     }
@@ -140,7 +143,11 @@ fn widen_degenerate(log: bool, c: f64) -> Axis {
     } else {
         0.1 * c.abs()
     };
-    Axis { log, t0: c - h, t1: c + h }
+    Axis {
+        log,
+        t0: c - h,
+        t1: c + h,
+    }
 }
 
 /// Running (min, max).

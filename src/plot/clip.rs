@@ -116,7 +116,15 @@ fn clip_segment(a: P, b: P, f: &Frame) -> Option<(P, P)> {
     if !(u0 <= u1) {
         return None;
     }
-    let at = |u: f64| if u == 0.0 { a } else if u == 1.0 { b } else { (a.0 + u * dx, a.1 + u * dy) };
+    let at = |u: f64| {
+        if u == 0.0 {
+            a
+        } else if u == 1.0 {
+            b
+        } else {
+            (a.0 + u * dx, a.1 + u * dy)
+        }
+    };
     Some((at(u0), at(u1)))
 }
 
@@ -125,16 +133,29 @@ mod tests {
     use super::*;
 
     fn unit() -> Frame {
-        let ax = Axis { log: false, t0: 0.0, t1: 1.0 };
+        let ax = Axis {
+            log: false,
+            t0: 0.0,
+            t1: 1.0,
+        };
         Frame { x: ax, y: ax }
     }
 
     #[test]
     fn breaks_on_nan_and_clips() {
         let f = unit();
-        let pts = [(0.1, 0.1), (0.2, 0.2), (f64::NAN, 0.5), (0.5, 0.5), (2.0, 0.5)];
+        let pts = [
+            (0.1, 0.1),
+            (0.2, 0.2),
+            (f64::NAN, 0.5),
+            (0.5, 0.5),
+            (2.0, 0.5),
+        ];
         let g = f.polyline(pts.into_iter(), false);
-        assert_eq!(g.lines, vec![vec![(0.1, 0.1), (0.2, 0.2)], vec![(0.5, 0.5), (1.0, 0.5)]]);
+        assert_eq!(
+            g.lines,
+            vec![vec![(0.1, 0.1), (0.2, 0.2)], vec![(0.5, 0.5), (1.0, 0.5)]]
+        );
         assert!(g.isolated.is_empty());
         let g = f.polyline([(0.5, 0.5)].into_iter(), false);
         assert_eq!(g.isolated, vec![(0.5, 0.5)]);

@@ -174,7 +174,11 @@ impl Figure {
     }
 
     /// Adds a closed outline (the closing edge is implicit).
-    pub fn polygon(mut self, vertices: impl Into<Vec<(f64, f64)>>, label: impl Into<String>) -> Self {
+    pub fn polygon(
+        mut self,
+        vertices: impl Into<Vec<(f64, f64)>>,
+        label: impl Into<String>,
+    ) -> Self {
         self.polygons.push((vertices.into(), label.into()));
         self
     }

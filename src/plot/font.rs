@@ -15,10 +15,13 @@ static FONT_BYTES: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
 /// Registers the embedded font (first call only); later calls return the cached outcome.
 pub(crate) fn ensure_font() -> Result<(), PlotError> {
     static REGISTERED: OnceLock<bool> = OnceLock::new();
-    let ok = *REGISTERED.get_or_init(|| register_font(FAMILY, FontStyle::Normal, FONT_BYTES).is_ok());
+    let ok =
+        *REGISTERED.get_or_init(|| register_font(FAMILY, FontStyle::Normal, FONT_BYTES).is_ok());
     if ok {
         Ok(())
     } else {
-        Err(PlotError::Render("the embedded font DejaVuSans.ttf could not be parsed".into()))
+        Err(PlotError::Render(
+            "the embedded font DejaVuSans.ttf could not be parsed".into(),
+        ))
     }
 }

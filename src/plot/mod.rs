@@ -12,6 +12,7 @@
 
 mod axis;
 mod clip;
+mod coord;
 mod error;
 mod figure;
 mod font;

@@ -1,7 +1,6 @@
 //! Drawing one [`Figure`] onto a plotters drawing area (any backend): title, axes with
 //! grid, outlines, reference lines, series and legend.
 
-use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::coord::Shift;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
@@ -9,6 +8,7 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::axis::{axes, equalize, Axis};
 use super::clip::Frame;
+use super::coord::AxisCoord;
 use super::error::PlotError;
 use super::figure::{Figure, LineStyle};
 use super::font::FAMILY;
@@ -53,14 +53,7 @@ pub(crate) fn draw_figure<DB: DrawingBackend>(
     if fig.equal_aspect {
         equalize(&mut x, &mut y, plot_dims(&area, layout)?);
     }
-    let frame = Frame { x, y };
-    let (xr, yr) = (x.lo()..x.hi(), y.lo()..y.hi());
-    match (x.log, y.log) {
-        (false, false) => draw_in(&area, fig, layout, &frame, xr, yr),
-        (true, false) => draw_in(&area, fig, layout, &frame, xr.log_scale(), yr),
-        (false, true) => draw_in(&area, fig, layout, &frame, xr, yr.log_scale()),
-        (true, true) => draw_in(&area, fig, layout, &frame, xr.log_scale(), yr.log_scale()),
-    }
+    draw_in(&area, fig, layout, &Frame { x, y })
 }
 
 /// Draws a figure that has no data: its title and a "no data" note (grid cells).
@@ -99,23 +92,14 @@ fn plot_dims<DB: DrawingBackend>(
     Ok(chart.plotting_area().dim_in_pixel())
 }
 
-fn draw_in<DB, XS, YS>(
+fn draw_in<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     fig: &Figure,
     layout: &Layout,
     frame: &Frame,
-    xs: XS,
-    ys: YS,
-) -> Result<(), PlotError>
-where
-    DB: DrawingBackend,
-    XS: AsRangedCoord<Value = f64>,
-    YS: AsRangedCoord<Value = f64>,
-    XS::CoordDescType: ValueFormatter<f64>,
-    YS::CoordDescType: ValueFormatter<f64>,
-{
+) -> Result<(), PlotError> {
     let mut chart = builder(area, layout)
-        .build_cartesian_2d(xs, ys)
+        .build_cartesian_2d(AxisCoord(frame.x), AxisCoord(frame.y))
         .map_err(PlotError::render)?;
     let (x, y) = (frame.x, frame.y);
     let xfmt = |v: &f64| ticks::format(*v, &x, layout.max_ticks);
@@ -132,6 +116,7 @@ where
         .axis_desc_style(text(layout.label_px, &style::TEXT))
         .bold_line_style(style::GRID_BOLD)
         .light_line_style(style::GRID_LIGHT)
+        .max_light_lines(4)
         .axis_style(style::TEXT)
         .draw()
         .map_err(PlotError::render)?;
@@ -170,10 +155,11 @@ where
             )))
             .map_err(PlotError::render)?;
         if !label.is_empty() {
-            let style = annot.clone().pos(Pos::new(HPos::Right, VPos::Bottom));
+            // At the left end: the legend sits in the upper right corner.
+            let style = annot.clone().pos(Pos::new(HPos::Left, VPos::Bottom));
             chart
                 .draw_series(std::iter::once(
-                    EmptyElement::at((x.hi(), yv)) + Text::new(label.clone(), (-6, -3), style),
+                    EmptyElement::at((x.lo(), yv)) + Text::new(label.clone(), (6, -3), style),
                 ))
                 .map_err(PlotError::render)?;
         }
@@ -232,7 +218,9 @@ where
             let anno = anno.label(s.label.as_str());
             match s.style {
                 LineStyle::Solid => {
-                    anno.legend(move |(lx, ly)| PathElement::new(vec![(lx, ly), (lx + 20, ly)], line));
+                    anno.legend(move |(lx, ly)| {
+                        PathElement::new(vec![(lx, ly), (lx + 20, ly)], line)
+                    });
                 }
                 LineStyle::Dashed => {
                     anno.legend(move |(lx, ly)| {

@@ -70,7 +70,10 @@ pub fn grid_size(n: usize, cols: usize) -> (u32, u32) {
     let (cols, rows) = grid_shape(n, cols);
     let cell_w = (PNG_SIZE.0 / cols as u32).max(CELL_MIN.0);
     let cell_h = (cell_w * 65 / 100).max(CELL_MIN.1);
-    (cell_w * cols as u32, 2 * GRID_TITLE_PX + cell_h * rows as u32)
+    (
+        cell_w * cols as u32,
+        2 * GRID_TITLE_PX + cell_h * rows as u32,
+    )
 }
 
 /// (columns, rows), both at least 1.
@@ -118,12 +121,18 @@ impl Scene<'_> {
 /// Renders `scene` to both formats (temporary files first), then renames them into place.
 fn write_both(scene: &Scene, size: (u32, u32), stem: &Path) -> Result<Vec<PathBuf>, PlotError> {
     if u64::from(size.0) * u64::from(size.1) > MAX_PIXELS {
-        return Err(PlotError::Render(format!("canvas {}×{} is too large", size.0, size.1)));
+        return Err(PlotError::Render(format!(
+            "canvas {}×{} is too large",
+            size.0, size.1
+        )));
     }
     ensure_font()?;
     let name = stem.file_name().ok_or_else(|| PlotError::Io {
         path: stem.to_path_buf(),
-        source: std::io::Error::new(std::io::ErrorKind::InvalidInput, "figure stem has no file name"),
+        source: std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            "figure stem has no file name",
+        ),
     })?;
     let dir = stem.parent().filter(|d| !d.as_os_str().is_empty());
     if let Some(dir) = dir {
@@ -176,7 +185,9 @@ fn guarded<T>(f: impl FnOnce() -> Result<T, PlotError>) -> Result<T, PlotError> 
             .map(|s| s.to_string())
             .or_else(|| panic.downcast_ref::<String>().cloned())
             .unwrap_or_default();
-        Err(PlotError::Render(format!("the drawing library panicked: {msg}")))
+        Err(PlotError::Render(format!(
+            "the drawing library panicked: {msg}"
+        )))
     })
 }
 
