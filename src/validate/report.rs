@@ -49,7 +49,15 @@ pub fn verdict_table(o: &ScenarioOutcome) -> String {
         );
     }
     if let Some(c) = &o.convergence {
-        let _ = writeln!(s, "  time-step convergence of {CENTRAL_METRIC}:");
+        let _ = writeln!(
+            s,
+            "  time-step convergence of {CENTRAL_METRIC}: {}",
+            if c.monotone {
+                "shrinks at every halving (pass)"
+            } else {
+                "does NOT shrink at every halving (FAIL)"
+            }
+        );
         for r in &c.rows {
             let v = r.metrics.get(CENTRAL_METRIC).copied().flatten();
             let _ = writeln!(
@@ -147,23 +155,32 @@ pub fn summary_markdown(o: &ScenarioOutcome, figures: &[PathBuf]) -> String {
         );
     }
     if let Some(c) = &o.convergence {
-        let _ = writeln!(s, "\n## Time-step convergence\n\n| dt (s) | `{CENTRAL_METRIC}` | `cop_rms_mm` | `impact_impulse_rel_err` |\n|---|---|---|---|");
+        let keys = [
+            CENTRAL_METRIC,
+            "mb_cop_rms_mm",
+            "normal_force_rms_frac_weight",
+            "stance_tilt_max_deg",
+            "impact_impulse_rel_err",
+        ];
+        let _ = writeln!(s, "\n## Time-step convergence\n");
+        let _ = writeln!(
+            s,
+            "| dt (s) | {} |\n|---|{}",
+            keys.map(|k| format!("`{k}`")).join(" | "),
+            "---|".repeat(keys.len())
+        );
         for r in &c.rows {
-            let g = |k: &str| {
-                r.metrics
-                    .get(k)
-                    .copied()
-                    .flatten()
-                    .map_or("—".into(), |x| format!("{x:.6}"))
-            };
-            let _ = writeln!(
-                s,
-                "| {} | {} | {} | {} |",
-                r.dt,
-                g(CENTRAL_METRIC),
-                g("cop_rms_mm"),
-                g("impact_impulse_rel_err")
-            );
+            let cells: Vec<String> = keys
+                .iter()
+                .map(|k| {
+                    r.metrics
+                        .get(*k)
+                        .copied()
+                        .flatten()
+                        .map_or("—".into(), |x| format!("{x:.6}"))
+                })
+                .collect();
+            let _ = writeln!(s, "| {} | {} |", r.dt, cells.join(" | "));
         }
         let _ = writeln!(
             s,

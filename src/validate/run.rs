@@ -15,9 +15,11 @@ use crate::validate::compare::compare;
 use serde::Serialize;
 use std::collections::BTreeMap;
 
-/// The metric the convergence study and the mass-error search watch: the normal-force error
-/// of the model on the simulated motion.
-pub const CENTRAL_METRIC: &str = "normal_force_rms_frac_weight";
+/// The metric the convergence study watches: the normal-force error of Newton–Euler on the
+/// simulated motion, stance foot included (its measured motion as the base motion of eq. 4).
+/// The rigid-foot variant (`normal_force_rms_frac_weight`, the planner's assumption) adds the
+/// stance foot's rocking in the compliant contact, which is not a property of the dynamics.
+pub const CENTRAL_METRIC: &str = "mb_normal_force_rms_frac_weight";
 
 /// One metric against its tolerance.
 #[derive(Debug, Clone, Serialize)]

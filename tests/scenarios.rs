@@ -1,0 +1,205 @@
+//! The shipped scenario suite gives the verdicts it promises (issue: validation harness part 2):
+//! nominal passes, the torso mass mismatch is caught (and the smallest caught error is small),
+//! low friction fails on slip, the push is reported, the second robot passes, and the
+//! model-on-simulated-motion error shrinks with the time step. Also: the same run twice gives
+//! the same report, and malformed scenarios are rejected with the file, key and reason.
+
+use gaitlab::scenario::{Expect, Scenario};
+use gaitlab::validate::report::summary_markdown;
+use gaitlab::validate::run::{run_scenario, PlanCache, ScenarioOutcome};
+use std::path::Path;
+use std::sync::{Mutex, OnceLock};
+
+fn cache() -> &'static Mutex<PlanCache> {
+    static C: OnceLock<Mutex<PlanCache>> = OnceLock::new();
+    C.get_or_init(|| Mutex::new(PlanCache::default()))
+}
+
+fn run(name: &str) -> ScenarioOutcome {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios")
+        .join(format!("{name}.toml"));
+    let scn = Scenario::load(&path).unwrap();
+    let mut plans = cache().lock().unwrap_or_else(|e| e.into_inner());
+    run_scenario(&scn, &mut plans, true).unwrap()
+}
+
+#[test]
+fn nominal_passes() {
+    let o = run("nominal");
+    assert!(o.passed && o.as_expected, "{:?}", o.verdicts);
+    assert_eq!(o.half_steps_completed, 10);
+    assert!(!o.verdicts.is_empty());
+}
+
+#[test]
+fn torso_mass_error_is_detected() {
+    let o = run("torso_mass_plus_10pct");
+    assert_eq!(o.expect, Expect::Fail);
+    assert!(
+        !o.passed && o.as_expected,
+        "a 10 % torso mass error went unnoticed: {:?}",
+        o.verdicts
+    );
+    let failing: Vec<&str> = o
+        .verdicts
+        .iter()
+        .filter(|v| !v.pass)
+        .map(|v| v.metric.as_str())
+        .collect();
+    assert!(
+        failing.iter().any(|m| m.contains("normal_force")),
+        "{failing:?}"
+    );
+    let d = o.detection.as_ref().unwrap();
+    let smallest = d.smallest_detected.expect("some factor is detected");
+    assert!(
+        smallest <= 0.05,
+        "smallest detected torso mass error {smallest}"
+    );
+    // Detection is monotone: every factor beyond the smallest detected one is detected too.
+    for r in &d.rows {
+        if (r.factor - 1.0).abs() >= smallest {
+            assert!(
+                r.detected,
+                "×{} not detected though ×{} is",
+                r.factor,
+                1.0 + smallest
+            );
+        }
+    }
+}
+
+#[test]
+fn low_friction_fails_with_a_slip_verdict() {
+    let o = run("low_friction");
+    assert!(!o.passed && o.as_expected);
+    assert!((o.friction - 0.5 * o.plan_friction_ratio).abs() < 1e-12);
+    let slip = o
+        .verdicts
+        .iter()
+        .find(|v| v.metric == "stance_slip_max_mm")
+        .unwrap();
+    assert!(
+        !slip.pass,
+        "stance slip {:?} within tolerance at μ = {}",
+        slip.value, o.friction
+    );
+}
+
+#[test]
+fn push_is_reported() {
+    let o = run("push");
+    assert_eq!(o.expect, Expect::Report);
+    let r = o.recovery.as_ref().unwrap();
+    assert!(r.tracking_rms_per_half_step.len() >= 2);
+    // The push raises the first half step's tracking error above the nominal run's.
+    let nominal = run("nominal");
+    let nominal_first = {
+        let rec = &nominal.replay.as_ref().unwrap().records;
+        let first: Vec<_> = rec
+            .iter()
+            .filter(|x| x.half_step == 0 && !x.holding)
+            .collect();
+        (first
+            .iter()
+            .map(|x| (0..12).map(|j| (x.q[j] - x.q_ref[j]).powi(2)).sum::<f64>())
+            .sum::<f64>()
+            / (12 * first.len()) as f64)
+            .sqrt()
+    };
+    assert!(
+        r.tracking_rms_per_half_step[0] > nominal_first,
+        "{} vs {nominal_first}",
+        r.tracking_rms_per_half_step[0]
+    );
+}
+
+#[test]
+fn second_robot_passes() {
+    let o = run("longleg");
+    assert_eq!(o.robot, "LONGLEG");
+    assert!(o.passed && o.as_expected, "{:?}", o.verdicts);
+}
+
+#[test]
+fn model_error_shrinks_with_the_time_step() {
+    let o = run("timestep_convergence");
+    let c = o.convergence.as_ref().unwrap();
+    assert_eq!(c.rows.len(), 4);
+    assert!(
+        c.monotone,
+        "{:?}",
+        c.rows
+            .iter()
+            .map(|r| r.metrics.get(gaitlab::validate::run::CENTRAL_METRIC))
+            .collect::<Vec<_>>()
+    );
+    assert!(c.observed_order.unwrap() > 0.0);
+    assert!(o.passed && o.as_expected);
+}
+
+#[test]
+fn same_scenario_twice_gives_the_same_report() {
+    let a = run("nominal");
+    let b = run("nominal");
+    assert_eq!(
+        serde_json::to_string(&a).unwrap(),
+        serde_json::to_string(&b).unwrap()
+    );
+    assert_eq!(summary_markdown(&a, &[]), summary_markdown(&b, &[]));
+    assert_eq!(
+        a.replay.unwrap().timeseries_csv(),
+        b.replay.unwrap().timeseries_csv()
+    );
+}
+
+#[test]
+fn malformed_scenarios_are_rejected_with_file_key_and_reason() {
+    let path = Path::new("bad.toml");
+    let base = "name = \"x\"\nexpect = \"pass\"\n[gait]\nts = 0.58\n";
+    let cases = [
+        (format!("{base}bogus = 1\n"), "bogus"),
+        (format!("{base}[sim]\ndt = -0.001\n"), "sim.dt"),
+        (format!("{base}[sim]\nfriction = nan\n"), "sim.friction"),
+        (format!("{base}[sim]\nfrction = 0.5\n"), "frction"),
+        (
+            format!("{base}[tolerances]\ncop_rms_mm = -1.0\n"),
+            "tolerances.cop_rms_mm",
+        ),
+        (
+            "name = \"x\"\nexpect = \"pass\"\n[gait]\n".to_string(),
+            "gait",
+        ),
+        (
+            format!("{base}[perturbation]\njoint_velocity = [1.0, 2.0]\n"),
+            "perturbation.joint_velocity",
+        ),
+        (
+            format!("{base}[mismatch]\nside = \"model\"\nlink = \"torso\"\nmass = 0.0\n"),
+            "mismatch.mass",
+        ),
+        (
+            "name = \"x\"\nexpect = \"maybe\"\n[gait]\nts = 0.58\n".to_string(),
+            "maybe",
+        ),
+    ];
+    for (text, key) in cases {
+        let err = Scenario::parse(&text, path).unwrap_err().to_string();
+        assert!(
+            err.contains("bad.toml") && err.contains(key),
+            "{key}: {err}"
+        );
+    }
+    // An unknown mismatch link is named with the available ones.
+    let text = format!("{base}[mismatch]\nside = \"model\"\nlink = \"tail\"\n");
+    let scn = Scenario::parse(&text, path).unwrap();
+    let err = scn
+        .mismatch_link(&gaitlab::model::Robot::spejbl())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("mismatch.link") && err.contains("tail") && err.contains("torso"),
+        "{err}"
+    );
+}
