@@ -541,7 +541,59 @@ fn a_landing_swing_foot_is_detected_and_its_impact_compared() {
         m.cop_rms_mm,
         m.mb_normal_force_rms_frac_weight,
     );
+    println!(
+        "  raw window: velocity jump rel err {:.3}, impulse rel err {:.3}; old stance normal \
+         impulse {:.4} N·s; t_c {:.2} ms",
+        imp.velocity_jump_rel_err_raw.unwrap(),
+        imp.impulse_rel_err_raw.unwrap(),
+        imp.old_stance_impulse.force.x,
+        imp.t_impact * 1e3
+    );
     // The normal impulse is upward in the model frame and of the predicted order.
     assert!(imp.impulse_sim.force.x > 0.0 && pred.force.x > 0.0);
     assert!(m.impact_impulse_rel_err.unwrap() < 1.0);
+}
+
+/// Regression test of the impact measurement: the single-support posture lands its swing foot
+/// flat on the ground at T_s (this is also the run's LAST touchdown, measured in the tail after
+/// it), at two landing speeds; the measured velocity jump and impulse (extrapolated to the
+/// impact instant, see `gaitlab::validate::impact`) agree with `impact_map` on the measured
+/// pre-impact state. Measured at dt = 1 ms (end rate 1.5 / 3): jump 0.014 / 0.014, impulse
+/// 0.092 / 0.089 relative error; tolerances ~2–3× margin. Holding the final posture with
+/// q̇_d = 0 after the last touchdown (the old tail) made the PD brake the post-impact motion
+/// (0.107 here, 0.74 on the planned gait).
+#[test]
+fn a_controlled_landing_matches_the_impact_map() {
+    let robot = Robot::spejbl();
+    for end_rate in [1.5, 3.0] {
+        let reference = Landing {
+            end_rate,
+            ..Landing::new(&robot, 0.3)
+        };
+        let s = SimSettings {
+            half_steps: 1,
+            ..SimSettings::default()
+        };
+        let res = run(&robot, &reference, &s);
+        assert!(!res.fell, "{:?}", res.fall_reason);
+        let imp = &res.comparison.impacts[0];
+        let m = &res.comparison.metrics;
+        let (vj, ie) = (
+            imp.velocity_jump_rel_err.unwrap(),
+            imp.impulse_rel_err.unwrap(),
+        );
+        let old = m.impact_old_stance_normal_frac.unwrap();
+        println!(
+            "end rate {end_rate}: jump rel err {vj:.3} (raw {:.3}), impulse rel err {ie:.3} (raw \
+             {:.3}), old stance impulsive normal {old:.3} of the predicted, t_c {:.2} ms, \
+             predicted normal impulse {:.4} N·s",
+            imp.velocity_jump_rel_err_raw.unwrap(),
+            imp.impulse_rel_err_raw.unwrap(),
+            imp.t_impact * 1e3,
+            imp.impulse_pred.unwrap().force.x
+        );
+        assert!(vj < 0.04, "velocity jump rel err {vj}");
+        assert!(ie < 0.2, "impulse rel err {ie}");
+        assert!(old.abs() < 0.2, "old stance impulse {old}");
+    }
 }

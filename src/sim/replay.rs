@@ -10,8 +10,15 @@
 //!   at `t ≥ T_s − touchdown_early`; a foot already in contact (double support) ends the half
 //!   step at `T_s`. After `T_s` the final posture is held with gravity-compensating
 //!   feed-forward; no touchdown by `T_s + touchdown_timeout` stops the run.
-//! * After the last touchdown the run continues for `impact_window_steps`, holding the final
-//!   posture of the last half step (same labelling), so the last impact can be measured.
+//! * After the last touchdown the run continues for [`SimSettings::impact_record_steps`] steps
+//!   (same labelling) so that the last impact can be measured like the others: the targets are
+//!   the planned post-impact motion (`q(T_s) + q̇⁺·t`, `q̇⁺` of [`Reference::impact`]) — what
+//!   the next half step of a cyclic gait would track — with the hold's gravity compensation.
+//!   (Holding the final posture with `q̇_d = 0` instead made the PD brake the post-impact
+//!   motion inside the impact window: 0.74 relative error on the last touchdown against 0.08
+//!   on the others.)
+//! * Over the `impact_window_steps` steps after each touchdown the PD gains are multiplied by
+//!   `impact_gain_scale`.
 //! * Fall: non-finite state, pelvis below `fall_height_frac` of its initial height, the pelvis
 //!   axis that was vertical tilted beyond `fall_tilt_deg`, or a joint origin or centre of mass
 //!   of a non-foot link within `fall_clearance` of the ground.
@@ -109,7 +116,7 @@ pub fn replay(
 
     let total_steps_est = match settings.max_time {
         Some(t) => (t / dt).ceil() as usize + 2,
-        None => settings.half_steps * (ts_steps + late_steps) + settings.impact_window_steps + 8,
+        None => settings.half_steps * (ts_steps + late_steps) + settings.impact_record_steps() + 8,
     };
     let mut records: Vec<StepRecord> = Vec::with_capacity(total_steps_est);
     let mut touchdowns = Vec::with_capacity(settings.half_steps);
@@ -121,12 +128,26 @@ pub fn replay(
     let mut prev_swing_touching = false;
     let mut tail: Option<usize> = None; // steps left after the last touchdown
     let mut fall_reason: Option<String> = None;
+    let mut window_left = 0usize; // impact-window steps left (gain scale applies)
+    let mut tail_steps: Option<usize> = None; // steps done after the last touchdown
+    let planned = reference.impact();
+    check_finite("impact().dq_plus", &[&planned.dq_plus])?;
 
     loop {
         // Targets for the end of the coming step.
         let kk = k + 1;
         let holding = kk > ts_steps || tail.is_some();
-        let (q_d, dq_d, tau_ff, plan) = if holding {
+        let (q_d, dq_d, tau_ff, plan) = if let Some(j) = tail_steps {
+            // After the last touchdown: the planned post-impact motion, what the next half
+            // step would track (same labelling), with the hold's gravity compensation.
+            let t = (j + 1) as f64 * dt;
+            (
+                std::array::from_fn(|i| s_end.q[i] + planned.dq_plus[i] * t),
+                planned.dq_plus,
+                hold.tau,
+                hold.reaction,
+            )
+        } else if holding {
             (s_end.q, [0.0; NJ], hold.tau, hold.reaction)
         } else {
             let t = if kk == ts_steps { ts } else { kk as f64 * dt };
@@ -137,6 +158,12 @@ pub fn replay(
         let q_dp = relabel(robot, side, &q_d);
         let dq_dp = relabel(robot, side, &dq_d);
         let tau_p = relabel(robot, side, &tau_ff);
+        sim.set_gain_scale(if window_left > 0 {
+            settings.impact_gain_scale
+        } else {
+            1.0
+        });
+        window_left = window_left.saturating_sub(1);
         let rest = sim.set_targets(&q_dp, &dq_dp, &tau_p);
 
         sim.step();
@@ -206,6 +233,7 @@ pub fn replay(
         }
         if let Some(left) = tail.as_mut() {
             *left -= 1;
+            tail_steps = tail_steps.map(|j| j + 1);
             if *left == 0 {
                 break;
             }
@@ -226,10 +254,12 @@ pub fn replay(
                 late: k > ts_steps + late_steps,
                 double_support: double,
             });
+            window_left = settings.impact_window_steps;
             if half + 1 == settings.half_steps {
                 // Last touchdown: hold the final posture of this half step while the impact is
                 // measured; there is no next half step to start.
-                tail = Some(settings.impact_window_steps);
+                tail = Some(settings.impact_record_steps());
+                tail_steps = Some(0);
                 continue;
             }
             half += 1;

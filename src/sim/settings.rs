@@ -48,6 +48,15 @@ pub struct SimSettings {
     /// state before the first step with impulse is compared with the state this many steps
     /// after it; the impulse is summed over the same steps).
     pub impact_window_steps: usize,
+    /// Number of steps on each side of the impact window over which the joint rates (before) and
+    /// the joint rates and the landing foot's cumulative impulse (after) are fitted with straight
+    /// lines, extrapolated to the impact instant, so that the finite forces (gravity, PD,
+    /// feed-forward, the new stance foot's weight support) acting during the compliant impact
+    /// are removed from the jump and the impulse. 0 disables the fit (raw window values).
+    pub impact_fit_steps: usize,
+    /// Factor on the PD gains over the impact window (the `impact_window_steps` steps after a
+    /// touchdown is detected; the feed-forward is kept). 1 keeps the gains.
+    pub impact_gain_scale: f64,
     /// Continuous-phase metrics leave out this long before each touchdown (s).
     pub exclude_before_impact: f64,
     /// … and this long after each touchdown (s).
@@ -82,6 +91,8 @@ impl Default for SimSettings {
             touchdown_late: 0.15,
             touchdown_timeout: 1.0,
             impact_window_steps: 3,
+            impact_fit_steps: 10,
+            impact_gain_scale: 1.0,
             exclude_before_impact: 0.005,
             exclude_after_impact: 0.03,
             exclude_start: 0.02,
@@ -148,6 +159,7 @@ impl SimSettings {
             ("exclude_start", self.exclude_start),
             ("cop_min_normal_frac", self.cop_min_normal_frac),
             ("fall_clearance", self.fall_clearance),
+            ("impact_gain_scale", self.impact_gain_scale),
         ] {
             if !nonneg(v) {
                 return bad(name, format!("must be finite and ≥ 0, got {v}"));
@@ -174,6 +186,12 @@ impl SimSettings {
             return bad("impact_window_steps", "must be ≥ 1".to_string());
         }
         Ok(())
+    }
+
+    /// Steps the impact measurement needs after a touchdown (the replay runs this long after the
+    /// last one).
+    pub fn impact_record_steps(&self) -> usize {
+        self.impact_window_steps + self.impact_fit_steps
     }
 
     /// Sets the same gains on every joint.

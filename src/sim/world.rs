@@ -76,6 +76,8 @@ pub struct SimWorld {
     sole_in_link: [Frame<f64>; 2],
     kp: [f64; NJ],
     kd: [f64; NJ],
+    /// Factor on both gains for the coming steps (see [`SimWorld::set_gain_scale`]).
+    gain_scale: f64,
     dt: f64,
     substeps: usize,
     robot: Robot,
@@ -260,6 +262,7 @@ impl SimWorld {
             sole_in_link,
             kp: settings.kp,
             kd: settings.kd,
+            gain_scale: 1.0,
             dt: settings.dt,
             substeps: settings.solver_iterations,
             robot: robot.clone(),
@@ -358,6 +361,23 @@ impl SimWorld {
         Ok(())
     }
 
+    /// Scales both PD gains of the following [`SimWorld::set_targets`] calls (and the torque
+    /// reconstruction) by `s` (clamped to ≥ 10⁻⁹: the feed-forward is folded into the spring's
+    /// rest angle, so the stiffness must stay positive). 1 restores the settings' gains; 0 makes
+    /// the joints feed-forward only (used over an impact window, where the model's impact is
+    /// passive).
+    pub fn set_gain_scale(&mut self, s: f64) {
+        self.gain_scale = s.max(1e-9);
+    }
+
+    fn kp_eff(&self) -> [f64; NJ] {
+        self.kp.map(|k| k * self.gain_scale)
+    }
+
+    fn kd_eff(&self) -> [f64; NJ] {
+        self.kd.map(|k| k * self.gain_scale)
+    }
+
     /// Sets the implicit PD springs for the coming step (physical joint order) and returns the
     /// rest angles used: `τ = τ_ff + k_p(q_d − q⁺) + k_d(q̇_d − q̇⁺)`.
     pub fn set_targets(
@@ -366,7 +386,8 @@ impl SimWorld {
         dq_d: &[f64; NJ],
         tau_ff: &[f64; NJ],
     ) -> [f64; NJ] {
-        let (kp, kd, link_id, assembly) = (self.kp, self.kd, self.link_id, self.assembly);
+        let (kp, kd) = (self.kp_eff(), self.kd_eff());
+        let (link_id, assembly) = (self.link_id, self.assembly);
         let mb = self.multibody_mut();
         let mut rest = [0.0; NJ];
         for j in 0..NJ {
@@ -395,10 +416,11 @@ impl SimWorld {
     ) -> [f64; NJ] {
         let n = self.substeps as f64;
         let c = (n + 1.0) / (2.0 * n);
+        let (kp, kd) = (self.kp_eff(), self.kd_eff());
         std::array::from_fn(|j| {
             let qt = q_prev[j] + c * (q[j] - q_prev[j]);
             let dqt = dq_prev[j] + c * (dq[j] - dq_prev[j]);
-            self.kp[j] * (rest[j] - qt) - self.kd[j] * dqt
+            kp[j] * (rest[j] - qt) - kd[j] * dqt
         })
     }
 

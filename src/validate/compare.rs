@@ -286,6 +286,18 @@ fn metrics_of(
         plan_cop_max_mm: p_cop.max_abs(),
         impact_velocity_jump_rel_err: max_of(&|i| i.velocity_jump_rel_err),
         impact_impulse_rel_err: max_of(&|i| i.impulse_rel_err),
+        impact_velocity_jump_rel_err_raw: max_of(&|i| i.velocity_jump_rel_err_raw),
+        impact_impulse_rel_err_raw: max_of(&|i| i.impulse_rel_err_raw),
+        impact_old_stance_normal_frac: impacts
+            .iter()
+            .filter_map(|i| {
+                i.impulse_pred
+                    .filter(|p| p.force.x > 0.0)
+                    .map(|p| i.old_stance_impulse.force.x / p.force.x)
+            })
+            .fold(None, |acc: Option<f64>, x| {
+                Some(acc.map_or(x, |a| if x.abs() > a.abs() { x } else { a }))
+            }),
         plan_impact_velocity_jump_rel_err: max_of(&|i| i.plan_velocity_jump_rel_err),
         plan_impact_impulse_rel_err: max_of(&|i| i.plan_impulse_rel_err),
         tracking_rms_rad: tracking.rms(),

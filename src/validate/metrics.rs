@@ -40,6 +40,14 @@ pub struct Metrics {
     pub impact_velocity_jump_rel_err: Option<f64>,
     /// |I_sim − I_pred| / |I_pred| on the impulse force (N·s), summed over the impact window.
     pub impact_impulse_rel_err: Option<f64>,
+    /// The same two from the raw window (rates `impact_window_steps` after the last contact-free
+    /// step, impulse summed over the window, no extrapolation to the impact instant).
+    pub impact_velocity_jump_rel_err_raw: Option<f64>,
+    pub impact_impulse_rel_err_raw: Option<f64>,
+    /// Impulsive normal impulse on the old stance foot (see `ImpactComparison::
+    /// old_stance_impulse`) / predicted normal impulse, largest magnitude (signed) over the
+    /// touchdowns (the model assumes 0: the old stance foot lifts off without impulse).
+    pub impact_old_stance_normal_frac: Option<f64>,
     /// The same against the planned impact.
     pub plan_impact_velocity_jump_rel_err: Option<f64>,
     pub plan_impact_impulse_rel_err: Option<f64>,
@@ -102,6 +110,9 @@ pub const FIELDS: &[&str] = &[
     "plan_cop_max_mm",
     "impact_velocity_jump_rel_err",
     "impact_impulse_rel_err",
+    "impact_velocity_jump_rel_err_raw",
+    "impact_impulse_rel_err_raw",
+    "impact_old_stance_normal_frac",
     "plan_impact_velocity_jump_rel_err",
     "plan_impact_impulse_rel_err",
     "tracking_rms_rad",
