@@ -392,7 +392,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 ..SimSettings::default()
             };
             if let Some(dt) = dt {
-                settings.dt = dt;
+                settings = settings.with_dt(dt);
             }
             let result = replay(
                 &planned.robot,

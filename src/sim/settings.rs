@@ -195,6 +195,19 @@ impl SimSettings {
     }
 
     /// Sets the same gains on every joint.
+    /// The same settings at time step `dt`, with the impact window and fit (counted in steps)
+    /// rescaled to keep their duration.
+    pub fn with_dt(mut self, dt: f64) -> Self {
+        let k = self.dt / dt;
+        let rescale = |n: usize, min: usize| ((n as f64 * k).round() as usize).max(min);
+        self.impact_window_steps = rescale(self.impact_window_steps, 1);
+        if self.impact_fit_steps >= 2 {
+            self.impact_fit_steps = rescale(self.impact_fit_steps, 2);
+        }
+        self.dt = dt;
+        self
+    }
+
     pub fn with_gains(mut self, kp: f64, kd: f64) -> Self {
         self.kp = [kp; NJ];
         self.kd = [kd; NJ];

@@ -314,7 +314,7 @@ pub fn run_scenario(
     let mut settings = SimSettings::default();
     let s = &spec.sim;
     if let Some(v) = s.dt {
-        settings.dt = v;
+        settings = settings.with_dt(v);
     }
     if let Some(v) = s.solver_iterations {
         settings.solver_iterations = v;
@@ -428,11 +428,18 @@ pub fn run_scenario(
                     MismatchSide::Model => (robot.clone(), perturbed(&robot, l, m, factor)),
                     MismatchSide::Simulator => (perturbed(&robot, l, m, factor), robot.clone()),
                 };
-                let r = if sim_r == sim_robot {
-                    // Same simulated robot: only the predictions change.
-                    let g = model_view(&model_r, &planned, &file)?;
+                // The model drives the feed-forward as well as the predictions, so each factor
+                // is simulated anew.
+                let g = model_view(&model_r, &planned, &file)?;
+                let r = replay(&sim_r, &g, &settings, &mut |_, _| {}).map_err(|source| {
+                    ValidateError::Sim {
+                        file: file.clone(),
+                        source,
+                    }
+                })?;
+                let r = if g.robot != sim_r {
                     let min_normal = settings.cop_min_normal_frac * sim_r.weight();
-                    let mut r = result.clone();
+                    let mut r = r;
                     r.comparison = compare(
                         &g.robot,
                         &g,
@@ -443,13 +450,7 @@ pub fn run_scenario(
                     );
                     r
                 } else {
-                    let g = model_view(&model_r, &planned, &file)?;
-                    replay(&sim_r, &g, &settings, &mut |_, _| {}).map_err(|source| {
-                        ValidateError::Sim {
-                            file: file.clone(),
-                            source,
-                        }
-                    })?
+                    r
                 };
                 let v = judge(&spec.tolerances, &metric_map(&r));
                 let failing: Vec<String> = v
