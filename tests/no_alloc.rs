@@ -131,3 +131,39 @@ fn dynamics_does_not_allocate_in_dual_numbers() {
     });
     assert_eq!(n, 0, "dual-number dynamics allocates");
 }
+
+#[test]
+fn the_gait_nlp_evaluation_does_not_allocate() {
+    use gaitlab::gait::evaluation::GaitModel;
+    use gaitlab::gait::initial::initial_guess;
+    use gaitlab::gait::nlp::GaitProblem;
+    use gaitlab::gait::GaitSettings;
+    use gaitlab::optim::Problem;
+    let robot = Robot::spejbl();
+    let settings = GaitSettings::default();
+    let p0 = initial_guess(&robot, &settings).unwrap();
+    let mut problem = GaitProblem::new(GaitModel::new(robot, settings), Some(0.3), p0);
+    let (n, m) = (problem.num_vars(), problem.num_ineq());
+    let mut x = vec![0.0; n];
+    problem.initial_point(&mut x);
+    let (mut c, mut h) = (vec![0.0; m], vec![0.0; 1]);
+    let (mut grad, mut jc, mut jh) = (vec![0.0; n], vec![0.0; m * n], vec![0.0; n]);
+    let mut hess = vec![0.0; n * n];
+    // Warm up once (nothing lazily allocated on the first call counts against the hot path).
+    problem
+        .eval_with_derivatives(&x, &mut c, &mut h, &mut grad, &mut jc, &mut jh)
+        .unwrap();
+    let values = allocations(|| {
+        black_box(problem.eval(&x, &mut c, &mut h).unwrap());
+    });
+    let derivatives = allocations(|| {
+        black_box(
+            problem
+                .eval_with_derivatives(&x, &mut c, &mut h, &mut grad, &mut jc, &mut jh)
+                .unwrap(),
+        );
+        black_box(problem.objective_hessian(&mut hess));
+    });
+    assert_eq!(values, 0, "values allocate");
+    assert_eq!(derivatives, 0, "derivatives allocate");
+}

@@ -144,9 +144,8 @@ impl Layout {
                 });
             }
         };
-        let times = settings.grid_times();
-        for (k, &t) in times.iter().enumerate() {
-            let t = Some(t);
+        for k in 0..=settings.grid {
+            let t = Some(settings.grid_time(k));
             push(Family::Torque, t, NJ);
             push(Family::JointVelocity, t, NJ);
             push(Family::JointPosition, t, NJ);
@@ -227,8 +226,8 @@ pub fn evaluate_rows<T: Real>(
     let [cy, cz] = foot.center;
     // The swing sole's corners must stay at y ≤ cy − hy − gap (the stance sole's inner edge).
     let y_edge = cy - hy - settings.foot_gap;
-    let times = settings.grid_times();
-    for (k, &t) in times.iter().enumerate() {
+    for k in 0..=settings.grid {
+        let t = settings.grid_time(k);
         let ins = Instant::at(robot, hs, t);
         let ts = Some(t);
         for j in 0..NJ {

@@ -113,10 +113,8 @@ impl GaitSettings {
         Ok(())
     }
 
-    /// The constraint grid times.
-    pub fn grid_times(&self) -> Vec<f64> {
-        (0..=self.grid)
-            .map(|k| self.ts * k as f64 / self.grid as f64)
-            .collect()
+    /// Time of grid point k (0..=grid).
+    pub fn grid_time(&self, k: usize) -> f64 {
+        self.ts * k as f64 / self.grid as f64
     }
 }

@@ -46,6 +46,8 @@ pub struct GaitProblem {
     /// (row-major, residuals × NP), at the last derivative evaluation.
     resid: Vec<f64>,
     resid_jac: Vec<f64>,
+    /// Workspace of the Gauss–Newton matrix (allocated once).
+    gn_work: Vec<f64>,
     /// Step length and its gradient at the last derivative evaluation.
     d: f64,
     grad_d: [f64; NP],
@@ -78,6 +80,7 @@ impl GaitProblem {
             p: [0.0; NP],
             resid: vec![0.0; nres],
             resid_jac: vec![0.0; nres * NP],
+            gn_work: vec![0.0; nres * NP],
             d: 1.0,
             grad_d: [0.0; NP],
             have_gn: false,
@@ -313,7 +316,8 @@ impl Problem for GaitProblem {
         }
         let nres = self.resid.len();
         let sd = self.d.sqrt();
-        let mut jt = vec![0.0; nres * NP];
+        let mut jt = std::mem::take(&mut self.gn_work);
+        jt.resize(nres * NP, 0.0);
         for r in 0..nres {
             let a = self.resid[r] / (2.0 * self.d * sd);
             for k in 0..NP {
@@ -332,6 +336,7 @@ impl Problem for GaitProblem {
                 h[k * NP + i] = c * acc;
             }
         }
+        self.gn_work = jt;
         true
     }
 }
