@@ -1,8 +1,9 @@
-//! The replay harness's speed: `sim/half_step` replays 0.58 s (one SPEJBL half step) at the
-//! default settings (dt = 1 ms, 1 substep) — world construction, stepping, contact
-//! measurement and the model comparison included; target ≤ 29 ms (20× real time).
-//! `sim/half_step_4_substeps` is the same with 4 substeps (rapier's default); `sim/step` is one
-//! bare rapier step of the standing robot at the default settings.
+//! The replay harness's speed: `sim/half_step` replays one half step (0.58 s) of the optimal
+//! SPEJBL gait at the default settings (dt = 1 ms, 1 substep) — world construction, stepping,
+//! contact measurement and the model comparison included; target ≤ 29 ms (20× real time).
+//! `sim/half_step_double_support` replays 0.58 s of a swaying double-support posture (both feet
+//! in contact, the most contact points); `sim/half_step_4_substeps` is that with 4 substeps
+//! (rapier's default); `sim/step` is one bare rapier step of the standing robot.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use gaitlab::model::{Robot, NJ};
@@ -33,9 +34,18 @@ fn bench(c: &mut Criterion) {
         max_time: Some(0.58),
         ..SimSettings::default()
     };
+    let plan = gaitlab::plan::optimize(&robot, &gaitlab::plan::PlanRequest::default(), &mut |_| {})
+        .expect("plan");
+    let gait = gaitlab::gait::reference::PlannedGait::from_plan(&robot, &plan);
     let mut g = c.benchmark_group("sim");
     g.sample_size(10);
     g.bench_function("half_step", |b| {
+        b.iter(|| {
+            let r = replay(&robot, &gait, &settings, &mut |_, _| {}).expect("replay");
+            black_box(r.records.len())
+        })
+    });
+    g.bench_function("half_step_double_support", |b| {
         b.iter(|| {
             let r = replay(&robot, &reference, &settings, &mut |_, _| {}).expect("replay");
             black_box(r.records.len())
