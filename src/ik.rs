@@ -28,6 +28,34 @@ pub struct Posture<T: Real> {
     pub theta_h: T,
 }
 
+impl<T: Real> Posture<T> {
+    /// The real parts (drops any derivatives).
+    pub fn values(&self) -> Posture<f64> {
+        Posture {
+            y_lf: self.y_lf.re(),
+            z_lf: self.z_lf.re(),
+            phi_lf: self.phi_lf.re(),
+            x_h: self.x_h.re(),
+            y_h: self.y_h.re(),
+            z_h: self.z_h.re(),
+            theta_h: self.theta_h.re(),
+        }
+    }
+
+    /// In parameter order (y_lf, z_lf, φ_lf, x_h, y_h, z_h, θ_h).
+    pub fn to_array(&self) -> [T; 7] {
+        [
+            self.y_lf,
+            self.z_lf,
+            self.phi_lf,
+            self.x_h,
+            self.y_h,
+            self.z_h,
+            self.theta_h,
+        ]
+    }
+}
+
 /// Which leg failed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Leg {
@@ -197,19 +225,8 @@ pub fn leg_reach(robot: &Robot) -> f64 {
 
 /// Solves the double-support posture for q (12 joints), right foot at R0.
 pub fn solve_posture<T: Real>(robot: &Robot, p: &Posture<T>) -> Result<[T; NJ], IkError> {
-    let pf = Posture {
-        y_lf: p.y_lf.re(),
-        z_lf: p.z_lf.re(),
-        phi_lf: p.phi_lf.re(),
-        x_h: p.x_h.re(),
-        y_h: p.y_h.re(),
-        z_h: p.z_h.re(),
-        theta_h: p.theta_h.re(),
-    };
-    let vals = [
-        pf.y_lf, pf.z_lf, pf.phi_lf, pf.x_h, pf.y_h, pf.z_h, pf.theta_h,
-    ];
-    if vals.iter().any(|v| !v.is_finite()) {
+    let pf = p.values();
+    if pf.to_array().iter().any(|v| !v.is_finite()) {
         return Err(IkError::NotFinite);
     }
     let (pelvis, sole) = targets(robot, &pf);
@@ -260,18 +277,7 @@ fn lift_derivatives<T: Real>(robot: &Robot, p: &Posture<T>, q: &[f64; NJ]) -> [T
         rot: f.rot.map(T::c),
         pos: f.pos.map(T::c),
     };
-    let (pelvis_f, sole_f) = {
-        let pf: Posture<f64> = Posture {
-            y_lf: p.y_lf.re(),
-            z_lf: p.z_lf.re(),
-            phi_lf: p.phi_lf.re(),
-            x_h: p.x_h.re(),
-            y_h: p.y_h.re(),
-            z_h: p.z_h.re(),
-            theta_h: p.theta_h.re(),
-        };
-        targets(robot, &pf)
-    };
+    let (pelvis_f, sole_f) = targets(robot, &p.values());
     // Right leg: r(q_r, p) with the end frame constant at q_r*.
     let (end_r, joints_r) = subchain(robot, &Frame::identity(), 0..6, &q[..6]);
     let jr = residual_jacobian(&end_r, &pelvis_f, &joints_r, 6);

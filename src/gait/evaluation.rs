@@ -15,7 +15,8 @@ use serde::Serialize;
 pub type Dual = DualSVec64<NP>;
 /// Directions per pass of the Jacobian.
 pub const CHUNK: usize = 4;
-type ChunkDual = DualSVec64<CHUNK>;
+/// The dual number of one chunk of the derivative pass.
+pub type ChunkDual = DualSVec64<CHUNK>;
 
 /// The gait model as a function of the parameters: fixed robot, settings, row layout and
 /// quadrature nodes.
@@ -68,27 +69,29 @@ impl GaitModel {
         jac: &mut [f64],
     ) -> Result<f64, GaitError> {
         let mut j = 0.0;
-        let mut start = 0;
-        while start < NP {
-            j = self.derivative_chunk(p, start, g, grad, jac)?;
-            start += CHUNK;
+        for start in (0..NP).step_by(CHUNK) {
+            let hs = self.rows_chunk(p, start, g, jac)?;
+            let jd = criterion(&self.robot, &hs, &self.nodes);
+            copy_derivatives(&jd, 1.0, &mut grad[start..(start + CHUNK).min(NP)]);
+            j = jd.re;
         }
         Ok(j)
     }
 
-    /// Derivatives with respect to parameters `start..start + CHUNK` (and the values).
-    fn derivative_chunk(
+    /// One chunk of the derivative pass: builds the half step with derivatives in the
+    /// parameter directions `start..start + CHUNK`, writes every row into `g` and those columns
+    /// of the row-major Jacobian `jac`, and returns the half step for further quantities.
+    pub fn rows_chunk(
         &self,
         p: &[f64; NP],
         start: usize,
         g: &mut [f64],
-        grad: &mut [f64],
         jac: &mut [f64],
-    ) -> Result<f64, GaitError> {
+    ) -> Result<HalfStep<ChunkDual>, GaitError> {
         let width = CHUNK.min(NP - start);
         let pd: [ChunkDual; NP] = std::array::from_fn(|k| {
             let d = ChunkDual::from(p[k]);
-            if k >= start && k < start + width {
+            if (start..start + width).contains(&k) {
                 d.derivative(k - start)
             } else {
                 d
@@ -98,19 +101,22 @@ impl GaitModel {
         let mut i = 0;
         evaluate_rows(&self.robot, &self.settings, &hs, |_, _, _, v: ChunkDual| {
             g[i] = v.re;
-            let row = &mut jac[i * NP + start..i * NP + start + width];
-            match &v.eps.0 {
-                Some(e) => row.copy_from_slice(&e.as_slice()[..width]),
-                None => row.fill(0.0),
-            }
+            copy_derivatives(&v, 1.0, &mut jac[i * NP + start..i * NP + start + width]);
             i += 1;
         });
-        let j = criterion(&self.robot, &hs, &self.nodes);
-        match &j.eps.0 {
-            Some(e) => grad[start..start + width].copy_from_slice(&e.as_slice()[..width]),
-            None => grad[start..start + width].fill(0.0),
+        Ok(hs)
+    }
+}
+
+/// Writes `scale` × the derivative part of `v` into `out` (its first `out.len()` directions).
+pub fn copy_derivatives(v: &ChunkDual, scale: f64, out: &mut [f64]) {
+    match &v.eps.0 {
+        Some(e) => {
+            for (o, x) in out.iter_mut().zip(e.as_slice()) {
+                *o = scale * x;
+            }
         }
-        Ok(j.re)
+        None => out.fill(0.0),
     }
 }
 

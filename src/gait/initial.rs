@@ -60,14 +60,6 @@ pub fn initial_guess(robot: &Robot, settings: &GaitSettings) -> Result<[f64; NP]
         p[Q_INT2 + j] = b;
         p[DQ_MINUS + j] = (q_f[j] - b) / ((1.0 - settings.knots[1]) * settings.ts);
     }
-    p[POSTURE..].copy_from_slice(&[
-        posture.y_lf,
-        posture.z_lf,
-        posture.phi_lf,
-        posture.x_h,
-        posture.y_h,
-        posture.z_h,
-        posture.theta_h,
-    ]);
+    p[POSTURE..].copy_from_slice(&posture.to_array());
     Ok(p)
 }

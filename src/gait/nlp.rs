@@ -13,20 +13,16 @@
 //! nearly flat and BFGS learns their curvature only a factor per iteration); with the
 //! Gauss–Newton part it converges in about 40 iterations.
 
-use super::constraints::evaluate_rows;
-use super::evaluation::GaitModel;
-use super::half_step::{GaitError, HalfStep};
+use super::evaluation::{copy_derivatives, GaitModel, CHUNK};
+use super::half_step::GaitError;
 use super::params::{name, DQ_MINUS, NP, POSTURE, Q_INT1, Q_INT2};
 use crate::dynamics::newton_euler::inverse_dynamics;
 use crate::ik::leg_reach;
 use crate::kinematics::{dh_transform, forward_kinematics};
 use crate::model::NJ;
 use crate::optim::{EvalError, Problem};
-use num_dual::DualSVec64;
 
 /// Directions per forward-mode pass (as in [`GaitModel::values_and_derivatives`]).
-const CHUNK: usize = 4;
-type ChunkDual = DualSVec64<CHUNK>;
 
 /// Speed unit of the equality row (m/s).
 const SPEED_UNIT: f64 = 0.1;
@@ -103,34 +99,10 @@ impl GaitProblem {
     fn derivatives(&mut self, g: &mut [f64], jac: &mut [f64]) -> Result<f64, GaitError> {
         let p = self.p;
         let nres = self.resid.len();
-        let mut start = 0;
-        while start < NP {
+        for start in (0..NP).step_by(CHUNK) {
             let width = CHUNK.min(NP - start);
-            let pd: [ChunkDual; NP] = std::array::from_fn(|k| {
-                let d = ChunkDual::from(p[k]);
-                if k >= start && k < start + width {
-                    d.derivative(k - start)
-                } else {
-                    d
-                }
-            });
             let model = &self.model;
-            let hs = HalfStep::build(&model.robot, &model.settings, &pd)?;
-            let mut i = 0;
-            evaluate_rows(
-                &model.robot,
-                &model.settings,
-                &hs,
-                |_, _, _, v: ChunkDual| {
-                    g[i] = v.re;
-                    let row = &mut jac[i * NP + start..i * NP + start + width];
-                    match &v.eps.0 {
-                        Some(e) => row.copy_from_slice(&e.as_slice()[..width]),
-                        None => row.fill(0.0),
-                    }
-                    i += 1;
-                },
-            );
+            let hs = model.rows_chunk(&p, start, g, jac)?;
             // Criterion residuals √w Γ at the nodes (eq. 27 by Gauss–Legendre quadrature).
             let mut r = 0;
             for &(t, w) in &model.nodes {
@@ -139,27 +111,17 @@ impl GaitProblem {
                 let sw = w.sqrt();
                 for v in tau {
                     self.resid[r] = sw * v.re;
-                    let row = &mut self.resid_jac[r * NP + start..r * NP + start + width];
-                    match &v.eps.0 {
-                        Some(e) => {
-                            for (o, x) in row.iter_mut().zip(e.as_slice()) {
-                                *o = sw * x;
-                            }
-                        }
-                        None => row.fill(0.0),
-                    }
+                    copy_derivatives(
+                        &v,
+                        sw,
+                        &mut self.resid_jac[r * NP + start..r * NP + start + width],
+                    );
                     r += 1;
                 }
             }
             debug_assert_eq!(r, nres);
             self.d = hs.step_length.re;
-            match &hs.step_length.eps.0 {
-                Some(e) => {
-                    self.grad_d[start..start + width].copy_from_slice(&e.as_slice()[..width])
-                }
-                None => self.grad_d[start..start + width].fill(0.0),
-            }
-            start += CHUNK;
+            copy_derivatives(&hs.step_length, 1.0, &mut self.grad_d[start..start + width]);
         }
         let s: f64 = self.resid.iter().map(|v| v * v).sum();
         Ok(s / self.d)
