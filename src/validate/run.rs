@@ -157,12 +157,7 @@ impl PlanCache {
         file: &str,
         quiet: bool,
     ) -> Result<PlannedGait, ValidateError> {
-        let key = format!(
-            "{}|{}|{:?}|{ts}|{speed:?}",
-            robot.name,
-            robot.total_mass(),
-            robot.links[6].com
-        );
+        let key = Self::key(robot, ts, speed);
         if let Some(p) = self.plans.get(&key) {
             return Ok(p.clone());
         }
@@ -194,15 +189,14 @@ impl PlanCache {
         Ok(planned)
     }
 
+    /// The whole robot description, T_s and the speed identify a plan.
+    fn key(robot: &Robot, ts: f64, speed: Option<f64>) -> String {
+        format!("{}|{ts}|{speed:?}", robot.to_toml())
+    }
+
     /// Seeds the cache with an already planned gait (the main job plans once, with progress).
     pub fn insert(&mut self, robot: &Robot, ts: f64, speed: Option<f64>, planned: PlannedGait) {
-        let key = format!(
-            "{}|{}|{:?}|{ts}|{speed:?}",
-            robot.name,
-            robot.total_mass(),
-            robot.links[6].com
-        );
-        self.plans.insert(key, planned);
+        self.plans.insert(Self::key(robot, ts, speed), planned);
     }
 }
 
@@ -295,7 +289,14 @@ pub fn run_scenario(
                 .0
         }
         (None, Some(ts)) => plans.get(&robot, ts, spec.gait.speed, &file, quiet)?,
-        (None, None) => unreachable!("checked when the scenario was parsed"),
+        (None, None) => {
+            return Err(ScenarioError::Invalid {
+                file,
+                key: "gait".into(),
+                problem: "give `file` (a gait directory) or `ts` (plan it)".into(),
+            }
+            .into())
+        }
     };
     let gait_desc = match &scn.gait_path {
         Some(p) => p.display().to_string(),
