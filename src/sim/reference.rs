@@ -35,6 +35,12 @@ pub trait Reference {
     fn sample(&self, t: f64) -> RefSample;
     /// The planned impact at t = T_s.
     fn impact(&self) -> PlannedImpact;
+    /// The state the replay starts from (model convention): the reference at t = 0 unless a
+    /// scenario perturbs it.
+    fn initial_state(&self) -> ([f64; NJ], [f64; NJ]) {
+        let s = self.sample(0.0);
+        (s.q, s.dq)
+    }
 }
 
 /// Feed-forward and planned reaction of a motion from the model's inverse dynamics (single

@@ -90,16 +90,16 @@ pub fn replay(
     let mut sim = SimWorld::new(robot, settings)?;
     let up = sim.frame.up();
     let mut side = settings.first_stance;
-    let s0 = reference.sample(0.0);
-    check_finite("sample(0)", &[&s0.q, &s0.dq, &s0.tau])?;
+    let (q0, dq0) = reference.initial_state();
+    check_finite("initial_state", &[&q0, &dq0])?;
     let sole0 = Frame {
         rot: sim.frame.sole_rotation(side),
         pos: Vector3::zeros(),
     };
     sim.set_state(
         side,
-        &relabel(robot, side, &s0.q),
-        &relabel(robot, side, &s0.dq),
+        &relabel(robot, side, &q0),
+        &relabel(robot, side, &dq0),
         &sole0,
     )?;
 

@@ -200,8 +200,7 @@ impl PlanCache {
     }
 }
 
-/// A reference whose initial joint rates are perturbed (the targets are not): the replay takes
-/// its initial state from `sample(0)` and never samples t = 0 again.
+/// A reference whose initial joint rates are perturbed (the targets are not).
 struct Perturbed<'a> {
     inner: &'a dyn Reference,
     dq: [f64; NJ],
@@ -212,16 +211,14 @@ impl Reference for Perturbed<'_> {
         self.inner.ts()
     }
     fn sample(&self, t: f64) -> RefSample {
-        let mut s = self.inner.sample(t);
-        if t == 0.0 {
-            for j in 0..NJ {
-                s.dq[j] += self.dq[j];
-            }
-        }
-        s
+        self.inner.sample(t)
     }
     fn impact(&self) -> PlannedImpact {
         self.inner.impact()
+    }
+    fn initial_state(&self) -> ([f64; NJ], [f64; NJ]) {
+        let (q, dq) = self.inner.initial_state();
+        (q, std::array::from_fn(|j| dq[j] + self.dq[j]))
     }
 }
 
