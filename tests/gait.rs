@@ -337,3 +337,39 @@ fn instant_reaction_equals_newton_euler() {
     let r = inverse_dynamics(&robot, &s.q, &s.dq, &s.ddq);
     assert_eq!(ins.dynamics.tau, r.tau);
 }
+
+#[test]
+fn any_parameter_vector_gets_an_answer_or_a_reason() {
+    // Wild parameter vectors around the initial guess: every evaluation either gives finite
+    // values (criterion and rows, derivatives too) or a typed error — never a panic or a NaN.
+    use rand::{Rng, SeedableRng};
+    let (robot, settings, p0) = setup();
+    let model = GaitModel::new(robot, settings);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    let m = model.rows();
+    let (mut g, mut grad, mut jac) = (vec![0.0; m], vec![0.0; NP], vec![0.0; m * NP]);
+    let (mut ok, mut err) = (0, 0);
+    for trial in 0..300 {
+        let scale = [0.01, 0.1, 1.0, 5.0][trial % 4];
+        let p: [f64; NP] = std::array::from_fn(|k| {
+            let unit = if k >= POSTURE && k != POSTURE + 2 && k != POSTURE + 6 { 0.1 } else { 1.0 };
+            p0[k] + scale * unit * rng.random_range(-1.0..1.0)
+        });
+        match model.values(&p, &mut g) {
+            Ok((j, _)) => {
+                assert!(j.is_finite() && g.iter().all(|v| v.is_finite()), "trial {trial}: NaN passed on");
+                if trial % 10 == 0 {
+                    let jd = model.values_and_derivatives(&p, &mut g, &mut grad, &mut jac).unwrap();
+                    assert!(jd.is_finite() && grad.iter().chain(&jac).all(|v| v.is_finite()), "trial {trial}");
+                }
+                ok += 1;
+            }
+            Err(e) => {
+                assert!(!e.to_string().is_empty());
+                err += 1;
+            }
+        }
+    }
+    println!("{ok} evaluated, {err} refused with a reason");
+    assert!(ok > 50 && err > 10, "{ok} / {err}");
+}
