@@ -182,6 +182,18 @@ fn emit(path: &Option<PathBuf>, text: &str) -> Result<()> {
     }
 }
 
+/// A batch command: robot, CSV in, CSV out (or stdout).
+fn batch(
+    path: &Option<PathBuf>,
+    input: &Path,
+    output: &Option<PathBuf>,
+    run: fn(&Robot, &str, &str) -> Result<String, gaitlab::batch::CsvError>,
+) -> Result<()> {
+    let r = robot(path)?;
+    let text = read(input)?;
+    emit(output, &run(&r, &text, &input.display().to_string())?)
+}
+
 fn read(path: &Path) -> Result<String> {
     std::fs::read_to_string(path).with_context(|| format!("{}: cannot read", path.display()))
 }
@@ -224,24 +236,14 @@ fn run(cli: Cli) -> Result<ExitCode> {
             input,
             output,
         } => {
-            let r = robot(&path)?;
-            let text = read(&input)?;
-            emit(
-                &output,
-                &gaitlab::batch::dynamics_csv(&r, &text, &input.display().to_string())?,
-            )?;
+            batch(&path, &input, &output, gaitlab::batch::dynamics_csv)?;
         }
         Command::Impact {
             robot: path,
             input,
             output,
         } => {
-            let r = robot(&path)?;
-            let text = read(&input)?;
-            emit(
-                &output,
-                &gaitlab::batch::impact_csv(&r, &text, &input.display().to_string())?,
-            )?;
+            batch(&path, &input, &output, gaitlab::batch::impact_csv)?;
         }
         Command::Params {
             initial: _,

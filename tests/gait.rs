@@ -352,15 +352,27 @@ fn any_parameter_vector_gets_an_answer_or_a_reason() {
     for trial in 0..300 {
         let scale = [0.01, 0.1, 1.0, 5.0][trial % 4];
         let p: [f64; NP] = std::array::from_fn(|k| {
-            let unit = if k >= POSTURE && k != POSTURE + 2 && k != POSTURE + 6 { 0.1 } else { 1.0 };
+            let unit = if k >= POSTURE && k != POSTURE + 2 && k != POSTURE + 6 {
+                0.1
+            } else {
+                1.0
+            };
             p0[k] + scale * unit * rng.random_range(-1.0..1.0)
         });
         match model.values(&p, &mut g) {
             Ok((j, _)) => {
-                assert!(j.is_finite() && g.iter().all(|v| v.is_finite()), "trial {trial}: NaN passed on");
+                assert!(
+                    j.is_finite() && g.iter().all(|v| v.is_finite()),
+                    "trial {trial}: NaN passed on"
+                );
                 if trial % 10 == 0 {
-                    let jd = model.values_and_derivatives(&p, &mut g, &mut grad, &mut jac).unwrap();
-                    assert!(jd.is_finite() && grad.iter().chain(&jac).all(|v| v.is_finite()), "trial {trial}");
+                    let jd = model
+                        .values_and_derivatives(&p, &mut g, &mut grad, &mut jac)
+                        .unwrap();
+                    assert!(
+                        jd.is_finite() && grad.iter().chain(&jac).all(|v| v.is_finite()),
+                        "trial {trial}"
+                    );
                 }
                 ok += 1;
             }
