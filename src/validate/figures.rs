@@ -169,14 +169,19 @@ fn figures(dir: &Path, o: &ScenarioOutcome) -> Result<Vec<PathBuf>, PlotError> {
         let mut fig = Figure::new(
             format!("{}: model error against time step", o.name),
             "dt (s)",
-            "error",
+            "error (fraction of the weight, or relative)",
         )
         .log_log();
-        for key in [
-            CENTRAL_METRIC,
-            "mb_normal_force_rms_frac_weight",
-            "impact_impulse_rel_err",
-        ] {
+        let labels = [
+            (CENTRAL_METRIC, "normal force RMS, measured foot motion"),
+            (
+                "normal_force_rms_frac_weight",
+                "normal force RMS, rigid foot",
+            ),
+            ("impact_velocity_jump_rel_err", "impact velocity jump"),
+            ("impact_impulse_rel_err", "impact impulse"),
+        ];
+        for (key, label) in labels {
             let pts: Vec<(f64, f64)> = c
                 .rows
                 .iter()
@@ -184,11 +189,31 @@ fn figures(dir: &Path, o: &ScenarioOutcome) -> Result<Vec<PathBuf>, PlotError> {
                 .collect();
             if !pts.is_empty() {
                 fig = fig.line_points(
-                    key,
+                    label,
                     pts.iter().map(|p| p.0).collect::<Vec<_>>(),
                     pts.iter().map(|p| p.1).collect::<Vec<_>>(),
                 );
             }
+        }
+        // A first-order slope through the central metric's finest point, for reference.
+        if let Some((dt0, e0)) = c
+            .rows
+            .iter()
+            .filter_map(|r| {
+                r.metrics
+                    .get(CENTRAL_METRIC)
+                    .copied()
+                    .flatten()
+                    .map(|v| (r.dt, v))
+            })
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+        {
+            let dts: Vec<f64> = c.rows.iter().map(|r| r.dt).collect();
+            fig = fig.dashed(
+                "first order (∝ dt)",
+                dts.clone(),
+                dts.iter().map(|d| e0 * d / dt0).collect::<Vec<_>>(),
+            );
         }
         files.extend(save(&fig, &dir.join("convergence"))?);
     }
