@@ -342,7 +342,12 @@ fn run(cli: Cli) -> Result<ExitCode> {
                     .map(|p| (p.speed, p.criterion))
                     .collect::<Vec<_>>()
             };
-            gaitlab::gait::figures::criterion_vs_speed(&output, &r.name, &pts(&ok), &pts(&bad))?;
+            gaitlab::gait::figures::criterion_vs_speed(
+                &output,
+                &r.name,
+                &pts(&ok),
+                &bad.iter().map(|p| p.speed).collect::<Vec<_>>(),
+            )?;
             print!("{}", result.to_csv());
             match result.max_feasible_speed {
                 Some(v) => println!(

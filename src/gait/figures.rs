@@ -134,12 +134,14 @@ pub fn gait_figures(dir: &Path, robot: &Robot, ev: &Evaluation) -> Result<Vec<Pa
     Ok(files)
 }
 
-/// J against the imposed speed (Fig. 6): feasible points and the rest.
+/// J against the imposed speed (Fig. 6): the optimal feasible gaits as a curve, and a vertical
+/// mark at every requested speed the planner could not reach (no J is drawn for those: the
+/// solver's last point there is not a gait at that speed).
 pub fn criterion_vs_speed(
     dir: &Path,
     robot: &str,
     feasible: &[(f64, f64)],
-    infeasible: &[(f64, f64)],
+    unreachable: &[f64],
 ) -> Result<Vec<PathBuf>, PlotError> {
     let mut fig = Figure::new(
         format!("{robot}: criterion against speed (Fig. 6)"),
@@ -153,12 +155,8 @@ pub fn criterion_vs_speed(
             feasible.iter().map(|p| p.1).collect::<Vec<_>>(),
         );
     }
-    if !infeasible.is_empty() {
-        fig = fig.points(
-            "not feasible / not optimal",
-            infeasible.iter().map(|p| p.0).collect::<Vec<_>>(),
-            infeasible.iter().map(|p| p.1).collect::<Vec<_>>(),
-        );
+    for v in unreachable {
+        fig = fig.vline(*v, "not reached");
     }
     save(&fig, &dir.join("criterion_vs_speed"))
 }
