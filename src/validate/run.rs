@@ -68,7 +68,7 @@ pub struct Detection {
 pub struct Recovery {
     /// RMS joint tracking error of each half step (rad).
     pub tracking_rms_per_half_step: Vec<f64>,
-    /// Whether the last half step tracks within twice the first unperturbed level… see `note`.
+    /// Whether the last half step tracks as well as the unperturbed run (within 10 %).
     pub recovered: bool,
     pub note: String,
 }
@@ -476,10 +476,19 @@ pub fn run_scenario(
         _ => None,
     };
 
-    let recovery = spec
-        .perturbation
-        .as_ref()
-        .map(|_| recovery_summary(&result));
+    let recovery =
+        match &spec.perturbation {
+            Some(_) => {
+                // The same run without the push sets the level the tracking must come back to.
+                let unperturbed = replay(&sim_robot, &model_gait, &settings, &mut |_, _| {})
+                    .map_err(|source| ValidateError::Sim {
+                        file: file.clone(),
+                        source,
+                    })?;
+                Some(recovery_summary(&result, &unperturbed))
+            }
+            None => None,
+        };
     let as_expected = match spec.expect {
         Expect::Pass => passed,
         Expect::Fail => !passed,
@@ -600,7 +609,8 @@ fn convergence_summary(rows: Vec<ConvergenceRow>) -> Convergence {
     }
 }
 
-fn recovery_summary(result: &ReplayResult) -> Recovery {
+/// RMS joint tracking error of each half step (rad).
+fn tracking_per_half_step(result: &ReplayResult) -> Vec<f64> {
     let mut per: BTreeMap<usize, (f64, usize)> = BTreeMap::new();
     for r in &result.records {
         if r.holding {
@@ -612,19 +622,30 @@ fn recovery_summary(result: &ReplayResult) -> Recovery {
         }
         e.1 += NJ;
     }
-    let rms: Vec<f64> = per.values().map(|(s, n)| (s / *n as f64).sqrt()).collect();
-    let recovered = !result.fell
-        && rms.len() >= 2
-        && rms.last().is_some_and(|l| *l <= 0.2 * rms[0] || *l < 1e-3);
-    let note = if result.fell {
-        format!(
-            "the robot fell: {}",
-            result.fall_reason.as_deref().unwrap_or("unknown")
-        )
-    } else if recovered {
-        "tracking error in the last half step is below 20 % of the first (or below 1 mrad): the PD tracking recovered".into()
-    } else {
-        "tracking error did not fall below 20 % of the first half step's: not recovered within the run".into()
+    per.values().map(|(s, n)| (s / *n as f64).sqrt()).collect()
+}
+
+/// Recovered: the robot did not fall, and in the last half step the tracking error is back
+/// within 10 % of the unperturbed run's.
+fn recovery_summary(result: &ReplayResult, unperturbed: &ReplayResult) -> Recovery {
+    let rms = tracking_per_half_step(result);
+    let base = tracking_per_half_step(unperturbed);
+    let (last, base_last) = (
+        rms.last().copied(),
+        base.get(rms.len().saturating_sub(1)).copied(),
+    );
+    let recovered =
+        !result.fell && matches!((last, base_last), (Some(l), Some(b)) if l <= 1.1 * b + 1e-6);
+    let note = match (result.fell, last, base_last) {
+        (true, _, _) => format!("the robot fell: {}", result.fall_reason.as_deref().unwrap_or("unknown")),
+        (false, Some(l), Some(b)) => format!(
+            "{}: the last half step tracks to {:.3} mrad RMS against {:.3} mrad without the push (first half step {:.3} mrad)",
+            if recovered { "recovered" } else { "not recovered within the run" },
+            l * 1e3,
+            b * 1e3,
+            rms[0] * 1e3
+        ),
+        _ => "not enough half steps to judge".into(),
     };
     Recovery {
         tracking_rms_per_half_step: rms,
