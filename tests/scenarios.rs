@@ -203,3 +203,29 @@ fn malformed_scenarios_are_rejected_with_file_key_and_reason() {
         "{err}"
     );
 }
+
+#[test]
+fn a_scenario_can_replay_a_gait_directory() {
+    // Plan, write the gait directory, and point a scenario at it (relative path).
+    let robot = gaitlab::model::Robot::spejbl();
+    let plan = gaitlab::plan::optimize(&robot, &gaitlab::plan::PlanRequest::default(), &mut |_| {})
+        .unwrap();
+    let dir = std::env::temp_dir().join(format!("gaitlab-scn-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    gaitlab::gait::file::write_gait_dir(&dir.join("gait"), &robot, &plan.record, &plan.evaluation)
+        .unwrap();
+    let text = "name = \"from_file\"\nexpect = \"pass\"\n[gait]\nfile = \"gait\"\n[sim]\nhalf_steps = 2\n[tolerances]\nmb_normal_force_rms_frac_weight = 0.0027\n";
+    let path = dir.join("from_file.toml");
+    std::fs::write(&path, text).unwrap();
+    let scn = Scenario::load(&path).unwrap();
+    let mut plans = PlanCache::default();
+    let o = run_scenario(&scn, &mut plans, true).unwrap();
+    assert_eq!(o.half_steps_completed, 2);
+    assert!(o.passed, "{:?}", o.verdicts);
+    // A missing gait directory is an error naming it.
+    std::fs::remove_dir_all(dir.join("gait")).unwrap();
+    let err = run_scenario(&scn, &mut plans, true)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("gait"), "{err}");
+}
