@@ -22,8 +22,6 @@ use crate::kinematics::{dh_transform, forward_kinematics};
 use crate::model::NJ;
 use crate::optim::{EvalError, Problem};
 
-/// Directions per forward-mode pass (as in [`GaitModel::values_and_derivatives`]).
-
 /// Speed unit of the equality row (m/s).
 const SPEED_UNIT: f64 = 0.1;
 
