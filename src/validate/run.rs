@@ -404,10 +404,7 @@ pub fn run_scenario(
     } else {
         let mut rows = Vec::new();
         for &dt in &spec.convergence {
-            let st = SimSettings {
-                dt,
-                ..settings.clone()
-            };
+            let st = settings.clone().with_dt(dt);
             let r = run(&st, &model_gait)?;
             rows.push(ConvergenceRow {
                 dt,
