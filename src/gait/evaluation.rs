@@ -11,8 +11,6 @@ use crate::model::{Robot, NJ};
 use num_dual::DualSVec64;
 use serde::Serialize;
 
-/// The dual number carrying derivatives with respect to all 43 parameters.
-pub type Dual = DualSVec64<NP>;
 /// Directions per pass of the Jacobian.
 pub const CHUNK: usize = 4;
 /// The dual number of one chunk of the derivative pass.
@@ -117,24 +115,6 @@ pub fn copy_derivatives(v: &ChunkDual, scale: f64, out: &mut [f64]) {
             }
         }
         None => out.fill(0.0),
-    }
-}
-
-impl GaitModel {
-    /// Average speed d / T_s and its gradient with respect to the parameters.
-    pub fn speed_with_derivatives(&self, p: &[f64; NP]) -> Result<(f64, [f64; NP]), GaitError> {
-        let pd: [Dual; NP] = std::array::from_fn(|k| Dual::from(p[k]).derivative(k));
-        let q_i = crate::ik::solve_posture(&self.robot, &super::params::posture(&pd))?;
-        let q_f = crate::model::exchange(&self.robot, &q_i);
-        let d = crate::kinematics::forward_kinematics(&self.robot, &q_f)[crate::model::NL]
-            .pos
-            .z;
-        let v = d / Dual::from(self.settings.ts);
-        let mut grad = [0.0; NP];
-        if let Some(e) = &v.eps.0 {
-            grad.copy_from_slice(e.as_slice());
-        }
-        Ok((v.re, grad))
     }
 }
 

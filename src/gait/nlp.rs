@@ -226,7 +226,6 @@ impl Problem for GaitProblem {
         jh: &mut [f64],
     ) -> Result<f64, EvalError> {
         self.load(x);
-        let p = self.p;
         self.have_gn = false;
         let j = self
             .derivatives(c, jc)
@@ -255,14 +254,11 @@ impl Problem for GaitProblem {
             }
         }
         if let Some(v) = self.speed {
-            // d = z of O13 at q_f; its derivative comes with the dual evaluation of the speed.
-            let (speed, dspeed) = self
-                .model
-                .speed_with_derivatives(&p)
-                .map_err(|e| EvalError(e.to_string()))?;
-            h[0] = (speed - v) / SPEED_UNIT;
+            // v = d / T_s; d and ∇d come with the derivative pass above.
+            let ts = self.model.settings.ts;
+            h[0] = (self.d / ts - v) / SPEED_UNIT;
             for k in 0..NP {
-                jh[k] = dspeed[k] * self.unit[k] / SPEED_UNIT;
+                jh[k] = self.grad_d[k] / ts * self.unit[k] / SPEED_UNIT;
             }
         }
         Ok(j / self.f_scale)
