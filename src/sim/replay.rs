@@ -76,6 +76,18 @@ pub fn replay(
     settings: &SimSettings,
     progress: &mut dyn FnMut(usize, f64),
 ) -> Result<ReplayResult, SimError> {
+    replay_with_model(robot, robot, reference, settings, progress)
+}
+
+/// [`replay`] with the simulated robot built from `robot` and the analytic predictions made
+/// with `model` (a model-mismatch study: the two differ).
+pub fn replay_with_model(
+    robot: &Robot,
+    model: &Robot,
+    reference: &dyn Reference,
+    settings: &SimSettings,
+    progress: &mut dyn FnMut(usize, f64),
+) -> Result<ReplayResult, SimError> {
     settings.validate()?;
     let ts = reference.ts();
     if !(ts.is_finite() && ts > 0.0) {
@@ -280,7 +292,7 @@ pub fn replay(
     }
 
     let comparison = compare(
-        robot,
+        model,
         reference,
         settings,
         &records,

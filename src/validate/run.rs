@@ -9,9 +9,8 @@ use crate::model::{Robot, NJ};
 use crate::plan::{optimize, PlanRequest};
 use crate::scenario::{Expect, MismatchSide, Scenario, ScenarioError};
 use crate::sim::reference::{PlannedImpact, RefSample, Reference};
-use crate::sim::replay::{replay, ReplayResult};
+use crate::sim::replay::{replay_with_model, ReplayResult};
 use crate::sim::settings::SimSettings;
-use crate::validate::compare::compare;
 use serde::Serialize;
 use std::collections::BTreeMap;
 
@@ -362,35 +361,24 @@ pub fn run_scenario(
                     );
                 }
             };
+            // Predictions come from the analytic model, not from the simulated robot.
             let result = match perturbation {
-                Some(dq) => replay(
+                Some(dq) => replay_with_model(
                     &sim_robot,
+                    &model.robot,
                     &Perturbed { inner: model, dq },
                     settings,
                     &mut progress,
                 ),
-                None => replay(&sim_robot, model, settings, &mut progress),
+                None => replay_with_model(&sim_robot, &model.robot, model, settings, &mut progress),
             };
             if !quiet {
                 eprint!("\r{:60}\r", "");
             }
-            let mut result = result.map_err(|source| ValidateError::Sim {
+            result.map_err(|source| ValidateError::Sim {
                 file: file.clone(),
                 source,
-            })?;
-            if model.robot != sim_robot {
-                // Predictions come from the analytic model, not from the simulated robot.
-                let min_normal = settings.cop_min_normal_frac * sim_robot.weight();
-                result.comparison = compare(
-                    &model.robot,
-                    model,
-                    settings,
-                    &result.records,
-                    &result.touchdowns,
-                    min_normal,
-                );
-            }
-            Ok(result)
+            })
         };
     let result = run(&settings, &model_gait)?;
     let metrics = metric_map(&result);
@@ -426,27 +414,11 @@ pub fn run_scenario(
                 // The model drives the feed-forward as well as the predictions, so each factor
                 // is simulated anew.
                 let g = model_view(&model_r, &planned, &file)?;
-                let r = replay(&sim_r, &g, &settings, &mut |_, _| {}).map_err(|source| {
-                    ValidateError::Sim {
+                let r = replay_with_model(&sim_r, &g.robot, &g, &settings, &mut |_, _| {})
+                    .map_err(|source| ValidateError::Sim {
                         file: file.clone(),
                         source,
-                    }
-                })?;
-                let r = if g.robot != sim_r {
-                    let min_normal = settings.cop_min_normal_frac * sim_r.weight();
-                    let mut r = r;
-                    r.comparison = compare(
-                        &g.robot,
-                        &g,
-                        &settings,
-                        &r.records,
-                        &r.touchdowns,
-                        min_normal,
-                    );
-                    r
-                } else {
-                    r
-                };
+                    })?;
                 let v = judge(&spec.tolerances, &metric_map(&r));
                 let failing: Vec<String> = v
                     .iter()
@@ -473,19 +445,24 @@ pub fn run_scenario(
         _ => None,
     };
 
-    let recovery =
-        match &spec.perturbation {
-            Some(_) => {
-                // The same run without the push sets the level the tracking must come back to.
-                let unperturbed = replay(&sim_robot, &model_gait, &settings, &mut |_, _| {})
-                    .map_err(|source| ValidateError::Sim {
-                        file: file.clone(),
-                        source,
-                    })?;
-                Some(recovery_summary(&result, &unperturbed))
-            }
-            None => None,
-        };
+    let recovery = match &spec.perturbation {
+        Some(_) => {
+            // The same run without the push sets the level the tracking must come back to.
+            let unperturbed = replay_with_model(
+                &sim_robot,
+                &model_gait.robot,
+                &model_gait,
+                &settings,
+                &mut |_, _| {},
+            )
+            .map_err(|source| ValidateError::Sim {
+                file: file.clone(),
+                source,
+            })?;
+            Some(recovery_summary(&result, &unperturbed))
+        }
+        None => None,
+    };
     let as_expected = match spec.expect {
         Expect::Pass => passed,
         Expect::Fail => !passed,
