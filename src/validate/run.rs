@@ -176,7 +176,7 @@ impl PlanCache {
             file: file.into(),
             source,
         })?;
-        if plan.evaluation.max_violation > 1e-4 {
+        if plan.evaluation.max_violation > crate::gait::report::FEASIBILITY_TOL {
             return Err(ValidateError::Infeasible {
                 file: file.into(),
                 status: plan.result.status.to_string(),
