@@ -36,7 +36,7 @@ fn bench(c: &mut Criterion) {
     };
     let plan = gaitlab::plan::optimize(&robot, &gaitlab::plan::PlanRequest::default(), &mut |_| {})
         .expect("plan");
-    let gait = gaitlab::gait::reference::PlannedGait::from_plan(&robot, &plan);
+    let gait = gaitlab::plan::reference::PlannedGait::from_plan(&robot, &plan);
     let mut g = c.benchmark_group("sim");
     g.sample_size(10);
     g.bench_function("half_step", |b| {

@@ -9,13 +9,13 @@ use gaitlab::gait::evaluation::{evaluate, GaitModel};
 use gaitlab::gait::figures::gait_figures;
 use gaitlab::gait::file::{write_gait_dir, GaitFile};
 use gaitlab::gait::initial::initial_guess;
-use gaitlab::gait::reference::PlannedGait;
+use gaitlab::plan::reference::PlannedGait;
 use gaitlab::gait::report::constraint_report;
 use gaitlab::gait::{GaitSettings, ParamFile, NP};
 use gaitlab::io::write_atomic;
 use gaitlab::model::Robot;
 use gaitlab::plan::{optimize, PlanRequest};
-use gaitlab::scenario::Scenario;
+use gaitlab::validate::scenario::Scenario;
 use gaitlab::sim::replay::replay;
 use gaitlab::sim::settings::SimSettings;
 use gaitlab::validate::report::{verdict_table, write_report};
@@ -229,7 +229,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             output,
         } => {
             let r = robot(&path)?;
-            emit(&output, &gaitlab::model::urdf::to_urdf(&r))?;
+            emit(&output, &gaitlab::robot_file::urdf::to_urdf(&r))?;
         }
         Command::Dynamics {
             robot: path,
@@ -310,7 +310,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             output,
         } => {
             let r = robot(&path)?;
-            let speeds = gaitlab::sweep::parse_speeds(&speeds)?;
+            let speeds = gaitlab::plan::sweep::parse_speeds(&speeds)?;
             let req = PlanRequest {
                 settings: settings(ts)?,
                 ..PlanRequest::default()
@@ -322,7 +322,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                     r.name
                 );
             }
-            let result = gaitlab::sweep::sweep(&r, &speeds, &req, &|p| {
+            let result = gaitlab::plan::sweep::sweep(&r, &speeds, &req, &|p| {
                 if !quiet {
                     eprintln!(
                         "  v = {:.3} m/s: {} J = {:.4} ({} iterations, {:.2} s)",
@@ -336,7 +336,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 serde_json::to_string_pretty(&result)?.as_bytes(),
             )?;
             let (ok, bad): (Vec<_>, Vec<_>) = result.points.iter().partition(|p| p.is_feasible());
-            let pts = |v: &[&gaitlab::sweep::SweepPoint]| {
+            let pts = |v: &[&gaitlab::plan::sweep::SweepPoint]| {
                 v.iter()
                     .filter(|p| p.criterion.is_finite())
                     .map(|p| (p.speed, p.criterion))

@@ -54,7 +54,7 @@ fn model_summary_and_write_round_trip() {
 fn bad_robot_file_names_file_field_and_problem() {
     let dir = scratch("badrobot");
     let file = dir.join("robot.toml");
-    let text = gaitlab::model::SPEJBL_TOML.replacen("mass = 0.3967", "mass = -0.3967", 1);
+    let text = gaitlab::robot_file::SPEJBL_TOML.replacen("mass = 0.3967", "mass = -0.3967", 1);
     std::fs::write(&file, text).unwrap();
     let out = gaitlab()
         .args(["model", "--robot"])

@@ -10,7 +10,7 @@ use gaitlab::gait::evaluation::{evaluate, GaitModel};
 use gaitlab::gait::initial::initial_guess;
 use gaitlab::gait::params::{posture, POSTURE};
 use gaitlab::gait::{GaitSettings, HalfStep, NP};
-use gaitlab::ik::{solve_posture, targets, IkError, Posture};
+use gaitlab::kinematics::ik::{solve_posture, targets, IkError, Posture};
 use gaitlab::kinematics::{center_of_mass, forward_kinematics, swing_sole_corners};
 use gaitlab::model::{exchange, Robot, NJ, NL};
 

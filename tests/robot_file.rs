@@ -1,7 +1,8 @@
 //! Robot-file errors: each bad file is the embedded SPEJBL file with one edit, and each error
 //! message must name the file, the field and the problem.
 
-use gaitlab::model::{ModelError, Robot, SPEJBL_TOML};
+use gaitlab::model::Robot;
+use gaitlab::robot_file::{ModelError, SPEJBL_TOML};
 use std::path::Path;
 
 const FILE: &str = "bad.toml";

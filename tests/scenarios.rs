@@ -4,7 +4,7 @@
 //! model-on-simulated-motion error shrinks with the time step. Also: the same run twice gives
 //! the same report, and malformed scenarios are rejected with the file, key and reason.
 
-use gaitlab::scenario::{Expect, Scenario};
+use gaitlab::validate::scenario::{Expect, Scenario};
 use gaitlab::validate::report::summary_markdown;
 use gaitlab::validate::run::{run_scenario, PlanCache, ScenarioOutcome};
 use std::path::Path;

@@ -9,7 +9,7 @@
 
 use gaitlab::dynamics::inverse_dynamics;
 use gaitlab::kinematics::forward_kinematics;
-use gaitlab::model::urdf::to_urdf;
+use gaitlab::robot_file::urdf::to_urdf;
 use gaitlab::model::{Robot, NJ};
 use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 use rand::{Rng, SeedableRng};

@@ -10,7 +10,7 @@ use super::half_step::HalfStep;
 use super::GaitSettings;
 use crate::dynamics::newton_euler::{inverse_dynamics, InverseDynamics};
 use crate::gait::spline::JointState;
-use crate::ik::leg_reach;
+use crate::kinematics::ik::leg_reach;
 use crate::kinematics::{forward_kinematics, jacobian_12_r0, swing_sole_corners, Frame};
 use crate::model::{Robot, NJ, NL};
 use crate::scalar::Real;

@@ -6,7 +6,7 @@
 
 use super::params::{DQ_MINUS, NP, POSTURE, Q_INT1, Q_INT2};
 use super::GaitSettings;
-use crate::ik::{leg_reach, solve_posture, IkError, Posture};
+use crate::kinematics::ik::{leg_reach, solve_posture, IkError, Posture};
 use crate::kinematics::{dh_transform, forward_kinematics};
 use crate::model::{exchange, Robot, NJ};
 

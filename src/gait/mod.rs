@@ -10,7 +10,6 @@ pub mod half_step;
 pub mod initial;
 pub mod nlp;
 pub mod params;
-pub mod reference;
 pub mod report;
 pub mod spline;
 

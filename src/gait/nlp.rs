@@ -17,7 +17,7 @@ use super::evaluation::{copy_derivatives, GaitModel, CHUNK};
 use super::half_step::GaitError;
 use super::params::{name, DQ_MINUS, NP, POSTURE, Q_INT1, Q_INT2};
 use crate::dynamics::newton_euler::inverse_dynamics;
-use crate::ik::leg_reach;
+use crate::kinematics::ik::leg_reach;
 use crate::kinematics::{dh_transform, forward_kinematics};
 use crate::model::NJ;
 use crate::optim::{EvalError, Problem};

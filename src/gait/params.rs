@@ -5,7 +5,7 @@
 //! `q_int1 = [12 numbers]`, `q_int2 = [...]`, `dq_minus = [...]`, and one number for each of
 //! the seven posture parameters. T_s is not a parameter (it is an input of the planner).
 
-use crate::ik::Posture;
+use crate::kinematics::ik::Posture;
 use crate::model::NJ;
 use crate::scalar::Real;
 use serde::{Deserialize, Serialize};

@@ -1,26 +1,15 @@
 //! Robot description (paper §2.1–2.2, Tables 1–2): the modified-DH chain from the stance foot
-//! (link 0) to the swing foot (link 12), link inertial parameters, the foot sole and the joint
-//! limits. [`Robot`] is the constant description every algorithm reads; it is built only through
-//! [`Robot::from_toml_str`] / [`Robot::load`], which validate everything.
+//! (link 0) to the swing foot (link 12), link inertial parameters, the foot sole, the joint
+//! limits and the signs of the leg exchange E. [`Robot`] is the constant description every
+//! algorithm reads. This module is the bottom layer: it depends on nothing else in gaitlab.
+//! Robots are read, validated and built (complete, in one step) by [`crate::robot_file`].
 
-mod file;
-mod mirror;
-mod summary;
-pub mod urdf;
-
-use nalgebra::{Matrix3, Vector3};
-use std::path::Path;
-
-pub use file::RobotFile;
-pub use mirror::{exchange, exchange_matrix};
+use nalgebra::{Matrix3, SMatrix, Vector3};
 
 /// Number of actuated joints.
 pub const NJ: usize = 12;
 /// Number of links (0 = stance foot … 12 = swing foot).
 pub const NL: usize = 13;
-
-/// The SPEJBL robot file embedded in the binary (the default robot).
-pub const SPEJBL_TOML: &str = include_str!("spejbl.toml");
 
 /// One row of Table 1: Khalil–Kleinfinger modified DH parameters. The transform from frame
 /// j−1 to frame j is `Rot_x(α) · Trans_x(d) · Rot_z(q + θ_offset) · Trans_z(r)`.
@@ -107,76 +96,20 @@ impl Foot {
 pub struct Robot {
     pub name: String,
     /// Joints 1..12 (index 0 is joint 1).
-    pub joints: Vec<Joint>,
+    pub joints: [Joint; NJ],
     /// The fixed frame 13 on link 12 (sole of the swing foot).
     pub frame13: Dh,
     /// Links 0..12.
-    pub links: Vec<Link>,
+    pub links: [Link; NL],
     pub foot: Foot,
     /// Magnitude of gravity (m/s²); in R0 gravity is (−g, 0, 0).
     pub gravity: f64,
     /// Signs of the leg exchange E (eq. 14): `(E q)_k = s_k q_{13−k}` (1-based), derived from
-    /// the geometry on load (see [`mirror`]).
+    /// the geometry when the robot is built (see [`crate::kinematics::mirror`]).
     pub exchange_signs: [f64; NJ],
 }
 
-/// A robot file that could not be read or is not physical. Names the file, the field and the
-/// problem.
-#[derive(Debug, thiserror::Error)]
-pub enum ModelError {
-    #[error("{file}: cannot read")]
-    Io {
-        file: String,
-        #[source]
-        source: std::io::Error,
-    },
-    #[error("{file}: malformed robot file: {message}")]
-    Parse { file: String, message: String },
-    #[error("{file}: {field}: {problem}")]
-    Invalid {
-        file: String,
-        field: String,
-        problem: String,
-    },
-}
-
 impl Robot {
-    /// The embedded SPEJBL robot.
-    pub fn spejbl() -> Robot {
-        Robot::from_toml_str(SPEJBL_TOML, "<embedded SPEJBL>")
-            .expect("the embedded SPEJBL robot file is valid (checked by tests)")
-    }
-
-    /// Reads and validates a robot file.
-    pub fn load(path: &Path) -> Result<Robot, ModelError> {
-        let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| ModelError::Io {
-            file: file.clone(),
-            source,
-        })?;
-        Robot::from_toml_str(&text, &file)
-    }
-
-    /// Loads `path`, or the embedded SPEJBL when `None`.
-    pub fn load_or_default(path: Option<&Path>) -> Result<Robot, ModelError> {
-        match path {
-            Some(p) => Robot::load(p),
-            None => Ok(Robot::spejbl()),
-        }
-    }
-
-    /// Parses and validates robot TOML; `file` names the source in error messages.
-    pub fn from_toml_str(text: &str, file: &str) -> Result<Robot, ModelError> {
-        let raw: RobotFile = toml::from_str(text).map_err(|e| ModelError::Parse {
-            file: file.to_string(),
-            message: e.to_string().trim_end().replace('\n', "\n  "),
-        })?;
-        let mut robot = raw.into_robot(file)?;
-        robot.exchange_signs = mirror::exchange_signs(&robot, file)?;
-        mirror::check_symmetry(&robot, file)?;
-        Ok(robot)
-    }
-
     /// Total mass (kg).
     pub fn total_mass(&self) -> f64 {
         self.links.iter().map(|l| l.mass).sum()
@@ -201,16 +134,6 @@ impl Robot {
         }
     }
 
-    /// The robot as a TOML robot file (for `gaitlab model --write`): the embedded file verbatim
-    /// for SPEJBL so the reasons stay with the values, a regenerated file otherwise.
-    pub fn to_toml(&self) -> String {
-        if *self == Robot::spejbl() {
-            SPEJBL_TOML.to_string()
-        } else {
-            file::RobotFile::from_robot(self).to_toml()
-        }
-    }
-
     /// Returns a copy with one link's mass, inertia tensor and centre-of-mass offset multiplied
     /// by the given factors (model-mismatch studies).
     pub fn scaled(&self, link: usize, mass: f64, inertia: f64, com: f64) -> Robot {
@@ -223,13 +146,16 @@ impl Robot {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn spejbl_total_mass_matches_table_2() {
-        let r = Robot::spejbl();
-        assert!((r.total_mass() - 2.1385).abs() < 1e-12);
+/// The leg-exchange matrix E (eq. 14): an anti-diagonal of signs, `E q = (s_k q_{13−k})_k`.
+pub fn exchange_matrix(robot: &Robot) -> SMatrix<f64, NJ, NJ> {
+    let mut e = SMatrix::<f64, NJ, NJ>::zeros();
+    for k in 0..NJ {
+        e[(k, NJ - 1 - k)] = robot.exchange_signs[k];
     }
+    e
+}
+
+/// Applies E to a joint vector (eq. 14–15).
+pub fn exchange<T: crate::scalar::Real>(robot: &Robot, q: &[T; NJ]) -> [T; NJ] {
+    std::array::from_fn(|k| q[NJ - 1 - k] * T::c(robot.exchange_signs[k]))
 }

@@ -15,6 +15,7 @@ pub mod impact;
 pub mod metrics;
 pub mod report;
 pub mod run;
+pub mod scenario;
 
 pub use compare::{compare, ComparedStep, Comparison};
 pub use impact::ImpactComparison;

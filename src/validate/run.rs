@@ -4,10 +4,10 @@
 //! convergence of the model error, the smallest detectable mass error, and push recovery.
 
 use crate::gait::half_step::HalfStep;
-use crate::gait::reference::PlannedGait;
+use crate::plan::reference::PlannedGait;
 use crate::model::{Robot, NJ};
 use crate::plan::{optimize, PlanRequest};
-use crate::scenario::{Expect, MismatchSide, Scenario, ScenarioError};
+use crate::validate::scenario::{Expect, MismatchSide, Scenario, ScenarioError};
 use crate::sim::reference::{PlannedImpact, RefSample, Reference};
 use crate::sim::replay::{replay_with_model, ReplayResult};
 use crate::sim::settings::SimSettings;
@@ -108,12 +108,12 @@ pub enum ValidateError {
     #[error(transparent)]
     Scenario(#[from] ScenarioError),
     #[error(transparent)]
-    Robot(#[from] crate::model::ModelError),
+    Robot(#[from] crate::robot_file::ModelError),
     #[error("{file}: gait: {source}")]
     Gait {
         file: String,
         #[source]
-        source: crate::gait::reference::LoadError,
+        source: crate::plan::reference::LoadError,
     },
     #[error("{file}: planning the gait failed: {source}")]
     Plan {
@@ -262,7 +262,7 @@ fn metric_map(r: &ReplayResult) -> BTreeMap<String, Option<f64>> {
 
 /// The robot with the scenario's mismatch applied at `factor` on the mass (and the file's
 /// inertia/COM factors).
-fn perturbed(robot: &Robot, link: usize, m: &crate::scenario::Mismatch, mass: f64) -> Robot {
+fn perturbed(robot: &Robot, link: usize, m: &crate::validate::scenario::Mismatch, mass: f64) -> Robot {
     robot.scaled(link, mass, m.inertia, m.com)
 }
 

@@ -1,7 +1,9 @@
 //! The planned half step as the replay's [`Reference`]: the spline's q, q̇, q̈ with the
 //! Newton–Euler torques and stance reaction along it, and the planned impact.
 
-use super::half_step::HalfStep;
+use crate::gait::file::{read_gait, GaitFile, GaitFileError};
+use crate::gait::half_step::HalfStep;
+use crate::gait::{GaitError, SettingsError, NP};
 use crate::dynamics::inverse_dynamics;
 use crate::model::Robot;
 use crate::sim::reference::{PlannedImpact, RefSample, Reference};
@@ -11,7 +13,7 @@ use crate::sim::reference::{PlannedImpact, RefSample, Reference};
 pub struct PlannedGait {
     pub robot: Robot,
     /// The 43 parameters the half step was built from.
-    pub params: [f64; super::NP],
+    pub params: [f64; NP],
     pub half_step: HalfStep<f64>,
 }
 
@@ -45,25 +47,25 @@ impl Reference for PlannedGait {
 #[derive(Debug, thiserror::Error)]
 pub enum LoadError {
     #[error(transparent)]
-    File(#[from] super::file::GaitFileError),
+    File(#[from] GaitFileError),
     #[error("{file}: the stored parameters do not define a half step: {source}")]
     Gait {
         file: String,
         #[source]
-        source: super::GaitError,
+        source: GaitError,
     },
     #[error("{file}: settings: {source}")]
     Settings {
         file: String,
         #[source]
-        source: super::SettingsError,
+        source: SettingsError,
     },
 }
 
 impl PlannedGait {
     /// Rebuilds the planned half step stored in a gait directory (or gait.json).
-    pub fn load(path: &std::path::Path) -> Result<(PlannedGait, super::file::GaitFile), LoadError> {
-        let (record, p, robot) = super::file::read_gait(path)?;
+    pub fn load(path: &std::path::Path) -> Result<(PlannedGait, GaitFile), LoadError> {
+        let (record, p, robot) = read_gait(path)?;
         let file = path.display().to_string();
         record
             .settings
@@ -85,7 +87,7 @@ impl PlannedGait {
     }
 
     /// The gait a plan produced.
-    pub fn from_plan(robot: &Robot, plan: &crate::plan::Plan) -> PlannedGait {
+    pub fn from_plan(robot: &Robot, plan: &super::Plan) -> PlannedGait {
         PlannedGait {
             robot: robot.clone(),
             params: plan.evaluation.params,

@@ -2,7 +2,7 @@
 //! library can load gaitlab's model and reproduce its torques (checked independently in
 //! `tests/urdf.rs`, and by hand against Pinocchio with `tests/pinocchio_check.py`).
 
-use super::{Dh, Robot, NJ};
+use crate::model::{Dh, Robot, NJ};
 use crate::kinematics::dh_transform;
 use nalgebra::{Matrix3, Vector3};
 use std::fmt::Write;

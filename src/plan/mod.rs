@@ -1,12 +1,18 @@
 //! The planner: the optimal gait for a half-step duration (and optionally a speed), by SQP on
 //! the gait NLP (paper §4.4), from the built-in initial guess or a given start.
+//!
+//! * [`sweep`] — optimal gaits at imposed speeds (paper Fig. 6) and the top speed.
+//! * [`reference`] — a planned gait as the simulator's [`Reference`](crate::sim::Reference).
+
+pub mod reference;
+pub mod sweep;
 
 use crate::gait::evaluation::{evaluate, Evaluation, GaitModel};
 use crate::gait::file::{GaitFile, SolverRecord};
 use crate::gait::initial::initial_guess;
 use crate::gait::nlp::GaitProblem;
 use crate::gait::{GaitError, GaitSettings, NP};
-use crate::ik::IkError;
+use crate::kinematics::ik::IkError;
 use crate::model::Robot;
 use crate::optim::{solve, IterationLog, SqpResult, SqpSettings, SqpStatus};
 

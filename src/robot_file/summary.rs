@@ -1,6 +1,6 @@
 //! The human-readable summary printed by `gaitlab model`.
 
-use super::{Robot, NJ};
+use crate::model::{Robot, NJ};
 use crate::kinematics::{center_of_mass, forward_kinematics};
 use std::fmt::Write;
 

@@ -1,5 +1,12 @@
 //! Forward kinematics of frames 0–13, centres of mass, the Jacobian of link 12 (eq. 7–8) and the
 //! transform T of eq. (9). Generic over the scalar so the gait can be differentiated exactly.
+//!
+//! * [`ik`] — the legs' inverse kinematics: double-support postures from seven parameters (§3.1).
+//! * [`mirror`] — the sagittal mirror behind the leg exchange E (eq. 14–15): its signs from the
+//!   geometry, and the symmetry check.
+
+pub mod ik;
+pub mod mirror;
 
 use crate::model::{Dh, Robot, NJ, NL};
 use crate::scalar::Real;
@@ -229,10 +236,15 @@ pub(crate) fn lift<T: Real>(v: &Vector3<f64>) -> Vector3<T> {
 
 /// Frames 0..13 in R0 (frame 0 is the identity; frame 13 is the swing sole).
 pub fn forward_kinematics<T: Real>(robot: &Robot, q: &[T; NJ]) -> [Frame<T>; NL + 1] {
+    chain_frames(std::array::from_fn(|j| robot.dh(j)), q)
+}
+
+/// Frames 0..13 in R0 of the chain given by its DH rows (joints 1..12, then frame 13).
+pub fn chain_frames<T: Real>(rows: [&Dh; NL], q: &[T; NJ]) -> [Frame<T>; NL + 1] {
     let mut f = [Frame::identity(); NL + 1];
     for j in 0..NL {
         let qj = if j < NJ { q[j] } else { T::zero() };
-        f[j + 1] = f[j].compose(&dh_transform(robot.dh(j), qj));
+        f[j + 1] = f[j].compose(&dh_transform(rows[j], qj));
     }
     f
 }

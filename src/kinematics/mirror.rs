@@ -8,9 +8,18 @@
 //! joints and − for the pitch joints (ankle, knee, hip): reversing the chain flips every axis,
 //! and the mirror flips the roll and yaw axes back.
 
-use super::{ModelError, Robot, NJ, NL};
-use crate::kinematics::{forward_kinematics, Frame};
-use nalgebra::{Matrix3, SMatrix, Vector3};
+use super::{chain_frames, forward_kinematics, Frame};
+use crate::model::{exchange, Dh, Joint, Robot, NJ, NL};
+use nalgebra::{Matrix3, Vector3};
+
+/// A robot that is not left–right symmetric: the field (as the robot file names it) and the
+/// problem. The loader adds the file name.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{field}: {problem}")]
+pub struct MirrorError {
+    pub field: String,
+    pub problem: String,
+}
 
 /// The reflection that turns the swing sole frame R13 into the stance frame of the next half
 /// step: x (which points into the ground at R13) flips.
@@ -27,18 +36,19 @@ fn relabel_point(f13: &Frame<f64>, p: &Vector3<f64>) -> Vector3<f64> {
     flip() * f13.rot.transpose() * (p - f13.pos)
 }
 
-/// Derives the exchange signs from the geometry (see module doc).
-pub(super) fn exchange_signs(robot: &Robot, file: &str) -> Result<[f64; NJ], ModelError> {
-    let f = forward_kinematics(robot, &[0.0; NJ]);
+/// Derives the exchange signs from the geometry (see module doc): the joints' DH rows and the
+/// swing sole frame 13, before the robot is built.
+pub fn exchange_signs(joints: &[Joint; NJ], frame13: &Dh) -> Result<[f64; NJ], MirrorError> {
+    let rows: [&Dh; NL] = std::array::from_fn(|j| if j < NJ { &joints[j].dh } else { frame13 });
+    let f = chain_frames(rows, &[0.0; NJ]);
     let mut s = [0.0; NJ];
     for k in 0..NJ {
         let mirrored = relabel_dir(&f[NL], &f[k + 1].rot.column(2).into_owned());
         let other = f[NJ - k].rot.column(2).into_owned();
         let dot = mirrored.dot(&other);
         if (dot.abs() - 1.0).abs() > 1e-9 {
-            return Err(ModelError::Invalid {
-                file: file.to_string(),
-                field: format!("joint[{k}] ({})", robot.joints[k].name),
+            return Err(MirrorError {
+                field: format!("joint[{k}] ({})", joints[k].name),
                 problem: format!(
                     "the robot is not left–right symmetric: at q = 0 the axis of joint {} is not \
                      the mirror image of the axis of joint {} (cosine {dot:.6}); the cyclic gait \
@@ -53,25 +63,10 @@ pub(super) fn exchange_signs(robot: &Robot, file: &str) -> Result<[f64; NJ], Mod
     Ok(s)
 }
 
-/// The leg-exchange matrix E (eq. 14): an anti-diagonal of signs, `E q = (s_k q_{13−k})_k`.
-pub fn exchange_matrix(robot: &Robot) -> SMatrix<f64, NJ, NJ> {
-    let mut e = SMatrix::<f64, NJ, NJ>::zeros();
-    for k in 0..NJ {
-        e[(k, NJ - 1 - k)] = robot.exchange_signs[k];
-    }
-    e
-}
-
-/// Applies E to a joint vector (eq. 14–15).
-pub fn exchange<T: crate::scalar::Real>(robot: &Robot, q: &[T; NJ]) -> [T; NJ] {
-    std::array::from_fn(|k| q[NJ - 1 - k] * T::c(robot.exchange_signs[k]))
-}
-
 /// Checks that relabelling maps the robot onto itself: joint origins, link centres of mass,
 /// masses, inertia tensors and joint limits, at a few configurations away from q = 0.
-pub(super) fn check_symmetry(robot: &Robot, file: &str) -> Result<(), ModelError> {
-    let err = |field: String, problem: String| ModelError::Invalid {
-        file: file.to_string(),
+pub fn check_symmetry(robot: &Robot) -> Result<(), MirrorError> {
+    let err = |field: String, problem: String| MirrorError {
         field,
         problem: format!(
             "{problem}; the cyclic gait relabels the legs after each impact and needs a \

@@ -1,6 +1,8 @@
 //! The robot file format (TOML) and its validation.
 
-use super::{Dh, Foot, Joint, Limits, Link, ModelError, Robot, NJ, NL};
+use super::ModelError;
+use crate::kinematics::mirror::{check_symmetry, exchange_signs, MirrorError};
+use crate::model::{Dh, Foot, Joint, Limits, Link, Robot, NJ, NL};
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -154,7 +156,8 @@ impl Checker<'_> {
 }
 
 impl RobotFile {
-    /// Validates the file and builds the robot.
+    /// Validates the file and builds the robot, leg-exchange signs derived from its geometry,
+    /// then checks its mirror symmetry.
     pub fn into_robot(self, file: &str) -> Result<Robot, ModelError> {
         let c = Checker { file };
         if self.joint.len() != NJ {
@@ -236,15 +239,21 @@ impl RobotFile {
                 inertia,
             });
         }
-        Ok(Robot {
+        let joints: [Joint; NJ] = joints.try_into().expect("NJ rows (checked above)");
+        let links: [Link; NL] = links.try_into().expect("NL entries (checked above)");
+        let mirror_err = |e: MirrorError| c.err(e.field, e.problem);
+        let exchange_signs = exchange_signs(&joints, &frame13).map_err(mirror_err)?;
+        let robot = Robot {
             name: self.name,
             joints,
             frame13,
             links,
             foot,
             gravity,
-            exchange_signs: [1.0; NJ],
-        })
+            exchange_signs,
+        };
+        check_symmetry(&robot).map_err(mirror_err)?;
+        Ok(robot)
     }
 
     /// The file form of a robot.
