@@ -7,7 +7,8 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use gaitlab::model::{Robot, NJ};
-use gaitlab::sim::{replay, Side, SimSettings, SimWorld, Sway};
+use gaitlab::sim::{Side, SimSettings, SimWorld, Sway};
+use gaitlab::validate::replay_and_compare;
 use std::hint::black_box;
 
 /// Both feet flat, knees bent, symmetric under the leg exchange.
@@ -41,14 +42,16 @@ fn bench(c: &mut Criterion) {
     g.sample_size(10);
     g.bench_function("half_step", |b| {
         b.iter(|| {
-            let r = replay(&robot, &gait, &settings, &mut |_, _| {}).expect("replay");
-            black_box(r.records.len())
+            let r = replay_and_compare(&robot, &robot, &gait, &settings, &mut |_, _| {})
+                .expect("replay");
+            black_box(r.replay.records.len())
         })
     });
     g.bench_function("half_step_double_support", |b| {
         b.iter(|| {
-            let r = replay(&robot, &reference, &settings, &mut |_, _| {}).expect("replay");
-            black_box(r.records.len())
+            let r = replay_and_compare(&robot, &robot, &reference, &settings, &mut |_, _| {})
+                .expect("replay");
+            black_box(r.replay.records.len())
         })
     });
     let four = SimSettings {
@@ -57,8 +60,9 @@ fn bench(c: &mut Criterion) {
     };
     g.bench_function("half_step_4_substeps", |b| {
         b.iter(|| {
-            let r = replay(&robot, &reference, &four, &mut |_, _| {}).expect("replay");
-            black_box(r.records.len())
+            let r = replay_and_compare(&robot, &robot, &reference, &four, &mut |_, _| {})
+                .expect("replay");
+            black_box(r.replay.records.len())
         })
     });
     let mut sim = SimWorld::new(&robot, &settings).expect("world");

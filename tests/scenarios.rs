@@ -4,9 +4,9 @@
 //! model-on-simulated-motion error shrinks with the time step. Also: the same run twice gives
 //! the same report, and malformed scenarios are rejected with the file, key and reason.
 
-use gaitlab::validate::scenario::{Expect, Scenario};
 use gaitlab::validate::report::summary_markdown;
 use gaitlab::validate::run::{run_scenario, PlanCache, ScenarioOutcome};
+use gaitlab::validate::scenario::{Expect, Scenario};
 use std::path::Path;
 use std::sync::{Mutex, OnceLock};
 
@@ -96,7 +96,7 @@ fn push_is_reported() {
     // The push raises the first half step's tracking error above the nominal run's.
     let nominal = run("nominal");
     let nominal_first = {
-        let rec = &nominal.replay.as_ref().unwrap().records;
+        let rec = &nominal.replay.as_ref().unwrap().replay.records;
         let first: Vec<_> = rec
             .iter()
             .filter(|x| x.half_step == 0 && !x.holding)

@@ -9,9 +9,18 @@ use gaitlab::kinematics::{center_of_mass, forward_kinematics, Frame};
 use gaitlab::model::{Robot, NJ, NL};
 use gaitlab::sim::frame::relabel;
 use gaitlab::sim::world::{foot_link, LEFT, RIGHT};
-use gaitlab::sim::{
-    replay, HoldPosture, ReplayResult, Side, SimError, SimSettings, SimWorld, Sway,
-};
+use gaitlab::sim::{HoldPosture, Reference, Side, SimError, SimSettings, SimWorld, Sway};
+use gaitlab::validate::{replay_and_compare, Validation};
+
+/// A replay of `robot` compared with the same robot's model.
+fn replay(
+    robot: &Robot,
+    reference: &dyn Reference,
+    s: &SimSettings,
+    progress: &mut dyn FnMut(usize, f64),
+) -> Result<Validation, SimError> {
+    replay_and_compare(robot, robot, reference, s, progress)
+}
 use nalgebra::{Matrix3, Vector3};
 
 /// A single-support posture on the right foot: slightly bent right leg, left foot lifted ~3 cm
@@ -74,7 +83,7 @@ fn standing_settings(duration: f64) -> SimSettings {
     }
 }
 
-fn run(robot: &Robot, reference: &dyn gaitlab::sim::Reference, s: &SimSettings) -> ReplayResult {
+fn run(robot: &Robot, reference: &dyn gaitlab::sim::Reference, s: &SimSettings) -> Validation {
     replay(robot, reference, s, &mut |_, _| {}).expect("replay runs")
 }
 
@@ -161,14 +170,20 @@ fn glam_rot(q: rapier3d_f64::math::Rotation) -> Matrix3<f64> {
 
 /// Standing checks shared by the right- and left-foot runs. Returns (worst normal error/W,
 /// worst CoP–COM distance in m, worst momentum-balance residual/W).
-fn standing_checks(robot: &Robot, res: &ReplayResult, skip: usize) -> (f64, f64, f64) {
+fn standing_checks(robot: &Robot, res: &Validation, skip: usize) -> (f64, f64, f64) {
     let w = robot.weight();
     let up = gaitlab::sim::WorldFrame::new(robot.gravity).up();
     let g = gaitlab::sim::WorldFrame::new(robot.gravity).gravity;
     let m = robot.total_mass();
-    let dt = res.settings.dt;
+    let dt = res.replay.settings.dt;
     let (mut fn_err, mut cop_err, mut mom_err) = (0.0f64, 0.0f64, 0.0f64);
-    for (n, (r, c)) in res.records.iter().zip(&res.comparison.steps).enumerate() {
+    for (n, (r, c)) in res
+        .replay
+        .records
+        .iter()
+        .zip(&res.comparison.steps)
+        .enumerate()
+    {
         if n < skip {
             continue;
         }
@@ -178,7 +193,7 @@ fn standing_checks(robot: &Robot, res: &ReplayResult, skip: usize) -> (f64, f64,
         let com = mf.point(&r.com);
         let cop = c.view.cop[0].expect("stance foot loaded");
         cop_err = cop_err.max(((cop.0 - com.y).powi(2) + (cop.1 - com.z).powi(2)).sqrt());
-        let dp = (r.momentum - res.records[n - 1].momentum) / dt;
+        let dp = (r.momentum - res.replay.records[n - 1].momentum) / dt;
         mom_err = mom_err.max((dp - (f + g * m)).norm() / w);
     }
     (fn_err, cop_err, mom_err)
@@ -190,7 +205,7 @@ fn standing_on_the_right_foot_carries_the_weight_under_the_com() {
     let q = one_leg_posture(&robot);
     let reference = HoldPosture::new(&robot, q, 0.5);
     let res = run(&robot, &reference, &standing_settings(0.5));
-    assert!(!res.fell, "{:?}", res.fall_reason);
+    assert!(!res.replay.fell, "{:?}", res.replay.fall_reason);
     let (fn_err, cop_err, mom_err) = standing_checks(&robot, &res, 50);
     let m = &res.comparison.metrics;
     println!(
@@ -209,7 +224,7 @@ fn standing_on_the_right_foot_carries_the_weight_under_the_com() {
     assert!(cop_err < 1e-3, "CoP–COM {cop_err}");
     assert!(mom_err < 1e-3, "momentum balance {mom_err}");
     // The swing foot never touched.
-    assert!(res.records.iter().all(|r| !r.feet[LEFT].touching()));
+    assert!(res.replay.records.iter().all(|r| !r.feet[LEFT].touching()));
 }
 
 #[test]
@@ -228,13 +243,13 @@ fn standing_on_the_left_foot_mirrors_the_right() {
             ..standing_settings(0.3)
         },
     );
-    assert!(!left.fell, "{:?}", left.fall_reason);
-    assert_eq!(right.records.len(), left.records.len());
+    assert!(!left.replay.fell, "{:?}", left.replay.fall_reason);
+    assert_eq!(right.replay.records.len(), left.replay.records.len());
     let (fn_err, cop_err, mom_err) = standing_checks(&robot, &left, 50);
     println!("standing left: |ΣFn − W|/W ≤ {fn_err:.2e}, |CoP − COM| ≤ {:.3} mm, momentum ≤ {mom_err:.2e} W", cop_err * 1e3);
     assert!(fn_err < 1e-3 && cop_err < 1e-3 && mom_err < 1e-3);
     // Physical left-stance joints are E · model joints.
-    let r0 = &left.records[0];
+    let r0 = &left.replay.records[0];
     let back = relabel(&robot, Side::Left, &r0.q_ref);
     for j in 0..NJ {
         assert!((back[j] - q[j]).abs() < 1e-12);
@@ -346,20 +361,21 @@ fn a_synthetic_double_support_sway_replays_without_falling() {
     println!(
         "sway: {} half steps, fell {:?}, tracking {:.2e} rad, pd share {:.3}, slip {:.3} mm, \
          model-vs-sim normal rms {:.2e} W",
-        res.half_steps_completed,
-        res.fall_reason,
+        res.replay.half_steps_completed,
+        res.replay.fall_reason,
         m.tracking_rms_rad.unwrap(),
         m.pd_torque_share.unwrap(),
         m.stance_slip_max_mm.unwrap(),
         m.normal_force_rms_frac_weight.unwrap()
     );
-    assert!(!res.fell, "{:?}", res.fall_reason);
-    assert_eq!(res.half_steps_completed, 3);
-    assert_eq!(calls, res.records.len());
-    assert!(res.touchdowns.iter().all(|t| t.double_support));
+    assert!(!res.replay.fell, "{:?}", res.replay.fall_reason);
+    assert_eq!(res.replay.half_steps_completed, 3);
+    assert_eq!(calls, res.replay.records.len());
+    assert!(res.replay.touchdowns.iter().all(|t| t.double_support));
     // The stance alternates: R, L, R (the final hold keeps the last half step's labelling).
     for (h, side) in [(0, Side::Right), (1, Side::Left), (2, Side::Right)] {
         assert!(res
+            .replay
             .records
             .iter()
             .filter(|r| r.half_step == h)
@@ -376,7 +392,7 @@ fn a_synthetic_double_support_sway_replays_without_falling() {
     assert_eq!(v["fell"], false);
     assert!(v["metrics"]["tracking_rms_rad"].is_number());
     let csv = std::fs::read_to_string(dir.join("ts.csv")).unwrap();
-    assert_eq!(csv.lines().count(), res.records.len() + 1);
+    assert_eq!(csv.lines().count(), res.replay.records.len() + 1);
     let columns = csv.lines().next().unwrap().split(',').count();
     assert!(csv.lines().all(|l| l.split(',').count() == columns));
     assert!(!csv.contains("NaN") && !csv.contains("inf"));
@@ -431,11 +447,11 @@ fn a_fall_is_reported_not_an_error() {
     let res = run(&robot, &reference, &s);
     println!(
         "fall: {:?} after {} steps",
-        res.fall_reason,
-        res.records.len()
+        res.replay.fall_reason,
+        res.replay.records.len()
     );
-    assert!(res.fell);
-    assert!(res.records.iter().all(|r| r.is_finite()));
+    assert!(res.replay.fell);
+    assert!(res.replay.records.iter().all(|r| r.is_finite()));
 }
 
 /// The swing foot of the one-leg posture comes down flat and lands at T_s with a downward
@@ -518,9 +534,9 @@ fn a_landing_swing_foot_is_detected_and_its_impact_compared() {
         ..SimSettings::default()
     };
     let res = run(&robot, &reference, &s);
-    assert!(!res.fell, "{:?}", res.fall_reason);
-    assert_eq!(res.half_steps_completed, 1);
-    let td = res.touchdowns[0];
+    assert!(!res.replay.fell, "{:?}", res.replay.fall_reason);
+    assert_eq!(res.replay.half_steps_completed, 1);
+    let td = res.replay.touchdowns[0];
     assert!(!td.double_support);
     assert_eq!(res.comparison.impacts.len(), 1);
     let imp = &res.comparison.impacts[0];
@@ -575,7 +591,7 @@ fn a_controlled_landing_matches_the_impact_map() {
             ..SimSettings::default()
         };
         let res = run(&robot, &reference, &s);
-        assert!(!res.fell, "{:?}", res.fall_reason);
+        assert!(!res.replay.fell, "{:?}", res.replay.fall_reason);
         let imp = &res.comparison.impacts[0];
         let m = &res.comparison.metrics;
         let (vj, ie) = (

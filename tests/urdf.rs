@@ -9,8 +9,8 @@
 
 use gaitlab::dynamics::inverse_dynamics;
 use gaitlab::kinematics::forward_kinematics;
-use gaitlab::robot_file::urdf::to_urdf;
 use gaitlab::model::{Robot, NJ};
+use gaitlab::robot_file::urdf::to_urdf;
 use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

@@ -8,8 +8,8 @@ use super::params::{joint_block, posture, DQ_MINUS, NP, Q_INT1, Q_INT2};
 use super::spline::Spline;
 use super::GaitSettings;
 use crate::dynamics::impact::{impact_map, Impact, ImpactError};
-use crate::kinematics::ik::{solve_posture, IkError};
 use crate::kinematics::forward_kinematics;
+use crate::kinematics::ik::{solve_posture, IkError};
 use crate::model::{exchange, Robot, NJ, NL};
 use crate::scalar::Real;
 

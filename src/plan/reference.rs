@@ -1,10 +1,10 @@
 //! The planned half step as the replay's [`Reference`]: the spline's q, q̇, q̈ with the
 //! Newton–Euler torques and stance reaction along it, and the planned impact.
 
+use crate::dynamics::inverse_dynamics;
 use crate::gait::file::{read_gait, GaitFile, GaitFileError};
 use crate::gait::half_step::HalfStep;
 use crate::gait::{GaitError, SettingsError, NP};
-use crate::dynamics::inverse_dynamics;
 use crate::model::Robot;
 use crate::sim::reference::{PlannedImpact, RefSample, Reference};
 

@@ -1,7 +1,7 @@
 //! The human-readable summary printed by `gaitlab model`.
 
-use crate::model::{Robot, NJ};
 use crate::kinematics::{center_of_mass, forward_kinematics};
+use crate::model::{Robot, NJ};
 use std::fmt::Write;
 
 impl Robot {

@@ -2,8 +2,8 @@
 //! library can load gaitlab's model and reproduce its torques (checked independently in
 //! `tests/urdf.rs`, and by hand against Pinocchio with `tests/pinocchio_check.py`).
 
-use crate::model::{Dh, Robot, NJ};
 use crate::kinematics::dh_transform;
+use crate::model::{Dh, Robot, NJ};
 use nalgebra::{Matrix3, Vector3};
 use std::fmt::Write;
 

@@ -9,14 +9,13 @@
 //! * [`measure`] — what is recorded per step and its view in the model convention.
 //! * [`reference`] — the [`Reference`] trait the planner implements, and simple references.
 //! * [`replay`] — the walking loop: touchdown detection, leg exchange, falls.
-//! * [`output`] — CSV time series and JSON summary.
 //!
-//! The comparison with the analytic model lives in [`crate::validate`].
+//! The simulator knows nothing of the analytic model: [`replay()`] returns the records and the
+//! touchdowns, and [`crate::validate`] compares them with the model.
 
 pub mod contact;
 pub mod frame;
 pub mod measure;
-pub mod output;
 pub mod reference;
 pub mod replay;
 pub mod settings;

@@ -33,7 +33,6 @@ use super::SimError;
 use crate::dynamics::inverse_dynamics;
 use crate::kinematics::Frame;
 use crate::model::{Robot, NJ, NL};
-use crate::validate::{compare, Comparison};
 use nalgebra::Vector3;
 
 /// A touchdown detected in the replay.
@@ -64,26 +63,13 @@ pub struct ReplayResult {
     pub half_steps_completed: usize,
     pub fell: bool,
     pub fall_reason: Option<String>,
-    /// The model's predictions, the plan and the metrics.
-    pub comparison: Comparison,
 }
 
-/// Replays `reference` for `settings.half_steps` half steps. `progress` is called after every
-/// step with the half-step index and the time within it.
+/// Replays `reference` on the simulated `robot` for `settings.half_steps` half steps. `progress`
+/// is called after every step with the half-step index and the time within it. The result holds
+/// only what the simulator measured; comparing it with a model is [`crate::validate`]'s job.
 pub fn replay(
     robot: &Robot,
-    reference: &dyn Reference,
-    settings: &SimSettings,
-    progress: &mut dyn FnMut(usize, f64),
-) -> Result<ReplayResult, SimError> {
-    replay_with_model(robot, robot, reference, settings, progress)
-}
-
-/// [`replay`] with the simulated robot built from `robot` and the analytic predictions made
-/// with `model` (a model-mismatch study: the two differ).
-pub fn replay_with_model(
-    robot: &Robot,
-    model: &Robot,
     reference: &dyn Reference,
     settings: &SimSettings,
     progress: &mut dyn FnMut(usize, f64),
@@ -124,7 +110,6 @@ pub fn replay_with_model(
     let h0 = pelvis0.pos.dot(&up);
     let pelvis_axis = pelvis0.rot.transpose() * up; // pelvis-fixed axis vertical at start
     let cos_tilt_max = settings.fall_tilt_deg.to_radians().cos();
-    let min_normal = settings.cop_min_normal_frac * robot.weight();
 
     let total_steps_est = match settings.max_time {
         Some(t) => (t / dt).ceil() as usize + 2,
@@ -291,14 +276,6 @@ pub fn replay_with_model(
         }
     }
 
-    let comparison = compare(
-        model,
-        reference,
-        settings,
-        &records,
-        &touchdowns,
-        min_normal,
-    );
     Ok(ReplayResult {
         settings: settings.clone(),
         ts,
@@ -308,7 +285,6 @@ pub fn replay_with_model(
         fall_reason,
         records,
         touchdowns,
-        comparison,
     })
 }
 

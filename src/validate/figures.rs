@@ -25,14 +25,14 @@ fn figures(dir: &Path, o: &ScenarioOutcome) -> Result<Vec<PathBuf>, PlotError> {
     let mut files = Vec::new();
     let Some(r) = &o.replay else { return Ok(files) };
     let steps = &r.comparison.steps;
-    let w = r.weight;
+    let w = r.replay.weight;
     let mut t = Vec::new();
     let (mut sim_fx, mut pred_fx, mut plan_fx) = (Vec::new(), Vec::new(), Vec::new());
     let mut sim_m: [Vec<f64>; 3] = Default::default();
     let mut pred_m: [Vec<f64>; 3] = Default::default();
     let (mut cop_sim, mut cop_plan) = (Vec::new(), Vec::new());
     let mut track = Vec::new();
-    for (rec, st) in r.records.iter().zip(steps) {
+    for (rec, st) in r.replay.records.iter().zip(steps) {
         let err = (0..NJ)
             .map(|j| (st.view.q[j] - st.view.q_ref[j]).powi(2))
             .sum::<f64>()
@@ -60,9 +60,10 @@ fn figures(dir: &Path, o: &ScenarioOutcome) -> Result<Vec<PathBuf>, PlotError> {
         cop_plan.push((z * 1e3, y * 1e3));
     }
     let tds: Vec<f64> = r
+        .replay
         .touchdowns
         .iter()
-        .filter_map(|td| r.records.get(td.record).map(|x| x.t))
+        .filter_map(|td| r.replay.records.get(td.record).map(|x| x.t))
         .collect();
     let mut fig = Figure::new(
         format!(

@@ -7,12 +7,15 @@
 //!   `impact_map` applied to the simulated pre-impact state.
 //! * [`metrics`] — the summary numbers (JSON keys with their units).
 //! * [`run`] — a validation scenario: gait, simulator, model mismatch, verdicts and studies.
+//! * [`output`] — the time series (CSV) and summary (JSON) of a validated replay.
 //! * [`report`] — the report directory of a scenario.
+//! * [`scenario`] — scenario files.
 
 pub mod compare;
 pub mod figures;
 pub mod impact;
 pub mod metrics;
+pub mod output;
 pub mod report;
 pub mod run;
 pub mod scenario;
@@ -20,3 +23,37 @@ pub mod scenario;
 pub use compare::{compare, ComparedStep, Comparison};
 pub use impact::ImpactComparison;
 pub use metrics::Metrics;
+
+use crate::model::Robot;
+use crate::sim::{replay, Reference, ReplayResult, SimError, SimSettings};
+
+/// A replay and its comparison with the analytic model.
+#[derive(Debug, Clone)]
+pub struct Validation {
+    /// What the simulator measured.
+    pub replay: ReplayResult,
+    /// The model's predictions next to it, the plan and the metrics.
+    pub comparison: Comparison,
+}
+
+/// Replays `reference` on the simulated `robot`, then compares the records with the predictions
+/// of the analytic `model` (the same robot, or a different one in a model-mismatch study).
+pub fn replay_and_compare(
+    robot: &Robot,
+    model: &Robot,
+    reference: &dyn Reference,
+    settings: &SimSettings,
+    progress: &mut dyn FnMut(usize, f64),
+) -> Result<Validation, SimError> {
+    let replay = replay(robot, reference, settings, progress)?;
+    let min_normal = settings.cop_min_normal_frac * replay.weight;
+    let comparison = compare(
+        model,
+        reference,
+        settings,
+        &replay.records,
+        &replay.touchdowns,
+        min_normal,
+    );
+    Ok(Validation { replay, comparison })
+}

@@ -3,14 +3,14 @@
 //! every metric against its tolerance. Also the studies some scenarios ask for: the time-step
 //! convergence of the model error, the smallest detectable mass error, and push recovery.
 
+use super::{replay_and_compare, Validation};
 use crate::gait::half_step::HalfStep;
-use crate::plan::reference::PlannedGait;
 use crate::model::{Robot, NJ};
+use crate::plan::reference::PlannedGait;
 use crate::plan::{optimize, PlanRequest};
-use crate::validate::scenario::{Expect, MismatchSide, Scenario, ScenarioError};
 use crate::sim::reference::{PlannedImpact, RefSample, Reference};
-use crate::sim::replay::{replay_with_model, ReplayResult};
 use crate::sim::settings::SimSettings;
+use crate::validate::scenario::{Expect, MismatchSide, Scenario, ScenarioError};
 use serde::Serialize;
 use std::collections::BTreeMap;
 
@@ -98,7 +98,7 @@ pub struct ScenarioOutcome {
     pub detection: Option<Detection>,
     pub recovery: Option<Recovery>,
     #[serde(skip)]
-    pub replay: Option<ReplayResult>,
+    pub replay: Option<Validation>,
     #[serde(skip)]
     pub planned: Option<PlannedGait>,
 }
@@ -256,13 +256,18 @@ fn judge(
         .collect()
 }
 
-fn metric_map(r: &ReplayResult) -> BTreeMap<String, Option<f64>> {
+fn metric_map(r: &Validation) -> BTreeMap<String, Option<f64>> {
     r.comparison.metrics.pairs().into_iter().collect()
 }
 
 /// The robot with the scenario's mismatch applied at `factor` on the mass (and the file's
 /// inertia/COM factors).
-fn perturbed(robot: &Robot, link: usize, m: &crate::validate::scenario::Mismatch, mass: f64) -> Robot {
+fn perturbed(
+    robot: &Robot,
+    link: usize,
+    m: &crate::validate::scenario::Mismatch,
+    mass: f64,
+) -> Robot {
     robot.scaled(link, mass, m.inertia, m.com)
 }
 
@@ -346,45 +351,44 @@ pub fn run_scenario(
         .perturbation
         .as_ref()
         .map(|p| std::array::from_fn(|j| p.joint_velocity[j]));
-    let run =
-        |settings: &SimSettings, model: &PlannedGait| -> Result<ReplayResult, ValidateError> {
-            let mut last = usize::MAX;
-            let mut progress = |k: usize, _t: f64| {
-                if !quiet && k < settings.half_steps && k != last {
-                    last = k;
-                    eprint!(
-                        "\r  {}: dt {} s, half step {}/{}   ",
-                        spec.name,
-                        settings.dt,
-                        k + 1,
-                        settings.half_steps
-                    );
-                }
-            };
-            // Predictions come from the analytic model, not from the simulated robot.
-            let result = match perturbation {
-                Some(dq) => replay_with_model(
-                    &sim_robot,
-                    &model.robot,
-                    &Perturbed { inner: model, dq },
-                    settings,
-                    &mut progress,
-                ),
-                None => replay_with_model(&sim_robot, &model.robot, model, settings, &mut progress),
-            };
-            if !quiet {
-                eprint!("\r{:60}\r", "");
+    let run = |settings: &SimSettings, model: &PlannedGait| -> Result<Validation, ValidateError> {
+        let mut last = usize::MAX;
+        let mut progress = |k: usize, _t: f64| {
+            if !quiet && k < settings.half_steps && k != last {
+                last = k;
+                eprint!(
+                    "\r  {}: dt {} s, half step {}/{}   ",
+                    spec.name,
+                    settings.dt,
+                    k + 1,
+                    settings.half_steps
+                );
             }
-            result.map_err(|source| ValidateError::Sim {
-                file: file.clone(),
-                source,
-            })
         };
+        // Predictions come from the analytic model, not from the simulated robot.
+        let result = match perturbation {
+            Some(dq) => replay_and_compare(
+                &sim_robot,
+                &model.robot,
+                &Perturbed { inner: model, dq },
+                settings,
+                &mut progress,
+            ),
+            None => replay_and_compare(&sim_robot, &model.robot, model, settings, &mut progress),
+        };
+        if !quiet {
+            eprint!("\r{:60}\r", "");
+        }
+        result.map_err(|source| ValidateError::Sim {
+            file: file.clone(),
+            source,
+        })
+    };
     let result = run(&settings, &model_gait)?;
     let metrics = metric_map(&result);
     let verdicts = judge(&spec.tolerances, &metrics);
-    let passed = !result.fell
-        && result.half_steps_completed >= settings.half_steps
+    let passed = !result.replay.fell
+        && result.replay.half_steps_completed >= settings.half_steps
         && verdicts.iter().all(|v| v.pass);
 
     let convergence = if spec.convergence.is_empty() {
@@ -397,7 +401,7 @@ pub fn run_scenario(
             rows.push(ConvergenceRow {
                 dt,
                 metrics: metric_map(&r),
-                half_steps_completed: r.half_steps_completed,
+                half_steps_completed: r.replay.half_steps_completed,
             });
         }
         Some(convergence_summary(rows))
@@ -414,7 +418,7 @@ pub fn run_scenario(
                 // The model drives the feed-forward as well as the predictions, so each factor
                 // is simulated anew.
                 let g = model_view(&model_r, &planned, &file)?;
-                let r = replay_with_model(&sim_r, &g.robot, &g, &settings, &mut |_, _| {})
+                let r = replay_and_compare(&sim_r, &g.robot, &g, &settings, &mut |_, _| {})
                     .map_err(|source| ValidateError::Sim {
                         file: file.clone(),
                         source,
@@ -427,7 +431,7 @@ pub fn run_scenario(
                     .collect();
                 rows.push(DetectionRow {
                     factor,
-                    detected: !failing.is_empty() || r.fell,
+                    detected: !failing.is_empty() || r.replay.fell,
                     failing,
                 });
             }
@@ -448,7 +452,7 @@ pub fn run_scenario(
     let recovery = match &spec.perturbation {
         Some(_) => {
             // The same run without the push sets the level the tracking must come back to.
-            let unperturbed = replay_with_model(
+            let unperturbed = replay_and_compare(
                 &sim_robot,
                 &model_gait.robot,
                 &model_gait,
@@ -478,9 +482,9 @@ pub fn run_scenario(
         plan_friction_ratio: ratio,
         dt: settings.dt,
         half_steps: settings.half_steps,
-        half_steps_completed: result.half_steps_completed,
-        fell: result.fell,
-        fall_reason: result.fall_reason.clone(),
+        half_steps_completed: result.replay.half_steps_completed,
+        fell: result.replay.fell,
+        fall_reason: result.replay.fall_reason.clone(),
         metrics,
         verdicts,
         passed,
@@ -584,9 +588,9 @@ fn convergence_summary(rows: Vec<ConvergenceRow>) -> Convergence {
 }
 
 /// RMS joint tracking error of each half step (rad).
-fn tracking_per_half_step(result: &ReplayResult) -> Vec<f64> {
+fn tracking_per_half_step(result: &Validation) -> Vec<f64> {
     let mut per: BTreeMap<usize, (f64, usize)> = BTreeMap::new();
-    for r in &result.records {
+    for r in &result.replay.records {
         if r.holding {
             continue;
         }
@@ -601,17 +605,17 @@ fn tracking_per_half_step(result: &ReplayResult) -> Vec<f64> {
 
 /// Recovered: the robot did not fall, and in the last half step the tracking error is back
 /// within 10 % of the unperturbed run's.
-fn recovery_summary(result: &ReplayResult, unperturbed: &ReplayResult) -> Recovery {
+fn recovery_summary(result: &Validation, unperturbed: &Validation) -> Recovery {
     let rms = tracking_per_half_step(result);
     let base = tracking_per_half_step(unperturbed);
     let (last, base_last) = (
         rms.last().copied(),
         base.get(rms.len().saturating_sub(1)).copied(),
     );
-    let recovered =
-        !result.fell && matches!((last, base_last), (Some(l), Some(b)) if l <= 1.1 * b + 1e-6);
-    let note = match (result.fell, last, base_last) {
-        (true, _, _) => format!("the robot fell: {}", result.fall_reason.as_deref().unwrap_or("unknown")),
+    let recovered = !result.replay.fell
+        && matches!((last, base_last), (Some(l), Some(b)) if l <= 1.1 * b + 1e-6);
+    let note = match (result.replay.fell, last, base_last) {
+        (true, _, _) => format!("the robot fell: {}", result.replay.fall_reason.as_deref().unwrap_or("unknown")),
         (false, Some(l), Some(b)) => format!(
             "{}: the last half step tracks to {:.3} mrad RMS against {:.3} mrad without the push (first half step {:.3} mrad)",
             if recovered { "recovered" } else { "not recovered within the run" },

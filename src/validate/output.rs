@@ -1,4 +1,4 @@
-//! Writing a replay: the per-step time series (CSV) and the summary (JSON). Files are written
+//! Writing a validated replay: the per-step time series (CSV) and the summary (JSON). Files are written
 //! atomically (`<file>.tmp`, then renamed). Numbers use Rust's shortest round-trip formatting,
 //! so identical runs give identical files; a value that does not exist (a CoP without load, a
 //! prediction at the end of a half step) is an empty CSV cell or a JSON `null`.
@@ -13,20 +13,13 @@
 //! mean measured stance wrench `meas_fx..meas_mz` it is compared with, and the plan
 //! `plan_fx..plan_mz, plan_cop_y, plan_cop_z`, and `stance_slip_mm, stance_tilt_deg`.
 
-use super::replay::ReplayResult;
-use super::SimError;
+use super::Validation;
 use crate::dynamics::Wrench;
+use crate::io::{write_atomic, WriteError};
 use crate::model::NJ;
+use crate::sim::Side;
 use std::fmt::Write as _;
 use std::path::Path;
-
-/// Writes through [`crate::io::write_atomic`] (temporary file, then rename).
-fn write_atomic(path: &Path, text: &str) -> Result<(), SimError> {
-    crate::io::write_atomic(path, text.as_bytes()).map_err(|e| SimError::Io {
-        path: path.display().to_string(),
-        source: e.source,
-    })
-}
 
 fn push_opt(s: &mut String, v: Option<f64>) {
     s.push(',');
@@ -50,7 +43,7 @@ fn cop_of(w: &Wrench<f64>, min_normal: f64) -> Option<(f64, f64)> {
     (w.force.x > min_normal).then(|| w.cop())
 }
 
-impl ReplayResult {
+impl Validation {
     /// The CSV header (see the module doc).
     pub fn csv_header() -> String {
         let mut h = String::from("time,half_step,t_half,stance,holding,included");
@@ -82,10 +75,11 @@ impl ReplayResult {
 
     /// The time series as CSV text.
     pub fn timeseries_csv(&self) -> String {
-        let min_normal = self.settings.cop_min_normal_frac * self.weight;
+        let replay = &self.replay;
+        let min_normal = replay.settings.cop_min_normal_frac * replay.weight;
         let mut s = Self::csv_header();
-        s.reserve(self.records.len() * 2048);
-        for (r, c) in self.records.iter().zip(&self.comparison.steps) {
+        s.reserve(replay.records.len() * 2048);
+        for (r, c) in replay.records.iter().zip(&self.comparison.steps) {
             let v = &c.view;
             let _ = write!(
                 s,
@@ -94,8 +88,8 @@ impl ReplayResult {
                 r.half_step,
                 r.t_half,
                 match r.stance {
-                    super::Side::Right => "R",
-                    super::Side::Left => "L",
+                    Side::Right => "R",
+                    Side::Left => "L",
                 },
                 r.holding as u8,
                 c.included as u8
@@ -124,8 +118,8 @@ impl ReplayResult {
     }
 
     /// Writes the time series (atomically).
-    pub fn write_timeseries_csv(&self, path: &Path) -> Result<(), SimError> {
-        write_atomic(path, &self.timeseries_csv())
+    pub fn write_timeseries_csv(&self, path: &Path) -> Result<(), WriteError> {
+        write_atomic(path, self.timeseries_csv().as_bytes())
     }
 
     /// The summary as JSON: `half_steps_completed`, `fell`, `fall_reason`, `metrics`
@@ -135,15 +129,16 @@ impl ReplayResult {
         for (k, v) in self.comparison.metrics.pairs() {
             metrics.insert(k, v.map_or(serde_json::Value::Null, |x| x.into()));
         }
-        let s = &self.settings;
+        let r = &self.replay;
+        let s = &r.settings;
         serde_json::json!({
-            "half_steps_completed": self.half_steps_completed,
-            "fell": self.fell,
-            "fall_reason": self.fall_reason,
+            "half_steps_completed": r.half_steps_completed,
+            "fell": r.fell,
+            "fall_reason": r.fall_reason,
             "metrics": metrics,
-            "steps": self.records.len(),
-            "ts": self.ts,
-            "weight_n": self.weight,
+            "steps": r.records.len(),
+            "ts": r.ts,
+            "weight_n": r.weight,
             "settings": {
                 "dt": s.dt,
                 "solver_iterations": s.solver_iterations,
@@ -153,21 +148,19 @@ impl ReplayResult {
                 "half_steps": s.half_steps,
                 "first_stance": s.first_stance,
             },
-            "touchdowns": self.touchdowns,
+            "touchdowns": r.touchdowns,
         })
     }
 
     /// The summary as text: outcome and every metric.
     pub fn summary_text(&self) -> String {
+        let r = &self.replay;
         let mut s = format!(
             "half steps completed: {} of {}{}\n",
-            self.half_steps_completed,
-            self.settings.half_steps,
-            if self.fell {
-                format!(
-                    " — FELL: {}",
-                    self.fall_reason.as_deref().unwrap_or("unknown")
-                )
+            r.half_steps_completed,
+            r.settings.half_steps,
+            if r.fell {
+                format!(" — FELL: {}", r.fall_reason.as_deref().unwrap_or("unknown"))
             } else {
                 String::new()
             }
@@ -180,12 +173,11 @@ impl ReplayResult {
     }
 
     /// Writes the summary (atomically).
-    pub fn write_summary_json(&self, path: &Path) -> Result<(), SimError> {
-        let text =
-            serde_json::to_string_pretty(&self.summary_json()).map_err(|e| SimError::Io {
-                path: path.display().to_string(),
-                source: std::io::Error::other(e),
-            })?;
-        write_atomic(path, &(text + "\n"))
+    pub fn write_summary_json(&self, path: &Path) -> Result<(), WriteError> {
+        let text = serde_json::to_string_pretty(&self.summary_json()).map_err(|e| WriteError {
+            path: path.to_path_buf(),
+            source: std::io::Error::other(e),
+        })?;
+        write_atomic(path, (text + "\n").as_bytes())
     }
 }

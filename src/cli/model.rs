@@ -1,0 +1,40 @@
+//! `gaitlab model`, `urdf`, `dynamics` and `impact`: the robot and its dynamics on CSV states.
+
+use super::{emit, read, robot};
+use anyhow::Result;
+use gaitlab::batch::CsvError;
+use gaitlab::io::write_atomic;
+use gaitlab::model::Robot;
+use std::path::{Path, PathBuf};
+
+/// `gaitlab model`: the robot summary, or the robot file written for editing.
+pub fn model(path: &Option<PathBuf>, write: Option<&Path>, quiet: bool) -> Result<()> {
+    let r = robot(path)?;
+    if let Some(out) = write {
+        write_atomic(out, r.to_toml().as_bytes())?;
+        if !quiet {
+            eprintln!("wrote {}", out.display());
+        }
+    } else {
+        print!("{}", r.summary());
+    }
+    Ok(())
+}
+
+/// `gaitlab urdf`: the robot as URDF.
+pub fn urdf(path: &Option<PathBuf>, output: &Option<PathBuf>) -> Result<()> {
+    let r = robot(path)?;
+    emit(output, &gaitlab::robot_file::urdf::to_urdf(&r))
+}
+
+/// `gaitlab dynamics` and `gaitlab impact`: robot, CSV in, CSV out (or stdout).
+pub fn batch(
+    path: &Option<PathBuf>,
+    input: &Path,
+    output: &Option<PathBuf>,
+    run: fn(&Robot, &str, &str) -> Result<String, CsvError>,
+) -> Result<()> {
+    let r = robot(path)?;
+    let text = read(input)?;
+    emit(output, &run(&r, &text, &input.display().to_string())?)
+}
