@@ -26,11 +26,11 @@
 
 use super::frame::{relabel, Side};
 use super::measure::{slip_and_tilt, StepRecord};
-use super::reference::Reference;
+use super::reference::{PlannedImpact, RefSample, Reference};
 use super::settings::SimSettings;
 use super::world::{foot_index, foot_link, SimWorld, LEFT, RIGHT};
 use super::SimError;
-use crate::dynamics::inverse_dynamics;
+use crate::dynamics::{inverse_dynamics, InverseDynamics, Wrench};
 use crate::kinematics::Frame;
 use crate::model::{Robot, NJ, NL};
 use nalgebra::Vector3;
@@ -74,101 +74,266 @@ pub fn replay(
     settings: &SimSettings,
     progress: &mut dyn FnMut(usize, f64),
 ) -> Result<ReplayResult, SimError> {
-    settings.validate()?;
-    let ts = reference.ts();
-    if !(ts.is_finite() && ts > 0.0) {
-        return Err(SimError::Reference(format!("T_s must be > 0, got {ts}")));
+    let mut walk = Walk::start(robot, reference, settings)?;
+    let fall_reason = loop {
+        let targets = walk.targets()?;
+        let rec = walk.advance(&targets);
+        if !rec.is_finite() {
+            break Some(format!("non-finite state at t = {:.4} s", rec.t));
+        }
+        walk.records.push(rec);
+        progress(walk.half, rec.t_half);
+        if let Next::Stop(reason) = walk.after(&rec) {
+            break reason;
+        }
+    };
+    Ok(ReplayResult {
+        settings: settings.clone(),
+        ts: walk.clock.ts,
+        weight: robot.weight(),
+        half_steps_completed: walk.touchdowns.len(),
+        fell: fall_reason.is_some(),
+        fall_reason,
+        records: walk.records,
+        touchdowns: walk.touchdowns,
+    })
+}
+
+/// The half-step schedule in steps of `dt`.
+struct Clock {
+    dt: f64,
+    ts: f64,
+    ts_steps: usize,
+    early_steps: usize,
+    late_steps: usize,
+    timeout_steps: usize,
+}
+
+impl Clock {
+    fn new(ts: f64, settings: &SimSettings) -> Clock {
+        let dt = settings.dt;
+        Clock {
+            dt,
+            ts,
+            ts_steps: (ts / dt).round().max(1.0) as usize,
+            early_steps: (settings.touchdown_early / dt).round() as usize,
+            late_steps: (settings.touchdown_late / dt).round() as usize,
+            timeout_steps: (settings.touchdown_timeout / dt).round() as usize,
+        }
     }
-    let dt = settings.dt;
-    let ts_steps = (ts / dt).round().max(1.0) as usize;
-    let early_steps = (settings.touchdown_early / dt).round() as usize;
-    let late_steps = (settings.touchdown_late / dt).round() as usize;
-    let timeout_steps = (settings.touchdown_timeout / dt).round() as usize;
+}
 
-    let mut sim = SimWorld::new(robot, settings)?;
-    let up = sim.frame.up();
-    let mut side = settings.first_stance;
-    let (q0, dq0) = reference.initial_state();
-    check_finite("initial_state", &[&q0, &dq0])?;
-    let sole0 = Frame {
-        rot: sim.frame.sole_rotation(side),
-        pos: Vector3::zeros(),
-    };
-    sim.set_state(
-        side,
-        &relabel(robot, side, &q0),
-        &relabel(robot, side, &dq0),
-        &sole0,
-    )?;
+/// The fall rules' references, taken at the start.
+struct FallRule {
+    up: Vector3<f64>,
+    /// Initial pelvis height.
+    h0: f64,
+    /// The pelvis-fixed axis that was vertical at the start.
+    pelvis_axis: Vector3<f64>,
+    cos_tilt_max: f64,
+}
 
-    // Hold posture used after T_s: final q, gravity compensation.
-    let s_end = reference.sample(ts);
-    check_finite("sample(T_s)", &[&s_end.q, &s_end.dq, &s_end.tau])?;
-    let hold = inverse_dynamics(robot, &s_end.q, &[0.0; NJ], &[0.0; NJ]);
+/// What the replay does in the current step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Phase {
+    /// Tracking the reference of the current half step (holding its final posture after T_s).
+    Walking,
+    /// After the last touchdown: `done` steps recorded so far, `left` steps still to record so
+    /// that the last impact can be measured like the others.
+    Tail { left: usize, done: usize },
+}
 
-    let pelvis0 = sim.link_frame(6);
-    let h0 = pelvis0.pos.dot(&up);
-    let pelvis_axis = pelvis0.rot.transpose() * up; // pelvis-fixed axis vertical at start
-    let cos_tilt_max = settings.fall_tilt_deg.to_radians().cos();
+/// Targets of one step (physical labelling) and the plan's stance reaction at that instant.
+struct Targets {
+    q: [f64; NJ],
+    dq: [f64; NJ],
+    tau: [f64; NJ],
+    plan: Wrench<f64>,
+    holding: bool,
+}
 
-    let total_steps_est = match settings.max_time {
-        Some(t) => (t / dt).ceil() as usize + 2,
-        None => settings.half_steps * (ts_steps + late_steps) + settings.impact_record_steps() + 8,
-    };
-    let mut records: Vec<StepRecord> = Vec::with_capacity(total_steps_est);
-    let mut touchdowns = Vec::with_capacity(settings.half_steps);
-    let (mut q_prev, mut dq_prev) = sim.joint_state();
-    let mut stance_start = sim.sole_frame(side).pos;
-    let mut half = 0usize;
-    let mut k = 0usize; // steps done in this half step
-    let mut n = 0usize; // steps done in the run
-    let mut prev_swing_touching = false;
-    let mut tail: Option<usize> = None; // steps left after the last touchdown
-    let mut fall_reason: Option<String> = None;
-    let mut window_left = 0usize; // impact-window steps left (gain scale applies)
-    let mut tail_steps: Option<usize> = None; // steps done after the last touchdown
-    let planned = reference.impact();
-    check_finite("impact().dq_plus", &[&planned.dq_plus])?;
+/// What follows a recorded step.
+enum Next {
+    Continue,
+    /// End of the run, with the reason if it is a fall.
+    Stop(Option<String>),
+}
 
-    loop {
-        // Targets for the end of the coming step.
-        let kk = k + 1;
-        let holding = kk > ts_steps || tail.is_some();
-        let (q_d, dq_d, tau_ff, plan) = if let Some(j) = tail_steps {
-            // After the last touchdown: the planned post-impact motion, what the next half
-            // step would track (same labelling), with the hold's gravity compensation.
-            let t = (j + 1) as f64 * dt;
-            (
-                std::array::from_fn(|i| s_end.q[i] + planned.dq_plus[i] * t),
-                planned.dq_plus,
-                hold.tau,
-                hold.reaction,
-            )
-        } else if holding {
-            (s_end.q, [0.0; NJ], hold.tau, hold.reaction)
-        } else {
-            let t = if kk == ts_steps { ts } else { kk as f64 * dt };
-            let s = reference.sample(t);
-            check_finite("sample", &[&s.q, &s.dq, &s.tau])?;
-            (s.q, s.dq, s.tau, s.reaction)
+/// The replay's state between steps.
+struct Walk<'a> {
+    robot: &'a Robot,
+    reference: &'a dyn Reference,
+    settings: &'a SimSettings,
+    sim: SimWorld,
+    clock: Clock,
+    fall: FallRule,
+    /// The reference at T_s (the posture held after T_s).
+    s_end: RefSample,
+    /// Gravity compensation of that posture.
+    hold: InverseDynamics<f64>,
+    planned: PlannedImpact,
+    side: Side,
+    phase: Phase,
+    /// Half step (0-based), steps done in it, steps done in the run.
+    half: usize,
+    k: usize,
+    n: usize,
+    prev_swing_touching: bool,
+    /// Impact-window steps left (the gain scale applies).
+    window_left: usize,
+    stance_start: Vector3<f64>,
+    q_prev: [f64; NJ],
+    dq_prev: [f64; NJ],
+    records: Vec<StepRecord>,
+    touchdowns: Vec<Touchdown>,
+}
+
+impl<'a> Walk<'a> {
+    /// The world with the stance foot flat at the origin and the reference's initial state.
+    fn start(
+        robot: &'a Robot,
+        reference: &'a dyn Reference,
+        settings: &'a SimSettings,
+    ) -> Result<Walk<'a>, SimError> {
+        settings.validate()?;
+        let ts = reference.ts();
+        if !(ts.is_finite() && ts > 0.0) {
+            return Err(SimError::Reference(format!("T_s must be > 0, got {ts}")));
+        }
+        let clock = Clock::new(ts, settings);
+        let mut sim = SimWorld::new(robot, settings)?;
+        let up = sim.frame.up();
+        let side = settings.first_stance;
+        let (q0, dq0) = reference.initial_state();
+        check_finite("initial_state", &[&q0, &dq0])?;
+        let sole0 = Frame {
+            rot: sim.frame.sole_rotation(side),
+            pos: Vector3::zeros(),
         };
-        let q_dp = relabel(robot, side, &q_d);
-        let dq_dp = relabel(robot, side, &dq_d);
-        let tau_p = relabel(robot, side, &tau_ff);
-        sim.set_gain_scale(if window_left > 0 {
+        sim.set_state(
+            side,
+            &relabel(robot, side, &q0),
+            &relabel(robot, side, &dq0),
+            &sole0,
+        )?;
+        let s_end = reference.sample(ts);
+        check_finite("sample(T_s)", &[&s_end.q, &s_end.dq, &s_end.tau])?;
+        let hold = inverse_dynamics(robot, &s_end.q, &[0.0; NJ], &[0.0; NJ]);
+        let pelvis0 = sim.link_frame(6);
+        let fall = FallRule {
+            up,
+            h0: pelvis0.pos.dot(&up),
+            pelvis_axis: pelvis0.rot.transpose() * up,
+            cos_tilt_max: settings.fall_tilt_deg.to_radians().cos(),
+        };
+        let total_steps_est = match settings.max_time {
+            Some(t) => (t / clock.dt).ceil() as usize + 2,
+            None => {
+                settings.half_steps * (clock.ts_steps + clock.late_steps)
+                    + settings.impact_record_steps()
+                    + 8
+            }
+        };
+        let (q_prev, dq_prev) = sim.joint_state();
+        let stance_start = sim.sole_frame(side).pos;
+        let planned = reference.impact();
+        check_finite("impact().dq_plus", &[&planned.dq_plus])?;
+        Ok(Walk {
+            robot,
+            reference,
+            settings,
+            sim,
+            clock,
+            fall,
+            s_end,
+            hold,
+            planned,
+            side,
+            phase: Phase::Walking,
+            half: 0,
+            k: 0,
+            n: 0,
+            prev_swing_touching: false,
+            window_left: 0,
+            stance_start,
+            q_prev,
+            dq_prev,
+            records: Vec::with_capacity(total_steps_est),
+            touchdowns: Vec::with_capacity(settings.half_steps),
+        })
+    }
+
+    /// Targets for the end of the coming step (the implicit spring acts on the end state), in
+    /// the physical labelling of the current stance.
+    fn targets(&self) -> Result<Targets, SimError> {
+        let c = &self.clock;
+        let kk = self.k + 1;
+        let (q, dq, tau, plan, holding) = match self.phase {
+            Phase::Tail { done, .. } => {
+                // After the last touchdown: the planned post-impact motion, what the next half
+                // step would track (same labelling), with the hold's gravity compensation.
+                let t = (done + 1) as f64 * c.dt;
+                let dq_plus = self.planned.dq_plus;
+                (
+                    std::array::from_fn(|i| self.s_end.q[i] + dq_plus[i] * t),
+                    dq_plus,
+                    self.hold.tau,
+                    self.hold.reaction,
+                    true,
+                )
+            }
+            Phase::Walking if kk > c.ts_steps => (
+                self.s_end.q,
+                [0.0; NJ],
+                self.hold.tau,
+                self.hold.reaction,
+                true,
+            ),
+            Phase::Walking => {
+                let t = if kk == c.ts_steps {
+                    c.ts
+                } else {
+                    kk as f64 * c.dt
+                };
+                let s = self.reference.sample(t);
+                check_finite("sample", &[&s.q, &s.dq, &s.tau])?;
+                (s.q, s.dq, s.tau, s.reaction, false)
+            }
+        };
+        let (robot, side) = (self.robot, self.side);
+        Ok(Targets {
+            q: relabel(robot, side, &q),
+            dq: relabel(robot, side, &dq),
+            tau: relabel(robot, side, &tau),
+            plan,
+            holding,
+        })
+    }
+
+    /// Applies the targets, steps the world and measures the step.
+    fn advance(&mut self, t: &Targets) -> StepRecord {
+        let settings = self.settings;
+        self.sim.set_gain_scale(if self.window_left > 0 {
             settings.impact_gain_scale
         } else {
             1.0
         });
-        window_left = window_left.saturating_sub(1);
-        let rest = sim.set_targets(&q_dp, &dq_dp, &tau_p);
+        self.window_left = self.window_left.saturating_sub(1);
+        let rest = self.sim.set_targets(&t.q, &t.dq, &t.tau);
+        self.sim.step();
+        self.k += 1;
+        self.n += 1;
+        let rec = self.measure(&rest, t);
+        self.q_prev = rec.q;
+        self.dq_prev = rec.dq;
+        rec
+    }
 
-        sim.step();
-        k += 1;
-        n += 1;
-
+    /// The record of the step just taken.
+    fn measure(&self, rest: &[f64; NJ], t: &Targets) -> StepRecord {
+        let (sim, dt) = (&self.sim, self.clock.dt);
         let (q, dq) = sim.joint_state();
-        let tau = sim.applied_torque(&rest, &q_prev, &dq_prev, &q, &dq);
+        let tau = sim.applied_torque(rest, &self.q_prev, &self.dq_prev, &q, &dq);
         let soles = [sim.sole_frame(Side::Right), sim.sole_frame(Side::Left)];
         let feet = [RIGHT, LEFT].map(|i| {
             super::contact::foot_contact(
@@ -185,25 +350,26 @@ pub fn replay(
             sim.link_twist(foot_link(Side::Right)),
             sim.link_twist(foot_link(Side::Left)),
         ];
-        let st = &soles[foot_index(side)];
-        let normal = match side {
+        let st = &soles[foot_index(self.side)];
+        let normal = match self.side {
             Side::Right => st.rot.column(0).into_owned(),
             Side::Left => -st.rot.column(0).into_owned(),
         };
-        let (stance_slip, stance_tilt) = slip_and_tilt(&stance_start, &st.pos, &normal, &up);
-        let rec = StepRecord {
-            t: n as f64 * dt,
-            half_step: half,
-            t_half: k as f64 * dt,
-            stance: side,
-            holding,
+        let (stance_slip, stance_tilt) =
+            slip_and_tilt(&self.stance_start, &st.pos, &normal, &self.fall.up);
+        StepRecord {
+            t: self.n as f64 * dt,
+            half_step: self.half,
+            t_half: self.k as f64 * dt,
+            stance: self.side,
+            holding: t.holding,
             q,
             dq,
             tau,
-            tau_ff: tau_p,
-            q_ref: q_dp,
-            dq_ref: dq_dp,
-            plan_reaction: plan,
+            tau_ff: t.tau,
+            q_ref: t.q,
+            dq_ref: t.dq,
+            plan_reaction: t.plan,
             feet,
             soles,
             foot_twists,
@@ -211,81 +377,89 @@ pub fn replay(
             com,
             stance_slip,
             stance_tilt,
-        };
-        q_prev = q;
-        dq_prev = dq;
-        if !rec.is_finite() {
-            fall_reason = Some(format!("non-finite state at t = {:.4} s", rec.t));
-            break;
-        }
-        records.push(rec);
-        progress(half, rec.t_half);
-
-        if let Some(reason) = fall_check(&sim, h0, &pelvis_axis, cos_tilt_max, settings, &up) {
-            fall_reason = Some(format!("{reason} at t = {:.4} s (half step {half})", rec.t));
-            break;
-        }
-        if settings.max_time.is_some_and(|tm| rec.t >= tm - 0.5 * dt) {
-            break;
-        }
-        if let Some(left) = tail.as_mut() {
-            *left -= 1;
-            tail_steps = tail_steps.map(|j| j + 1);
-            if *left == 0 {
-                break;
-            }
-            continue;
-        }
-
-        // Touchdown.
-        let swing = foot_index(side.other());
-        let touching = rec.feet[swing].touching();
-        let in_window = k + early_steps >= ts_steps;
-        let rising = touching && !prev_swing_touching;
-        let double = touching && prev_swing_touching && k >= ts_steps;
-        if in_window && (rising || double) {
-            touchdowns.push(Touchdown {
-                half_step: half,
-                record: records.len() - 1,
-                t_half: rec.t_half,
-                late: k > ts_steps + late_steps,
-                double_support: double,
-            });
-            window_left = settings.impact_window_steps;
-            if half + 1 == settings.half_steps {
-                // Last touchdown: hold the final posture of this half step while the impact is
-                // measured; there is no next half step to start.
-                tail = Some(settings.impact_record_steps());
-                tail_steps = Some(0);
-                continue;
-            }
-            half += 1;
-            side = side.other();
-            k = 0;
-            stance_start = sim.sole_frame(side).pos;
-            prev_swing_touching = rec.feet[foot_index(side.other())].touching();
-            continue;
-        }
-        prev_swing_touching = touching;
-        if k > ts_steps + timeout_steps {
-            fall_reason = Some(format!(
-                "no touchdown of the swing foot by T_s + {:.3} s (half step {half})",
-                settings.touchdown_timeout
-            ));
-            break;
         }
     }
 
-    Ok(ReplayResult {
-        settings: settings.clone(),
-        ts,
-        weight: robot.weight(),
-        half_steps_completed: touchdowns.len(),
-        fell: fall_reason.is_some(),
-        fall_reason,
-        records,
-        touchdowns,
-    })
+    /// After a recorded step: falls, the time limit, the tail's countdown, touchdowns (with the
+    /// leg exchange) and the touchdown timeout.
+    fn after(&mut self, rec: &StepRecord) -> Next {
+        let settings = self.settings;
+        if let Some(reason) = fall_check(&self.sim, &self.fall, settings) {
+            let half = self.half;
+            return Next::Stop(Some(format!(
+                "{reason} at t = {:.4} s (half step {half})",
+                rec.t
+            )));
+        }
+        if settings
+            .max_time
+            .is_some_and(|tm| rec.t >= tm - 0.5 * self.clock.dt)
+        {
+            return Next::Stop(None);
+        }
+        if let Phase::Tail { left, done } = self.phase {
+            if left == 1 {
+                return Next::Stop(None);
+            }
+            self.phase = Phase::Tail {
+                left: left - 1,
+                done: done + 1,
+            };
+            return Next::Continue;
+        }
+        if self.is_touchdown(rec) {
+            self.touchdown(rec);
+            return Next::Continue;
+        }
+        if self.k > self.clock.ts_steps + self.clock.timeout_steps {
+            return Next::Stop(Some(format!(
+                "no touchdown of the swing foot by T_s + {:.3} s (half step {})",
+                settings.touchdown_timeout, self.half
+            )));
+        }
+        Next::Continue
+    }
+
+    /// Touchdown: the swing foot's Σ normal impulse becomes positive (a rising edge) near the
+    /// end of the half step, or it was already in contact at T_s (double support).
+    fn is_touchdown(&mut self, rec: &StepRecord) -> bool {
+        let c = &self.clock;
+        let touching = rec.feet[foot_index(self.side.other())].touching();
+        let in_window = self.k + c.early_steps >= c.ts_steps;
+        let rising = touching && !self.prev_swing_touching;
+        let double = touching && self.prev_swing_touching && self.k >= c.ts_steps;
+        if in_window && (rising || double) {
+            self.touchdowns.push(Touchdown {
+                half_step: self.half,
+                record: self.records.len() - 1,
+                t_half: rec.t_half,
+                late: self.k > c.ts_steps + c.late_steps,
+                double_support: double,
+            });
+            return true;
+        }
+        self.prev_swing_touching = touching;
+        false
+    }
+
+    /// After a touchdown: the leg exchange and the next half step, or the tail after the last.
+    fn touchdown(&mut self, rec: &StepRecord) {
+        self.window_left = self.settings.impact_window_steps;
+        if self.half + 1 == self.settings.half_steps {
+            // Last touchdown: hold the final posture of this half step while the impact is
+            // measured; there is no next half step to start.
+            self.phase = Phase::Tail {
+                left: self.settings.impact_record_steps(),
+                done: 0,
+            };
+            return;
+        }
+        self.half += 1;
+        self.side = self.side.other();
+        self.k = 0;
+        self.stance_start = self.sim.sole_frame(self.side).pos;
+        self.prev_swing_touching = rec.feet[foot_index(self.side.other())].touching();
+    }
 }
 
 fn check_finite(what: &str, arrays: &[&[f64; NJ]]) -> Result<(), SimError> {
@@ -297,14 +471,8 @@ fn check_finite(what: &str, arrays: &[&[f64; NJ]]) -> Result<(), SimError> {
 }
 
 /// The fall rules (see the module doc). Returns the reason, if any.
-fn fall_check(
-    sim: &SimWorld,
-    h0: f64,
-    pelvis_axis: &Vector3<f64>,
-    cos_tilt_max: f64,
-    settings: &SimSettings,
-    up: &Vector3<f64>,
-) -> Option<String> {
+fn fall_check(sim: &SimWorld, rule: &FallRule, settings: &SimSettings) -> Option<String> {
+    let (h0, up) = (rule.h0, &rule.up);
     let pelvis = sim.link_frame(6);
     let h = pelvis.pos.dot(up);
     if h < settings.fall_height_frac * h0 {
@@ -315,8 +483,8 @@ fn fall_check(
             h0 * 1e3
         ));
     }
-    let c = (pelvis.rot * pelvis_axis).dot(up);
-    if c < cos_tilt_max {
+    let c = (pelvis.rot * rule.pelvis_axis).dot(up);
+    if c < rule.cos_tilt_max {
         return Some(format!(
             "pelvis tilted {:.1}° (limit {:.1}°)",
             c.clamp(-1.0, 1.0).acos().to_degrees(),
