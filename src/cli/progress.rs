@@ -1,6 +1,7 @@
 //! Progress lines on standard error (silenced by `--quiet`).
 
 use gaitlab::optim::IterationLog;
+use gaitlab::validate::run::ScenarioProgress;
 
 /// One line per SQP iteration.
 pub fn iterations(quiet: bool) -> impl FnMut(&IterationLog) {
@@ -21,6 +22,25 @@ pub fn half_steps(quiet: bool, steps: usize) -> impl FnMut(usize, f64) {
         if !quiet && k != last {
             last = k;
             eprint!("\r  simulating half step {}/{steps}", (k + 1).min(steps));
+        }
+    }
+}
+
+/// A scenario's planning and half steps, the half step rewritten in place.
+pub fn scenario(quiet: bool, name: &str) -> impl FnMut(ScenarioProgress) + '_ {
+    move |p| {
+        if quiet {
+            return;
+        }
+        match p {
+            ScenarioProgress::Planning { robot, ts, speed } => eprintln!(
+                "  planning the {robot} gait (T_s = {ts} s{})",
+                speed.map(|v| format!(", {v} m/s")).unwrap_or_default()
+            ),
+            ScenarioProgress::HalfStep { dt, k, n } => {
+                eprint!("\r  {name}: dt {dt} s, half step {}/{n}   ", k + 1)
+            }
+            ScenarioProgress::ReplayDone => eprint!("\r{:60}\r", ""),
         }
     }
 }

@@ -27,7 +27,11 @@ pub fn validate(scenarios: &[PathBuf], output: &Path, quiet: bool) -> Result<Exi
         if !quiet {
             eprintln!("scenario {} ({})", scn.spec.name, scn.path.display());
         }
-        let outcome = run_scenario(scn, &mut plans, quiet)?;
+        let outcome = run_scenario(
+            scn,
+            &mut plans,
+            &mut progress::scenario(quiet, &scn.spec.name),
+        )?;
         let dir = output.join(&outcome.name);
         write_report(&dir, &outcome)?;
         print!("{}", verdict_table(&outcome));
@@ -96,7 +100,11 @@ pub fn main_job(quiet: bool) -> Result<ExitCode> {
     if !quiet {
         eprintln!("validating in rapier: scenario {}", scn.spec.name);
     }
-    let outcome = run_scenario(&scn, &mut plans, quiet)?;
+    let outcome = run_scenario(
+        &scn,
+        &mut plans,
+        &mut progress::scenario(quiet, &scn.spec.name),
+    )?;
     let dir = root.join(&outcome.name);
     write_report(&dir, &outcome)?;
     print!("\n{}", verdict_table(&outcome));

@@ -154,19 +154,17 @@ impl PlanCache {
         ts: f64,
         speed: Option<f64>,
         file: &str,
-        quiet: bool,
+        progress: &mut dyn FnMut(ScenarioProgress),
     ) -> Result<PlannedGait, ValidateError> {
         let key = Self::key(robot, ts, speed);
         if let Some(p) = self.plans.get(&key) {
             return Ok(p.clone());
         }
-        if !quiet {
-            eprintln!(
-                "  planning the {} gait (T_s = {ts} s{})",
-                robot.name,
-                speed.map(|v| format!(", {v} m/s")).unwrap_or_default()
-            );
-        }
+        progress(ScenarioProgress::Planning {
+            robot: &robot.name,
+            ts,
+            speed,
+        });
         let mut req = PlanRequest {
             speed,
             ..PlanRequest::default()
@@ -271,200 +269,56 @@ fn perturbed(
     robot.scaled(link, mass, m.inertia, m.com)
 }
 
-/// Runs one scenario. `plans` caches planned gaits across scenarios.
+/// What [`run_scenario`] reports while it works.
+#[derive(Debug, Clone, Copy)]
+pub enum ScenarioProgress<'a> {
+    /// A gait is being planned (it was not in the cache).
+    Planning {
+        robot: &'a str,
+        ts: f64,
+        speed: Option<f64>,
+    },
+    /// A replay at time step `dt` is in half step `k` (0-based) of `n`.
+    HalfStep { dt: f64, k: usize, n: usize },
+    /// That replay ended.
+    ReplayDone,
+}
+
+/// Everything a scenario replays: the gait, the simulated robot and the analytic model's view
+/// of the gait, the settings, the push.
+struct Setup {
+    file: String,
+    robot: Robot,
+    planned: PlannedGait,
+    gait_desc: String,
+    plan_friction_ratio: f64,
+    settings: SimSettings,
+    /// Link index of the scenario's model mismatch.
+    link: Option<usize>,
+    sim_robot: Robot,
+    model_gait: PlannedGait,
+    perturbation: Option<[f64; NJ]>,
+}
+
+/// Runs one scenario: its gait, its replay and verdicts, and the studies it asks for.
+/// `plans` caches planned gaits across scenarios.
 pub fn run_scenario(
     scn: &Scenario,
     plans: &mut PlanCache,
-    quiet: bool,
+    progress: &mut dyn FnMut(ScenarioProgress),
 ) -> Result<ScenarioOutcome, ValidateError> {
-    let file = scn.path.display().to_string();
+    let setup = Setup::new(scn, plans, progress)?;
     let spec = &scn.spec;
-    let robot = Robot::load_or_default(scn.robot_path.as_deref())?;
-    let planned = match (&scn.gait_path, spec.gait.ts) {
-        (Some(p), _) => {
-            PlannedGait::load(p)
-                .map_err(|source| ValidateError::Gait {
-                    file: file.clone(),
-                    source,
-                })?
-                .0
-        }
-        (None, Some(ts)) => plans.get(&robot, ts, spec.gait.speed, &file, quiet)?,
-        (None, None) => {
-            return Err(ScenarioError::Invalid {
-                file,
-                key: "gait".into(),
-                problem: "give `file` (a gait directory) or `ts` (plan it)".into(),
-            }
-            .into())
-        }
-    };
-    let gait_desc = match &scn.gait_path {
-        Some(p) => p.display().to_string(),
-        None => format!(
-            "planned: T_s = {} s{}",
-            planned.ts(),
-            spec.gait
-                .speed
-                .map(|v| format!(", speed {v} m/s"))
-                .unwrap_or_default()
-        ),
-    };
-    let ratio = plan_friction_ratio(&planned);
-
-    // Simulator settings.
-    let mut settings = SimSettings::default();
-    let s = &spec.sim;
-    if let Some(v) = s.dt {
-        settings = settings.with_dt(v);
-    }
-    if let Some(v) = s.solver_iterations {
-        settings.solver_iterations = v;
-    }
-    if let Some(v) = s.half_steps {
-        settings.half_steps = v;
-    }
-    settings.friction = match (s.friction, s.friction_fraction_of_plan) {
-        (Some(mu), _) => mu,
-        (None, Some(f)) => f * ratio,
-        (None, None) => settings.friction,
-    };
-    if s.kp.is_some() || s.kd.is_some() {
-        settings = settings.clone().with_gains(
-            s.kp.unwrap_or(settings.kp[0]),
-            s.kd.unwrap_or(settings.kd[0]),
-        );
-    }
-
-    // The simulated robot and the analytic model.
-    let link = scn.mismatch_link(&robot)?;
-    let (sim_robot, model_robot) = match (&spec.mismatch, link) {
-        (Some(m), Some(l)) => match m.side {
-            MismatchSide::Model => (robot.clone(), perturbed(&robot, l, m, m.mass)),
-            MismatchSide::Simulator => (perturbed(&robot, l, m, m.mass), robot.clone()),
-        },
-        _ => (robot.clone(), robot.clone()),
-    };
-    let model_gait = model_view(&model_robot, &planned, &file)?;
-
-    let perturbation = spec
-        .perturbation
-        .as_ref()
-        .map(|p| std::array::from_fn(|j| p.joint_velocity[j]));
-    let run = |settings: &SimSettings, model: &PlannedGait| -> Result<Validation, ValidateError> {
-        let mut last = usize::MAX;
-        let mut progress = |k: usize, _t: f64| {
-            if !quiet && k < settings.half_steps && k != last {
-                last = k;
-                eprint!(
-                    "\r  {}: dt {} s, half step {}/{}   ",
-                    spec.name,
-                    settings.dt,
-                    k + 1,
-                    settings.half_steps
-                );
-            }
-        };
-        // Predictions come from the analytic model, not from the simulated robot.
-        let result = match perturbation {
-            Some(dq) => replay_and_compare(
-                &sim_robot,
-                &model.robot,
-                &Perturbed { inner: model, dq },
-                settings,
-                &mut progress,
-            ),
-            None => replay_and_compare(&sim_robot, &model.robot, model, settings, &mut progress),
-        };
-        if !quiet {
-            eprint!("\r{:60}\r", "");
-        }
-        result.map_err(|source| ValidateError::Sim {
-            file: file.clone(),
-            source,
-        })
-    };
-    let result = run(&settings, &model_gait)?;
+    let result = setup.run(&setup.settings, &setup.model_gait, progress)?;
     let metrics = metric_map(&result);
     let verdicts = judge(&spec.tolerances, &metrics);
     let passed = !result.replay.fell
-        && result.replay.half_steps_completed >= settings.half_steps
+        && result.replay.half_steps_completed >= setup.settings.half_steps
         && verdicts.iter().all(|v| v.pass);
-
-    let convergence = if spec.convergence.is_empty() {
-        None
-    } else {
-        let mut rows = Vec::new();
-        for &dt in &spec.convergence {
-            let st = settings.clone().with_dt(dt);
-            let r = run(&st, &model_gait)?;
-            rows.push(ConvergenceRow {
-                dt,
-                metrics: metric_map(&r),
-                half_steps_completed: r.replay.half_steps_completed,
-            });
-        }
-        Some(convergence_summary(rows))
-    };
-
-    let detection = match (&spec.mismatch, link) {
-        (Some(m), Some(l)) if !m.detect.is_empty() => {
-            let mut rows = Vec::new();
-            for &factor in &m.detect {
-                let (sim_r, model_r) = match m.side {
-                    MismatchSide::Model => (robot.clone(), perturbed(&robot, l, m, factor)),
-                    MismatchSide::Simulator => (perturbed(&robot, l, m, factor), robot.clone()),
-                };
-                // The model drives the feed-forward as well as the predictions, so each factor
-                // is simulated anew.
-                let g = model_view(&model_r, &planned, &file)?;
-                let r = replay_and_compare(&sim_r, &g.robot, &g, &settings, &mut |_, _| {})
-                    .map_err(|source| ValidateError::Sim {
-                        file: file.clone(),
-                        source,
-                    })?;
-                let v = judge(&spec.tolerances, &metric_map(&r));
-                let failing: Vec<String> = v
-                    .iter()
-                    .filter(|x| !x.pass)
-                    .map(|x| x.metric.clone())
-                    .collect();
-                rows.push(DetectionRow {
-                    factor,
-                    detected: !failing.is_empty() || r.replay.fell,
-                    failing,
-                });
-            }
-            let smallest = rows
-                .iter()
-                .filter(|r| r.detected)
-                .map(|r| (r.factor - 1.0).abs())
-                .fold(None, |a: Option<f64>, b| Some(a.map_or(b, |a| a.min(b))));
-            Some(Detection {
-                link: robot.links[l].name.clone(),
-                rows,
-                smallest_detected: smallest,
-            })
-        }
-        _ => None,
-    };
-
+    let convergence = convergence_study(scn, &setup, progress)?;
+    let detection = detection_study(scn, &setup)?;
     let recovery = match &spec.perturbation {
-        Some(_) => {
-            // The same run without the push sets the level the tracking must come back to.
-            let unperturbed = replay_and_compare(
-                &sim_robot,
-                &model_gait.robot,
-                &model_gait,
-                &settings,
-                &mut |_, _| {},
-            )
-            .map_err(|source| ValidateError::Sim {
-                file: file.clone(),
-                source,
-            })?;
-            Some(recovery_summary(&result, &unperturbed))
-        }
+        Some(_) => Some(recovery_study(&setup, &result)?),
         None => None,
     };
     let as_expected = match spec.expect {
@@ -476,12 +330,12 @@ pub fn run_scenario(
         name: spec.name.clone(),
         description: spec.description.clone(),
         expect: spec.expect,
-        robot: robot.name.clone(),
-        gait: gait_desc,
-        friction: settings.friction,
-        plan_friction_ratio: ratio,
-        dt: settings.dt,
-        half_steps: settings.half_steps,
+        robot: setup.robot.name.clone(),
+        gait: setup.gait_desc,
+        friction: setup.settings.friction,
+        plan_friction_ratio: setup.plan_friction_ratio,
+        dt: setup.settings.dt,
+        half_steps: setup.settings.half_steps,
         half_steps_completed: result.replay.half_steps_completed,
         fell: result.replay.fell,
         fall_reason: result.replay.fall_reason.clone(),
@@ -493,8 +347,244 @@ pub fn run_scenario(
         detection,
         recovery,
         replay: Some(result),
-        planned: Some(model_gait),
+        planned: Some(setup.model_gait),
     })
+}
+
+impl Setup {
+    fn new(
+        scn: &Scenario,
+        plans: &mut PlanCache,
+        progress: &mut dyn FnMut(ScenarioProgress),
+    ) -> Result<Setup, ValidateError> {
+        let file = scn.path.display().to_string();
+        let spec = &scn.spec;
+        let robot = Robot::load_or_default(scn.robot_path.as_deref())?;
+        let planned = scenario_gait(scn, &robot, plans, progress)?;
+        let gait_desc = match &scn.gait_path {
+            Some(p) => p.display().to_string(),
+            None => format!(
+                "planned: T_s = {} s{}",
+                planned.ts(),
+                spec.gait
+                    .speed
+                    .map(|v| format!(", speed {v} m/s"))
+                    .unwrap_or_default()
+            ),
+        };
+        let ratio = plan_friction_ratio(&planned);
+        let settings = sim_settings(&spec.sim, ratio);
+        // The simulated robot and the analytic model.
+        let link = scn.mismatch_link(&robot)?;
+        let (sim_robot, model_robot) = match (&spec.mismatch, link) {
+            (Some(m), Some(l)) => mismatched(&robot, l, m, m.mass),
+            _ => (robot.clone(), robot.clone()),
+        };
+        let model_gait = model_view(&model_robot, &planned, &file)?;
+        let perturbation = spec
+            .perturbation
+            .as_ref()
+            .map(|p| std::array::from_fn(|j| p.joint_velocity[j]));
+        Ok(Setup {
+            file,
+            robot,
+            planned,
+            gait_desc,
+            plan_friction_ratio: ratio,
+            settings,
+            link,
+            sim_robot,
+            model_gait,
+            perturbation,
+        })
+    }
+
+    /// Replays the scenario's gait (pushed if the scenario says so) at `settings` on the
+    /// simulated robot, with predictions from the analytic model (not from the simulated robot).
+    fn run(
+        &self,
+        settings: &SimSettings,
+        model: &PlannedGait,
+        progress: &mut dyn FnMut(ScenarioProgress),
+    ) -> Result<Validation, ValidateError> {
+        let mut last = usize::MAX;
+        let n = settings.half_steps;
+        let mut on_step = |k: usize, _t: f64| {
+            if k < n && k != last {
+                last = k;
+                progress(ScenarioProgress::HalfStep {
+                    dt: settings.dt,
+                    k,
+                    n,
+                });
+            }
+        };
+        let result = match self.perturbation {
+            Some(dq) => replay_and_compare(
+                &self.sim_robot,
+                &model.robot,
+                &Perturbed { inner: model, dq },
+                settings,
+                &mut on_step,
+            ),
+            None => {
+                replay_and_compare(&self.sim_robot, &model.robot, model, settings, &mut on_step)
+            }
+        };
+        progress(ScenarioProgress::ReplayDone);
+        result.map_err(|source| ValidateError::Sim {
+            file: self.file.clone(),
+            source,
+        })
+    }
+}
+
+/// The scenario's gait: a gait directory, or planned (through the cache).
+fn scenario_gait(
+    scn: &Scenario,
+    robot: &Robot,
+    plans: &mut PlanCache,
+    progress: &mut dyn FnMut(ScenarioProgress),
+) -> Result<PlannedGait, ValidateError> {
+    let file = scn.path.display().to_string();
+    match (&scn.gait_path, scn.spec.gait.ts) {
+        (Some(p), _) => Ok(PlannedGait::load(p)
+            .map_err(|source| ValidateError::Gait { file, source })?
+            .0),
+        (None, Some(ts)) => plans.get(robot, ts, scn.spec.gait.speed, &file, progress),
+        (None, None) => Err(ScenarioError::Invalid {
+            file,
+            key: "gait".into(),
+            problem: "give `file` (a gait directory) or `ts` (plan it)".into(),
+        }
+        .into()),
+    }
+}
+
+/// The simulator settings of a scenario's `[sim]` table; `plan_ratio` is the largest friction
+/// ratio the plan needs (for `friction_fraction_of_plan`).
+fn sim_settings(s: &crate::validate::scenario::SimSpec, plan_ratio: f64) -> SimSettings {
+    let mut settings = SimSettings::default();
+    if let Some(v) = s.dt {
+        settings = settings.with_dt(v);
+    }
+    if let Some(v) = s.solver_iterations {
+        settings.solver_iterations = v;
+    }
+    if let Some(v) = s.half_steps {
+        settings.half_steps = v;
+    }
+    settings.friction = match (s.friction, s.friction_fraction_of_plan) {
+        (Some(mu), _) => mu,
+        (None, Some(f)) => f * plan_ratio,
+        (None, None) => settings.friction,
+    };
+    if s.kp.is_some() || s.kd.is_some() {
+        settings = settings.clone().with_gains(
+            s.kp.unwrap_or(settings.kp[0]),
+            s.kd.unwrap_or(settings.kd[0]),
+        );
+    }
+    settings
+}
+
+/// (simulated robot, analytic model) with the mismatch applied at mass factor `mass` on the
+/// side the scenario names.
+fn mismatched(
+    robot: &Robot,
+    link: usize,
+    m: &crate::validate::scenario::Mismatch,
+    mass: f64,
+) -> (Robot, Robot) {
+    match m.side {
+        MismatchSide::Model => (robot.clone(), perturbed(robot, link, m, mass)),
+        MismatchSide::Simulator => (perturbed(robot, link, m, mass), robot.clone()),
+    }
+}
+
+/// The convergence study: the scenario rerun at each of its `convergence` time steps.
+fn convergence_study(
+    scn: &Scenario,
+    setup: &Setup,
+    progress: &mut dyn FnMut(ScenarioProgress),
+) -> Result<Option<Convergence>, ValidateError> {
+    if scn.spec.convergence.is_empty() {
+        return Ok(None);
+    }
+    let mut rows = Vec::new();
+    for &dt in &scn.spec.convergence {
+        let st = setup.settings.clone().with_dt(dt);
+        let r = setup.run(&st, &setup.model_gait, progress)?;
+        rows.push(ConvergenceRow {
+            dt,
+            metrics: metric_map(&r),
+            half_steps_completed: r.replay.half_steps_completed,
+        });
+    }
+    Ok(Some(convergence_summary(rows)))
+}
+
+/// The detection study: the mismatch at each `detect` factor; the smallest one that fails a
+/// tolerance.
+fn detection_study(scn: &Scenario, setup: &Setup) -> Result<Option<Detection>, ValidateError> {
+    let (Some(m), Some(l)) = (&scn.spec.mismatch, setup.link) else {
+        return Ok(None);
+    };
+    if m.detect.is_empty() {
+        return Ok(None);
+    }
+    let mut rows = Vec::new();
+    for &factor in &m.detect {
+        let (sim_r, model_r) = mismatched(&setup.robot, l, m, factor);
+        // The model drives the feed-forward as well as the predictions, so each factor is
+        // simulated anew.
+        let g = model_view(&model_r, &setup.planned, &setup.file)?;
+        let r = replay_and_compare(&sim_r, &g.robot, &g, &setup.settings, &mut |_, _| {}).map_err(
+            |source| ValidateError::Sim {
+                file: setup.file.clone(),
+                source,
+            },
+        )?;
+        let v = judge(&scn.spec.tolerances, &metric_map(&r));
+        let failing: Vec<String> = v
+            .iter()
+            .filter(|x| !x.pass)
+            .map(|x| x.metric.clone())
+            .collect();
+        rows.push(DetectionRow {
+            factor,
+            detected: !failing.is_empty() || r.replay.fell,
+            failing,
+        });
+    }
+    let smallest = rows
+        .iter()
+        .filter(|r| r.detected)
+        .map(|r| (r.factor - 1.0).abs())
+        .fold(None, |a: Option<f64>, b| Some(a.map_or(b, |a| a.min(b))));
+    Ok(Some(Detection {
+        link: setup.robot.links[l].name.clone(),
+        rows,
+        smallest_detected: smallest,
+    }))
+}
+
+/// Push recovery: the pushed run against the same run without the push.
+fn recovery_study(setup: &Setup, result: &Validation) -> Result<Recovery, ValidateError> {
+    // The same run without the push sets the level the tracking must come back to.
+    let g = &setup.model_gait;
+    let unperturbed = replay_and_compare(
+        &setup.sim_robot,
+        &g.robot,
+        g,
+        &setup.settings,
+        &mut |_, _| {},
+    )
+    .map_err(|source| ValidateError::Sim {
+        file: setup.file.clone(),
+        source,
+    })?;
+    Ok(recovery_summary(result, &unperturbed))
 }
 
 /// The planned parameters seen by another model of the robot: same postures and intermediate
