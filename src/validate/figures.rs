@@ -2,10 +2,12 @@
 //! the sole (simulated and planned), impact velocity jumps per joint, tracking error, and the
 //! time-step convergence on log axes.
 
-use super::run::{ScenarioOutcome, CENTRAL_METRIC};
+use super::run::{Convergence, ScenarioOutcome, CENTRAL_METRIC};
+use super::{ImpactComparison, Validation};
 use crate::gait::figures::sole_outline_mm;
 use crate::io::WriteError;
 use crate::model::NJ;
+use crate::plan::reference::PlannedGait;
 use crate::plot::{save, save_grid, Figure, PlotError};
 use std::path::{Path, PathBuf};
 
@@ -24,47 +26,101 @@ pub fn scenario_figures(dir: &Path, o: &ScenarioOutcome) -> Result<Vec<PathBuf>,
 fn figures(dir: &Path, o: &ScenarioOutcome) -> Result<Vec<PathBuf>, PlotError> {
     let mut files = Vec::new();
     let Some(r) = &o.replay else { return Ok(files) };
-    let steps = &r.comparison.steps;
-    let w = r.replay.weight;
-    let mut t = Vec::new();
-    let (mut sim_fx, mut pred_fx, mut plan_fx) = (Vec::new(), Vec::new(), Vec::new());
-    let mut sim_m: [Vec<f64>; 3] = Default::default();
-    let mut pred_m: [Vec<f64>; 3] = Default::default();
-    let (mut cop_sim, mut cop_plan) = (Vec::new(), Vec::new());
-    let mut track = Vec::new();
-    for (rec, st) in r.replay.records.iter().zip(steps) {
-        let err = (0..NJ)
-            .map(|j| (st.view.q[j] - st.view.q_ref[j]).powi(2))
-            .sum::<f64>()
-            / NJ as f64;
-        track.push((rec.t, err.sqrt() * 1e3));
-        if !st.included {
-            continue;
-        }
-        let (Some(m), Some(p)) = (&st.measured, &st.predicted) else {
-            continue;
-        };
-        t.push(rec.t);
-        sim_fx.push(m.stance.force.x / w);
-        pred_fx.push(p.reaction.force.x / w);
-        plan_fx.push(st.plan.force.x / w);
-        for k in 0..3 {
-            sim_m[k].push(m.stance.moment[k]);
-            pred_m[k].push(p.reaction.moment[k]);
-        }
-        if m.stance.force.x > 0.05 * w {
-            let (y, z) = m.stance.cop();
-            cop_sim.push((z * 1e3, y * 1e3));
-        }
-        let (y, z) = st.plan.cop();
-        cop_plan.push((z * 1e3, y * 1e3));
+    let s = Series::of(r);
+    files.extend(save(&normal_force(o, &s), &dir.join("normal_force"))?);
+    files.extend(save_grid(
+        &moments(&s),
+        1,
+        &format!("{}: stance-foot moments, simulated vs predicted", o.name),
+        &dir.join("moments"),
+    )?);
+    if let Some(g) = &o.planned {
+        files.extend(save(&cop_paths(o, &s, g), &dir.join("cop_paths"))?);
     }
-    let tds: Vec<f64> = r
-        .replay
-        .touchdowns
-        .iter()
-        .filter_map(|td| r.replay.records.get(td.record).map(|x| x.t))
-        .collect();
+    if let Some(imp) = r.comparison.impacts.first() {
+        files.extend(save(
+            &impact_jumps(o, imp),
+            &dir.join("impact_velocity_jumps"),
+        )?);
+    }
+    files.extend(save(&tracking(o, &s), &dir.join("tracking_error"))?);
+    if let Some(c) = &o.convergence {
+        files.extend(save(&convergence(o, c), &dir.join("convergence"))?);
+    }
+    Ok(files)
+}
+
+/// The time series the figures draw, over the compared steps.
+struct Series {
+    t: Vec<f64>,
+    sim_fx: Vec<f64>,
+    pred_fx: Vec<f64>,
+    plan_fx: Vec<f64>,
+    sim_m: [Vec<f64>; 3],
+    pred_m: [Vec<f64>; 3],
+    /// (z, y) in mm.
+    cop_sim: Vec<(f64, f64)>,
+    cop_plan: Vec<(f64, f64)>,
+    /// (t, RMS tracking error in mrad) at every step.
+    track: Vec<(f64, f64)>,
+    /// Touchdown times.
+    tds: Vec<f64>,
+}
+
+impl Series {
+    fn of(r: &Validation) -> Series {
+        let w = r.replay.weight;
+        let mut s = Series {
+            t: Vec::new(),
+            sim_fx: Vec::new(),
+            pred_fx: Vec::new(),
+            plan_fx: Vec::new(),
+            sim_m: Default::default(),
+            pred_m: Default::default(),
+            cop_sim: Vec::new(),
+            cop_plan: Vec::new(),
+            track: Vec::new(),
+            tds: Vec::new(),
+        };
+        for (rec, st) in r.replay.records.iter().zip(&r.comparison.steps) {
+            let err = (0..NJ)
+                .map(|j| (st.view.q[j] - st.view.q_ref[j]).powi(2))
+                .sum::<f64>()
+                / NJ as f64;
+            s.track.push((rec.t, err.sqrt() * 1e3));
+            if !st.included {
+                continue;
+            }
+            let (Some(m), Some(p)) = (&st.measured, &st.predicted) else {
+                continue;
+            };
+            s.t.push(rec.t);
+            s.sim_fx.push(m.stance.force.x / w);
+            s.pred_fx.push(p.reaction.force.x / w);
+            s.plan_fx.push(st.plan.force.x / w);
+            for k in 0..3 {
+                s.sim_m[k].push(m.stance.moment[k]);
+                s.pred_m[k].push(p.reaction.moment[k]);
+            }
+            if m.stance.force.x > 0.05 * w {
+                let (y, z) = m.stance.cop();
+                s.cop_sim.push((z * 1e3, y * 1e3));
+            }
+            let (y, z) = st.plan.cop();
+            s.cop_plan.push((z * 1e3, y * 1e3));
+        }
+        s.tds = r
+            .replay
+            .touchdowns
+            .iter()
+            .filter_map(|td| r.replay.records.get(td.record).map(|x| x.t))
+            .collect();
+        s
+    }
+}
+
+/// Stance normal force: simulated, the model on the simulated motion, the plan.
+fn normal_force(o: &ScenarioOutcome, s: &Series) -> Figure {
     let mut fig = Figure::new(
         format!(
             "{}: stance normal force, simulated vs model on the simulated motion",
@@ -73,84 +129,89 @@ fn figures(dir: &Path, o: &ScenarioOutcome) -> Result<Vec<PathBuf>, PlotError> {
         "t (s)",
         "F_x / m·g",
     )
-    .line("simulated (rapier)", t.clone(), sim_fx)
+    .line("simulated (rapier)", s.t.clone(), s.sim_fx.clone())
     .dashed(
         "model on simulated motion (Newton–Euler)",
-        t.clone(),
-        pred_fx,
+        s.t.clone(),
+        s.pred_fx.clone(),
     )
-    .dashed("plan", t.clone(), plan_fx);
-    for td in &tds {
+    .dashed("plan", s.t.clone(), s.plan_fx.clone());
+    for td in &s.tds {
         fig = fig.vline(*td, "touchdown");
     }
-    files.extend(save(&fig, &dir.join("normal_force"))?);
+    fig
+}
 
+/// The three stance moments about R0, simulated and predicted.
+fn moments(s: &Series) -> Vec<Figure> {
     let names = ["M_x (about the vertical)", "M_y", "M_z"];
-    let moments: Vec<Figure> = (0..3)
+    (0..3)
         .map(|k| {
             Figure::new(
                 format!("stance moment {} about R0", names[k]),
                 "t (s)",
                 "N·m",
             )
-            .line("simulated", t.clone(), sim_m[k].clone())
-            .dashed("model on simulated motion", t.clone(), pred_m[k].clone())
+            .line("simulated", s.t.clone(), s.sim_m[k].clone())
+            .dashed(
+                "model on simulated motion",
+                s.t.clone(),
+                s.pred_m[k].clone(),
+            )
         })
+        .collect()
+}
+
+/// CoP paths in the stance sole, simulated and planned.
+fn cop_paths(o: &ScenarioOutcome, s: &Series, g: &PlannedGait) -> Figure {
+    Figure::new(
+        format!(
+            "{}: CoP in the stance sole (all half steps, model frame)",
+            o.name
+        ),
+        "z, forward (mm)",
+        "y, outward (mm)",
+    )
+    .points(
+        "simulated",
+        s.cop_sim.iter().map(|p| p.0).collect::<Vec<_>>(),
+        s.cop_sim.iter().map(|p| p.1).collect::<Vec<_>>(),
+    )
+    .line(
+        "planned",
+        s.cop_plan.iter().map(|p| p.0).collect::<Vec<_>>(),
+        s.cop_plan.iter().map(|p| p.1).collect::<Vec<_>>(),
+    )
+    .polygon(sole_outline_mm(&g.robot), "sole")
+    .equal_aspect()
+}
+
+/// Joint velocity jumps at the first touchdown: simulated and the impact map.
+fn impact_jumps(o: &ScenarioOutcome, imp: &ImpactComparison) -> Figure {
+    let joints: Vec<f64> = (1..=NJ).map(|j| j as f64).collect();
+    let sim: Vec<f64> = (0..NJ)
+        .map(|j| imp.dq_plus_sim[j] - imp.dq_minus[j])
         .collect();
-    files.extend(save_grid(
-        &moments,
-        1,
-        &format!("{}: stance-foot moments, simulated vs predicted", o.name),
-        &dir.join("moments"),
-    )?);
-
-    if let Some(g) = &o.planned {
-        let fig = Figure::new(
-            format!(
-                "{}: CoP in the stance sole (all half steps, model frame)",
-                o.name
-            ),
-            "z, forward (mm)",
-            "y, outward (mm)",
-        )
-        .points(
-            "simulated",
-            cop_sim.iter().map(|p| p.0).collect::<Vec<_>>(),
-            cop_sim.iter().map(|p| p.1).collect::<Vec<_>>(),
-        )
-        .line(
-            "planned",
-            cop_plan.iter().map(|p| p.0).collect::<Vec<_>>(),
-            cop_plan.iter().map(|p| p.1).collect::<Vec<_>>(),
-        )
-        .polygon(sole_outline_mm(&g.robot), "sole")
-        .equal_aspect();
-        files.extend(save(&fig, &dir.join("cop_paths"))?);
+    let mut fig = Figure::new(
+        format!("{}: joint velocity jump at the first touchdown", o.name),
+        "joint",
+        "Δq̇ (rad/s)",
+    )
+    .points("simulated (over the impact window)", joints.clone(), sim);
+    if let Some(pred) = imp.dq_plus_pred {
+        fig = fig.points(
+            "impact map (eq. 11–13) on the simulated pre-impact state",
+            joints,
+            (0..NJ)
+                .map(|j| pred[j] - imp.dq_minus[j])
+                .collect::<Vec<_>>(),
+        );
     }
+    fig
+}
 
-    if let Some(imp) = r.comparison.impacts.first() {
-        let joints: Vec<f64> = (1..=NJ).map(|j| j as f64).collect();
-        let sim: Vec<f64> = (0..NJ)
-            .map(|j| imp.dq_plus_sim[j] - imp.dq_minus[j])
-            .collect();
-        let mut fig = Figure::new(
-            format!("{}: joint velocity jump at the first touchdown", o.name),
-            "joint",
-            "Δq̇ (rad/s)",
-        )
-        .points("simulated (over the impact window)", joints.clone(), sim);
-        if let Some(pred) = imp.dq_plus_pred {
-            fig = fig.points(
-                "impact map (eq. 11–13) on the simulated pre-impact state",
-                joints,
-                (0..NJ)
-                    .map(|j| pred[j] - imp.dq_minus[j])
-                    .collect::<Vec<_>>(),
-            );
-        }
-        files.extend(save(&fig, &dir.join("impact_velocity_jumps"))?);
-    }
-
+/// RMS joint tracking error against time.
+fn tracking(o: &ScenarioOutcome, s: &Series) -> Figure {
     let mut fig = Figure::new(
         format!("{}: joint tracking error", o.name),
         "t (s)",
@@ -158,65 +219,65 @@ fn figures(dir: &Path, o: &ScenarioOutcome) -> Result<Vec<PathBuf>, PlotError> {
     )
     .line(
         "tracking error",
-        track.iter().map(|p| p.0).collect::<Vec<_>>(),
-        track.iter().map(|p| p.1).collect::<Vec<_>>(),
+        s.track.iter().map(|p| p.0).collect::<Vec<_>>(),
+        s.track.iter().map(|p| p.1).collect::<Vec<_>>(),
     );
-    for td in &tds {
+    for td in &s.tds {
         fig = fig.vline(*td, "touchdown");
     }
-    files.extend(save(&fig, &dir.join("tracking_error"))?);
+    fig
+}
 
-    if let Some(c) = &o.convergence {
-        let mut fig = Figure::new(
-            format!("{}: model error against time step", o.name),
-            "dt (s)",
-            "error (fraction of the weight, or relative)",
-        )
-        .log_log();
-        let labels = [
-            (CENTRAL_METRIC, "normal force RMS, measured foot motion"),
-            (
-                "normal_force_rms_frac_weight",
-                "normal force RMS, rigid foot",
-            ),
-            ("impact_velocity_jump_rel_err", "impact velocity jump"),
-            ("impact_impulse_rel_err", "impact impulse"),
-        ];
-        for (key, label) in labels {
-            let pts: Vec<(f64, f64)> = c
-                .rows
-                .iter()
-                .filter_map(|r| r.metrics.get(key).copied().flatten().map(|v| (r.dt, v)))
-                .collect();
-            if !pts.is_empty() {
-                fig = fig.line_points(
-                    label,
-                    pts.iter().map(|p| p.0).collect::<Vec<_>>(),
-                    pts.iter().map(|p| p.1).collect::<Vec<_>>(),
-                );
-            }
-        }
-        // A first-order slope through the central metric's finest point, for reference.
-        if let Some((dt0, e0)) = c
+/// The convergence study on log–log axes, with a first-order reference slope.
+fn convergence(o: &ScenarioOutcome, c: &Convergence) -> Figure {
+    let mut fig = Figure::new(
+        format!("{}: model error against time step", o.name),
+        "dt (s)",
+        "error (fraction of the weight, or relative)",
+    )
+    .log_log();
+    let labels = [
+        (CENTRAL_METRIC, "normal force RMS, measured foot motion"),
+        (
+            "normal_force_rms_frac_weight",
+            "normal force RMS, rigid foot",
+        ),
+        ("impact_velocity_jump_rel_err", "impact velocity jump"),
+        ("impact_impulse_rel_err", "impact impulse"),
+    ];
+    for (key, label) in labels {
+        let pts: Vec<(f64, f64)> = c
             .rows
             .iter()
-            .filter_map(|r| {
-                r.metrics
-                    .get(CENTRAL_METRIC)
-                    .copied()
-                    .flatten()
-                    .map(|v| (r.dt, v))
-            })
-            .min_by(|a, b| a.0.total_cmp(&b.0))
-        {
-            let dts: Vec<f64> = c.rows.iter().map(|r| r.dt).collect();
-            fig = fig.dashed(
-                "first order (∝ dt)",
-                dts.clone(),
-                dts.iter().map(|d| e0 * d / dt0).collect::<Vec<_>>(),
+            .filter_map(|r| r.metrics.get(key).copied().flatten().map(|v| (r.dt, v)))
+            .collect();
+        if !pts.is_empty() {
+            fig = fig.line_points(
+                label,
+                pts.iter().map(|p| p.0).collect::<Vec<_>>(),
+                pts.iter().map(|p| p.1).collect::<Vec<_>>(),
             );
         }
-        files.extend(save(&fig, &dir.join("convergence"))?);
     }
-    Ok(files)
+    // A first-order slope through the central metric's finest point, for reference.
+    if let Some((dt0, e0)) = c
+        .rows
+        .iter()
+        .filter_map(|r| {
+            r.metrics
+                .get(CENTRAL_METRIC)
+                .copied()
+                .flatten()
+                .map(|v| (r.dt, v))
+        })
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+    {
+        let dts: Vec<f64> = c.rows.iter().map(|r| r.dt).collect();
+        fig = fig.dashed(
+            "first order (∝ dt)",
+            dts.clone(),
+            dts.iter().map(|d| e0 * d / dt0).collect::<Vec<_>>(),
+        );
+    }
+    fig
 }
