@@ -2,6 +2,32 @@
 //! Chevallereau, "Modeling and optimal trajectory planning of a biped robot using Newton–Euler
 //! formulation") and their validation in an independent physics engine (rapier).
 //!
+//! # Embedding gaitlab
+//!
+//! Load a robot, plan its optimal gait, replay it in rapier and compare it with the model:
+//!
+//! ```no_run
+//! use gaitlab::model::Robot;
+//! use gaitlab::plan::{optimize, reference::PlannedGait, PlanRequest};
+//! use gaitlab::sim::SimSettings;
+//! use gaitlab::validate::replay_and_compare;
+//!
+//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! let robot = Robot::load_or_default(None)?; // or Robot::load(path): a robot file (TOML)
+//! let plan = optimize(&robot, &PlanRequest::default(), &mut |_iteration| {})?;
+//! println!("J = {}, v = {} m/s", plan.evaluation.criterion, plan.evaluation.speed);
+//! let gait = PlannedGait::from_plan(&robot, &plan); // the simulator's reference
+//! let v = replay_and_compare(&robot, &robot, &gait, &SimSettings::default(), &mut |_, _| {})?;
+//! println!("normal force error {:?} of the weight", v.comparison.metrics.normal_force_rms_frac_weight);
+//! # Ok(()) }
+//! ```
+//!
+//! The dynamics alone: [`dynamics::inverse_dynamics`] (Newton–Euler: torques and the stance
+//! reaction), [`dynamics::crba()`] (the joint-space mass matrix), [`dynamics::impact_map`].
+//! `examples/plan_and_validate.rs` and `examples/dynamics.rs` are both, complete.
+//! Robots are plain data ([`model::Robot`]); every algorithm is a function of a robot and a
+//! state, generic over the scalar ([`scalar::Real`]: `f64` or dual numbers).
+//!
 //! # Layers
 //!
 //! Each module uses only the ones above it in this list (no cycles):

@@ -19,7 +19,7 @@ pub trait Problem {
     /// Variable bounds (may be ±f64::INFINITY).
     fn bounds(&self, lower: &mut [f64], upper: &mut [f64]);
     fn initial_point(&self, x: &mut [f64]);
-    /// Human-readable name of inequality row i (e.g. "torque[3] t=0.41s").
+    /// Human-readable name of inequality row i (e.g. `torque[3] t=0.41s`).
     fn ineq_name(&self, i: usize) -> String {
         format!("c[{i}]")
     }
@@ -189,7 +189,7 @@ impl<V: ValueProblem> Problem for ForwardDifference<V> {
 pub struct DerivativeCheck {
     /// Largest `|analytic − numeric| / max(1, |numeric|)` over ∇f, J_c, J_h.
     pub max_rel_error: f64,
-    /// Where it happened, e.g. "d c[3] / d x[7]".
+    /// Where it happened, e.g. `d c[3] / d x[7]`.
     pub location: String,
     /// Analytic value there.
     pub analytic: f64,

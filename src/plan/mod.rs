@@ -2,7 +2,7 @@
 //! the gait NLP (paper §4.4), from the built-in initial guess or a given start.
 //!
 //! * [`sweep`] — optimal gaits at imposed speeds (paper Fig. 6) and the top speed.
-//! * [`reference`] — a planned gait as the simulator's [`Reference`](crate::sim::Reference).
+//! * [`reference`](mod@reference) — a planned gait as the simulator's [`Reference`](crate::sim::Reference).
 
 pub mod reference;
 pub mod sweep;

@@ -7,8 +7,8 @@
 //! * [`world`] — the rapier world built from a [`Robot`](crate::model::Robot).
 //! * [`contact`] — a foot's ground wrench from the contact impulses.
 //! * [`measure`] — what is recorded per step and its view in the model convention.
-//! * [`reference`] — the [`Reference`] trait the planner implements, and simple references.
-//! * [`replay`] — the walking loop: touchdown detection, leg exchange, falls.
+//! * [`reference`](mod@reference) — the [`Reference`] trait the planner implements, and simple references.
+//! * [`replay`](mod@replay) — the walking loop: touchdown detection, leg exchange, falls.
 //!
 //! The simulator knows nothing of the analytic model: [`replay()`] returns the records and the
 //! touchdowns, and [`crate::validate`] compares them with the model.

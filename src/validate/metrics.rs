@@ -3,7 +3,7 @@
 //!
 //! Unprefixed force/moment/CoP/torque metrics compare the simulation with the model evaluated on
 //! the simulated motion; `plan_` ones compare it with the reference's planned reaction. Both
-//! cover the continuous phase only (see [`super::compare`] for the excluded windows). Impact
+//! cover the continuous phase only (see [`super::compare`](mod@super::compare) for the excluded windows). Impact
 //! metrics are the worst over the touchdowns.
 
 use serde::Serialize;

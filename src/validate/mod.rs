@@ -1,7 +1,7 @@
 //! The analytic model against the simulation: per-step predictions of the model on the
 //! simulated motion and of the plan, the impacts, and the error metrics.
 //!
-//! * [`compare`] — the model (`newton_euler`) evaluated on the simulated q, q̇ and q̈ (central
+//! * [`compare`](mod@compare) — the model (`newton_euler`) evaluated on the simulated q, q̇ and q̈ (central
 //!   differences of the simulated q̇), and the plan, next to each simulated step.
 //! * [`impact`] — simulated velocity jumps and impulses across each touchdown against
 //!   `impact_map` applied to the simulated pre-impact state.
