@@ -1,6 +1,6 @@
 //! The shipped scenario suite gives the verdicts it promises (issue: validation harness part 2):
 //! nominal passes, the torso mass mismatch is caught (and the smallest caught error is small),
-//! low friction fails on slip, the push is reported, the second robot passes, and the
+//! low friction fails on slip, the push recovers (and a harder one fails), the second robot passes, and the
 //! model-on-simulated-motion error shrinks with the time step. Also: the same run twice gives
 //! the same report, and malformed scenarios are rejected with the file, key and reason.
 
@@ -88,9 +88,10 @@ fn low_friction_fails_with_a_slip_verdict() {
 }
 
 #[test]
-fn push_is_reported() {
+fn push_recovers_and_a_harder_push_fails() {
     let o = run("push");
-    assert_eq!(o.expect, Expect::Report);
+    assert_eq!(o.expect, Expect::Pass);
+    assert!(o.passed && o.as_expected, "{:?}", o.verdicts);
     let r = o.recovery.as_ref().unwrap();
     assert!(r.tracking_rms_per_half_step.len() >= 2);
     // The push raises the first half step's tracking error above the nominal run's.
@@ -113,6 +114,17 @@ fn push_is_reported() {
         "{} vs {nominal_first}",
         r.tracking_rms_per_half_step[0]
     );
+    // The same scenario with a push sixteen times harder: the robot falls, and the verdict
+    // must say so.
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/push.toml");
+    let text = std::fs::read_to_string(&path)
+        .unwrap()
+        .replace("0.5, 0.5, 0.0, 0.0, 0.5", "8.0, 8.0, 0.0, 0.0, 8.0");
+    let scn = Scenario::parse(&text, &path).unwrap();
+    let mut plans = cache().lock().unwrap_or_else(|e| e.into_inner());
+    let hard = run_scenario(&scn, &mut plans, &mut |_| {}).unwrap();
+    assert!(hard.fell, "an 8 rad/s push did not topple the robot");
+    assert!(!hard.passed && !hard.as_expected);
 }
 
 #[test]

@@ -14,15 +14,15 @@ use gaitlab::validate::scenario::Scenario;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-/// `gaitlab validate`: every scenario, its verdict table and report directory; exit 1 when a
-/// scenario does not pass.
+/// `gaitlab validate`: every scenario, its verdict table and report directory; exit 0 when
+/// every scenario's verdict is the one its `expect` says, 1 when any is not.
 pub fn validate(scenarios: &[PathBuf], output: &Path, quiet: bool) -> Result<ExitCode> {
     let loaded = scenarios
         .iter()
         .map(|p| Scenario::load(p))
         .collect::<Result<Vec<_>, _>>()?;
     let mut plans = PlanCache::default();
-    let mut all_pass = true;
+    let mut unexpected = Vec::new();
     for scn in &loaded {
         if !quiet {
             eprintln!("scenario {} ({})", scn.spec.name, scn.path.display());
@@ -36,13 +36,21 @@ pub fn validate(scenarios: &[PathBuf], output: &Path, quiet: bool) -> Result<Exi
         write_report(&dir, &outcome)?;
         print!("{}", verdict_table(&outcome));
         println!("  report: {}/summary.md\n", dir.display());
-        all_pass &= outcome.passed;
+        if !outcome.as_expected {
+            unexpected.push(outcome.name.clone());
+        }
     }
-    Ok(if all_pass {
-        ExitCode::SUCCESS
+    if unexpected.is_empty() {
+        println!("{} scenario(s): every verdict as expected", loaded.len());
+        Ok(ExitCode::SUCCESS)
     } else {
-        ExitCode::from(1)
-    })
+        println!(
+            "{} scenario(s): NOT as expected: {}",
+            loaded.len(),
+            unexpected.join(", ")
+        );
+        Ok(ExitCode::from(1))
+    }
 }
 
 /// `gaitlab replay`: a gait directory replayed in rapier and compared with the model.

@@ -24,6 +24,9 @@ pub struct FootContact {
     pub point: Vector3<f64>,
     /// Σ normal impulse over the step (N·s); > 0 means the foot touched.
     pub normal_impulse: f64,
+    /// Σ over the contact points of (normal impulse × contact point), world (N·s·m): divided by
+    /// `normal_impulse` it is the centre of pressure, from the contact points alone.
+    pub normal_moment: Vector3<f64>,
     /// Number of solver contacts that carried a positive normal impulse.
     pub active_points: usize,
 }
@@ -36,6 +39,7 @@ impl FootContact {
             moment: Vector3::zeros(),
             point,
             normal_impulse: 0.0,
+            normal_moment: Vector3::zeros(),
             active_points: 0,
         }
     }
@@ -43,6 +47,12 @@ impl FootContact {
     /// Whether the foot carried any normal impulse in the step.
     pub fn touching(&self) -> bool {
         self.normal_impulse > 0.0
+    }
+
+    /// Centre of pressure (world): the contact points weighted by their normal impulses.
+    pub fn cop_point(&self) -> Option<Vector3<f64>> {
+        self.touching()
+            .then(|| self.normal_moment / self.normal_impulse)
     }
 }
 
@@ -79,6 +89,7 @@ pub fn foot_contact(
             f += j;
             m += (at - r).cross(j);
             out.normal_impulse += d.impulse;
+            out.normal_moment += from_vec(at) * d.impulse;
             if d.impulse > 0.0 {
                 out.active_points += 1;
             }

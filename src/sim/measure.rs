@@ -70,7 +70,7 @@ pub struct ModelView {
     /// [stance, swing].
     pub local: [Wrench<f64>; 2],
     /// Centre of pressure (y, z) of each foot in its own sole frame, when it carries load:
-    /// [stance, swing].
+    /// [stance, swing]. Computed from the contact points' normal impulses, not from the wrench.
     pub cop: [Option<(f64, f64)>; 2],
 }
 
@@ -104,18 +104,24 @@ impl StepRecord {
         };
         let stance = wrench_in(&mf, &self.feet[si], &mf.origin);
         let swing = wrench_in(&mf, &self.feet[wi], &self.feet[wi].point);
-        let own = |s: Side, i: usize| {
-            let f = ModelFrame::from_sole(s, &self.soles[i]);
-            wrench_in(&f, &self.feet[i], &f.origin)
+        let own_frame = |s: Side, i: usize| ModelFrame::from_sole(s, &self.soles[i]);
+        let frames = [own_frame(side, si), own_frame(side.other(), wi)];
+        let local = [
+            wrench_in(&frames[0], &self.feet[si], &frames[0].origin),
+            wrench_in(&frames[1], &self.feet[wi], &frames[1].origin),
+        ];
+        // The centre of pressure from the contact points (not from the wrench), in each foot's
+        // own sole frame.
+        let cop_of = |k: usize, i: usize| {
+            (local[k].force.x > min_normal)
+                .then(|| self.feet[i].cop_point())
+                .flatten()
+                .map(|p| {
+                    let v = frames[k].point(&p);
+                    (v.y, v.z)
+                })
         };
-        let local = [own(side, si), own(side.other(), wi)];
-        let cop = local.map(|w| {
-            if w.force.x > min_normal {
-                Some(w.cop())
-            } else {
-                None
-            }
-        });
+        let cop = [cop_of(0, si), cop_of(1, wi)];
         ModelView {
             q: relabel(robot, side, &self.q),
             dq: relabel(robot, side, &self.dq),

@@ -50,6 +50,10 @@ pub struct Measured {
     pub stance: Wrench<f64>,
     pub swing: Wrench<f64>,
     pub tau: [f64; NJ],
+    /// The stance foot's centre of pressure (y, z) in R0, from rapier's contact points weighted
+    /// by their normal impulses over both steps — not from the wrench (so that the model's
+    /// [`Wrench::cop`] is checked, not used on both sides); `None` below the load threshold.
+    pub stance_cop: Option<(f64, f64)>,
 }
 
 /// The comparison of a whole replay.
@@ -91,10 +95,14 @@ pub fn compare(
         let mut predicted_moving_base = None;
         if central {
             let (a, b) = (&views[n], &views[n + 1]);
+            let stance = mean_wrench(&a.stance, &b.stance);
             let m = Measured {
-                stance: mean_wrench(&a.stance, &b.stance),
+                stance,
                 swing: mean_wrench(&a.swing, &b.swing),
                 tau: std::array::from_fn(|j| 0.5 * (a.tau[j] + b.tau[j])),
+                stance_cop: (stance.force.x > min_normal)
+                    .then(|| stance_cop_points(records, n))
+                    .flatten(),
             };
             let acc: [f64; NJ] =
                 std::array::from_fn(|j| (views[n + 1].dq[j] - views[n - 1].dq[j]) / (2.0 * dt));
@@ -152,6 +160,20 @@ pub fn compare(
     }
 }
 
+/// The stance foot's centre of pressure over records n and n+1 from the contact points
+/// (normal-impulse-weighted), in the model frame of record n: (y, z) in R0.
+fn stance_cop_points(records: &[StepRecord], n: usize) -> Option<(f64, f64)> {
+    let i = foot_index(records[n].stance);
+    let (a, b) = (&records[n].feet[i], &records[n + 1].feet[i]);
+    let total = a.normal_impulse + b.normal_impulse;
+    (total > 0.0).then(|| {
+        let p = records[n]
+            .model_frame()
+            .point(&((a.normal_moment + b.normal_moment) / total));
+        (p.y, p.z)
+    })
+}
+
 /// The stance foot's motion at record n (central differences over n ± 1), in the model frame
 /// of record n: ω₀, ω̇₀ and the acceleration of the sole origin.
 fn stance_motion(robot: &Robot, records: &[StepRecord], n: usize, dt: f64) -> BaseMotion<f64> {
@@ -207,13 +229,27 @@ fn metrics_of(
     );
     let mut mb_torque = Stat::default();
     let mut tracking = Stat::default();
+    let mut last_tracking = Stat::default();
+    let last_half = steps
+        .iter()
+        .zip(records)
+        .filter(|(s, _)| s.included)
+        .map(|(_, r)| r.half_step)
+        .max();
     let (mut pd2, mut tau2) = (0.0, 0.0);
+    let mut cop_consistency = Stat::default();
     let cop_of = |w: &Wrench<f64>| (w.force.x > min_normal).then(|| w.cop());
-    for s in steps.iter().filter(|s| s.included) {
+    let dist_mm =
+        |a: (f64, f64), b: (f64, f64)| ((a.0 - b.0).powi(2) + (a.1 - b.1).powi(2)).sqrt() * 1e3;
+    for (s, rec) in steps.iter().zip(records).filter(|(s, _)| s.included) {
         let (Some(m), Some(p), Some(b)) = (&s.measured, &s.predicted, &s.predicted_moving_base)
         else {
             continue;
         };
+        let last = Some(rec.half_step) == last_half;
+        if let (Some(a), Some(b)) = (m.stance_cop, cop_of(&m.stance)) {
+            cop_consistency.push(dist_mm(a, b));
+        }
         let against = |r: &Wrench<f64>,
                        normal: &mut Stat,
                        tangential: &mut Stat,
@@ -223,8 +259,8 @@ fn metrics_of(
             normal.push(df.x / w);
             tangential.push((df.y * df.y + df.z * df.z).sqrt() / w);
             moment.push((m.stance.moment - r.moment).norm());
-            if let (Some(a), Some(b)) = (cop_of(&m.stance), cop_of(r)) {
-                cop.push(((a.0 - b.0).powi(2) + (a.1 - b.1).powi(2)).sqrt() * 1e3);
+            if let (Some(a), Some(b)) = (m.stance_cop, cop_of(r)) {
+                cop.push(dist_mm(a, b));
             }
         };
         against(
@@ -252,6 +288,9 @@ fn metrics_of(
             torque.push(m.tau[j] - p.tau[j]);
             mb_torque.push(m.tau[j] - b.tau[j]);
             tracking.push(s.view.q_ref[j] - s.view.q[j]);
+            if last {
+                last_tracking.push(s.view.q_ref[j] - s.view.q[j]);
+            }
             pd2 += (s.view.tau[j] - s.view.tau_ff[j]).powi(2);
             tau2 += s.view.tau[j].powi(2);
         }
@@ -273,6 +312,7 @@ fn metrics_of(
         moment_rms_nm: moment.rms(),
         cop_rms_mm: cop.rms(),
         cop_max_mm: cop.max_abs(),
+        cop_points_vs_wrench_rms_mm: cop_consistency.rms(),
         torque_rms_nm: torque.rms(),
         torque_max_nm: torque.max_abs(),
         mb_normal_force_rms_frac_weight: mb_normal.rms(),
@@ -301,6 +341,7 @@ fn metrics_of(
         plan_impact_velocity_jump_rel_err: max_of(&|i| i.plan_velocity_jump_rel_err),
         plan_impact_impulse_rel_err: max_of(&|i| i.plan_impulse_rel_err),
         tracking_rms_rad: tracking.rms(),
+        last_half_step_tracking_rms_rad: last_tracking.rms(),
         pd_torque_share: (tau2 > 0.0).then(|| (pd2 / tau2).sqrt()),
         stance_slip_max_mm: Some(slip * 1e3),
         stance_tilt_max_deg: Some(tilt.to_degrees()),

@@ -102,8 +102,7 @@ impl Series {
                 s.sim_m[k].push(m.stance.moment[k]);
                 s.pred_m[k].push(p.reaction.moment[k]);
             }
-            if m.stance.force.x > 0.05 * w {
-                let (y, z) = m.stance.cop();
+            if let Some((y, z)) = m.stance_cop.filter(|_| m.stance.force.x > 0.05 * w) {
                 s.cop_sim.push((z * 1e3, y * 1e3));
             }
             let (y, z) = st.plan.cop();

@@ -19,9 +19,14 @@ pub struct Metrics {
     pub tangential_force_rms_frac_weight: Option<f64>,
     /// RMS of |ΔM| about R0's origin (N·m).
     pub moment_rms_nm: Option<f64>,
-    /// RMS and largest CoP distance (mm), over steps where both carry load.
+    /// RMS and largest CoP distance (mm), over steps where both carry load: the simulated CoP
+    /// from rapier's contact points against the model's CoP of its predicted wrench.
     pub cop_rms_mm: Option<f64>,
     pub cop_max_mm: Option<f64>,
+    /// RMS distance (mm) between the simulated CoP from the contact points and the CoP of the
+    /// simulated wrench by the model's formula (y, z) = (−M_z/F_x, M_y/F_x): a check of the
+    /// measurement's reduction and of that formula, independent of the dynamics.
+    pub cop_points_vs_wrench_rms_mm: Option<f64>,
     /// RMS and largest (applied − predicted) joint torque (N·m).
     pub torque_rms_nm: Option<f64>,
     pub torque_max_nm: Option<f64>,
@@ -53,6 +58,9 @@ pub struct Metrics {
     pub plan_impact_impulse_rel_err: Option<f64>,
     /// RMS of q_ref − q over joints and steps (rad).
     pub tracking_rms_rad: Option<f64>,
+    /// The same over the last half step only: whether the tracking is back to normal at the end
+    /// of the run (push recovery).
+    pub last_half_step_tracking_rms_rad: Option<f64>,
     /// ‖τ − τ_ff‖ / ‖τ‖ over the continuous phase.
     pub pd_torque_share: Option<f64>,
     /// Largest tangential displacement of the stance sole origin within a half step (mm).
@@ -97,6 +105,7 @@ pub const FIELDS: &[&str] = &[
     "moment_rms_nm",
     "cop_rms_mm",
     "cop_max_mm",
+    "cop_points_vs_wrench_rms_mm",
     "torque_rms_nm",
     "torque_max_nm",
     "mb_normal_force_rms_frac_weight",
@@ -116,6 +125,7 @@ pub const FIELDS: &[&str] = &[
     "plan_impact_velocity_jump_rel_err",
     "plan_impact_impulse_rel_err",
     "tracking_rms_rad",
+    "last_half_step_tracking_rms_rad",
     "pd_torque_share",
     "stance_slip_max_mm",
     "stance_tilt_max_deg",
