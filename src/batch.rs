@@ -1,8 +1,9 @@
 //! Batch evaluation of states read from CSV: the `dynamics` and `impact` commands' contract.
 //!
 //! Input columns are found by header name (any order, extra columns ignored). A missing column,
-//! a row with the wrong number of fields or a field that is not a finite number is reported
-//! with the file and line number.
+//! a column named twice, a row with the wrong number of fields, a field that is not a finite
+//! number or lies outside its bound ([`bound`]) is reported with the file, the line number and
+//! the column; a row whose result would not be finite is refused (nothing is written).
 
 use crate::dynamics::{impact_map, inverse_dynamics};
 use crate::model::{Robot, NJ};
@@ -31,6 +32,25 @@ pub enum CsvError {
     Empty { file: String },
 }
 
+/// Largest |joint angle| accepted (rad): 16 turns, room for unwrapped encoder angles.
+pub const MAX_ANGLE: f64 = 100.0;
+/// Largest |joint rate| accepted (rad/s).
+pub const MAX_RATE: f64 = 1e3;
+/// Largest |joint acceleration| accepted (rad/s²).
+pub const MAX_ACCEL: f64 = 1e6;
+
+/// The bound on a state column by its prefix (`q`, `dq`, `ddq`): values beyond it are not a
+/// state of a walking robot, and would only give overflowing results.
+pub fn bound(column: &str) -> f64 {
+    if column.starts_with("ddq") {
+        MAX_ACCEL
+    } else if column.starts_with("dq") {
+        MAX_RATE
+    } else {
+        MAX_ANGLE
+    }
+}
+
 /// Column names `prefix1..prefix12`.
 pub fn joint_columns(prefix: &str) -> Vec<String> {
     (1..=NJ).map(|j| format!("{prefix}{j}")).collect()
@@ -38,6 +58,14 @@ pub fn joint_columns(prefix: &str) -> Vec<String> {
 
 /// Reads the named columns of a CSV text: one `Vec<f64>` per data row, in `columns` order.
 pub fn read_columns(text: &str, file: &str, columns: &[String]) -> Result<Vec<Vec<f64>>, CsvError> {
+    Ok(read_rows(text, file, columns)?
+        .into_iter()
+        .map(|(_, r)| r)
+        .collect())
+}
+
+/// [`read_columns`] with each row's line number.
+fn read_rows(text: &str, file: &str, columns: &[String]) -> Result<Vec<(usize, Vec<f64>)>, CsvError> {
     let mut rdr = csv::ReaderBuilder::new()
         .has_headers(true)
         .flexible(true)
@@ -51,6 +79,19 @@ pub fn read_columns(text: &str, file: &str, columns: &[String]) -> Result<Vec<Ve
             problem: e.to_string(),
         })?
         .clone();
+    for (i, h) in headers.iter().enumerate() {
+        if let Some(j) = headers.iter().take(i).position(|g| g == h) {
+            return Err(CsvError::Row {
+                file: file.into(),
+                line: 1,
+                problem: format!(
+                    "column `{h}` appears twice (fields {} and {})",
+                    j + 1,
+                    i + 1
+                ),
+            });
+        }
+    }
     let need = columns
         .first()
         .map(|f| format!("{f}..{}", columns.last().unwrap()))
@@ -102,9 +143,20 @@ pub fn read_columns(text: &str, file: &str, columns: &[String]) -> Result<Vec<Ve
                     problem: format!("column {}: `{field}` is not finite", columns[c]),
                 });
             }
+            let b = bound(&columns[c]);
+            if v.abs() > b {
+                return Err(CsvError::Row {
+                    file: file.into(),
+                    line,
+                    problem: format!(
+                        "column {}: `{field}` is out of range (|value| ≤ {b:e})",
+                        columns[c]
+                    ),
+                });
+            }
             row.push(v);
         }
-        rows.push(row);
+        rows.push((line, row));
     }
     if rows.is_empty() {
         return Err(CsvError::Empty { file: file.into() });
@@ -114,6 +166,21 @@ pub fn read_columns(text: &str, file: &str, columns: &[String]) -> Result<Vec<Ve
 
 fn block(row: &[f64], k: usize) -> [f64; NJ] {
     std::array::from_fn(|i| row[k * NJ + i])
+}
+
+/// Refuses a result row with a value that is not finite (line = the input row's line).
+fn finite_row(file: &str, line: usize, header: &[String], row: &[f64]) -> Result<(), CsvError> {
+    match row.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(i) => Err(CsvError::Row {
+            file: file.into(),
+            line,
+            problem: format!(
+                "the result is not finite (output column {}): the state is outside what the model can evaluate",
+                header[i]
+            ),
+        }),
+    }
 }
 
 fn format_rows(header: &[String], rows: &[Vec<f64>]) -> String {
@@ -137,20 +204,19 @@ pub fn dynamics_csv(robot: &Robot, text: &str, file: &str) -> Result<String, Csv
     let mut cols = joint_columns("q");
     cols.extend(joint_columns("dq"));
     cols.extend(joint_columns("ddq"));
-    let rows = read_columns(text, file, &cols)?;
+    let rows = read_rows(text, file, &cols)?;
     let mut header = joint_columns("tau");
     header.extend(["fx", "fy", "fz", "mx", "my", "mz", "cop_y", "cop_z"].map(String::from));
-    let out: Vec<Vec<f64>> = rows
-        .iter()
-        .map(|r| {
-            let res = inverse_dynamics(robot, &block(r, 0), &block(r, 1), &block(r, 2));
-            let (cy, cz) = res.reaction.cop();
-            let mut o = res.tau.to_vec();
-            o.extend(res.reaction.to_array());
-            o.extend([cy, cz]);
-            o
-        })
-        .collect();
+    let mut out = Vec::with_capacity(rows.len());
+    for (line, r) in rows {
+        let res = inverse_dynamics(robot, &block(&r, 0), &block(&r, 1), &block(&r, 2));
+        let (cy, cz) = res.reaction.cop();
+        let mut o = res.tau.to_vec();
+        o.extend(res.reaction.to_array());
+        o.extend([cy, cz]);
+        finite_row(file, line, &header, &o)?;
+        out.push(o);
+    }
     Ok(format_rows(&header, &out))
 }
 
@@ -160,7 +226,7 @@ pub fn dynamics_csv(robot: &Robot, text: &str, file: &str) -> Result<String, Csv
 pub fn impact_csv(robot: &Robot, text: &str, file: &str) -> Result<String, CsvError> {
     let mut cols = joint_columns("q");
     cols.extend(joint_columns("dq"));
-    let rows = read_columns(text, file, &cols)?;
+    let rows = read_rows(text, file, &cols)?;
     let mut header = joint_columns("dq");
     header.extend(
         [
@@ -181,10 +247,10 @@ pub fn impact_csv(robot: &Robot, text: &str, file: &str) -> Result<String, CsvEr
         .map(String::from),
     );
     let mut out = Vec::with_capacity(rows.len());
-    for (n, r) in rows.iter().enumerate() {
-        let imp = impact_map(robot, &block(r, 0), &block(r, 1)).map_err(|e| CsvError::Row {
+    for (line, r) in rows {
+        let imp = impact_map(robot, &block(&r, 0), &block(&r, 1)).map_err(|e| CsvError::Row {
             file: file.into(),
-            line: n + 2,
+            line,
             problem: e.to_string(),
         })?;
         let mut o = imp.dq_plus.to_vec();
@@ -192,6 +258,7 @@ pub fn impact_csv(robot: &Robot, text: &str, file: &str) -> Result<String, CsvEr
         o.extend(imp.w0.iter());
         o.extend(imp.impulse.to_array());
         o.push(imp.energy_lost());
+        finite_row(file, line, &header, &o)?;
         out.push(o);
     }
     Ok(format_rows(&header, &out))

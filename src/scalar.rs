@@ -31,3 +31,13 @@ impl<const N: usize> Real for num_dual::DualSVec64<N> {
         self.re
     }
 }
+
+/// A number for an error message: plain when moderate, in scientific notation when huge or tiny
+/// (`1e300`, not three hundred digits).
+pub fn show(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && !(1e-4..1e6).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}

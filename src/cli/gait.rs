@@ -1,7 +1,10 @@
 //! `gaitlab params`, `evaluate`, `optimize` and `sweep`: gaits from parameters and from the
 //! planner.
 
-use super::{emit, file_list, progress, robot, settings, start_params};
+use super::{
+    check_file_output, committed, emit, file_list, inputs_outside, progress, robot, robot_label,
+    settings, start_params,
+};
 use anyhow::{Context, Result};
 use gaitlab::gait::evaluation::{evaluate as evaluate_params, GaitModel};
 use gaitlab::gait::figures::{criterion_vs_speed, gait_figures};
@@ -9,7 +12,7 @@ use gaitlab::gait::file::{write_gait_dir, GaitFile};
 use gaitlab::gait::initial::initial_guess;
 use gaitlab::gait::report::constraint_report;
 use gaitlab::gait::ParamFile;
-use gaitlab::io::write_atomic;
+use gaitlab::io::{write_atomic, OutputDir};
 use gaitlab::model::Robot;
 use gaitlab::plan::sweep::{parse_speeds, SweepPoint};
 use gaitlab::plan::{optimize as plan, Plan, PlanRequest};
@@ -18,9 +21,14 @@ use std::process::ExitCode;
 
 /// `gaitlab params --initial`: the built-in initial guess as a parameter file.
 pub fn params(path: &Option<PathBuf>, ts: f64, output: &Option<PathBuf>) -> Result<()> {
+    check_file_output(output)?;
     let r = robot(path)?;
-    let p = initial_guess(&r, &settings(ts)?)
-        .context("the built-in initial guess does not fit this robot")?;
+    let p = initial_guess(&r, &settings(ts)?).with_context(|| {
+        format!(
+            "{}the built-in initial guess does not fit this robot",
+            robot_label(path)
+        )
+    })?;
     emit(output, &ParamFile::from_vector(&p).to_toml())
 }
 
@@ -36,6 +44,10 @@ pub fn evaluate(
     let r = robot(path)?;
     let s = settings(ts)?;
     let p = ParamFile::load(params)?;
+    let mut inputs = vec![params];
+    inputs.extend(path.as_deref());
+    inputs_outside(output, &inputs)?;
+    let out = OutputDir::begin(output)?;
     let model = GaitModel::new(r.clone(), s.clone());
     let ev = evaluate_params(&model, &p).with_context(|| {
         format!(
@@ -43,10 +55,12 @@ pub fn evaluate(
             params.display()
         )
     })?;
-    print!("{}", constraint_report(&r, &ev));
     let record = GaitFile::new(&r, &s, &ev, None);
-    let mut files = write_gait_dir(output, &r, &record, &ev)?;
-    files.extend(gait_figures(output, &r, &ev)?);
+    let mut files = write_gait_dir(out.path(), &r, &record, &ev)
+        .with_context(|| format!("{}: cannot write the gait", params.display()))?;
+    files.extend(gait_figures(out.path(), &r, &ev)?);
+    print!("{}", constraint_report(&r, &ev));
+    let files = committed(out, files)?;
     if !quiet {
         eprintln!("wrote {}", file_list(&files));
     }
@@ -69,16 +83,33 @@ pub fn optimize(
         start: from.map(start_params).transpose()?,
         ..PlanRequest::default()
     };
-    Ok(plan_gait(&r, &req, output, quiet)?.1)
+    let mut inputs: Vec<&Path> = path.iter().map(|p| p.as_path()).collect();
+    // `--from DIR -o DIR` re-plans a gait in place: it is read before the directory is replaced.
+    let own = [output.to_path_buf(), output.join("gait.json")];
+    inputs.extend(from.filter(|f| !own.iter().any(|o| o == f)));
+    inputs_outside(output, &inputs)?;
+    let out = OutputDir::begin(output)?;
+    let label = match from {
+        Some(f) => format!("{}(from {}) ", robot_label(path), f.display()),
+        None => robot_label(path),
+    };
+    let (_, code, files) = plan_gait(&r, &req, out.path(), quiet)
+        .with_context(|| format!("{label}planning failed"))?;
+    let files = committed(out, files)?;
+    if !quiet {
+        eprintln!("wrote {}", file_list(&files));
+    }
+    Ok(code)
 }
 
-/// Plans, writes the gait directory and its figures, prints the report.
+/// Plans, writes the gait directory and its figures into `output` (a temporary directory the
+/// caller commits), prints the report; returns the plan, the exit status and the files.
 pub fn plan_gait(
     r: &Robot,
     req: &PlanRequest,
     output: &Path,
     quiet: bool,
-) -> Result<(Plan, ExitCode)> {
+) -> Result<(Plan, ExitCode, Vec<PathBuf>)> {
     if !quiet {
         eprintln!(
             "planning {} gait, T_s = {} s{}",
@@ -101,11 +132,8 @@ pub fn plan_gait(
         plan.result.evaluations + plan.result.derivative_evaluations,
         plan.result.seconds
     );
-    if !quiet {
-        eprintln!("wrote {}", file_list(&files));
-    }
     let code = ExitCode::from(plan.result.status.exit_code() as u8);
-    Ok((plan, code))
+    Ok((plan, code, files))
 }
 
 /// `gaitlab sweep`: optimal gaits at imposed speeds, the table, the figure and the top speed.
@@ -122,6 +150,9 @@ pub fn sweep(
         settings: settings(ts)?,
         ..PlanRequest::default()
     };
+    let inputs: Vec<&Path> = path.iter().map(|p| p.as_path()).collect();
+    inputs_outside(output, &inputs)?;
+    let out = OutputDir::begin(output)?;
     if !quiet {
         eprintln!(
             "sweeping {} speeds on {} (T_s = {ts} s, two threads)",
@@ -137,9 +168,13 @@ pub fn sweep(
             );
         }
     });
-    write_atomic(&output.join("sweep.csv"), result.to_csv().as_bytes())?;
+    let csv = result.to_csv();
+    if let Err((line, column)) = gaitlab::io::check_csv_finite(&csv) {
+        anyhow::bail!("{}: sweep.csv line {line}, column {column}: refusing to write a non-finite value", output.display());
+    }
+    write_atomic(&out.path().join("sweep.csv"), csv.as_bytes())?;
     write_atomic(
-        &output.join("sweep.json"),
+        &out.path().join("sweep.json"),
         serde_json::to_string_pretty(&result)?.as_bytes(),
     )?;
     let (ok, bad): (Vec<_>, Vec<_>) = result.points.iter().partition(|p| p.is_feasible());
@@ -150,11 +185,12 @@ pub fn sweep(
             .collect::<Vec<_>>()
     };
     criterion_vs_speed(
-        output,
+        out.path(),
         &r.name,
         &pts(&ok),
         &bad.iter().map(|p| p.speed).collect::<Vec<_>>(),
     )?;
+    out.commit()?;
     print!("{}", result.to_csv());
     match result.max_feasible_speed {
         Some(v) => println!(

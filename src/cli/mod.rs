@@ -13,6 +13,7 @@ use clap::{Parser, Subcommand};
 use gaitlab::gait::{GaitSettings, ParamFile, NP};
 use gaitlab::io::write_atomic;
 use gaitlab::model::Robot;
+use gaitlab::sim::SimSettings;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -72,7 +73,7 @@ pub enum Command {
         initial: bool,
         #[arg(long)]
         robot: Option<PathBuf>,
-        #[arg(long, default_value_t = 0.58)]
+        #[arg(long, default_value_t = 0.58, allow_negative_numbers = true, value_parser = parse_ts)]
         ts: f64,
         #[arg(short, long)]
         output: Option<PathBuf>,
@@ -83,7 +84,7 @@ pub enum Command {
         robot: Option<PathBuf>,
         #[arg(long)]
         params: PathBuf,
-        #[arg(long, default_value_t = 0.58)]
+        #[arg(long, default_value_t = 0.58, allow_negative_numbers = true, value_parser = parse_ts)]
         ts: f64,
         #[arg(short, long, default_value = "gait")]
         output: PathBuf,
@@ -92,10 +93,10 @@ pub enum Command {
     Optimize {
         #[arg(long)]
         robot: Option<PathBuf>,
-        #[arg(long, default_value_t = 0.58)]
+        #[arg(long, default_value_t = 0.58, allow_negative_numbers = true, value_parser = parse_ts)]
         ts: f64,
         /// Impose this average speed (m/s).
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true, value_parser = parse_speed)]
         speed: Option<f64>,
         /// Start from a parameter file (TOML) or a gait directory / gait.json.
         #[arg(long)]
@@ -107,10 +108,10 @@ pub enum Command {
     Sweep {
         #[arg(long)]
         robot: Option<PathBuf>,
-        #[arg(long, default_value_t = 0.58)]
+        #[arg(long, default_value_t = 0.58, allow_negative_numbers = true, value_parser = parse_ts)]
         ts: f64,
         /// Speeds as FROM:TO:STEP (inclusive) or a comma-separated list (m/s).
-        #[arg(long, default_value = "0.30:0.75:0.05")]
+        #[arg(long, default_value = "0.30:0.75:0.05", allow_hyphen_values = true)]
         speeds: String,
         #[arg(short, long, default_value = "sweep")]
         output: PathBuf,
@@ -130,18 +131,105 @@ pub enum Command {
         #[arg(long)]
         gait: PathBuf,
         /// Half steps to walk.
-        #[arg(long, default_value_t = 10)]
+        #[arg(long, default_value_t = 10, allow_negative_numbers = true, value_parser = parse_steps)]
         steps: usize,
         /// Simulator time step (s).
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true, value_parser = parse_dt)]
         dt: Option<f64>,
         #[arg(short, long, default_value = "replay")]
         output: PathBuf,
     },
 }
 
+/// A number option: finite (`nan`, `inf` are bad input).
+fn number(s: &str) -> Result<f64, String> {
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{s}` is not a number"))?;
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(format!("must be a finite number, got {v}"))
+    }
+}
+
+/// `--ts`: a half-step duration within the planner's bounds.
+fn parse_ts(s: &str) -> Result<f64, String> {
+    let ts = number(s)?;
+    GaitSettings {
+        ts,
+        ..GaitSettings::default()
+    }
+    .validate()
+    .map_err(|e| e.problem)?;
+    Ok(ts)
+}
+
+/// `--speed`: an average speed within the planner's bounds.
+fn parse_speed(s: &str) -> Result<f64, String> {
+    let v = number(s)?;
+    gaitlab::plan::check_speed(v)?;
+    Ok(v)
+}
+
+/// `--dt`: a simulator time step the replay accepts.
+fn parse_dt(s: &str) -> Result<f64, String> {
+    let dt = number(s)?;
+    if !(dt > 0.0) {
+        return Err(format!("the time step must be positive, got {dt}"));
+    }
+    SimSettings::default()
+        .with_dt(dt)
+        .validate()
+        .map_err(|e| match e {
+            gaitlab::sim::SimError::Settings { problem, .. } => problem,
+            other => other.to_string(),
+        })?;
+    Ok(dt)
+}
+
+/// `--steps`: 1 to the replay's largest number of half steps.
+fn parse_steps(s: &str) -> Result<usize, String> {
+    let max = gaitlab::sim::settings::MAX_HALF_STEPS;
+    match s.trim().parse::<i64>() {
+        Ok(n) if n >= 1 && n as u64 <= max as u64 => Ok(n as usize),
+        Ok(n) => Err(format!("the number of half steps must be in 1..={max}, got {n}")),
+        Err(_) => Err(format!("`{s}` is not a whole number")),
+    }
+}
+
+/// Prints an error and its causes on one line, each cause once: a cause whose text the message
+/// already holds is left out (error types that show their source in their own message would
+/// otherwise repeat it).
+pub fn report_error(e: &anyhow::Error) {
+    let mut msg = String::new();
+    let mut last = String::new();
+    for cause in e.chain() {
+        let c = cause.to_string();
+        if msg.contains(&c) {
+            continue;
+        }
+        if !last.is_empty() && c.contains(&last) {
+            // The cause repeats the message before it and adds to it: keep the fuller text.
+            let keep = msg.len() - last.len();
+            msg.truncate(keep);
+            msg.push_str(&c);
+        } else {
+            if !msg.is_empty() {
+                msg.push_str(": ");
+            }
+            msg.push_str(&c);
+        }
+        last = c;
+    }
+    eprintln!("error: {msg}");
+}
+
 /// Runs the parsed command line.
 pub fn run(cli: Cli) -> Result<ExitCode> {
+    // An interrupted run removes its temporary outputs (exit status `io::INTERRUPTED`).
+    let _ = gaitlab::io::remove_on_interrupt();
     let quiet = cli.quiet;
     let Some(command) = cli.command else {
         return validate::main_job(quiet);
@@ -212,6 +300,36 @@ fn settings(ts: f64) -> Result<GaitSettings> {
     Ok(s)
 }
 
+/// Checks a single-file output location before the work.
+fn check_file_output(path: &Option<PathBuf>) -> Result<()> {
+    if let Some(p) = path {
+        gaitlab::io::check_output_file(p)?;
+    }
+    Ok(())
+}
+
+/// Refuses an output directory that holds (or is) one of the command's inputs: replacing it
+/// would destroy the input.
+fn inputs_outside(output: &Path, inputs: &[&Path]) -> Result<()> {
+    for i in inputs {
+        if gaitlab::io::is_within(i, output) {
+            anyhow::bail!(
+                "{}: the output directory would replace the input {} (it is inside it); choose another -o",
+                output.display(),
+                i.display()
+            );
+        }
+    }
+    Ok(())
+}
+
+/// "ROBOT: " for error messages about what a robot file leads to (empty for SPEJBL).
+fn robot_label(path: &Option<PathBuf>) -> String {
+    path.as_ref()
+        .map(|p| format!("{}: ", p.display()))
+        .unwrap_or_else(|| "<embedded SPEJBL>: ".into())
+}
+
 /// Writes `text` to `path`, or stdout when `None`.
 fn emit(path: &Option<PathBuf>, text: &str) -> Result<()> {
     match path {
@@ -234,6 +352,20 @@ fn start_params(path: &Path) -> Result<[f64; NP]> {
     } else {
         Ok(ParamFile::load(path)?)
     }
+}
+
+/// Commits an output directory; returns `files` (written under its temporary path) under their
+/// final names.
+fn committed(out: gaitlab::io::OutputDir, files: Vec<PathBuf>) -> Result<Vec<PathBuf>> {
+    let tmp = out.path().to_path_buf();
+    let target = out.commit()?;
+    Ok(files
+        .into_iter()
+        .map(|f| match f.strip_prefix(&tmp) {
+            Ok(rel) => target.join(rel),
+            Err(_) => f,
+        })
+        .collect())
 }
 
 /// "a, b, c" of the files a command wrote.

@@ -1,6 +1,6 @@
 //! `gaitlab model`, `urdf`, `dynamics` and `impact`: the robot and its dynamics on CSV states.
 
-use super::{emit, read, robot};
+use super::{check_file_output, emit, read, robot};
 use anyhow::Result;
 use gaitlab::batch::CsvError;
 use gaitlab::io::write_atomic;
@@ -9,6 +9,9 @@ use std::path::{Path, PathBuf};
 
 /// `gaitlab model`: the robot summary, or the robot file written for editing.
 pub fn model(path: &Option<PathBuf>, write: Option<&Path>, quiet: bool) -> Result<()> {
+    if let Some(out) = write {
+        gaitlab::io::check_output_file(out)?;
+    }
     let r = robot(path)?;
     if let Some(out) = write {
         write_atomic(out, r.to_toml().as_bytes())?;
@@ -23,6 +26,7 @@ pub fn model(path: &Option<PathBuf>, write: Option<&Path>, quiet: bool) -> Resul
 
 /// `gaitlab urdf`: the robot as URDF.
 pub fn urdf(path: &Option<PathBuf>, output: &Option<PathBuf>) -> Result<()> {
+    check_file_output(output)?;
     let r = robot(path)?;
     emit(output, &gaitlab::robot_file::urdf::to_urdf(&r))
 }
@@ -34,6 +38,7 @@ pub fn batch(
     output: &Option<PathBuf>,
     run: fn(&Robot, &str, &str) -> Result<String, CsvError>,
 ) -> Result<()> {
+    check_file_output(output)?;
     let r = robot(path)?;
     let text = read(input)?;
     emit(output, &run(&r, &text, &input.display().to_string())?)

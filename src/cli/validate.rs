@@ -1,16 +1,17 @@
 //! `gaitlab validate`, `replay` and the main job: the planned gait in rapier against the model.
 
 use super::gait::plan_gait;
-use super::progress;
-use anyhow::Result;
+use super::{committed, file_list, inputs_outside, progress};
+use anyhow::{Context, Result};
+use gaitlab::io::OutputDir;
 use gaitlab::model::Robot;
 use gaitlab::plan::reference::PlannedGait;
 use gaitlab::plan::PlanRequest;
 use gaitlab::sim::SimSettings;
 use gaitlab::validate::replay_and_compare;
 use gaitlab::validate::report::{verdict_table, write_report};
-use gaitlab::validate::run::{run_scenario, PlanCache};
-use gaitlab::validate::scenario::Scenario;
+use gaitlab::validate::run::{check_inputs, run_scenario, PlanCache};
+use gaitlab::validate::scenario::{check_unique_names, Scenario};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -21,18 +22,33 @@ pub fn validate(scenarios: &[PathBuf], output: &Path, quiet: bool) -> Result<Exi
         .iter()
         .map(|p| Scenario::load(p))
         .collect::<Result<Vec<_>, _>>()?;
+    check_unique_names(&loaded)?;
+    // Every input and every report location is checked before the first simulation; the
+    // reports are committed together once every scenario has run.
+    let mut dirs = Vec::with_capacity(loaded.len());
+    for scn in &loaded {
+        check_inputs(scn)?;
+        let dir = output.join(&scn.spec.name);
+        let mut inputs = vec![scn.path.as_path()];
+        inputs.extend(scn.robot_path.as_deref());
+        inputs.extend(scn.gait_path.as_deref());
+        inputs_outside(&dir, &inputs)?;
+        dirs.push(OutputDir::begin(&dir)?);
+    }
     let mut plans = PlanCache::default();
     let mut all_pass = true;
-    for scn in &loaded {
+    for (scn, out) in loaded.iter().zip(&dirs) {
         if !quiet {
             eprintln!("scenario {} ({})", scn.spec.name, scn.path.display());
         }
         let outcome = run_scenario(scn, &mut plans, quiet)?;
-        let dir = output.join(&outcome.name);
-        write_report(&dir, &outcome)?;
+        write_report(out.path(), &outcome)?;
         print!("{}", verdict_table(&outcome));
-        println!("  report: {}/summary.md\n", dir.display());
+        println!("  report: {}/summary.md\n", out.target().display());
         all_pass &= outcome.passed;
+    }
+    for out in dirs {
+        out.commit()?;
     }
     Ok(if all_pass {
         ExitCode::SUCCESS
@@ -57,25 +73,37 @@ pub fn replay(
     if let Some(dt) = dt {
         settings = settings.with_dt(dt);
     }
+    settings.validate().context("--steps/--dt")?;
+    inputs_outside(output, &[gait])?;
+    let out = OutputDir::begin(output)?;
     let result = replay_and_compare(
         &planned.robot,
         &planned.robot,
         &planned,
         &settings,
         &mut progress::half_steps(quiet, steps),
-    )?;
+    )
+    .with_context(|| format!("{}: simulation", gait.display()))?;
     if !quiet {
         eprintln!();
     }
-    result.write_timeseries_csv(&output.join("timeseries.csv"))?;
-    result.write_summary_json(&output.join("summary.json"))?;
-    print!("{}", result.summary_text());
-    if !quiet {
-        eprintln!(
-            "wrote {}/timeseries.csv, {}/summary.json",
-            output.display(),
-            output.display()
+    let csv = result.timeseries_csv();
+    if let Err((line, column)) = gaitlab::io::check_csv_finite(&csv) {
+        anyhow::bail!(
+            "{}: the simulation diverged (timeseries.csv line {line}, column {column} is not finite)",
+            gait.display()
         );
+    }
+    let files = vec![
+        out.path().join("timeseries.csv"),
+        out.path().join("summary.json"),
+    ];
+    gaitlab::io::write_atomic(&files[0], csv.as_bytes())?;
+    result.write_summary_json(&files[1])?;
+    print!("{}", result.summary_text());
+    let files = committed(out, files)?;
+    if !quiet {
+        eprintln!("wrote {}", file_list(&files));
     }
     Ok(())
 }
@@ -89,7 +117,8 @@ pub fn main_job(quiet: bool) -> Result<ExitCode> {
     let r = Robot::spejbl();
     let req = PlanRequest::default();
     let root = Path::new("report");
-    let (plan, code) = plan_gait(&r, &req, &root.join("gait"), quiet)?;
+    let out = OutputDir::begin(root)?;
+    let (plan, code, _) = plan_gait(&r, &req, &out.path().join("gait"), quiet)?;
     let scn = Scenario::parse(NOMINAL, Path::new("scenarios/nominal.toml"))?;
     let mut plans = PlanCache::default();
     plans.insert(&r, req.settings.ts, None, PlannedGait::from_plan(&r, &plan));
@@ -98,7 +127,8 @@ pub fn main_job(quiet: bool) -> Result<ExitCode> {
     }
     let outcome = run_scenario(&scn, &mut plans, quiet)?;
     let dir = root.join(&outcome.name);
-    write_report(&dir, &outcome)?;
+    write_report(&out.path().join(&outcome.name), &outcome)?;
+    out.commit()?;
     print!("\n{}", verdict_table(&outcome));
     println!("\nfigures and data: {}/ (gait: stance_normal_reaction, joint_trajectories, cop_in_foot, torques)", root.join("gait").display());
     println!("validation report: {}/summary.md (normal_force, moments, cop_paths, impact_velocity_jumps, tracking_error)", dir.display());

@@ -83,10 +83,18 @@ pub enum GaitFileError {
     Parse { file: String, message: String },
     #[error("{file}: params: {problem}")]
     Params { file: String, problem: String },
+    #[error("{file}: {field}: {problem}")]
+    Invalid {
+        file: String,
+        field: String,
+        problem: String,
+    },
     #[error(transparent)]
     Robot(#[from] ModelError),
     #[error(transparent)]
     Write(#[from] WriteError),
+    #[error("refusing to write a non-finite value ({what}): the evaluation is not finite")]
+    NotFinite { what: String },
 }
 
 impl GaitFile {
@@ -140,13 +148,26 @@ impl GaitFile {
                 file: file.to_string(),
                 problem: format!("missing parameter {n}"),
             })?;
-            if !v.is_finite() {
-                return Err(GaitFileError::Params {
-                    file: file.to_string(),
-                    problem: format!("{n} is not finite"),
-                });
-            }
         }
+        super::params::check(&p, file).map_err(|e| GaitFileError::Params {
+            file: file.to_string(),
+            problem: match e {
+                super::params::ParamError::OutOfRange {
+                    field,
+                    value,
+                    bound,
+                    unit,
+                    ..
+                } => format!(
+                    "{field}: {} is out of range (|value| ≤ {bound:.4} {unit})",
+                    crate::scalar::show(value)
+                ),
+                super::params::ParamError::NotFinite { field, value, .. } => {
+                    format!("{field}: must be a finite number, got {value}")
+                }
+                other => other.to_string(),
+            },
+        })?;
         if let Some(extra) = self
             .params
             .keys()
@@ -223,13 +244,26 @@ pub fn samples_csv(robot: &Robot, ev: &Evaluation) -> String {
     s
 }
 
-/// Writes gait.json, samples.csv and robot.toml into `dir`; returns the paths.
+/// Writes gait.json, samples.csv and robot.toml into `dir`; returns the paths. A record or a
+/// sample that is not finite is refused (JSON would write it as `null`, CSV as `NaN`), before
+/// anything is written.
 pub fn write_gait_dir(
     dir: &Path,
     robot: &Robot,
     record: &GaitFile,
     ev: &Evaluation,
-) -> Result<Vec<PathBuf>, WriteError> {
+) -> Result<Vec<PathBuf>, GaitFileError> {
+    let samples = samples_csv(robot, ev);
+    if let Some(field) = record.non_finite_field() {
+        return Err(GaitFileError::NotFinite {
+            what: format!("gait.json field {field}"),
+        });
+    }
+    if let Err((line, column)) = crate::io::check_csv_finite(&samples) {
+        return Err(GaitFileError::NotFinite {
+            what: format!("samples.csv line {line}, column {column}"),
+        });
+    }
     let json = serde_json::to_string_pretty(record).expect("gait record serialises");
     let paths = [
         dir.join("gait.json"),
@@ -237,9 +271,150 @@ pub fn write_gait_dir(
         dir.join("robot.toml"),
     ];
     write_atomic(&paths[0], json.as_bytes())?;
-    write_atomic(&paths[1], samples_csv(robot, ev).as_bytes())?;
+    write_atomic(&paths[1], samples.as_bytes())?;
     write_atomic(&paths[2], robot.to_toml().as_bytes())?;
     Ok(paths.to_vec())
+}
+
+/// Relative tolerance of the consistency check of a gait file's derived fields against their
+/// recomputation (the writer stores exact round-trip values; 1e-9 leaves room for another
+/// platform's last-bit differences).
+pub const CONSISTENCY_TOL: f64 = 1e-9;
+
+impl GaitFile {
+    /// The first number of the record that is not finite (`None`: all are).
+    pub fn non_finite_field(&self) -> Option<String> {
+        let scalars = [
+            ("ts", self.ts),
+            ("step_length", self.step_length),
+            ("speed", self.speed),
+            ("criterion", self.criterion),
+            ("max_violation", self.max_violation),
+            ("mean_vertical_reaction", self.mean_vertical_reaction),
+            ("min_cop_margin", self.min_cop_margin),
+            ("impact.energy_lost", self.impact.energy_lost),
+        ];
+        let arrays = [
+            ("impact.dq_minus", &self.impact.dq_minus),
+            ("impact.dq_plus", &self.impact.dq_plus),
+            ("impact.impulse", &self.impact.impulse),
+        ];
+        scalars
+            .iter()
+            .find(|(_, v)| !v.is_finite())
+            .map(|(k, _)| k.to_string())
+            .or_else(|| {
+                arrays.iter().find_map(|(k, a)| {
+                    a.iter()
+                        .position(|v| !v.is_finite())
+                        .map(|i| format!("{k}[{i}]"))
+                })
+            })
+            .or_else(|| {
+                self.params
+                    .iter()
+                    .chain(self.violations.iter())
+                    .find(|(_, v)| !v.is_finite())
+                    .map(|(k, _)| k.clone())
+            })
+    }
+
+    /// Checks the record against itself and against the half step its parameters and settings
+    /// define on `robot`: `ts` equals `settings.ts`, the robot's name, and `step_length`,
+    /// `speed`, `criterion` and the impact (`dq_minus`, `dq_plus`, `impulse`, `energy_lost`)
+    /// equal their recomputation within [`CONSISTENCY_TOL`] (relative). Errors name the field.
+    pub fn check_consistency(
+        &self,
+        p: &[f64; NP],
+        robot: &Robot,
+        file: &str,
+    ) -> Result<(), GaitFileError> {
+        let bad = |field: &str, problem: String| GaitFileError::Invalid {
+            file: file.to_string(),
+            field: field.to_string(),
+            problem,
+        };
+        if let Some(field) = self.non_finite_field() {
+            return Err(bad(&field, "must be a finite number".into()));
+        }
+        self.settings
+            .validate()
+            .map_err(|e| bad(&format!("settings.{}", e.field), e.problem))?;
+        if self.ts != self.settings.ts {
+            return Err(bad(
+                "ts",
+                format!(
+                    "{} disagrees with settings.ts = {} (the half step's duration)",
+                    self.ts, self.settings.ts
+                ),
+            ));
+        }
+        if self.robot != robot.name {
+            return Err(bad(
+                "robot",
+                format!(
+                    "`{}` but the robot file beside it is `{}`",
+                    self.robot, robot.name
+                ),
+            ));
+        }
+        let model = super::evaluation::GaitModel::new(robot.clone(), self.settings.clone());
+        let ev = super::evaluation::evaluate(&model, p).map_err(|e| {
+            bad(
+                "params",
+                format!("the parameters do not define a half step: {e}"),
+            )
+        })?;
+        let hs = &ev.half_step;
+        let close = |a: f64, b: f64| (a - b).abs() <= CONSISTENCY_TOL * a.abs().max(b.abs()).max(1.0);
+        let scalars = [
+            ("step_length", self.step_length, ev.step_length),
+            ("speed", self.speed, ev.speed),
+            ("criterion", self.criterion, ev.criterion),
+            ("impact.energy_lost", self.impact.energy_lost, hs.impact.energy_lost()),
+        ];
+        for (field, stored, computed) in scalars {
+            if !close(stored, computed) {
+                return Err(bad(
+                    field,
+                    format!(
+                        "{stored} disagrees with {computed} recomputed from params and settings"
+                    ),
+                ));
+            }
+        }
+        let arrays: [(&str, &Vec<f64>, Vec<f64>); 3] = [
+            ("impact.dq_minus", &self.impact.dq_minus, hs.dq_minus.to_vec()),
+            ("impact.dq_plus", &self.impact.dq_plus, hs.impact.dq_plus.to_vec()),
+            (
+                "impact.impulse",
+                &self.impact.impulse,
+                hs.impact.impulse.to_array().to_vec(),
+            ),
+        ];
+        for (field, stored, computed) in arrays {
+            if stored.len() != computed.len() {
+                return Err(bad(
+                    field,
+                    format!(
+                        "expected {} values, found {}",
+                        computed.len(),
+                        stored.len()
+                    ),
+                ));
+            }
+            if let Some(i) = (0..stored.len()).find(|&i| !close(stored[i], computed[i])) {
+                return Err(bad(
+                    &format!("{field}[{i}]"),
+                    format!(
+                        "{} disagrees with {} recomputed from params and settings",
+                        stored[i], computed[i]
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
 }
 
 /// Reads a gait directory (or a gait.json path): the record, its parameters and its robot.
@@ -254,18 +429,31 @@ pub fn read_gait(path: &Path) -> Result<(GaitFile, [f64; NP], Robot), GaitFileEr
         file: file.clone(),
         source,
     })?;
-    let record: GaitFile = serde_json::from_str(&text).map_err(|e| GaitFileError::Parse {
-        file: file.clone(),
-        message: e.to_string(),
-    })?;
-    let p = record.param_vector(&file)?;
     let robot_path = json_path.with_file_name("robot.toml");
     let robot = if robot_path.exists() {
         Robot::load(&robot_path)?
     } else {
         Robot::spejbl()
     };
+    let (record, p) = parse_gait(&text, &file, &robot)?;
     Ok((record, p, robot))
+}
+
+/// Parses gait.json text (`file` names it in errors) and checks it: its parameters (finite,
+/// within their bounds), its settings, and its consistency with `robot` and with itself
+/// ([`GaitFile::check_consistency`]).
+pub fn parse_gait(
+    text: &str,
+    file: &str,
+    robot: &Robot,
+) -> Result<(GaitFile, [f64; NP]), GaitFileError> {
+    let record: GaitFile = serde_json::from_str(text).map_err(|e| GaitFileError::Parse {
+        file: file.to_string(),
+        message: e.to_string(),
+    })?;
+    let p = record.param_vector(file)?;
+    record.check_consistency(&p, robot, file)?;
+    Ok((record, p))
 }
 
 /// Families in report order with their descriptions (for tables).

@@ -20,7 +20,19 @@ pub use params::{ParamFile, NP};
 
 use serde::{Deserialize, Serialize};
 
-/// Planner inputs other than the robot and the parameters.
+/// Accepted half-step durations T_s (s): a walking half step lasts a fraction of a second to a
+/// few seconds (the paper: 0.58 s); outside this range the splines' rates are absurd.
+pub const TS_RANGE: (f64, f64) = (0.05, 5.0);
+/// Most constraint-grid intervals (the NLP has ≈ 50 rows per interval).
+pub const MAX_GRID: usize = 1000;
+/// Largest ground friction coefficient the planner accepts.
+pub const MAX_FRICTION: f64 = 10.0;
+/// Shortest spline piece, as a fraction of T_s (shorter pieces make the rates explode).
+pub const MIN_KNOT_GAP: f64 = 0.05;
+/// Largest lateral gap between the feet or the legs (m).
+pub const MAX_GAP: f64 = 1.0;
+
+/// Planner inputs other than the robot and the parameters (bounds: [`GaitSettings::validate`]).
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct GaitSettings {
@@ -70,16 +82,20 @@ pub struct SettingsError {
 impl GaitSettings {
     pub fn validate(&self) -> Result<(), SettingsError> {
         let bad = |field, problem: String| Err(SettingsError { field, problem });
-        if !(self.ts.is_finite() && self.ts > 0.0) {
+        let (t0, t1) = TS_RANGE;
+        if !(self.ts.is_finite() && self.ts >= t0 && self.ts <= t1) {
             return bad(
                 "ts",
-                format!("half-step duration must be positive, got {}", self.ts),
+                format!(
+                    "half-step duration must be in [{t0}, {t1}] s, got {}",
+                    self.ts
+                ),
             );
         }
-        if self.grid < 3 {
+        if !(3..=MAX_GRID).contains(&self.grid) {
             return bad(
                 "grid",
-                format!("need at least 3 grid intervals, got {}", self.grid),
+                format!("need 3 to {MAX_GRID} grid intervals, got {}", self.grid),
             );
         }
         if !(1..=12).contains(&self.quadrature) {
@@ -89,18 +105,23 @@ impl GaitSettings {
             );
         }
         let [a, b] = self.knots;
-        if !(a > 0.0 && a < b && b < 1.0) {
-            return bad("knots", format!("need 0 < k1 < k2 < 1, got [{a}, {b}]"));
+        if !(a >= MIN_KNOT_GAP && b - a >= MIN_KNOT_GAP && 1.0 - b >= MIN_KNOT_GAP) {
+            return bad(
+                "knots",
+                format!(
+                    "need 0 < k1 < k2 < 1 with the pieces at least {MIN_KNOT_GAP} of T_s long, got [{a}, {b}]"
+                ),
+            );
         }
-        if !(self.friction.is_finite() && self.friction > 0.0) {
+        if !(self.friction.is_finite() && self.friction > 0.0 && self.friction <= MAX_FRICTION) {
             return bad(
                 "friction",
-                format!("must be positive, got {}", self.friction),
+                format!("must be in (0, {MAX_FRICTION}], got {}", self.friction),
             );
         }
         for (field, v) in [("foot_gap", self.foot_gap), ("leg_gap", self.leg_gap)] {
-            if !(v.is_finite() && v >= 0.0) {
-                return bad(field, format!("must be ≥ 0, got {v}"));
+            if !(v.is_finite() && (0.0..=MAX_GAP).contains(&v)) {
+                return bad(field, format!("must be in [0, {MAX_GAP}] m, got {v}"));
             }
         }
         if !(self.hip_reach > 0.0 && self.hip_reach <= 1.0) {

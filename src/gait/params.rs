@@ -4,6 +4,7 @@
 //! y_lf, z_lf, φ_lf, x_h, y_h, z_h, θ_h. The parameter file is TOML with those names as keys:
 //! `q_int1 = [12 numbers]`, `q_int2 = [...]`, `dq_minus = [...]`, and one number for each of
 //! the seven posture parameters. T_s is not a parameter (it is an input of the planner).
+//! Reading checks the array lengths and that every value lies within its stated [`bound`].
 
 use crate::kinematics::ik::Posture;
 use crate::model::NJ;
@@ -63,6 +64,68 @@ pub struct ParamFile {
     pub theta_h: f64,
 }
 
+/// The parameter file as read: arrays of any length, checked by [`ParamFile::parse`].
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ParamFileIn {
+    q_int1: Vec<f64>,
+    q_int2: Vec<f64>,
+    dq_minus: Vec<f64>,
+    y_lf: f64,
+    z_lf: f64,
+    phi_lf: f64,
+    x_h: f64,
+    y_h: f64,
+    z_h: f64,
+    theta_h: f64,
+}
+
+/// Largest |joint angle| of an intermediate configuration (rad): one turn.
+pub const MAX_ANGLE: f64 = std::f64::consts::TAU;
+/// Largest |pre-impact joint rate| (rad/s): 15 turns a second, far above any servo.
+pub const MAX_RATE: f64 = 100.0;
+/// Largest |foot or hip coordinate| of the double-support posture (m).
+pub const MAX_LENGTH: f64 = 10.0;
+/// Largest |yaw of the left foot| and |pitch of the pelvis| (rad): half a turn.
+pub const MAX_POSTURE_ANGLE: f64 = std::f64::consts::PI;
+
+/// The bound on |parameter k| (see the constants): a value beyond it is not a gait.
+pub fn bound(k: usize) -> (f64, &'static str) {
+    match k {
+        0..=23 => (MAX_ANGLE, "rad"),
+        24..=35 => (MAX_RATE, "rad/s"),
+        _ => match POSTURE_NAMES[k - POSTURE] {
+            "phi_lf" | "theta_h" => (MAX_POSTURE_ANGLE, "rad"),
+            _ => (MAX_LENGTH, "m"),
+        },
+    }
+}
+
+/// Checks that every parameter is finite and within its [`bound`]; errors name `file` and the
+/// parameter.
+pub fn check(p: &[f64; NP], file: &str) -> Result<(), ParamError> {
+    for (k, v) in p.iter().enumerate() {
+        let (b, unit) = bound(k);
+        if !v.is_finite() {
+            return Err(ParamError::NotFinite {
+                file: file.to_string(),
+                field: name(k),
+                value: *v,
+            });
+        }
+        if v.abs() > b {
+            return Err(ParamError::OutOfRange {
+                file: file.to_string(),
+                field: name(k),
+                value: *v,
+                bound: b,
+                unit,
+            });
+        }
+    }
+    Ok(())
+}
+
 #[derive(Debug, thiserror::Error)]
 pub enum ParamError {
     #[error("{file}: cannot read")]
@@ -78,6 +141,21 @@ pub enum ParamError {
         file: String,
         field: String,
         value: f64,
+    },
+    #[error("{file}: {field}: {} is out of range (|value| ≤ {bound:.4} {unit})", crate::scalar::show(*value))]
+    OutOfRange {
+        file: String,
+        field: String,
+        value: f64,
+        bound: f64,
+        unit: &'static str,
+    },
+    #[error("{file}: {field}: expected {expected} values (joints 1..12), found {found}")]
+    Length {
+        file: String,
+        field: String,
+        expected: usize,
+        found: usize,
     },
 }
 
@@ -115,20 +193,32 @@ impl ParamFile {
     }
 
     pub fn parse(text: &str, file: &str) -> Result<[f64; NP], ParamError> {
-        let pf: ParamFile = toml::from_str(text).map_err(|e| ParamError::Parse {
+        let pf: ParamFileIn = toml::from_str(text).map_err(|e| ParamError::Parse {
             file: file.to_string(),
             message: e.to_string().trim_end().replace('\n', "\n  "),
         })?;
-        let p = pf.to_vector();
-        for (k, v) in p.iter().enumerate() {
-            if !v.is_finite() {
-                return Err(ParamError::NotFinite {
-                    file: file.to_string(),
-                    field: name(k),
-                    value: *v,
-                });
-            }
+        let block = |field: &str, v: &[f64]| -> Result<[f64; NJ], ParamError> {
+            v.try_into().map_err(|_| ParamError::Length {
+                file: file.to_string(),
+                field: field.to_string(),
+                expected: NJ,
+                found: v.len(),
+            })
+        };
+        let p = ParamFile {
+            q_int1: block("q_int1", &pf.q_int1)?,
+            q_int2: block("q_int2", &pf.q_int2)?,
+            dq_minus: block("dq_minus", &pf.dq_minus)?,
+            y_lf: pf.y_lf,
+            z_lf: pf.z_lf,
+            phi_lf: pf.phi_lf,
+            x_h: pf.x_h,
+            y_h: pf.y_h,
+            z_h: pf.z_h,
+            theta_h: pf.theta_h,
         }
+        .to_vector();
+        check(&p, file)?;
         Ok(p)
     }
 

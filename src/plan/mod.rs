@@ -16,6 +16,20 @@ use crate::kinematics::ik::IkError;
 use crate::model::Robot;
 use crate::optim::{solve, IterationLog, SqpResult, SqpSettings, SqpStatus};
 
+/// Largest average speed that can be imposed (m/s): a walking biped's speed is a few m/s.
+pub const MAX_SPEED: f64 = 10.0;
+
+/// An imposed average speed must be a number in (0, [`MAX_SPEED`]] m/s.
+pub fn check_speed(v: f64) -> Result<(), String> {
+    if v.is_finite() && v > 0.0 && v <= MAX_SPEED {
+        Ok(())
+    } else {
+        Err(format!(
+            "the average speed must be in (0, {MAX_SPEED}] m/s, got {v}"
+        ))
+    }
+}
+
 /// What to plan.
 #[derive(Debug, Clone)]
 pub struct PlanRequest {
@@ -66,6 +80,8 @@ pub enum PlanError {
     Final(GaitError),
     #[error("{0}")]
     Settings(#[from] crate::gait::SettingsError),
+    #[error("speed: {0}")]
+    Speed(String),
 }
 
 /// Plans the optimal gait (eq. 28) and records it.
@@ -75,6 +91,9 @@ pub fn optimize(
     progress: &mut dyn FnMut(&IterationLog),
 ) -> Result<Plan, PlanError> {
     req.settings.validate()?;
+    if let Some(v) = req.speed {
+        check_speed(v).map_err(PlanError::Speed)?;
+    }
     let start = match req.start {
         Some(p) => p,
         None => initial_guess(robot, &req.settings).map_err(PlanError::InitialGuess)?,

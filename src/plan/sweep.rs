@@ -88,14 +88,17 @@ impl SweepResult {
         );
         for p in &self.points {
             let active: Vec<&str> = p.active.iter().map(|f| f.key()).collect();
+            // A value a failed solve does not have (NaN, ∞) is an empty cell.
+            let num = |x: f64| if x.is_finite() { x.to_string() } else { String::new() };
+            let exp = |x: f64| if x.is_finite() { format!("{x:e}") } else { String::new() };
             out.push_str(&format!(
-                "{},{},{},{},{:e},{},{},{},{},{:.4},{},{}\n",
-                p.speed,
-                p.achieved_speed,
-                p.criterion,
+                "{},{},{},{},{},{},{},{},{},{:.4},{},{}\n",
+                num(p.speed),
+                num(p.achieved_speed),
+                num(p.criterion),
                 p.status,
-                p.max_violation,
-                p.step_length,
+                exp(p.max_violation),
+                num(p.step_length),
                 p.iterations,
                 p.evaluations,
                 p.derivative_evaluations,
@@ -359,8 +362,11 @@ pub fn parse_speeds(text: &str) -> Result<Vec<f64>, SpeedListError> {
     } else {
         text.split(',').map(num).collect::<Result<_, _>>()?
     };
-    if speeds.is_empty() || speeds.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
-        return Err(bad("speeds must be positive numbers"));
+    if speeds.is_empty() {
+        return Err(bad("no speed given"));
+    }
+    if let Some(e) = speeds.iter().find_map(|v| super::check_speed(*v).err()) {
+        return Err(bad(&e));
     }
     Ok(speeds)
 }

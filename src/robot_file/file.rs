@@ -60,6 +60,21 @@ pub struct LinkFile {
     pub inertia: [[f64; 3]; 3],
 }
 
+/// Largest |length| accepted in a robot file (m): DH offsets, foot dimensions, centres of mass.
+/// A walking robot is metres, not kilometres; beyond this the kinematics lose their precision.
+pub const MAX_LENGTH: f64 = 10.0;
+/// Largest mass of one link (kg).
+pub const MAX_MASS: f64 = 1e4;
+/// Largest |inertia entry| (kg·m²).
+pub const MAX_INERTIA: f64 = 1e4;
+/// Largest |angle| (rad): DH angles, offsets and joint limits, two turns.
+pub const MAX_ANGLE: f64 = 2.0 * std::f64::consts::TAU;
+/// Largest joint-velocity limit (rad/s) and torque limit (N·m).
+pub const MAX_RATE: f64 = 1e3;
+pub const MAX_TORQUE: f64 = 1e5;
+/// Largest gravity (m/s²).
+pub const MAX_GRAVITY: f64 = 100.0;
+
 struct Checker<'a> {
     file: &'a str,
 }
@@ -90,13 +105,55 @@ impl Checker<'_> {
         }
     }
 
+    /// Finite and |v| ≤ `max` (`unit` for the message).
+    fn bounded(&self, field: &str, v: f64, max: f64, unit: &str) -> Result<f64, ModelError> {
+        self.finite(field, v)?;
+        if v.abs() <= max {
+            Ok(v)
+        } else {
+            Err(self.err(
+                field,
+                format!(
+                    "{} is out of range (|value| ≤ {max} {unit})",
+                    crate::scalar::show(v)
+                ),
+            ))
+        }
+    }
+
+    fn positive_bounded(&self, field: &str, v: f64, max: f64, unit: &str) -> Result<f64, ModelError> {
+        self.positive(field, v)?;
+        self.bounded(field, v, max, unit)
+    }
+
     fn dh(&self, field: &str, alpha: f64, theta: f64, r: f64, d: f64) -> Result<Dh, ModelError> {
         Ok(Dh::new(
-            self.finite(&format!("{field}.alpha"), alpha)?,
-            self.finite(&format!("{field}.theta_offset"), theta)?,
-            self.finite(&format!("{field}.r"), r)?,
-            self.finite(&format!("{field}.d"), d)?,
+            self.bounded(&format!("{field}.alpha"), alpha, MAX_ANGLE, "rad")?,
+            self.bounded(&format!("{field}.theta_offset"), theta, MAX_ANGLE, "rad")?,
+            self.bounded(&format!("{field}.r"), r, MAX_LENGTH, "m")?,
+            self.bounded(&format!("{field}.d"), d, MAX_LENGTH, "m")?,
         ))
+    }
+
+    /// Names are non-empty and unique within their kind (URDF element names).
+    fn names<'n>(
+        &self,
+        kind: &str,
+        names: impl Iterator<Item = &'n str>,
+    ) -> Result<(), ModelError> {
+        let names: Vec<&str> = names.collect();
+        for (i, n) in names.iter().enumerate() {
+            if n.trim().is_empty() {
+                return Err(self.err(format!("{kind}[{i}].name"), "must not be empty"));
+            }
+            if let Some(j) = names[..i].iter().position(|m| m == n) {
+                return Err(self.err(
+                    format!("{kind}[{i}].name"),
+                    format!("`{n}` is also the name of {kind}[{j}]: names must be unique"),
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// Symmetric, positive definite, and the principal moments obey the triangle inequality
@@ -104,7 +161,7 @@ impl Checker<'_> {
     fn inertia(&self, field: &str, m: &[[f64; 3]; 3]) -> Result<Matrix3<f64>, ModelError> {
         for (i, row) in m.iter().enumerate() {
             for (j, v) in row.iter().enumerate() {
-                self.finite(&format!("{field}[{i}][{j}]"), *v)?;
+                self.bounded(&format!("{field}[{i}][{j}]"), *v, MAX_INERTIA, "kg·m²")?;
             }
         }
         let t = Matrix3::from_fn(|i, j| m[i][j]);
@@ -178,16 +235,19 @@ impl RobotFile {
                 ),
             ));
         }
-        let gravity = c.positive("gravity", self.gravity)?;
+        c.names("joint", self.joint.iter().map(|j| j.name.as_str()))?;
+        c.names("link", self.link.iter().map(|l| l.name.as_str()))?;
+        let gravity = c.positive_bounded("gravity", self.gravity, MAX_GRAVITY, "m/s²")?;
         let f = &self.foot;
+        let len = |field: &str, v: f64| c.positive_bounded(field, v, MAX_LENGTH, "m");
         let foot = Foot {
-            width: c.positive("foot.width", f.width)?,
-            length: c.positive("foot.length", f.length)?,
+            width: len("foot.width", f.width)?,
+            length: len("foot.length", f.length)?,
             center: [
-                c.finite("foot.center[0]", f.center[0])?,
-                c.finite("foot.center[1]", f.center[1])?,
+                c.bounded("foot.center[0]", f.center[0], MAX_LENGTH, "m")?,
+                c.bounded("foot.center[1]", f.center[1], MAX_LENGTH, "m")?,
             ],
-            thickness: c.positive("foot.thickness", f.thickness)?,
+            thickness: len("foot.thickness", f.thickness)?,
         };
         let mut joints = Vec::with_capacity(NJ);
         for (j, jf) in self.joint.iter().enumerate() {
@@ -202,8 +262,8 @@ impl RobotFile {
                 ));
             }
             let dh = c.dh(&field, jf.alpha, jf.theta_offset, jf.r, jf.d)?;
-            let q_min = c.finite(&format!("{field}.q_min"), jf.q_min)?;
-            let q_max = c.finite(&format!("{field}.q_max"), jf.q_max)?;
+            let q_min = c.bounded(&format!("{field}.q_min"), jf.q_min, MAX_ANGLE, "rad")?;
+            let q_max = c.bounded(&format!("{field}.q_max"), jf.q_max, MAX_ANGLE, "rad")?;
             if q_min >= q_max {
                 return Err(c.err(
                     format!("{field}.q_min"),
@@ -213,8 +273,13 @@ impl RobotFile {
             let limits = Limits {
                 q_min,
                 q_max,
-                dq_max: c.positive(&format!("{field}.dq_max"), jf.dq_max)?,
-                tau_max: c.positive(&format!("{field}.tau_max"), jf.tau_max)?,
+                dq_max: c.positive_bounded(&format!("{field}.dq_max"), jf.dq_max, MAX_RATE, "rad/s")?,
+                tau_max: c.positive_bounded(
+                    &format!("{field}.tau_max"),
+                    jf.tau_max,
+                    MAX_TORQUE,
+                    "N·m",
+                )?,
             };
             joints.push(Joint {
                 name: jf.name.clone(),
@@ -227,9 +292,9 @@ impl RobotFile {
         let mut links = Vec::with_capacity(NL);
         for (k, lf) in self.link.iter().enumerate() {
             let field = format!("link[{k}] ({})", lf.name);
-            let mass = c.positive(&format!("{field}.mass"), lf.mass)?;
+            let mass = c.positive_bounded(&format!("{field}.mass"), lf.mass, MAX_MASS, "kg")?;
             for (i, v) in lf.com.iter().enumerate() {
-                c.finite(&format!("{field}.com[{i}]"), *v)?;
+                c.bounded(&format!("{field}.com[{i}]"), *v, MAX_LENGTH, "m")?;
             }
             let inertia = c.inertia(&format!("{field}.inertia"), &lf.inertia)?;
             links.push(Link {

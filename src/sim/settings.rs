@@ -5,6 +5,15 @@ use super::frame::Side;
 use super::SimError;
 use crate::model::NJ;
 
+/// Most half steps one replay walks (a bound on run time and memory: ≈ 30 ms and 2 MB each).
+pub const MAX_HALF_STEPS: usize = 1000;
+/// Largest ground friction coefficient accepted (real contacts stay far below 10).
+pub const MAX_FRICTION: f64 = 10.0;
+/// Largest PD gains accepted (N·m/rad, N·m·s/rad): far above what keeps the implicit PD step of
+/// a 1 ms replay meaningful, small enough that the torques stay finite.
+pub const MAX_KP: f64 = 1e6;
+pub const MAX_KD: f64 = 1e4;
+
 /// Settings of a replay. `Default` gives the values the harness was tuned with.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SimSettings {
@@ -125,8 +134,17 @@ impl SimSettings {
                 format!("must be in 1..=64, got {}", self.solver_iterations),
             );
         }
-        if !nonneg(self.friction) {
-            return bad("friction", format!("must be ≥ 0, got {}", self.friction));
+        if !nonneg(self.friction) || self.friction > MAX_FRICTION {
+            return bad(
+                "friction",
+                format!("must be in [0, {MAX_FRICTION}], got {}", self.friction),
+            );
+        }
+        if self.half_steps == 0 || self.half_steps > MAX_HALF_STEPS {
+            return bad(
+                "half_steps",
+                format!("must be in 1..={MAX_HALF_STEPS}, got {}", self.half_steps),
+            );
         }
         if let Some((f, z)) = self.contact_softness {
             if !pos(f) || !pos(z) {
@@ -137,16 +155,24 @@ impl SimSettings {
             }
         }
         for j in 0..NJ {
-            if !pos(self.kp[j]) {
+            if !pos(self.kp[j]) || self.kp[j] > MAX_KP {
                 return bad(
                     "kp",
-                    format!("joint {}: must be > 0, got {}", j + 1, self.kp[j]),
+                    format!(
+                        "joint {}: must be in (0, {MAX_KP:e}] N·m/rad, got {}",
+                        j + 1,
+                        self.kp[j]
+                    ),
                 );
             }
-            if !nonneg(self.kd[j]) {
+            if !nonneg(self.kd[j]) || self.kd[j] > MAX_KD {
                 return bad(
                     "kd",
-                    format!("joint {}: must be ≥ 0, got {}", j + 1, self.kd[j]),
+                    format!(
+                        "joint {}: must be in [0, {MAX_KD:e}] N·m·s/rad, got {}",
+                        j + 1,
+                        self.kd[j]
+                    ),
                 );
             }
         }

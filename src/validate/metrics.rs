@@ -89,6 +89,15 @@ impl Metrics {
     }
 }
 
+/// The names of every metric (the JSON keys of [`Metrics`], taken from the type itself so a new
+/// field is known at once), sorted.
+pub fn metric_names() -> Vec<String> {
+    match serde_json::to_value(Metrics::default()) {
+        Ok(serde_json::Value::Object(map)) => map.keys().cloned().collect(),
+        _ => FIELDS.iter().map(|s| s.to_string()).collect(),
+    }
+}
+
 /// Metric names in declaration order.
 pub const FIELDS: &[&str] = &[
     "normal_force_rms_frac_weight",

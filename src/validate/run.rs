@@ -271,6 +271,21 @@ fn perturbed(
     robot.scaled(link, mass, m.inertia, m.com)
 }
 
+/// Checks a scenario's inputs without running it: its robot file, its gait directory (read and
+/// checked whole) and its mismatch link. `gaitlab validate` calls it for every scenario before
+/// the first simulation.
+pub fn check_inputs(scn: &Scenario) -> Result<(), ValidateError> {
+    let robot = Robot::load_or_default(scn.robot_path.as_deref())?;
+    if let Some(p) = &scn.gait_path {
+        PlannedGait::load(p).map_err(|source| ValidateError::Gait {
+            file: scn.path.display().to_string(),
+            source,
+        })?;
+    }
+    scn.mismatch_link(&robot)?;
+    Ok(())
+}
+
 /// Runs one scenario. `plans` caches planned gaits across scenarios.
 pub fn run_scenario(
     scn: &Scenario,
@@ -312,29 +327,7 @@ pub fn run_scenario(
     };
     let ratio = plan_friction_ratio(&planned);
 
-    // Simulator settings.
-    let mut settings = SimSettings::default();
-    let s = &spec.sim;
-    if let Some(v) = s.dt {
-        settings = settings.with_dt(v);
-    }
-    if let Some(v) = s.solver_iterations {
-        settings.solver_iterations = v;
-    }
-    if let Some(v) = s.half_steps {
-        settings.half_steps = v;
-    }
-    settings.friction = match (s.friction, s.friction_fraction_of_plan) {
-        (Some(mu), _) => mu,
-        (None, Some(f)) => f * ratio,
-        (None, None) => settings.friction,
-    };
-    if s.kp.is_some() || s.kd.is_some() {
-        settings = settings.clone().with_gains(
-            s.kp.unwrap_or(settings.kp[0]),
-            s.kd.unwrap_or(settings.kd[0]),
-        );
-    }
+    let settings = scn.sim_settings(ratio);
 
     // The simulated robot and the analytic model.
     let link = scn.mismatch_link(&robot)?;

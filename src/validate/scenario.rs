@@ -3,6 +3,7 @@
 //! initial perturbation, and the tolerance of each metric. Unknown keys and bad values are
 //! rejected with the file, the key and the reason.
 
+use crate::sim::SimSettings;
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -112,6 +113,50 @@ pub struct Perturbation {
     pub joint_velocity: Vec<f64>,
 }
 
+/// Accepted model-mismatch scale factors (mass, inertia, centre of mass, `detect`).
+pub const MISMATCH_FACTOR_RANGE: (f64, f64) = (0.01, 100.0);
+/// Largest |initial joint-rate perturbation| (rad/s).
+pub const MAX_PUSH: f64 = 100.0;
+
+/// A scenario name is its report directory's name: letters, digits, `_` and `-`, not empty, at
+/// most 100 characters (so a report can never be written outside the report root).
+pub fn check_name(name: &str) -> Result<(), String> {
+    if name.is_empty() {
+        return Err("must not be empty (it names the report directory)".into());
+    }
+    if name.len() > 100 {
+        return Err(format!("{} characters, at most 100", name.len()));
+    }
+    if let Some(c) = name
+        .chars()
+        .find(|c| !(c.is_ascii_alphanumeric() || *c == '_' || *c == '-'))
+    {
+        return Err(format!(
+            "`{name}` contains `{}`: a name is letters, digits, `_` and `-` (it names the report directory)",
+            c.escape_default()
+        ));
+    }
+    Ok(())
+}
+
+/// Scenarios of one run must have different names (each writes `<root>/<name>/`).
+pub fn check_unique_names(scenarios: &[Scenario]) -> Result<(), ScenarioError> {
+    for (i, a) in scenarios.iter().enumerate() {
+        if let Some(b) = scenarios[..i].iter().find(|b| b.spec.name == a.spec.name) {
+            return Err(ScenarioError::Invalid {
+                file: a.path.display().to_string(),
+                key: "name".into(),
+                problem: format!(
+                    "`{}` is also the name of {}: each scenario writes the report directory of its name",
+                    a.spec.name,
+                    b.path.display()
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
 /// A scenario file that cannot be used.
 #[derive(Debug, thiserror::Error)]
 pub enum ScenarioError {
@@ -161,6 +206,9 @@ impl Scenario {
             key: key.to_string(),
             problem,
         };
+        if let Err(problem) = check_name(&spec.name) {
+            return Err(bad("name", problem));
+        }
         let base = path.parent().unwrap_or(Path::new("."));
         match (&spec.gait.file, spec.gait.ts) {
             (Some(_), Some(_)) => {
@@ -193,6 +241,16 @@ impl Scenario {
         };
         positive("gait.ts", spec.gait.ts)?;
         positive("gait.speed", spec.gait.speed)?;
+        if let Some(ts) = spec.gait.ts {
+            let settings = crate::gait::GaitSettings {
+                ts,
+                ..Default::default()
+            };
+            settings.validate().map_err(|e| bad("gait.ts", e.problem))?;
+        }
+        if let Some(v) = spec.gait.speed {
+            crate::plan::check_speed(v).map_err(|e| bad("gait.speed", e))?;
+        }
         let s = &spec.sim;
         positive("sim.dt", s.dt)?;
         positive("sim.friction", s.friction)?;
@@ -232,20 +290,25 @@ impl Scenario {
             }
         }
         if let Some(m) = &spec.mismatch {
+            let (lo, hi) = MISMATCH_FACTOR_RANGE;
+            let factor_ok = |v: f64| v.is_finite() && (lo..=hi).contains(&v);
             for (key, v) in [
                 ("mismatch.mass", m.mass),
                 ("mismatch.inertia", m.inertia),
                 ("mismatch.com", m.com),
             ] {
-                if !(v.is_finite() && v > 0.0) {
-                    return Err(bad(key, format!("scale factor must be positive, got {v}")));
+                if !factor_ok(v) {
+                    return Err(bad(
+                        key,
+                        format!("scale factor must be in [{lo}, {hi}], got {v}"),
+                    ));
                 }
             }
             for (k, v) in m.detect.iter().enumerate() {
-                if !(v.is_finite() && *v > 0.0) {
+                if !factor_ok(*v) {
                     return Err(bad(
                         &format!("mismatch.detect[{k}]"),
-                        format!("scale factor must be positive, got {v}"),
+                        format!("scale factor must be in [{lo}, {hi}], got {v}"),
                     ));
                 }
             }
@@ -258,14 +321,25 @@ impl Scenario {
                     format!("need 12 values, got {}", v.len()),
                 ));
             }
-            if let Some(x) = v.iter().find(|x| !x.is_finite()) {
+            if let Some((k, x)) = v
+                .iter()
+                .enumerate()
+                .find(|(_, x)| !(x.is_finite() && x.abs() <= MAX_PUSH))
+            {
                 return Err(bad(
-                    "perturbation.joint_velocity",
-                    format!("{x} is not finite"),
+                    &format!("perturbation.joint_velocity[{k}]"),
+                    format!("{x} is not a finite rate within ±{MAX_PUSH} rad/s"),
                 ));
             }
         }
+        let known = crate::validate::metrics::metric_names();
         for (k, v) in &spec.tolerances {
+            if !known.iter().any(|m| m == k) {
+                return Err(bad(
+                    &format!("tolerances.{k}"),
+                    format!("unknown metric; the metrics are: {}", known.join(", ")),
+                ));
+            }
             if !(v.is_finite() && *v >= 0.0) {
                 return Err(bad(
                     &format!("tolerances.{k}"),
@@ -273,12 +347,52 @@ impl Scenario {
                 ));
             }
         }
-        Ok(Scenario {
+        let scn = Scenario {
             path: path.to_path_buf(),
             robot_path: spec.robot.as_ref().map(|r| base.join(r)),
             gait_path: spec.gait.file.as_ref().map(|g| base.join(g)),
             spec,
-        })
+        };
+        // Every simulator bound (friction, gains, half steps, …) as the replay will check it,
+        // with the largest friction ratio a plan can need standing in for the plan's.
+        scn.sim_settings(1.0)
+            .validate()
+            .map_err(|e| match e {
+                crate::sim::SimError::Settings { field, problem } => {
+                    bad(&format!("sim.{field}"), problem)
+                }
+                other => bad("sim", other.to_string()),
+            })?;
+        Ok(scn)
+    }
+
+    /// The simulator settings of the scenario: the harness defaults with the `[sim]` keys
+    /// applied; `plan_friction_ratio` (the largest |F_t|/F_n the plan needs) scales
+    /// `friction_fraction_of_plan`.
+    pub fn sim_settings(&self, plan_friction_ratio: f64) -> SimSettings {
+        let mut settings = SimSettings::default();
+        let s = &self.spec.sim;
+        if let Some(v) = s.dt {
+            settings = settings.with_dt(v);
+        }
+        if let Some(v) = s.solver_iterations {
+            settings.solver_iterations = v;
+        }
+        if let Some(v) = s.half_steps {
+            settings.half_steps = v;
+        }
+        settings.friction = match (s.friction, s.friction_fraction_of_plan) {
+            (Some(mu), _) => mu,
+            (None, Some(f)) => f * plan_friction_ratio,
+            (None, None) => settings.friction,
+        };
+        if s.kp.is_some() || s.kd.is_some() {
+            settings = settings.clone().with_gains(
+                s.kp.unwrap_or(settings.kp[0]),
+                s.kd.unwrap_or(settings.kd[0]),
+            );
+        }
+        settings
     }
 
     /// Resolves the mismatch link to an index, checking it exists on `robot`.
