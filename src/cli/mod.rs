@@ -73,7 +73,7 @@ pub enum Command {
         initial: bool,
         #[arg(long)]
         robot: Option<PathBuf>,
-        #[arg(long, default_value_t = 0.58, allow_negative_numbers = true, value_parser = parse_ts)]
+        #[arg(long, default_value_t = 0.58, allow_hyphen_values = true, value_parser = parse_ts)]
         ts: f64,
         #[arg(short, long)]
         output: Option<PathBuf>,
@@ -84,7 +84,7 @@ pub enum Command {
         robot: Option<PathBuf>,
         #[arg(long)]
         params: PathBuf,
-        #[arg(long, default_value_t = 0.58, allow_negative_numbers = true, value_parser = parse_ts)]
+        #[arg(long, default_value_t = 0.58, allow_hyphen_values = true, value_parser = parse_ts)]
         ts: f64,
         #[arg(short, long, default_value = "gait")]
         output: PathBuf,
@@ -93,10 +93,10 @@ pub enum Command {
     Optimize {
         #[arg(long)]
         robot: Option<PathBuf>,
-        #[arg(long, default_value_t = 0.58, allow_negative_numbers = true, value_parser = parse_ts)]
+        #[arg(long, default_value_t = 0.58, allow_hyphen_values = true, value_parser = parse_ts)]
         ts: f64,
         /// Impose this average speed (m/s).
-        #[arg(long, allow_negative_numbers = true, value_parser = parse_speed)]
+        #[arg(long, allow_hyphen_values = true, value_parser = parse_speed)]
         speed: Option<f64>,
         /// Start from a parameter file (TOML) or a gait directory / gait.json.
         #[arg(long)]
@@ -108,7 +108,7 @@ pub enum Command {
     Sweep {
         #[arg(long)]
         robot: Option<PathBuf>,
-        #[arg(long, default_value_t = 0.58, allow_negative_numbers = true, value_parser = parse_ts)]
+        #[arg(long, default_value_t = 0.58, allow_hyphen_values = true, value_parser = parse_ts)]
         ts: f64,
         /// Speeds as FROM:TO:STEP (inclusive) or a comma-separated list (m/s).
         #[arg(long, default_value = "0.30:0.75:0.05", allow_hyphen_values = true)]
@@ -131,10 +131,10 @@ pub enum Command {
         #[arg(long)]
         gait: PathBuf,
         /// Half steps to walk.
-        #[arg(long, default_value_t = 10, allow_negative_numbers = true, value_parser = parse_steps)]
+        #[arg(long, default_value_t = 10, allow_hyphen_values = true, value_parser = parse_steps)]
         steps: usize,
         /// Simulator time step (s).
-        #[arg(long, allow_negative_numbers = true, value_parser = parse_dt)]
+        #[arg(long, allow_hyphen_values = true, value_parser = parse_dt)]
         dt: Option<f64>,
         #[arg(short, long, default_value = "replay")]
         output: PathBuf,
