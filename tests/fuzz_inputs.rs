@@ -39,15 +39,15 @@ enum Edit {
 fn edit() -> impl Strategy<Value = Edit> {
     let n = 0usize..10_000;
     prop_oneof![
-        n.clone().prop_map(Edit::DeleteLine),
-        n.clone().prop_map(Edit::DuplicateLine),
-        (n.clone(), n.clone()).prop_map(|(a, b)| Edit::SwapLines(a, b)),
+        1 => n.clone().prop_map(Edit::DeleteLine),
+        1 => n.clone().prop_map(Edit::DuplicateLine),
+        1 => (n.clone(), n.clone()).prop_map(|(a, b)| Edit::SwapLines(a, b)),
         4 => (n.clone(), 0usize..64, 0..NASTY.len()).prop_map(|(l, f, v)| Edit::Value(l, f, v)),
-        (n.clone(), any::<bool>()).prop_map(|(l, b)| Edit::Key(l, b)),
-        (0usize..100_000, any::<u8>()).prop_map(|(i, b)| Edit::Byte(i, b)),
-        (0usize..100_000, any::<u8>()).prop_map(|(i, b)| Edit::InsertByte(i, b)),
-        (0usize..100_000).prop_map(Edit::DeleteByte),
-        (0usize..100_000).prop_map(Edit::Truncate),
+        1 => (n.clone(), any::<bool>()).prop_map(|(l, b)| Edit::Key(l, b)),
+        1 => (0usize..100_000, any::<u8>()).prop_map(|(i, b)| Edit::Byte(i, b)),
+        1 => (0usize..100_000, any::<u8>()).prop_map(|(i, b)| Edit::InsertByte(i, b)),
+        1 => (0usize..100_000).prop_map(Edit::DeleteByte),
+        1 => (0usize..100_000).prop_map(Edit::Truncate),
     ]
 }
 
