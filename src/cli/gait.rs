@@ -184,12 +184,16 @@ pub fn sweep(
             .map(|p| (p.speed, p.criterion))
             .collect::<Vec<_>>()
     };
-    criterion_vs_speed(
-        out.path(),
-        &r.name,
-        &pts(&ok),
-        &bad.iter().map(|p| p.speed).collect::<Vec<_>>(),
-    )?;
+    // With no feasible speed there is no curve to draw: the table says what happened.
+    let feasible = pts(&ok);
+    if !feasible.is_empty() {
+        criterion_vs_speed(
+            out.path(),
+            &r.name,
+            &feasible,
+            &bad.iter().map(|p| p.speed).collect::<Vec<_>>(),
+        )?;
+    }
     out.commit()?;
     print!("{}", result.to_csv());
     match result.max_feasible_speed {
@@ -204,9 +208,14 @@ pub fn sweep(
     }
     if !quiet {
         eprintln!(
-            "wrote {0}/sweep.csv, {0}/sweep.json, {0}/criterion_vs_speed.png/.svg ({1:.1} s)",
+            "wrote {0}/sweep.csv, {0}/sweep.json{2} ({1:.1} s)",
             output.display(),
-            result.seconds
+            result.seconds,
+            if feasible.is_empty() {
+                String::from(" (no figure: no feasible speed)")
+            } else {
+                format!(", {}/criterion_vs_speed.png/.svg", output.display())
+            }
         );
     }
     Ok(())

@@ -176,8 +176,11 @@ fn parse_speed(s: &str) -> Result<f64, String> {
 /// `--dt`: a simulator time step the replay accepts.
 fn parse_dt(s: &str) -> Result<f64, String> {
     let dt = number(s)?;
-    if !(dt > 0.0) {
-        return Err(format!("the time step must be positive, got {dt}"));
+    let max = gaitlab::sim::settings::MAX_CONTACT_DT;
+    if !(dt > 0.0 && dt <= max) {
+        return Err(format!(
+            "the time step must be positive and at most {max} s (coarser steps let the feet bounce), got {dt}"
+        ));
     }
     SimSettings::default()
         .with_dt(dt)
@@ -223,7 +226,34 @@ pub fn report_error(e: &anyhow::Error) {
         }
         last = c;
     }
-    eprintln!("error: {msg}");
+    eprintln!("error: {}", shorten_numbers(&msg));
+}
+
+/// Rewrites numbers of more than 15 digits (`1e300` printed in full) in scientific notation.
+fn shorten_numbers(msg: &str) -> String {
+    let mut out = String::with_capacity(msg.len());
+    let mut rest = msg;
+    while let Some(start) = rest.find(|c: char| c.is_ascii_digit()) {
+        out.push_str(&rest[..start]);
+        let tail = &rest[start..];
+        let len = tail
+            .find(|c: char| !(c.is_ascii_digit() || c == '.'))
+            .unwrap_or(tail.len());
+        let (num, after) = tail.split_at(len);
+        let digits = num.bytes().filter(u8::is_ascii_digit).count();
+        // A number standing alone, not part of a name or a path.
+        let word = |c: Option<char>| c.is_some_and(|c| c.is_alphanumeric() || "/_.\\".contains(c));
+        let alone = !word(out.chars().next_back()) && !word(after.chars().next());
+        match num.parse::<f64>() {
+            Ok(v) if digits > 15 && alone && !num.ends_with('.') => {
+                out.push_str(&format!("{v:e}"))
+            }
+            _ => out.push_str(num),
+        }
+        rest = after;
+    }
+    out.push_str(rest);
+    out
 }
 
 /// Runs the parsed command line.

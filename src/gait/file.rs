@@ -353,7 +353,7 @@ impl GaitFile {
             return Err(bad(
                 "robot",
                 format!(
-                    "`{}` but the robot file beside it is `{}`",
+                    "`{}` but the robot beside it (robot.toml, or SPEJBL when there is none) is `{}`",
                     self.robot, robot.name
                 ),
             ));

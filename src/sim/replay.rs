@@ -111,6 +111,17 @@ pub fn replay(
     let pelvis_axis = pelvis0.rot.transpose() * up; // pelvis-fixed axis vertical at start
     let cos_tilt_max = settings.fall_tilt_deg.to_radians().cos();
 
+    let planned_steps = settings.half_steps.saturating_mul(ts_steps + late_steps);
+    if planned_steps > super::settings::MAX_STEPS {
+        return Err(SimError::Settings {
+            field: "half_steps".into(),
+            problem: format!(
+                "{} half steps of {ts} s at dt = {dt} s are {planned_steps} steps, more than {}",
+                settings.half_steps,
+                super::settings::MAX_STEPS
+            ),
+        });
+    }
     let total_steps_est = match settings.max_time {
         Some(t) => (t / dt).ceil() as usize + 2,
         None => settings.half_steps * (ts_steps + late_steps) + settings.impact_record_steps() + 8,

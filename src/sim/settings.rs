@@ -7,6 +7,12 @@ use crate::model::NJ;
 
 /// Most half steps one replay walks (a bound on run time and memory: ≈ 30 ms and 2 MB each).
 pub const MAX_HALF_STEPS: usize = 1000;
+/// Smallest time step accepted (s): 58 000 steps per SPEJBL half step already.
+pub const MIN_DT: f64 = 1e-5;
+/// Largest time step a contact replay is run at (s): coarser steps let the feet bounce.
+pub const MAX_CONTACT_DT: f64 = 0.01;
+/// Most simulator steps one replay may take (bounds run time and memory).
+pub const MAX_STEPS: usize = 2_000_000;
 /// Largest ground friction coefficient accepted (real contacts stay far below 10).
 pub const MAX_FRICTION: f64 = 10.0;
 /// Largest PD gains accepted (N·m/rad, N·m·s/rad): far above what keeps the implicit PD step of
@@ -125,8 +131,11 @@ impl SimSettings {
         };
         let pos = |x: f64| x.is_finite() && x > 0.0;
         let nonneg = |x: f64| x.is_finite() && x >= 0.0;
-        if !pos(self.dt) || self.dt > 0.05 {
-            return bad("dt", format!("must be in (0, 0.05] s, got {}", self.dt));
+        if !(self.dt.is_finite() && self.dt >= MIN_DT && self.dt <= 0.05) {
+            return bad(
+                "dt",
+                format!("must be in [{MIN_DT:e}, 0.05] s, got {}", self.dt),
+            );
         }
         if self.solver_iterations == 0 || self.solver_iterations > 64 {
             return bad(

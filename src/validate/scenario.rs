@@ -273,19 +273,20 @@ impl Scenario {
         if s.half_steps == Some(0) {
             return Err(bad("sim.half_steps", "must be at least 1".into()));
         }
+        use crate::sim::settings::{MAX_CONTACT_DT, MIN_DT};
         if let Some(dt) = s.dt {
-            if dt > 0.01 {
+            if dt > MAX_CONTACT_DT {
                 return Err(bad(
                     "sim.dt",
-                    format!("{dt} s is too coarse for contact (at most 0.01 s)"),
+                    format!("{dt} s is too coarse for contact (at most {MAX_CONTACT_DT} s)"),
                 ));
             }
         }
         for (k, dt) in spec.convergence.iter().enumerate() {
-            if !(dt.is_finite() && *dt > 0.0 && *dt <= 0.01) {
+            if !(dt.is_finite() && *dt >= MIN_DT && *dt <= MAX_CONTACT_DT) {
                 return Err(bad(
                     &format!("convergence[{k}]"),
-                    format!("time step must be in (0, 0.01] s, got {dt}"),
+                    format!("time step must be in [{MIN_DT:e}, {MAX_CONTACT_DT}] s, got {dt}"),
                 ));
             }
         }
