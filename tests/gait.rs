@@ -385,3 +385,34 @@ fn any_parameter_vector_gets_an_answer_or_a_reason() {
     println!("{ok} evaluated, {err} refused with a reason");
     assert!(ok > 50 && err > 10, "{ok} / {err}");
 }
+
+#[test]
+fn gait_files_are_checked_whole_and_never_written_non_finite() {
+    use gaitlab::gait::file::{parse_gait, write_gait_dir, GaitFile, GaitFileError};
+    let robot = gaitlab::model::Robot::spejbl();
+    let settings = gaitlab::gait::GaitSettings::default();
+    let p = gaitlab::gait::initial::initial_guess(&robot, &settings).unwrap();
+    let model = gaitlab::gait::evaluation::GaitModel::new(robot.clone(), settings.clone());
+    let ev = gaitlab::gait::evaluation::evaluate(&model, &p).unwrap();
+    let record = GaitFile::new(&robot, &settings, &ev, None);
+    let text = serde_json::to_string(&record).unwrap();
+    let (back, q) = parse_gait(&text, "g.json", &robot).unwrap();
+    assert_eq!(q, p);
+    assert_eq!(back.criterion, record.criterion);
+    // The derived fields must agree with the half step the parameters define.
+    let mut r = record.clone();
+    r.speed *= 1.001;
+    let err = parse_gait(&serde_json::to_string(&r).unwrap(), "g.json", &robot)
+        .unwrap_err()
+        .to_string();
+    assert!(err.starts_with("g.json: speed:"), "{err}");
+    // A non-finite record is refused before anything is written.
+    let mut r = record.clone();
+    r.criterion = f64::NAN;
+    let dir = std::env::temp_dir().join(format!("gaitlab-nan-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let err = write_gait_dir(&dir, &robot, &r, &ev).unwrap_err();
+    assert!(matches!(err, GaitFileError::NotFinite { .. }), "{err}");
+    assert!(err.to_string().contains("criterion"));
+    assert!(!dir.exists());
+}

@@ -342,3 +342,33 @@ fn load_reads_a_file_from_disk() {
     assert!(msg.contains("link[2] (right_shin).mass"), "{msg}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn duplicate_or_empty_names_are_rejected_naming_both_entries() {
+    let text = set_key(Some("left_knee"), "name", "\"right_knee\"");
+    let err = expect_error(&text, &["joint[9].name", "right_knee", "joint[2]", "unique"]);
+    assert_eq!(invalid_field(&err), "joint[9].name");
+    let text = set_key(Some("left_shin"), "name", "\"right_shin\"");
+    expect_error(&text, &["link[10].name", "right_shin", "link[2]"]);
+    let text = set_key(Some("torso"), "name", "\"  \"");
+    expect_error(&text, &["link[6].name", "empty"]);
+}
+
+#[test]
+fn finite_but_absurd_values_are_rejected_by_the_stated_bounds() {
+    use gaitlab::robot_file::file_bounds::*;
+    // Each value just beyond its bound (and a 1e300) is refused, naming the field and the bound.
+    let cases = [
+        (Some("right_knee"), "d", format!("{}", 1.5 * MAX_LENGTH), "joint[2] (right_knee).d"),
+        (Some("right_knee"), "d", "1e300".to_string(), "joint[2] (right_knee).d"),
+        (Some("right_shin"), "mass", format!("{}", 2.0 * MAX_MASS), "link[2] (right_shin).mass"),
+        (Some("right_knee"), "tau_max", format!("{}", 2.0 * MAX_TORQUE), "tau_max"),
+        (Some("right_knee"), "dq_max", format!("{}", 2.0 * MAX_RATE), "dq_max"),
+        (Some("right_knee"), "q_min", format!("{}", -2.0 * MAX_ANGLE), "q_min"),
+        (None, "gravity", format!("{}", 2.0 * MAX_GRAVITY), "gravity"),
+    ];
+    for (block, key, value, field) in cases {
+        let text = set_key(block, key, &value);
+        expect_error(&text, &[field, "out of range"]);
+    }
+}

@@ -229,3 +229,50 @@ fn a_scenario_can_replay_a_gait_directory() {
         .to_string();
     assert!(err.contains("gait"), "{err}");
 }
+
+#[test]
+fn scenario_names_metrics_and_bounds_are_checked() {
+    let path = Path::new("bad.toml");
+    let with_name = |n: &str| format!("name = \"{n}\"\nexpect = \"pass\"\n[gait]\nts = 0.58\n");
+    for n in ["", "../../x", "a/b", "..", "a b", "x\\\\y", "ä"] {
+        let err = Scenario::parse(&with_name(n), path).unwrap_err().to_string();
+        assert!(err.contains("bad.toml: name:"), "{n:?}: {err}");
+    }
+    for n in ["nominal", "push_2", "low-friction", "A1"] {
+        Scenario::parse(&with_name(n), path).unwrap();
+    }
+    // A misspelt metric is refused with the list of the metrics, from the Metrics type itself.
+    let text = format!("{}[tolerances]\nnormal_force_rms_frac_weigth = 0.02\n", with_name("x"));
+    let err = Scenario::parse(&text, path).unwrap_err().to_string();
+    let known = gaitlab::validate::metrics::metric_names();
+    assert!(known.len() >= gaitlab::validate::metrics::FIELDS.len());
+    for m in gaitlab::validate::metrics::FIELDS {
+        assert!(err.contains(m), "{m} missing from: {err}");
+    }
+    assert!(err.contains("tolerances.normal_force_rms_frac_weigth"), "{err}");
+    // Finite but absurd values are refused by the replay's and the planner's bounds.
+    let base = with_name("x");
+    for (extra, key) in [
+        ("[sim]\nkp = 1e300\n", "sim.kp"),
+        ("[sim]\nfriction = 1e300\n", "sim.friction"),
+        ("[sim]\nhalf_steps = 100000\n", "sim.half_steps"),
+        ("[sim]\ndt = 1e-9\n", "sim.dt"),
+        ("[mismatch]\nside = \"model\"\nlink = 6\nmass = 1e300\n", "mismatch.mass"),
+        ("[perturbation]\njoint_velocity = [1e300, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0]\n", "perturbation.joint_velocity[0]"),
+    ] {
+        let err = Scenario::parse(&format!("{base}{extra}"), path).unwrap_err().to_string();
+        assert!(err.contains(key), "{key}: {err}");
+    }
+    let err = Scenario::parse(&base.replace("ts = 0.58", "ts = 1e300"), path)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("gait.ts"), "{err}");
+    // Two scenarios of one run with the same name: refused, naming both files.
+    let a = Scenario::parse(&base, Path::new("a.toml")).unwrap();
+    let b = Scenario::parse(&base, Path::new("b.toml")).unwrap();
+    let err = gaitlab::validate::scenario::check_unique_names(&[a.clone(), b])
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("b.toml") && err.contains("a.toml"), "{err}");
+    assert!(gaitlab::validate::scenario::check_unique_names(&[a]).is_ok());
+}

@@ -16,6 +16,13 @@ use std::path::Path;
 
 pub use file::RobotFile;
 
+/// The bounds a robot file's values must lie within (see [`RobotFile::into_robot`]).
+pub mod file_bounds {
+    pub use super::file::{
+        MAX_ANGLE, MAX_GRAVITY, MAX_INERTIA, MAX_LENGTH, MAX_MASS, MAX_RATE, MAX_TORQUE,
+    };
+}
+
 /// The SPEJBL robot file embedded in the binary (the default robot).
 pub const SPEJBL_TOML: &str = include_str!("spejbl.toml");
 
