@@ -41,7 +41,11 @@ pub fn validate(scenarios: &[PathBuf], output: &Path, quiet: bool) -> Result<Exi
         if !quiet {
             eprintln!("scenario {} ({})", scn.spec.name, scn.path.display());
         }
-        let outcome = run_scenario(scn, &mut plans, quiet)?;
+        let outcome = run_scenario(
+            scn,
+            &mut plans,
+            &mut progress::scenario(quiet, &scn.spec.name),
+        )?;
         write_report(out.path(), &outcome)?;
         print!("{}", verdict_table(&outcome));
         println!("  report: {}/summary.md\n", out.target().display());
@@ -125,7 +129,11 @@ pub fn main_job(quiet: bool) -> Result<ExitCode> {
     if !quiet {
         eprintln!("validating in rapier: scenario {}", scn.spec.name);
     }
-    let outcome = run_scenario(&scn, &mut plans, quiet)?;
+    let outcome = run_scenario(
+        &scn,
+        &mut plans,
+        &mut progress::scenario(quiet, &scn.spec.name),
+    )?;
     let dir = root.join(&outcome.name);
     write_report(&out.path().join(&outcome.name), &outcome)?;
     out.commit()?;
