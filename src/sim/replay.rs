@@ -201,6 +201,20 @@ impl<'a> Walk<'a> {
             return Err(SimError::Reference(format!("T_s must be > 0, got {ts}")));
         }
         let clock = Clock::new(ts, settings);
+        let planned_steps = settings
+            .half_steps
+            .saturating_mul(clock.ts_steps + clock.late_steps);
+        if planned_steps > super::settings::MAX_STEPS {
+            return Err(SimError::Settings {
+                field: "half_steps".into(),
+                problem: format!(
+                    "{} half steps of {ts} s at dt = {} s are {planned_steps} steps, more than {}",
+                    settings.half_steps,
+                    clock.dt,
+                    super::settings::MAX_STEPS
+                ),
+            });
+        }
         let mut sim = SimWorld::new(robot, settings)?;
         let up = sim.frame.up();
         let side = settings.first_stance;

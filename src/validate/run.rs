@@ -269,6 +269,21 @@ fn perturbed(
     robot.scaled(link, mass, m.inertia, m.com)
 }
 
+/// Checks a scenario's inputs without running it: its robot file, its gait directory (read and
+/// checked whole) and its mismatch link. `gaitlab validate` calls it for every scenario before
+/// the first simulation.
+pub fn check_inputs(scn: &Scenario) -> Result<(), ValidateError> {
+    let robot = Robot::load_or_default(scn.robot_path.as_deref())?;
+    if let Some(p) = &scn.gait_path {
+        PlannedGait::load(p).map_err(|source| ValidateError::Gait {
+            file: scn.path.display().to_string(),
+            source,
+        })?;
+    }
+    scn.mismatch_link(&robot)?;
+    Ok(())
+}
+
 /// What [`run_scenario`] reports while it works.
 #[derive(Debug, Clone, Copy)]
 pub enum ScenarioProgress<'a> {
@@ -373,7 +388,7 @@ impl Setup {
             ),
         };
         let ratio = plan_friction_ratio(&planned);
-        let settings = sim_settings(&spec.sim, ratio);
+        let settings = scn.sim_settings(ratio);
         // The simulated robot and the analytic model.
         let link = scn.mismatch_link(&robot)?;
         let (sim_robot, model_robot) = match (&spec.mismatch, link) {
@@ -459,33 +474,6 @@ fn scenario_gait(
         }
         .into()),
     }
-}
-
-/// The simulator settings of a scenario's `[sim]` table; `plan_ratio` is the largest friction
-/// ratio the plan needs (for `friction_fraction_of_plan`).
-fn sim_settings(s: &crate::validate::scenario::SimSpec, plan_ratio: f64) -> SimSettings {
-    let mut settings = SimSettings::default();
-    if let Some(v) = s.dt {
-        settings = settings.with_dt(v);
-    }
-    if let Some(v) = s.solver_iterations {
-        settings.solver_iterations = v;
-    }
-    if let Some(v) = s.half_steps {
-        settings.half_steps = v;
-    }
-    settings.friction = match (s.friction, s.friction_fraction_of_plan) {
-        (Some(mu), _) => mu,
-        (None, Some(f)) => f * plan_ratio,
-        (None, None) => settings.friction,
-    };
-    if s.kp.is_some() || s.kd.is_some() {
-        settings = settings.clone().with_gains(
-            s.kp.unwrap_or(settings.kp[0]),
-            s.kd.unwrap_or(settings.kd[0]),
-        );
-    }
-    settings
 }
 
 /// (simulated robot, analytic model) with the mismatch applied at mass factor `mass` on the
