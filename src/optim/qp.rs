@@ -11,7 +11,9 @@
 //! multipliers of the rows above are exactly the Lagrange multipliers of `L = f + λᵀc + νᵀh`.
 
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+use clarabel::solver::{
+    DefaultSettings, DefaultSolution, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+};
 
 /// Data of one QP subproblem. Row-major Jacobians over all rows of the NLP; `rows` selects
 /// the inequality rows in the QP (the working set after screening).
@@ -70,27 +72,84 @@ impl QpSolution {
 /// Builds and solves the QP. Never panics: dimension errors, non-finite data and
 /// solver failures come back as [`QpStatus::Failed`].
 pub(crate) fn solve_qp(data: &QpData) -> QpSolution {
-    let n = data.n;
-    let r = data.rows.len();
-    let q = data.h.len();
-    let nslack = if data.elastic.is_some() { r + 2 * q } else { 0 };
-    let nz = n + nslack;
-    let m_rows = q + r + 2 * n + nslack;
+    let (n, r, q) = (data.n, data.rows.len(), data.h.len());
+    let shape = Shape::of(data);
+    if !is_finite(data) {
+        return QpSolution::failed(n, r, q, "non-finite QP data".into());
+    }
+    let p = hessian_matrix(data, &shape);
+    let mu = data.elastic.unwrap_or(0.0);
+    let mut qv = Vec::with_capacity(shape.nz);
+    qv.extend_from_slice(data.grad);
+    qv.extend(std::iter::repeat_n(mu, shape.nslack));
+    let a = constraint_matrix(data, &shape);
+    let b = constraint_rhs(data, &shape);
 
-    let finite = data.hess.iter().all(|v| v.is_finite())
+    let mut cones = Vec::with_capacity(2);
+    if q > 0 {
+        cones.push(SupportedConeT::ZeroConeT(q));
+    }
+    cones.push(SupportedConeT::NonnegativeConeT(shape.m_rows - q));
+
+    let settings = DefaultSettings::<f64> {
+        verbose: false,
+        max_iter: data.max_iter,
+        time_limit: data.time_limit.max(1e-3),
+        presolve_enable: false,
+        ..Default::default()
+    };
+
+    let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        let mut solver = DefaultSolver::new(&p, &qv, &a, &b, &cones, settings)
+            .map_err(|e| format!("Clarabel setup: {e}"))?;
+        solver.solve();
+        Ok::<_, String>(solver.solution)
+    }));
+    match run {
+        Ok(Ok(sol)) => solution(&sol, data, &shape),
+        Ok(Err(msg)) => QpSolution::failed(n, r, q, msg),
+        Err(_) => QpSolution::failed(n, r, q, "Clarabel panicked".into()),
+    }
+}
+
+/// Sizes of the Clarabel problem.
+struct Shape {
+    /// Slack variables (elastic mode): r + 2q, else 0.
+    nslack: usize,
+    /// Variables: n + nslack.
+    nz: usize,
+    /// Rows: [eq q][ineq r][d ≤ d_hi: n][−d ≤ −d_lo: n][−slack ≤ 0: nslack].
+    m_rows: usize,
+}
+
+impl Shape {
+    fn of(data: &QpData) -> Self {
+        let (n, r, q) = (data.n, data.rows.len(), data.h.len());
+        let nslack = if data.elastic.is_some() { r + 2 * q } else { 0 };
+        Shape {
+            nslack,
+            nz: n + nslack,
+            m_rows: q + r + 2 * n + nslack,
+        }
+    }
+}
+
+/// True if all the data the QP uses are finite.
+fn is_finite(data: &QpData) -> bool {
+    let n = data.n;
+    data.hess.iter().all(|v| v.is_finite())
         && data.grad.iter().all(|v| v.is_finite())
         && data.rows.iter().all(|&i| {
             data.c[i].is_finite() && data.jc[i * n..(i + 1) * n].iter().all(|v| v.is_finite())
         })
         && data.h.iter().all(|v| v.is_finite())
         && data.jh.iter().all(|v| v.is_finite())
-        && data.d_lo.iter().chain(data.d_hi).all(|v| v.is_finite());
-    if !finite {
-        return QpSolution::failed(n, r, q, "non-finite QP data".into());
-    }
-    let mu = data.elastic.unwrap_or(0.0);
+        && data.d_lo.iter().chain(data.d_hi).all(|v| v.is_finite())
+}
 
-    // P: upper triangle of B, dense, explicit zeros kept.
+/// P: upper triangle of B, dense, explicit zeros kept (a fixed pattern); zero on the slacks.
+fn hessian_matrix(data: &QpData, shape: &Shape) -> CscMatrix<f64> {
+    let (n, nz) = (data.n, shape.nz);
     let mut pcol = Vec::with_capacity(nz + 1);
     let mut prow = Vec::with_capacity(n * (n + 1) / 2);
     let mut pval = Vec::with_capacity(n * (n + 1) / 2);
@@ -105,17 +164,18 @@ pub(crate) fn solve_qp(data: &QpData) -> QpSolution {
     for _ in n..nz {
         pcol.push(prow.len());
     }
-    let p = CscMatrix::new(nz, nz, pcol, prow, pval);
+    CscMatrix::new(nz, nz, pcol, prow, pval)
+}
 
-    let mut qv = Vec::with_capacity(nz);
-    qv.extend_from_slice(data.grad);
-    qv.extend(std::iter::repeat_n(mu, nslack));
-
+/// A, column by column: the Jacobian rows of the equalities and of the working set, the
+/// step box, and in elastic mode the slack columns.
+fn constraint_matrix(data: &QpData, shape: &Shape) -> CscMatrix<f64> {
+    let (n, r, q, nslack) = (data.n, data.rows.len(), data.h.len(), shape.nslack);
     // Row layout: [eq q][ineq r][d ≤ d_hi: n][−d ≤ −d_lo: n][−slack ≤ 0: nslack].
     let box_hi = q + r;
     let box_lo = q + r + n;
     let slack_nn = q + r + 2 * n;
-    let mut acol = Vec::with_capacity(nz + 1);
+    let mut acol = Vec::with_capacity(shape.nz + 1);
     let mut arow = Vec::with_capacity(n * (q + r + 2) + 2 * nslack);
     let mut aval = Vec::with_capacity(n * (q + r + 2) + 2 * nslack);
     acol.push(0);
@@ -159,40 +219,23 @@ pub(crate) fn solve_qp(data: &QpData) -> QpSolution {
             acol.push(arow.len());
         }
     }
-    let a = CscMatrix::new(m_rows, nz, acol, arow, aval);
+    CscMatrix::new(shape.m_rows, shape.nz, acol, arow, aval)
+}
 
-    let mut b = Vec::with_capacity(m_rows);
+/// b = (−h, −c_W, d_hi, −d_lo, 0).
+fn constraint_rhs(data: &QpData, shape: &Shape) -> Vec<f64> {
+    let mut b = Vec::with_capacity(shape.m_rows);
     b.extend(data.h.iter().map(|v| -v));
     b.extend(data.rows.iter().map(|&i| -data.c[i]));
     b.extend_from_slice(data.d_hi);
     b.extend(data.d_lo.iter().map(|v| -v));
-    b.extend(std::iter::repeat_n(0.0, nslack));
+    b.extend(std::iter::repeat_n(0.0, shape.nslack));
+    b
+}
 
-    let mut cones = Vec::with_capacity(2);
-    if q > 0 {
-        cones.push(SupportedConeT::ZeroConeT(q));
-    }
-    cones.push(SupportedConeT::NonnegativeConeT(m_rows - q));
-
-    let settings = DefaultSettings::<f64> {
-        verbose: false,
-        max_iter: data.max_iter,
-        time_limit: data.time_limit.max(1e-3),
-        presolve_enable: false,
-        ..Default::default()
-    };
-
-    let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        let mut solver = DefaultSolver::new(&p, &qv, &a, &b, &cones, settings)
-            .map_err(|e| format!("Clarabel setup: {e}"))?;
-        solver.solve();
-        Ok::<_, String>(solver.solution)
-    }));
-    let sol = match run {
-        Ok(Ok(sol)) => sol,
-        Ok(Err(msg)) => return QpSolution::failed(n, r, q, msg),
-        Err(_) => return QpSolution::failed(n, r, q, "Clarabel panicked".into()),
-    };
+/// The step and multipliers from Clarabel's solution, or the failure.
+fn solution(sol: &DefaultSolution<f64>, data: &QpData, shape: &Shape) -> QpSolution {
+    let (n, r, q) = (data.n, data.rows.len(), data.h.len());
     let status = match sol.status {
         SolverStatus::Solved | SolverStatus::AlmostSolved => QpStatus::Solved,
         SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
@@ -201,8 +244,8 @@ pub(crate) fn solve_qp(data: &QpData) -> QpSolution {
         s => QpStatus::Failed(format!("Clarabel status {s:?}")),
     };
     let ok = status == QpStatus::Solved
-        && sol.x.len() == nz
-        && sol.z.len() == m_rows
+        && sol.x.len() == shape.nz
+        && sol.z.len() == shape.m_rows
         && sol.x.iter().chain(&sol.z).all(|v| v.is_finite());
     if !ok {
         let mut out = QpSolution::failed(n, r, q, String::new());
