@@ -438,3 +438,83 @@ fn impossible_equality_is_locally_infeasible() {
     assert_eq!(r.status, SqpStatus::LocallyInfeasible, "{}", r.message);
     assert!(r.x[0].abs() < 1e-3);
 }
+
+/// `SqpSettings::validate` names the bad field; the defaults and the settings used by the
+/// planner, the sweep and these tests (time limit 0, no screening) are valid.
+#[test]
+fn settings_validation_names_the_field() {
+    use gaitlab::plan::PlanRequest;
+    let ok = [
+        SqpSettings::default(),
+        PlanRequest::default().sqp,
+        SqpSettings {
+            time_limit: 0.0,
+            screen_margin: f64::INFINITY,
+            max_iter: 1,
+            max_evals: 1,
+            elastic_penalty_max: 10.0,
+            ..SqpSettings::default()
+        },
+    ];
+    for s in &ok {
+        assert_eq!(s.validate(), Ok(()), "{s:?}");
+    }
+    type Edit = fn(&mut SqpSettings);
+    let bad: [(&str, Edit); 16] = [
+        ("tol_stationarity", |s| s.tol_stationarity = -1e-6),
+        ("tol_feasibility", |s| s.tol_feasibility = f64::NAN),
+        ("tol_complementarity", |s| {
+            s.tol_complementarity = f64::INFINITY
+        }),
+        ("max_iter", |s| s.max_iter = 0),
+        ("max_evals", |s| s.max_evals = 0),
+        ("qp_max_iter", |s| s.qp_max_iter = 0),
+        ("time_limit", |s| s.time_limit = -1.0),
+        ("time_limit", |s| s.time_limit = f64::NAN),
+        ("screen_margin", |s| s.screen_margin = -0.5),
+        ("trust_radius", |s| s.trust_radius = f64::INFINITY),
+        ("trust_radius", |s| s.trust_radius = 0.0),
+        ("elastic_penalty_init", |s| s.elastic_penalty_init = 0.0),
+        ("elastic_penalty_init", |s| {
+            s.elastic_penalty_init = f64::NAN
+        }),
+        ("elastic_penalty_max", |s| s.elastic_penalty_max = 1.0),
+        ("elastic_penalty_max", |s| {
+            s.elastic_penalty_max = f64::INFINITY
+        }),
+        ("elastic_penalty_max", |s| s.elastic_penalty_max = f64::NAN),
+    ];
+    for (field, edit) in bad {
+        let mut s = SqpSettings::default();
+        edit(&mut s);
+        let e = s.validate().expect_err(field);
+        assert_eq!(e.field, field, "{e}");
+        let text = e.to_string();
+        assert!(text.contains(field), "{text}");
+    }
+}
+
+/// An invalid setting ends `solve` before any evaluation, with a message naming the field.
+#[test]
+fn invalid_settings_are_reported_without_evaluating() {
+    let s = SqpSettings {
+        elastic_penalty_max: 1.0,
+        ..settings()
+    };
+    let mut calls = 0;
+    let r = solve(&mut DisjointExact, None, &s, &mut |_| calls += 1);
+    assert_eq!(r.status, SqpStatus::NumericalFailure);
+    assert!(r.message.contains("elastic_penalty_max"), "{}", r.message);
+    assert_eq!(
+        (
+            r.evaluations,
+            r.derivative_evaluations,
+            r.qp_solves,
+            r.iterations
+        ),
+        (0, 0, 0, 0)
+    );
+    assert_eq!(calls, 0);
+    assert!(r.log.is_empty());
+    assert!(r.max_violation.is_nan());
+}

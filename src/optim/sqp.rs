@@ -1,9 +1,10 @@
 //! Line-search SQP with Clarabel QP steps (NW Algorithm 18.3, with Powell's penalty
 //! weights, second-order correction, an elastic mode and row screening).
 //!
-//! In [`solve`], the **evaluate** phase (`Sqp::evaluate_start`) checks the bounds and x₀ and
-//! evaluates values and derivatives at x₀. Per iteration k the loop (`Sqp::run`) goes through
-//! named phases, in the manner of Clarabel's solve loop:
+//! [`solve`] checks the settings ([`SqpSettings::validate`]), then the **evaluate** phase
+//! (`Sqp::evaluate_start`) checks the bounds and x₀ and evaluates values and derivatives at
+//! x₀. Per iteration k the loop (`Sqp::run`) goes through named phases, in the manner of
+//! Clarabel's solve loop:
 //! 1. **Stopping test** (`Sqp::stopping_test`): the first-order KKT conditions (NW Theorem
 //!    12.1), scaled by `max(1, ‖∇f(x₀)‖∞)`, then the iteration, evaluation and time limits.
 //!    Then `Sqp::begin_iteration` builds the working set and the step box.
@@ -104,6 +105,73 @@ impl Default for SqpSettings {
     }
 }
 
+/// A bad SQP setting: the field of [`SqpSettings`] and what is wrong with it.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("SQP setting {field}: {problem}")]
+pub struct SqpSettingsError {
+    /// Name of the field.
+    pub field: &'static str,
+    /// What is wrong, with the value.
+    pub problem: String,
+}
+
+impl SqpSettings {
+    /// Checks the settings, like [`crate::gait::GaitSettings::validate`]: the tolerances and the
+    /// elastic penalties finite (tolerances ≥ 0, penalties > 0 with
+    /// `elastic_penalty_init ≤ elastic_penalty_max`), the iteration and evaluation caps at
+    /// least 1, `time_limit` and `screen_margin` ≥ 0 (∞ allowed: no limit, no screening) and
+    /// `trust_radius` positive and finite. NaN is rejected everywhere. [`solve`] calls it first.
+    pub fn validate(&self) -> Result<(), SqpSettingsError> {
+        let bad = |field, problem: String| Err(SqpSettingsError { field, problem });
+        for (field, v) in [
+            ("tol_stationarity", self.tol_stationarity),
+            ("tol_feasibility", self.tol_feasibility),
+            ("tol_complementarity", self.tol_complementarity),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return bad(field, format!("tolerance must be finite and ≥ 0, got {v}"));
+            }
+        }
+        for (field, v) in [
+            ("max_iter", self.max_iter),
+            ("max_evals", self.max_evals),
+            ("qp_max_iter", self.qp_max_iter as usize),
+        ] {
+            if v == 0 {
+                return bad(field, "must be at least 1, got 0".into());
+            }
+        }
+        for (field, v) in [
+            ("time_limit", self.time_limit),
+            ("screen_margin", self.screen_margin),
+        ] {
+            if !(v >= 0.0) {
+                return bad(field, format!("must be ≥ 0 (∞ allowed), got {v}"));
+            }
+        }
+        if !(self.trust_radius.is_finite() && self.trust_radius > 0.0) {
+            return bad(
+                "trust_radius",
+                format!("must be positive and finite, got {}", self.trust_radius),
+            );
+        }
+        let (init, max) = (self.elastic_penalty_init, self.elastic_penalty_max);
+        if !(init.is_finite() && init > 0.0) {
+            return bad(
+                "elastic_penalty_init",
+                format!("must be positive and finite, got {init}"),
+            );
+        }
+        if !(max.is_finite() && max >= init) {
+            return bad(
+                "elastic_penalty_max",
+                format!("must be finite and ≥ elastic_penalty_init = {init}, got {max}"),
+            );
+        }
+        Ok(())
+    }
+}
+
 /// How [`solve`] ended. Match on it: only `Optimal` means the KKT conditions hold.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
 pub enum SqpStatus {
@@ -116,7 +184,8 @@ pub enum SqpStatus {
     IterationLimit,
     /// Wall-clock limit reached.
     TimeLimit,
-    /// Evaluation at x₀ failed, the QP could not be solved, or the line search stalled.
+    /// Invalid input (settings, bounds or x₀), evaluation at x₀ failed, the QP could not be
+    /// solved, or the line search stalled.
     NumericalFailure,
 }
 
@@ -218,6 +287,10 @@ impl SqpResult {
 /// Solves `min f(x) s.t. c(x) ≤ 0, h(x) = 0, l ≤ x ≤ u` from `x0` (or the problem's initial
 /// point) by the SQP described in the module docs. Never panics; deterministic.
 ///
+/// Invalid settings ([`SqpSettings::validate`]) end the solve before any evaluation, with
+/// [`SqpStatus::NumericalFailure`] and the error (naming the field) as the message, like the
+/// other invalid inputs (inconsistent bounds, a wrong or non-finite x₀).
+///
 /// `progress` is called once per iteration.
 pub fn solve<P: Problem + ?Sized>(
     p: &mut P,
@@ -227,7 +300,10 @@ pub fn solve<P: Problem + ?Sized>(
 ) -> SqpResult {
     let start = Instant::now();
     let mut s = Sqp::new(p, settings, start);
-    let outcome = s.run(p, x0, progress);
+    let outcome = match settings.validate() {
+        Ok(()) => s.run(p, x0, progress),
+        Err(e) => outcome(SqpStatus::NumericalFailure, e.to_string()),
+    };
     s.finish(outcome)
 }
 
