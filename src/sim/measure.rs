@@ -26,6 +26,8 @@ pub struct StepRecord {
     pub stance: Side,
     /// Whether the reference had ended and the final posture was being held.
     pub holding: bool,
+    /// Whether the controller was passive (PD off, feed-forward only) in this step.
+    pub passive: bool,
     /// Physical joint angles and rates (rad, rad/s), from the multibody coordinates.
     pub q: [f64; NJ],
     pub dq: [f64; NJ],

@@ -10,15 +10,21 @@
 //!   at `t ≥ T_s − touchdown_early`; a foot already in contact (double support) ends the half
 //!   step at `T_s`. After `T_s` the final posture is held with gravity-compensating
 //!   feed-forward; no touchdown by `T_s + touchdown_timeout` stops the run.
+//! * Impacts are passive ([`SimSettings::passive_impacts`], the default): once the swing sole's
+//!   lowest corner would reach the ground within `passive_lead` at its approach speed, the PD is
+//!   switched off and the joints get only the reference's feed-forward; at the touchdown that
+//!   feed-forward is frozen and the controller stays passive for
+//!   [`SimSettings::impact_record_steps`] steps, the steps the impact measurement uses. Nothing
+//!   the controller does over an impact comes from the model's predicted post-impact state, so
+//!   the measured jump is the simulator's own. Then the next half step's tracking resumes from
+//!   the simulated state: the targets start at it and blend into the reference over
+//!   `resume_blend`.
 //! * After the last touchdown the run continues for [`SimSettings::impact_record_steps`] steps
-//!   (same labelling) so that the last impact can be measured like the others: the targets are
-//!   the planned post-impact motion (`q(T_s) + q̇⁺·t`, `q̇⁺` of [`Reference::impact`]) — what
-//!   the next half step of a cyclic gait would track — with the hold's gravity compensation.
-//!   (Holding the final posture with `q̇_d = 0` instead made the PD brake the post-impact
-//!   motion inside the impact window: 0.74 relative error on the last touchdown against 0.08
-//!   on the others.)
-//! * Over the `impact_window_steps` steps after each touchdown the PD gains are multiplied by
-//!   `impact_gain_scale`.
+//!   (same labelling, passive) so that the last impact is measured like the others. (With
+//!   `passive_impacts = false`: the targets are the planned post-impact motion
+//!   `q(T_s) + q̇⁺·t` with the hold's gravity compensation, and after other touchdowns the next
+//!   half step's reference from its start — a PD pulling towards the planned post-impact
+//!   rates.)
 //! * Fall: non-finite state, pelvis below `fall_height_frac` of its initial height, the pelvis
 //!   axis that was vertical tilted beyond `fall_tilt_deg`, or a joint origin or centre of mass
 //!   of a non-foot link within `fall_clearance` of the ground.
@@ -32,7 +38,7 @@ use super::world::{foot_index, foot_link, SimWorld, LEFT, RIGHT};
 use super::SimError;
 use crate::dynamics::{inverse_dynamics, InverseDynamics, Wrench};
 use crate::kinematics::Frame;
-use crate::model::{Robot, NJ, NL};
+use crate::model::{exchange, Robot, NJ, NL};
 use nalgebra::Vector3;
 
 /// A touchdown detected in the replay.
@@ -150,6 +156,30 @@ struct Targets {
     tau: [f64; NJ],
     plan: Wrench<f64>,
     holding: bool,
+    /// PD off: only the feed-forward acts.
+    passive: bool,
+}
+
+/// The controller around a touchdown (see [`SimSettings::passive_impacts`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Control {
+    /// PD + feed-forward tracking of the reference.
+    Tracking,
+    /// The swing foot is about to land: PD off, the reference's feed-forward.
+    Approach,
+    /// After a touchdown: PD off, the pre-impact feed-forward frozen; `left` steps to go.
+    Passive { left: usize },
+}
+
+/// The simulated state's difference from the reference when tracking resumes after a passive
+/// window (model labelling of the half step); the targets start there and blend into the
+/// reference.
+#[derive(Debug, Clone, Copy)]
+struct Resume {
+    /// Time in the half step at which tracking resumed.
+    t0: f64,
+    q: [f64; NJ],
+    dq: [f64; NJ],
 }
 
 /// What follows a recorded step.
@@ -171,6 +201,9 @@ struct Walk<'a> {
     s_end: RefSample,
     /// Gravity compensation of that posture.
     hold: InverseDynamics<f64>,
+    /// Gravity compensation of the same posture with the other foot in stance (model labelling
+    /// of the next half step): the feed-forward over a passive window after a touchdown.
+    hold_next: [f64; NJ],
     planned: PlannedImpact,
     side: Side,
     phase: Phase,
@@ -179,8 +212,8 @@ struct Walk<'a> {
     k: usize,
     n: usize,
     prev_swing_touching: bool,
-    /// Impact-window steps left (the gain scale applies).
-    window_left: usize,
+    control: Control,
+    resume: Option<Resume>,
     stance_start: Vector3<f64>,
     q_prev: [f64; NJ],
     dq_prev: [f64; NJ],
@@ -233,6 +266,8 @@ impl<'a> Walk<'a> {
         let s_end = reference.sample(ts);
         check_finite("sample(T_s)", &[&s_end.q, &s_end.dq, &s_end.tau])?;
         let hold = inverse_dynamics(robot, &s_end.q, &[0.0; NJ], &[0.0; NJ]);
+        let hold_next =
+            inverse_dynamics(robot, &exchange(robot, &s_end.q), &[0.0; NJ], &[0.0; NJ]).tau;
         let pelvis0 = sim.link_frame(6);
         let fall = FallRule {
             up,
@@ -261,6 +296,7 @@ impl<'a> Walk<'a> {
             fall,
             s_end,
             hold,
+            hold_next,
             planned,
             side,
             phase: Phase::Walking,
@@ -268,7 +304,8 @@ impl<'a> Walk<'a> {
             k: 0,
             n: 0,
             prev_swing_touching: false,
-            window_left: 0,
+            control: Control::Tracking,
+            resume: None,
             stance_start,
             q_prev,
             dq_prev,
@@ -282,7 +319,12 @@ impl<'a> Walk<'a> {
     fn targets(&self) -> Result<Targets, SimError> {
         let c = &self.clock;
         let kk = self.k + 1;
-        let (q, dq, tau, plan, holding) = match self.phase {
+        let t_end = if kk == c.ts_steps {
+            c.ts
+        } else {
+            kk as f64 * c.dt
+        };
+        let (mut q, mut dq, tau, plan, holding) = match self.phase {
             Phase::Tail { done, .. } => {
                 // After the last touchdown: the planned post-impact motion, what the next half
                 // step would track (same labelling), with the hold's gravity compensation.
@@ -304,35 +346,70 @@ impl<'a> Walk<'a> {
                 true,
             ),
             Phase::Walking => {
-                let t = if kk == c.ts_steps {
-                    c.ts
-                } else {
-                    kk as f64 * c.dt
-                };
-                let s = self.reference.sample(t);
+                let s = self.reference.sample(t_end);
                 check_finite("sample", &[&s.q, &s.dq, &s.tau])?;
                 (s.q, s.dq, s.tau, s.reaction, false)
             }
         };
         let (robot, side) = (self.robot, self.side);
+        let passive = match self.control {
+            Control::Tracking => false,
+            Control::Approach | Control::Passive { .. } => true,
+        };
+        if passive {
+            // PD off (the spring keeps only the feed-forward): the targets are the current
+            // state; the torque is the reference's feed-forward until the foot lands, then the
+            // gravity compensation of the touchdown posture on the new stance foot (the model's
+            // statics, nothing from its impact map or its post-impact plan).
+            let exp = std::env::var("GAITLAB_EXP").unwrap_or_default();
+            let tau = match (self.control, self.phase) {
+                (Control::Passive { .. }, Phase::Walking) if exp.contains("ffplan") => relabel(robot, side, &tau),
+                (Control::Passive { .. }, Phase::Walking) => relabel(robot, side, &self.hold_next),
+                (Control::Passive { .. }, Phase::Tail { .. }) => {
+                    relabel(robot, side.other(), &self.hold_next)
+                }
+                _ => relabel(robot, side, &tau),
+            };
+            return Ok(Targets {
+                q: self.q_prev,
+                dq: [0.0; NJ],
+                tau,
+                plan,
+                holding,
+                passive,
+            });
+        }
+        if let (Some(r), Phase::Walking) = (&self.resume, self.phase) {
+            // Blend from the simulated state into the reference: a smooth step on the difference.
+            let blend = std::env::var("GAITLAB_BLEND").ok().and_then(|v| v.parse().ok()).unwrap_or(self.settings.resume_blend);
+            let x = ((t_end - r.t0) / blend).clamp(0.0, 1.0);
+            let (b, db) = if x < 1.0 {
+                let b = 1.0 - x * x * (3.0 - 2.0 * x);
+                (b, -6.0 * x * (1.0 - x) / blend)
+            } else {
+                (0.0, 0.0)
+            };
+            let dt0 = t_end - r.t0;
+            for j in 0..NJ {
+                let e = r.q[j] + r.dq[j] * dt0;
+                q[j] += e * b;
+                dq[j] += r.dq[j] * b + e * db;
+            }
+        }
         Ok(Targets {
             q: relabel(robot, side, &q),
             dq: relabel(robot, side, &dq),
             tau: relabel(robot, side, &tau),
             plan,
             holding,
+            passive,
         })
     }
 
     /// Applies the targets, steps the world and measures the step.
     fn advance(&mut self, t: &Targets) -> StepRecord {
-        let settings = self.settings;
-        self.sim.set_gain_scale(if self.window_left > 0 {
-            settings.impact_gain_scale
-        } else {
-            1.0
-        });
-        self.window_left = self.window_left.saturating_sub(1);
+        self.sim
+            .set_gain_scale(if t.passive { 0.0 } else { 1.0 });
         let rest = self.sim.set_targets(&t.q, &t.dq, &t.tau);
         self.sim.step();
         self.k += 1;
@@ -377,6 +454,7 @@ impl<'a> Walk<'a> {
             t_half: self.k as f64 * dt,
             stance: self.side,
             holding: t.holding,
+            passive: t.passive,
             q,
             dq,
             tau,
@@ -411,6 +489,7 @@ impl<'a> Walk<'a> {
         {
             return Next::Stop(None);
         }
+        self.update_control(rec);
         if let Phase::Tail { left, done } = self.phase {
             if left == 1 {
                 return Next::Stop(None);
@@ -456,9 +535,69 @@ impl<'a> Walk<'a> {
         false
     }
 
+    /// The passive window's countdown (then tracking resumes from the simulated state), and
+    /// the switch to passive when the swing foot is about to land.
+    fn update_control(&mut self, rec: &StepRecord) {
+        match self.control {
+            Control::Passive { left } if left > 1 => {
+                self.control = Control::Passive { left: left - 1 }
+            }
+            Control::Passive { .. } => {
+                self.control = Control::Tracking;
+                if self.phase == Phase::Walking {
+                    self.resume = Some(self.resume_from(rec));
+                }
+            }
+            Control::Tracking
+                if self.settings.passive_impacts
+                    && self.phase == Phase::Walking
+                    && self.k + self.clock.early_steps >= self.clock.ts_steps
+                    && !rec.feet[foot_index(self.side.other())].touching()
+                    && self.landing_within(self.settings.passive_lead) =>
+            {
+                self.control = Control::Approach;
+            }
+            _ => {}
+        }
+    }
+
+    /// Whether the swing sole's lowest corner reaches the ground within `lead` seconds at its
+    /// current vertical velocity (or is already at it).
+    fn landing_within(&self, lead: f64) -> bool {
+        let side = self.side.other();
+        let link = foot_link(side);
+        let sole = self.sim.sole_frame(side);
+        let (v, w) = self.sim.link_twist(link);
+        let com = self.sim.link_frame(link).apply(&self.robot.links[link].com);
+        let up = &self.fall.up;
+        self.robot.foot.corners().iter().any(|c| {
+            let p = sole.apply(&Vector3::new(0.0, c[0], c[1]));
+            let vp = v + w.cross(&(p - com));
+            p.dot(up) + vp.dot(up).min(0.0) * lead <= 0.0
+        })
+    }
+
+    /// The simulated state's difference from the reference at the record's time (model
+    /// labelling of the current half step).
+    fn resume_from(&self, rec: &StepRecord) -> Resume {
+        let s = self.reference.sample(rec.t_half.min(self.clock.ts));
+        let q = relabel(self.robot, self.side, &rec.q);
+        let dq = relabel(self.robot, self.side, &rec.dq);
+        Resume {
+            t0: rec.t_half,
+            q: std::array::from_fn(|j| q[j] - s.q[j]),
+            dq: std::array::from_fn(|j| dq[j] - s.dq[j]),
+        }
+    }
+
     /// After a touchdown: the leg exchange and the next half step, or the tail after the last.
     fn touchdown(&mut self, rec: &StepRecord) {
-        self.window_left = self.settings.impact_window_steps;
+        if self.settings.passive_impacts {
+            self.control = Control::Passive {
+                left: self.settings.impact_record_steps(),
+            };
+        }
+        self.resume = None;
         if self.half + 1 == self.settings.half_steps {
             // Last touchdown: hold the final posture of this half step while the impact is
             // measured; there is no next half step to start.

@@ -69,9 +69,21 @@ pub struct SimSettings {
     /// feed-forward, the new stance foot's weight support) acting during the compliant impact
     /// are removed from the jump and the impulse. 0 disables the fit (raw window values).
     pub impact_fit_steps: usize,
-    /// Factor on the PD gains over the impact window (the `impact_window_steps` steps after a
-    /// touchdown is detected; the feed-forward is kept). 1 keeps the gains.
-    pub impact_gain_scale: f64,
+    /// Impacts with a passive controller: from shortly before each touchdown (see
+    /// `passive_lead`) until `impact_record_steps()` steps after it, the PD is off and the joints
+    /// get only the pre-impact feed-forward (the ending half step's, frozen at touchdown), so
+    /// that nothing the controller does comes from the model's predicted post-impact state; then
+    /// tracking resumes from the simulated post-impact state (see `resume_blend`). `false`
+    /// tracks the next half step's reference straight through the impact (a PD pulling towards
+    /// the planned post-impact rates — what the plan expects, but it biases the measured jump
+    /// towards the impact map under test).
+    pub passive_impacts: bool,
+    /// The controller goes passive once the swing sole's lowest corner would reach the ground
+    /// within this time at its current approach speed (s).
+    pub passive_lead: f64,
+    /// After the passive window the targets start at the simulated state and blend into the
+    /// reference over this long (s; a smooth step on the state difference).
+    pub resume_blend: f64,
     /// Continuous-phase metrics leave out this long before each touchdown (s).
     pub exclude_before_impact: f64,
     /// … and this long after each touchdown (s).
@@ -107,7 +119,9 @@ impl Default for SimSettings {
             touchdown_timeout: 1.0,
             impact_window_steps: 3,
             impact_fit_steps: 10,
-            impact_gain_scale: 1.0,
+            passive_impacts: true,
+            passive_lead: 0.002,
+            resume_blend: 0.05,
             exclude_before_impact: 0.005,
             exclude_after_impact: 0.03,
             exclude_start: 0.02,
@@ -194,7 +208,8 @@ impl SimSettings {
             ("exclude_start", self.exclude_start),
             ("cop_min_normal_frac", self.cop_min_normal_frac),
             ("fall_clearance", self.fall_clearance),
-            ("impact_gain_scale", self.impact_gain_scale),
+            ("passive_lead", self.passive_lead),
+            ("resume_blend", self.resume_blend),
         ] {
             if !nonneg(v) {
                 return bad(name, format!("must be finite and ≥ 0, got {v}"));

@@ -5,7 +5,7 @@
 //!
 //! CSV columns, all in the model convention of the row's half step (joint labelling E·q and
 //! the mirrored frame during a left-foot stance):
-//! `time, half_step, t_half, stance (R/L), holding, included, q1..q12, dq1..dq12,
+//! `time, half_step, t_half, stance (R/L), holding, passive, included, q1..q12, dq1..dq12,
 //! tau1..tau12` (applied), `tau_ff1..12, q_ref1..12`, then for the stance and the swing foot
 //! `fx, fy, fz, mx, my, mz, cop_y, cop_z` (ground on foot, in the foot's own model-convention
 //! sole frame — x up — about its sole origin; for the stance foot that is R0), then the model on
@@ -46,7 +46,7 @@ fn cop_of(w: &Wrench<f64>, min_normal: f64) -> Option<(f64, f64)> {
 impl Validation {
     /// The CSV header (see the module doc).
     pub fn csv_header() -> String {
-        let mut h = String::from("time,half_step,t_half,stance,holding,included");
+        let mut h = String::from("time,half_step,t_half,stance,holding,passive,included");
         for name in ["q", "dq", "tau", "tau_ff", "q_ref"] {
             for j in 1..=NJ {
                 let _ = write!(h, ",{name}{j}");
@@ -83,7 +83,7 @@ impl Validation {
             let v = &c.view;
             let _ = write!(
                 s,
-                "{},{},{},{},{},{}",
+                "{},{},{},{},{},{},{}",
                 r.t,
                 r.half_step,
                 r.t_half,
@@ -92,6 +92,7 @@ impl Validation {
                     Side::Left => "L",
                 },
                 r.holding as u8,
+                r.passive as u8,
                 c.included as u8
             );
             for a in [&v.q, &v.dq, &v.tau, &v.tau_ff, &v.q_ref] {
