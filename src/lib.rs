@@ -44,6 +44,8 @@
 //!    simulator's reference.
 //! 7. [`validate`] — the analytic model against the simulation: comparison, metrics,
 //!    scenarios, verdicts, reports.
+//! 8. [`study`] — design and robustness studies: many plans and replays over a grid, one value
+//!    at a time, or seeded samples; warm starts, threads, shards and their merge.
 //!
 //! Below them, with no gaitlab dependencies: [`scalar`] (f64 or dual numbers), [`optim`]
 //! (a generic SQP on Clarabel), [`plot`] (figures), [`io`] (atomic file writes). [`batch`]
@@ -61,4 +63,5 @@ pub mod plot;
 pub mod robot_file;
 pub mod scalar;
 pub mod sim;
+pub mod study;
 pub mod validate;

@@ -6,6 +6,7 @@
 mod gait;
 mod model;
 mod progress;
+mod study;
 mod validate;
 
 use anyhow::{Context, Result};
@@ -125,6 +126,9 @@ pub enum Command {
         #[arg(short, long, default_value = "report")]
         output: PathBuf,
     },
+    /// Run a study (plans and replays over a grid, one value at a time, or seeded samples);
+    /// `study merge DIR...` combines shard outputs.
+    Study(StudyArgs),
     /// Replay a planned gait in rapier and compare it with the analytic model.
     Replay {
         /// Gait directory (or gait.json).
@@ -139,6 +143,51 @@ pub enum Command {
         #[arg(short, long, default_value = "replay")]
         output: PathBuf,
     },
+}
+
+#[derive(clap::Args)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+pub struct StudyArgs {
+    #[command(subcommand)]
+    merge: Option<StudyCommand>,
+    /// The study file (studies/*.toml).
+    #[arg(required = true)]
+    file: Option<PathBuf>,
+    /// Output directory (default: study/<name>, or study/<name>.shard-K-of-N).
+    #[arg(short, long)]
+    output: Option<PathBuf>,
+    /// Run shard K of N: the blocks b with b mod N = K − 1 (merge the shards with `study merge`).
+    #[arg(long, value_parser = parse_shard)]
+    shard: Option<gaitlab::study::Shard>,
+    /// Worker threads (default: the machine's cores); the results do not depend on it.
+    #[arg(long, allow_hyphen_values = true, value_parser = parse_threads)]
+    threads: Option<usize>,
+}
+
+#[derive(Subcommand)]
+pub enum StudyCommand {
+    /// Combine shard output directories into the whole study's (the files an unsharded run writes).
+    Merge {
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Output directory (default: study/<name>).
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+    },
+}
+
+/// `--shard K/N`.
+fn parse_shard(s: &str) -> Result<gaitlab::study::Shard, String> {
+    gaitlab::study::Shard::parse(s)
+}
+
+/// `--threads`: 1 to 1024.
+fn parse_threads(s: &str) -> Result<usize, String> {
+    match s.trim().parse::<i64>() {
+        Ok(n) if (1..=1024).contains(&n) => Ok(n as usize),
+        Ok(n) => Err(format!("the number of threads must be in 1..=1024, got {n}")),
+        Err(_) => Err(format!("`{s}` is not a whole number")),
+    }
 }
 
 /// A number option: finite (`nan`, `inf` are bad input).
@@ -305,6 +354,13 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         Command::Validate { scenarios, output } => {
             return validate::validate(&scenarios, &output, quiet)
         }
+        Command::Study(a) => match a.merge {
+            Some(StudyCommand::Merge { dirs, output }) => study::merge_shards(&dirs, output.as_deref(), quiet)?,
+            None => {
+                let file = a.file.expect("clap requires the study file");
+                study::study(&file, a.output.as_deref(), a.shard, a.threads, quiet)?
+            }
+        },
         Command::Replay {
             gait,
             steps,

@@ -175,3 +175,21 @@ pub fn check_symmetry(robot: &Robot) -> Result<(), MirrorError> {
     }
     Ok(())
 }
+
+/// The centre of mass and inertia tensor (link-frame coordinates) that link 12 − k must have to
+/// mirror link k's `com` and `inertia`: the relation [`check_symmetry`] checks, at q = 0, for the
+/// chain whose frames 0..13 at q = 0 are `frames` (see [`chain_frames`]).
+pub fn mirror_inertial(
+    frames: &[Frame<f64>; NL + 1],
+    k: usize,
+    com: &Vector3<f64>,
+    inertia: &Matrix3<f64>,
+) -> (Vector3<f64>, Matrix3<f64>) {
+    let m = NL - 1 - k;
+    let fm = &frames[m];
+    let image = relabel_point(&frames[NL], &frames[k].apply(com));
+    let com_m = fm.rot.transpose() * (image - fm.pos);
+    let r = flip() * frames[NL].rot.transpose() * frames[k].rot;
+    let inertia_m = fm.rot.transpose() * r * inertia * r.transpose() * fm.rot;
+    (com_m, inertia_m)
+}

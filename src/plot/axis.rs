@@ -182,6 +182,10 @@ pub(crate) fn axes(fig: &Figure) -> Result<(Axis, Axis), PlotError> {
     for (vertices, _) in &fig.polygons {
         vertices.iter().for_each(|&(x, y)| add_point(x, y));
     }
+    for c in &fig.cells {
+        add_point(c.x.0, c.y.0);
+        add_point(c.x.1, c.y.1);
+    }
     let (Some(_), Some(_)) = (ex.0, ey.0) else {
         return Err(PlotError::EmptyData(format!(
             "figure {:?}: all {} series and {} polygons are empty after skipping non-finite{} values",

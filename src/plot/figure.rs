@@ -1,5 +1,7 @@
 //! The figure description: plain data, built with chained helpers.
 
+pub use super::heat::Cell;
+
 /// How a series is drawn.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum LineStyle {
@@ -98,6 +100,10 @@ pub struct Figure {
     pub x_range: Option<(f64, f64)>,
     /// Explicit ordinate range (data outside is clipped); `None` = automatic.
     pub y_range: Option<(f64, f64)>,
+    /// Heat-map cells, drawn under everything else; with any value, a colour bar is drawn
+    /// beside the plot, labelled `color_label`.
+    pub cells: Vec<Cell>,
+    pub color_label: String,
 }
 
 impl Figure {
@@ -215,6 +221,24 @@ impl Figure {
     /// Explicit ordinate range.
     pub fn y_range(mut self, lo: f64, hi: f64) -> Self {
         self.y_range = Some((lo, hi));
+        self
+    }
+
+    /// Adds a heat-map cell: the rectangle `x` × `y`, coloured by `value` (grey when `None`),
+    /// with `text` at its centre.
+    pub fn cell(mut self, x: (f64, f64), y: (f64, f64), value: Option<f64>, text: impl Into<String>) -> Self {
+        self.cells.push(Cell {
+            x,
+            y,
+            value,
+            text: text.into(),
+        });
+        self
+    }
+
+    /// Labels the colour bar of the heat-map cells.
+    pub fn color_label(mut self, label: impl Into<String>) -> Self {
+        self.color_label = label.into();
         self
     }
 }

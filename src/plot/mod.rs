@@ -2,6 +2,7 @@
 //! every figure as both PNG and SVG.
 //!
 //! * [`Figure`] / [`Series`] describe *what* to draw (plain data plus builder helpers).
+//! * [`Cell`]s make a heat map (coloured by value, with a colour bar).
 //! * [`save`] writes `<stem>.png` and `<stem>.svg`; [`save_grid`] writes small multiples
 //!   (e.g. twelve joint trajectories) on one canvas.
 //!
@@ -16,12 +17,13 @@ mod coord;
 mod error;
 mod figure;
 mod font;
+mod heat;
 mod render;
 mod save;
 mod style;
 mod ticks;
 
 pub use error::PlotError;
-pub use figure::{Figure, LineStyle, Series};
+pub use figure::{Cell, Figure, LineStyle, Series};
 pub use save::{grid_size, save, save_grid, PNG_SIZE};
 pub use style::PALETTE;

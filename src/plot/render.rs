@@ -12,6 +12,7 @@ use super::coord::AxisCoord;
 use super::error::PlotError;
 use super::figure::{Figure, LineStyle};
 use super::font::FAMILY;
+use super::heat;
 use super::style::{self, Layout};
 use super::ticks;
 
@@ -50,10 +51,24 @@ pub(crate) fn draw_figure<DB: DrawingBackend>(
 ) -> Result<(), PlotError> {
     let (mut x, mut y) = axes(fig)?;
     let area = title_band(area, &fig.title, layout.title_px)?;
+    let range = heat::value_range(&fig.cells);
+    let (area, bar) = match range {
+        Some(_) => {
+            let w = area.dim_in_pixel().0;
+            let (a, b) = area.split_horizontally(w.saturating_sub(heat::BAR_BAND));
+            (a, Some(b))
+        }
+        None => (area, None),
+    };
     if fig.equal_aspect {
         equalize(&mut x, &mut y, plot_dims(&area, layout)?);
     }
-    draw_in(&area, fig, layout, &Frame { x, y })
+    let rows = draw_in(&area, fig, layout, &Frame { x, y })?;
+    if let (Some(bar), Some(r)) = (bar, range) {
+        let base = bar.get_base_pixel().1;
+        heat::draw_colorbar(&bar, r, &fig.color_label, (rows.start - base, rows.end - base), layout)?;
+    }
+    Ok(())
 }
 
 /// Draws a figure that has no data: its title and a "no data" note (grid cells).
@@ -92,12 +107,14 @@ fn plot_dims<DB: DrawingBackend>(
     Ok(chart.plotting_area().dim_in_pixel())
 }
 
+/// Draws the figure's axes and data; returns the plotting area's pixel rows (backend
+/// coordinates).
 fn draw_in<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     fig: &Figure,
     layout: &Layout,
     frame: &Frame,
-) -> Result<(), PlotError> {
+) -> Result<std::ops::Range<i32>, PlotError> {
     let mut chart = builder(area, layout)
         .build_cartesian_2d(AxisCoord(frame.x), AxisCoord(frame.y))
         .map_err(PlotError::render)?;
@@ -121,6 +138,8 @@ fn draw_in<DB: DrawingBackend>(
         .draw()
         .map_err(PlotError::render)?;
 
+    let rows = chart.plotting_area().get_pixel_range().1;
+    draw_cells(&mut chart, fig, layout)?;
     let w = layout.line_width;
     let mut legend_entries = 0usize;
 
@@ -262,6 +281,35 @@ fn draw_in<DB: DrawingBackend>(
             .border_style(style::REFERENCE)
             .draw()
             .map_err(PlotError::render)?;
+    }
+    Ok(rows)
+}
+
+/// The heat-map cells and their texts.
+fn draw_cells<DB: DrawingBackend>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<AxisCoord, AxisCoord>>,
+    fig: &Figure,
+    layout: &Layout,
+) -> Result<(), PlotError> {
+    let range = heat::value_range(&fig.cells);
+    for c in &fig.cells {
+        let f = heat::fill(c, range);
+        chart
+            .draw_series(std::iter::once(Rectangle::new(
+                [(c.x.0, c.y.0), (c.x.1, c.y.1)],
+                f.filled(),
+            )))
+            .map_err(PlotError::render)?;
+        if !c.text.is_empty() {
+            let at = (0.5 * (c.x.0 + c.x.1), 0.5 * (c.y.0 + c.y.1));
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    c.text.clone(),
+                    at,
+                    heat::cell_text_style(layout.legend_px, f),
+                )))
+                .map_err(PlotError::render)?;
+        }
     }
     Ok(())
 }

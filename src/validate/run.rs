@@ -198,9 +198,10 @@ impl PlanCache {
 }
 
 /// A reference whose initial joint rates are perturbed (the targets are not).
-struct Perturbed<'a> {
-    inner: &'a dyn Reference,
-    dq: [f64; NJ],
+pub struct Perturbed<'a> {
+    pub inner: &'a dyn Reference,
+    /// Added to the initial joint rates (rad/s).
+    pub dq: [f64; NJ],
 }
 
 impl Reference for Perturbed<'_> {
@@ -236,7 +237,8 @@ pub fn plan_friction_ratio(gait: &PlannedGait) -> f64 {
     worst
 }
 
-fn judge(
+/// Each tolerance against its metric.
+pub fn judge(
     tolerances: &BTreeMap<String, f64>,
     metrics: &BTreeMap<String, Option<f64>>,
 ) -> Vec<Verdict> {
@@ -254,7 +256,8 @@ fn judge(
         .collect()
 }
 
-fn metric_map(r: &Validation) -> BTreeMap<String, Option<f64>> {
+/// The metrics of a replay by name.
+pub fn metric_map(r: &Validation) -> BTreeMap<String, Option<f64>> {
     r.comparison.metrics.pairs().into_iter().collect()
 }
 
@@ -478,7 +481,7 @@ fn scenario_gait(
 
 /// (simulated robot, analytic model) with the mismatch applied at mass factor `mass` on the
 /// side the scenario names.
-fn mismatched(
+pub fn mismatched(
     robot: &Robot,
     link: usize,
     m: &crate::validate::scenario::Mismatch,
@@ -577,7 +580,7 @@ fn recovery_study(setup: &Setup, result: &Validation) -> Result<Recovery, Valida
 
 /// The planned parameters seen by another model of the robot: same postures and intermediate
 /// configurations, the model's own impact map and torques.
-fn model_view(
+pub fn model_view(
     model: &Robot,
     planned: &PlannedGait,
     file: &str,

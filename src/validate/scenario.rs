@@ -67,8 +67,38 @@ pub struct SimSpec {
     pub half_steps: Option<usize>,
 }
 
+impl SimSpec {
+    /// The harness defaults with these keys applied; `plan_friction_ratio` (the largest
+    /// |F_t|/F_n the plan needs) scales `friction_fraction_of_plan`.
+    pub fn settings(&self, plan_friction_ratio: f64) -> SimSettings {
+        let mut settings = SimSettings::default();
+        let s = self;
+        if let Some(v) = s.dt {
+            settings = settings.with_dt(v);
+        }
+        if let Some(v) = s.solver_iterations {
+            settings.solver_iterations = v;
+        }
+        if let Some(v) = s.half_steps {
+            settings.half_steps = v;
+        }
+        settings.friction = match (s.friction, s.friction_fraction_of_plan) {
+            (Some(mu), _) => mu,
+            (None, Some(f)) => f * plan_friction_ratio,
+            (None, None) => settings.friction,
+        };
+        if s.kp.is_some() || s.kd.is_some() {
+            settings = settings.clone().with_gains(
+                s.kp.unwrap_or(settings.kp[0]),
+                s.kd.unwrap_or(settings.kd[0]),
+            );
+        }
+        settings
+    }
+}
+
 /// Which side of the comparison is perturbed.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum MismatchSide {
     /// The analytic model differs from the simulated robot (which stays true).
@@ -371,29 +401,7 @@ impl Scenario {
     /// applied; `plan_friction_ratio` (the largest |F_t|/F_n the plan needs) scales
     /// `friction_fraction_of_plan`.
     pub fn sim_settings(&self, plan_friction_ratio: f64) -> SimSettings {
-        let mut settings = SimSettings::default();
-        let s = &self.spec.sim;
-        if let Some(v) = s.dt {
-            settings = settings.with_dt(v);
-        }
-        if let Some(v) = s.solver_iterations {
-            settings.solver_iterations = v;
-        }
-        if let Some(v) = s.half_steps {
-            settings.half_steps = v;
-        }
-        settings.friction = match (s.friction, s.friction_fraction_of_plan) {
-            (Some(mu), _) => mu,
-            (None, Some(f)) => f * plan_friction_ratio,
-            (None, None) => settings.friction,
-        };
-        if s.kp.is_some() || s.kd.is_some() {
-            settings = settings.clone().with_gains(
-                s.kp.unwrap_or(settings.kp[0]),
-                s.kd.unwrap_or(settings.kd[0]),
-            );
-        }
-        settings
+        self.spec.sim.settings(plan_friction_ratio)
     }
 
     /// Resolves the mismatch link to an index, checking it exists on `robot`.

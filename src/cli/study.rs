@@ -1,0 +1,82 @@
+//! `gaitlab study` and `gaitlab study merge`: design and robustness studies, sharded or not.
+
+use super::{file_list, inputs_outside, progress};
+use anyhow::Result;
+use gaitlab::io::OutputDir;
+use gaitlab::study::{merge::merge, write_outputs, Shard, Study, StudyOutput};
+use std::path::{Path, PathBuf};
+
+/// The default output directory of a study (or of one of its shards).
+fn default_output(name: &str, shard: Option<Shard>) -> PathBuf {
+    let dir = Path::new("study");
+    match shard {
+        Some(s) => dir.join(format!("{name}.shard-{}-of-{}", s.index, s.count)),
+        None => dir.join(name),
+    }
+}
+
+/// `gaitlab study STUDY.toml`: runs the study (or one shard of it) and writes its directory.
+pub fn study(
+    file: &Path,
+    output: Option<&Path>,
+    shard: Option<Shard>,
+    threads: Option<usize>,
+    quiet: bool,
+) -> Result<()> {
+    let study = Study::load(file)?;
+    let points = study.points()?;
+    let output = output.map_or_else(|| default_output(&study.name, shard), Path::to_path_buf);
+    let robot_file = study.robot_label.ne("SPEJBL").then(|| file.parent().unwrap_or(Path::new(".")).join(&study.robot_label));
+    let mut inputs = vec![file];
+    inputs.extend(robot_file.as_deref());
+    inputs_outside(&output, &inputs)?;
+    let out = OutputDir::begin(&output)?;
+    let threads = threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let blocks = gaitlab::study::points::block_count(&points);
+    let mine = points.iter().filter(|p| shard.is_none_or(|s| s.owns(p.block))).count();
+    if !quiet {
+        eprintln!(
+            "study {} ({}): {} points in {blocks} blocks{}, {threads} thread(s)",
+            study.name,
+            file.display(),
+            points.len(),
+            shard.map_or(String::new(), |s| format!(", shard {}/{}: {mine} points", s.index, s.count)),
+        );
+        if shard.is_some_and(|s| s.count > blocks) {
+            eprintln!("  note: more shards than blocks; some shards hold no point");
+        }
+    }
+    let render = progress::study(quiet);
+    let run = gaitlab::study::run(&study, &points, shard, threads, &render)?;
+    let o = StudyOutput::new(&study, &points, shard, run);
+    let files = write_outputs(&o, out.path())?;
+    let files = super::committed(out, files)?;
+    finish(&o, &files, quiet);
+    Ok(())
+}
+
+/// `gaitlab study merge DIR...`: shard outputs into the whole study's directory.
+pub fn merge_shards(dirs: &[PathBuf], output: Option<&Path>, quiet: bool) -> Result<()> {
+    let o = merge(dirs)?;
+    let output = output.map_or_else(|| default_output(&o.name, None), Path::to_path_buf);
+    let inputs: Vec<&Path> = dirs.iter().map(PathBuf::as_path).collect();
+    inputs_outside(&output, &inputs)?;
+    let out = OutputDir::begin(&output)?;
+    let files = write_outputs(&o, out.path())?;
+    let files = super::committed(out, files)?;
+    finish(&o, &files, quiet);
+    Ok(())
+}
+
+fn finish(o: &StudyOutput, files: &[PathBuf], quiet: bool) {
+    print!("{}", gaitlab::study::summary::text(o));
+    if !quiet {
+        let n = o.points.len() as f64;
+        eprintln!(
+            "wrote {} ({:.1} s, {:.2} points/s)",
+            file_list(files),
+            o.seconds,
+            if o.seconds > 0.0 { n / o.seconds } else { 0.0 }
+        );
+    }
+}

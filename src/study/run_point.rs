@@ -1,0 +1,410 @@
+//! Running one study point: its inputs built from the base and the point's values, the plan
+//! (warm-started from the start the scheduler chose, again from the built-in initial guess if
+//! that start fails), and the replay in rapier of the planned or the given gait, with the
+//! point's friction, gains, model mismatch and push.
+
+use super::apply::{MismatchSpec, PushSpec, Value};
+use super::file::{Action, Study};
+use super::points::Point;
+use super::rng::{Rng, Stream};
+use crate::gait::report::FEASIBILITY_TOL;
+use crate::gait::{GaitSettings, NP};
+use crate::model::{Robot, NJ};
+use crate::optim::SqpStatus;
+use crate::plan::reference::PlannedGait;
+use crate::plan::sweep::active_families;
+use crate::plan::{optimize, Plan, PlanError, PlanRequest};
+use crate::robot_file::ModelError;
+use crate::validate::replay_and_compare;
+use crate::validate::run::{judge, metric_map, mismatched, model_view, plan_friction_ratio, Perturbed};
+use crate::validate::scenario::{LinkRef, Mismatch, SimSpec, MAX_PUSH, MISMATCH_FACTOR_RANGE};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// Where a plan started.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum WarmStart {
+    /// The built-in initial guess (no solved point was available, or the warm start failed).
+    InitialGuess,
+    /// The base plan.
+    Base,
+    /// The plan of this (earlier) point.
+    Point(usize),
+}
+
+impl std::fmt::Display for WarmStart {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            WarmStart::InitialGuess => f.write_str("initial_guess"),
+            WarmStart::Base => f.write_str("base"),
+            WarmStart::Point(i) => write!(f, "{i}"),
+        }
+    }
+}
+
+/// What a plan gave.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlanOutcome {
+    /// The solver's status.
+    pub status: String,
+    /// Optimal, and every row within the feasibility tolerance.
+    pub feasible: bool,
+    /// J (N²·m·s), d (m), v (m/s) and the worst scaled row at the final point.
+    pub criterion: Option<f64>,
+    pub step_length: Option<f64>,
+    pub speed: Option<f64>,
+    pub max_violation: Option<f64>,
+    pub iterations: usize,
+    pub warm_start: WarmStart,
+    /// The warm-started solve failed and the plan was solved again from the initial guess.
+    pub retried_cold: bool,
+    /// Constraint families with an active row at the final point, by total multiplier.
+    pub active: Vec<String>,
+    /// At an optimum: the family with the largest multiplier; otherwise the most violated one.
+    pub limiting: Option<String>,
+    /// The 43 parameters of the final point.
+    pub params: Vec<f64>,
+    /// Wall time of the plan (s).
+    pub seconds: f64,
+}
+
+/// What a replay gave.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ReplayOutcome {
+    pub fell: bool,
+    pub fall_reason: Option<String>,
+    pub half_steps: usize,
+    pub half_steps_completed: usize,
+    /// Every half step completed without a fall.
+    pub walked: bool,
+    /// With `[tolerances]`: walked and every tolerance met.
+    pub passed: Option<bool>,
+    /// The metrics over their tolerance.
+    pub failing: Vec<String>,
+    /// Ground friction of the replay.
+    pub friction: f64,
+    /// The push added to the initial joint rates (rad/s), model labelling.
+    pub push: Option<Vec<f64>>,
+    pub metrics: BTreeMap<String, Option<f64>>,
+}
+
+/// One point's record.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PointResult {
+    pub index: usize,
+    pub block: usize,
+    /// One per variable, as the study file gives it (a value or a factor).
+    pub values: Vec<Value>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub varied: Option<usize>,
+    /// The value at each single-valued path the study varies (a factor's result).
+    pub absolute: BTreeMap<String, f64>,
+    pub plan: Option<PlanOutcome>,
+    pub replay: Option<ReplayOutcome>,
+    /// Why the point could not be run to its end.
+    pub error: Option<String>,
+    /// Wall time of the point (s).
+    pub seconds: f64,
+}
+
+impl PointResult {
+    /// The plan is optimal and feasible (or the point does not plan).
+    pub fn feasible(&self) -> bool {
+        self.error.is_none() && self.plan.as_ref().is_none_or(|p| p.feasible)
+    }
+
+    /// Infeasible, an error, or (when replayed) the robot did not walk every half step.
+    pub fn failed(&self) -> bool {
+        !self.feasible()
+            || self.replay.as_ref().is_some_and(|r| !r.walked || r.passed == Some(false))
+    }
+}
+
+/// A point's inputs, built and checked.
+#[derive(Debug, Clone)]
+pub struct Built {
+    pub robot: Robot,
+    pub settings: GaitSettings,
+    pub speed: Option<f64>,
+    pub sim: SimSpec,
+    pub mismatch: Option<MismatchSpec>,
+    pub push: Option<PushSpec>,
+    pub absolute: BTreeMap<String, f64>,
+}
+
+impl Study {
+    /// Builds a point's robot, settings and replay inputs, checking each as its loader would.
+    /// Errors are (field, problem), the problem naming the point.
+    pub fn build(&self, point: &Point) -> Result<Built, (String, String)> {
+        let shown: Vec<String> = self
+            .variables
+            .iter()
+            .zip(&point.values)
+            .map(|(v, x)| format!("{} = {x}", v.name))
+            .collect();
+        let at = |p: String| format!("at point {} ({}): {p}", point.index, shown.join(", "));
+        let c = self.config(&point.values).map_err(|(f, p)| (f, at(p)))?;
+        let robot = c
+            .robot
+            .clone()
+            .into_robot(&self.robot_label)
+            .map_err(|e| match e {
+                ModelError::Invalid { field, problem, .. } => (format!("robot {field}"), at(problem)),
+                other => ("robot".into(), at(other.to_string())),
+            })?;
+        c.settings
+            .validate()
+            .map_err(|e| (format!("gait.{}", e.field), at(e.problem)))?;
+        if let Some(v) = c.speed {
+            crate::plan::check_speed(v).map_err(|p| ("gait.speed".to_string(), at(p)))?;
+        }
+        c.sim.settings(1.0).validate().map_err(|e| match e {
+            crate::sim::SimError::Settings { field, problem } => (format!("sim.{field}"), at(problem)),
+            other => ("sim".into(), at(other.to_string())),
+        })?;
+        if let Some(m) = &c.mismatch {
+            let (lo, hi) = MISMATCH_FACTOR_RANGE;
+            for (k, v) in [("mass", m.mass), ("inertia", m.inertia), ("com", m.com)] {
+                if !(v.is_finite() && (lo..=hi).contains(&v)) {
+                    return Err((format!("mismatch.{k}"), at(format!("scale factor must be in [{lo}, {hi}], got {v}"))));
+                }
+            }
+        }
+        if let Some(p) = &c.push {
+            check_push(p, self.random_push).map_err(|(f, p)| (f, at(p)))?;
+        }
+        let mut absolute = BTreeMap::new();
+        for v in &self.variables {
+            for (t, path) in v.targets.iter().zip(&v.paths) {
+                if let (true, Ok(Value::Num(x))) = (t.is_single(), t.get(&c)) {
+                    absolute.insert(path.clone(), x);
+                }
+            }
+        }
+        Ok(Built {
+            robot,
+            settings: c.settings,
+            speed: c.speed,
+            sim: c.sim,
+            mismatch: c.mismatch,
+            push: c.push,
+            absolute,
+        })
+    }
+}
+
+fn check_push(p: &PushSpec, random: bool) -> Result<(), (String, String)> {
+    if let Some(s) = p.size {
+        if !(s.is_finite() && (0.0..=MAX_PUSH).contains(&s)) {
+            return Err(("perturbation.size".into(), format!("must be in [0, {MAX_PUSH}] rad/s, got {s}")));
+        }
+    }
+    if random && p.size.is_none() {
+        return Err(("perturbation.size".into(), "a random direction needs a size (rad/s)".into()));
+    }
+    if let Some(v) = &p.joint_velocity {
+        if let Some((k, x)) = v.iter().enumerate().find(|(_, x)| !(x.is_finite() && x.abs() <= MAX_PUSH)) {
+            return Err((format!("perturbation.joint_velocity[{k}]"), format!("{x} is not a finite rate within ±{MAX_PUSH} rad/s")));
+        }
+        if p.size.is_some() && v.iter().all(|x| *x == 0.0) {
+            return Err(("perturbation.joint_velocity".into(), "a zero push has no direction to give a size".into()));
+        }
+    }
+    Ok(())
+}
+
+/// The push of point `index` (rad/s): the given vector (rescaled to `size`), or `size` along a
+/// direction drawn uniformly on the sphere from the study's seed and the point's index.
+pub fn push_vector(p: &PushSpec, seed: u64, index: usize) -> [f64; NJ] {
+    let norm = |v: &[f64; NJ]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let dir = match p.joint_velocity {
+        Some(v) => v,
+        None => {
+            let mut rng = Rng::for_point(seed, Stream::PushDirection, index);
+            std::array::from_fn(|_| rng.normal())
+        }
+    };
+    match p.size {
+        Some(s) => {
+            let n = norm(&dir);
+            if n > 0.0 {
+                dir.map(|x| s * x / n)
+            } else {
+                [0.0; NJ]
+            }
+        }
+        None => dir,
+    }
+}
+
+/// Plans a point from `start` (the scheduler's warm start); a start that does not define a
+/// half step on this robot, or a solve from it that is not optimal and feasible, is retried
+/// from the built-in initial guess.
+pub fn plan_point(
+    study: &Study,
+    built: &Built,
+    start: Option<(WarmStart, [f64; NP])>,
+) -> Result<(PlanOutcome, Plan), PlanError> {
+    let t = std::time::Instant::now();
+    let mut req = PlanRequest {
+        settings: built.settings.clone(),
+        speed: built.speed,
+        start: start.map(|s| s.1),
+        ..PlanRequest::default()
+    };
+    req.sqp.max_iter = study.max_iter;
+    req.sqp.time_limit = f64::INFINITY; // an iteration cap only: reproducible
+    let from = start.map_or(WarmStart::InitialGuess, |s| s.0);
+    let first = optimize(&built.robot, &req, &mut |_| {});
+    let warm = match (start, first) {
+        (None, r) => return r.map(|plan| (outcome(&plan, from, false, t), plan)),
+        (Some(_), Ok(plan)) if is_feasible(&plan) => return Ok((outcome(&plan, from, false, t), plan)),
+        (Some(_), r) => r.ok(),
+    };
+    req.start = None;
+    let cold = optimize(&built.robot, &req, &mut |_| {});
+    match (cold, warm) {
+        (Ok(c), Some(w)) if !is_feasible(&c) => Ok((outcome(&w, from, true, t), w)),
+        (Ok(c), _) => Ok((outcome(&c, WarmStart::InitialGuess, true, t), c)),
+        (Err(_), Some(w)) => Ok((outcome(&w, from, true, t), w)),
+        (Err(e), None) => Err(e),
+    }
+}
+
+fn is_feasible(plan: &Plan) -> bool {
+    plan.result.status == SqpStatus::Optimal && plan.evaluation.max_violation <= FEASIBILITY_TOL
+}
+
+fn outcome(plan: &Plan, from: WarmStart, retried: bool, t: std::time::Instant) -> PlanOutcome {
+    let ev = &plan.evaluation;
+    let finite = |x: f64| x.is_finite().then_some(x);
+    let (active, limiting) = active_families(plan);
+    PlanOutcome {
+        status: plan.result.status.to_string(),
+        feasible: is_feasible(plan),
+        criterion: finite(ev.criterion),
+        step_length: finite(ev.step_length),
+        speed: finite(ev.speed),
+        max_violation: finite(ev.max_violation),
+        iterations: plan.result.iterations,
+        warm_start: from,
+        retried_cold: retried,
+        active: active.iter().map(|f| f.key().to_string()).collect(),
+        limiting: limiting.map(|f| f.key().to_string()),
+        params: ev.params.to_vec(),
+        seconds: t.elapsed().as_secs_f64(),
+    }
+}
+
+/// Replays `gait` (planned for, or replayed on, the point's robot) with the point's replay
+/// settings, mismatch and push, and judges it.
+pub fn replay_point(
+    study: &Study,
+    built: &Built,
+    gait: &PlannedGait,
+    index: usize,
+) -> Result<ReplayOutcome, String> {
+    let file = study.path.display().to_string();
+    let gait = model_view(&built.robot, gait, &file).map_err(|e| e.to_string())?;
+    let settings = built.sim.settings(plan_friction_ratio(&gait));
+    let (sim_robot, model_robot) = match &built.mismatch {
+        Some(m) => {
+            let mm = Mismatch {
+                side: m.side,
+                link: LinkRef::Index(m.link),
+                mass: m.mass,
+                inertia: m.inertia,
+                com: m.com,
+                detect: Vec::new(),
+            };
+            mismatched(&built.robot, m.link, &mm, m.mass)
+        }
+        None => (built.robot.clone(), built.robot.clone()),
+    };
+    let model_gait = model_view(&model_robot, &gait, &file).map_err(|e| e.to_string())?;
+    let push = built.push.as_ref().map(|p| push_vector(p, study.seed, index));
+    let result = match push {
+        Some(dq) => replay_and_compare(
+            &sim_robot,
+            &model_gait.robot,
+            &Perturbed { inner: &model_gait, dq },
+            &settings,
+            &mut |_, _| {},
+        ),
+        None => replay_and_compare(&sim_robot, &model_gait.robot, &model_gait, &settings, &mut |_, _| {}),
+    }
+    .map_err(|e| format!("simulation: {e}"))?;
+    let metrics = metric_map(&result);
+    let verdicts = judge(&study.tolerances, &metrics);
+    let r = &result.replay;
+    let walked = !r.fell && r.half_steps_completed >= settings.half_steps;
+    Ok(ReplayOutcome {
+        fell: r.fell,
+        fall_reason: r.fall_reason.clone(),
+        half_steps: settings.half_steps,
+        half_steps_completed: r.half_steps_completed,
+        walked,
+        passed: (!study.tolerances.is_empty()).then(|| walked && verdicts.iter().all(|v| v.pass)),
+        failing: verdicts.iter().filter(|v| !v.pass).map(|v| v.metric.clone()).collect(),
+        friction: settings.friction,
+        push: push.map(|p| p.to_vec()),
+        metrics,
+    })
+}
+
+/// Runs a point from its warm start: the plan (if the study plans) and the replay (if it
+/// replays, of a feasible plan or of the study's gait). Never fails: a point that cannot be run
+/// records why.
+pub fn run_point(
+    study: &Study,
+    point: &Point,
+    start: Option<(WarmStart, [f64; NP])>,
+    given: Option<&PlannedGait>,
+) -> (PointResult, Option<[f64; NP]>) {
+    let t = std::time::Instant::now();
+    let mut r = PointResult {
+        index: point.index,
+        block: point.block,
+        values: point.values.clone(),
+        varied: point.varied,
+        absolute: BTreeMap::new(),
+        plan: None,
+        replay: None,
+        error: None,
+        seconds: 0.0,
+    };
+    let mut solved = None;
+    let built = match study.build(point) {
+        Ok(b) => b,
+        Err((f, p)) => {
+            r.error = Some(format!("{f}: {p}"));
+            return (r, None);
+        }
+    };
+    r.absolute = built.absolute.clone();
+    let mut gait = given.cloned();
+    if study.action.plans() {
+        match plan_point(study, &built, start) {
+            Ok((o, plan)) => {
+                if o.feasible {
+                    solved = Some(plan.evaluation.params);
+                    gait = Some(PlannedGait::from_plan(&built.robot, &plan));
+                }
+                r.plan = Some(o);
+            }
+            Err(e) => r.error = Some(format!("plan: {e}")),
+        }
+    }
+    if study.action.validates() && r.error.is_none() {
+        if let Some(g) = &gait {
+            match replay_point(study, &built, g, point.index) {
+                Ok(o) => r.replay = Some(o),
+                Err(e) => r.error = Some(e),
+            }
+        }
+    }
+    debug_assert!(study.action != Action::Validate || given.is_some());
+    r.seconds = t.elapsed().as_secs_f64();
+    (r, solved)
+}
