@@ -600,21 +600,37 @@ fn apply_link(r: &mut RobotFile, s: Sel, f: LinkField, change: &Change) -> Resul
         r.link[m].mass = r.link[k].mass;
         return Ok(());
     }
+    mirror_link(r, k, matches!(f, LinkField::Com(_)), !matches!(f, LinkField::Com(_)));
+    Ok(())
+}
+
+/// Sets link 12 − k's centre of mass (`com`) and/or inertia tensor (`inertia`) to the mirror
+/// images of link k's, for the robot file's geometry.
+fn mirror_link(r: &mut RobotFile, k: usize, com: bool, inertia: bool) {
     let frames = chain_frames(dh_rows(r).each_ref(), &[0.0; NJ]);
     let l = &r.link[k];
-    let com = Vector3::from(l.com);
-    let inertia = Matrix3::from_fn(|i, j| l.inertia[i][j]);
-    let (cm, im) = mirror_inertial(&frames, k, &com, &inertia);
+    let c = Vector3::from(l.com);
+    let i = Matrix3::from_fn(|a, b| l.inertia[a][b]);
+    let (cm, im) = mirror_inertial(&frames, k, &c, &i);
+    // Rounding leaves 1e-18 where the mirror has 0.
     let tidy = |x: f64, scale: f64| if x.abs() <= 1e-15 * scale { 0.0 } else { x };
-    let lm = &mut r.link[m];
-    if matches!(f, LinkField::Com(_)) {
+    let lm = &mut r.link[NL - 1 - k];
+    if com {
         let s = cm.amax().max(f64::MIN_POSITIVE);
         lm.com = [tidy(cm.x, s), tidy(cm.y, s), tidy(cm.z, s)];
-    } else {
-        let s = im.amax().max(f64::MIN_POSITIVE);
-        lm.inertia = std::array::from_fn(|i| std::array::from_fn(|j| tidy(im[(i, j)], s)));
     }
-    Ok(())
+    if inertia {
+        let s = im.amax().max(f64::MIN_POSITIVE);
+        lm.inertia = std::array::from_fn(|a| std::array::from_fn(|b| tidy(im[(a, b)], s)));
+    }
+}
+
+/// After a change of the geometry: the left leg's links (7..12) mirror the right leg's again
+/// (a centre of mass given from one end of a longer shin is not where it was from the other).
+fn remirror_left_leg(r: &mut RobotFile) {
+    for k in 0..NL / 2 {
+        mirror_link(r, k, true, true);
+    }
 }
 
 /// A joint limit; a single joint's mirror partner gets the mirrored limit.
@@ -692,6 +708,7 @@ fn apply_dh(r: &mut RobotFile, s: Sel, f: DhField, change: &Change) -> Result<()
         set_num(dh_value(r, k, f), change)?;
     }
     let Sel::One(k) = s else {
+        remirror_left_leg(r);
         return Ok(());
     };
     let p = NL - 1 - k;
@@ -700,6 +717,7 @@ fn apply_dh(r: &mut RobotFile, s: Sel, f: DhField, change: &Change) -> Result<()
     }
     if let Change::Scale(x) = change {
         *dh_value(r, p, f) *= x;
+        remirror_left_leg(r);
         return Ok(());
     }
     let Change::Set(Value::Num(new)) = change else {
@@ -709,6 +727,7 @@ fn apply_dh(r: &mut RobotFile, s: Sel, f: DhField, change: &Change) -> Result<()
     for v in [*new, -*new] {
         let mut trial = r.clone();
         *dh_value(&mut trial, p, f) = v;
+        remirror_left_leg(&mut trial);
         if trial.clone().into_robot("<study>").is_ok() {
             *r = trial;
             return Ok(());

@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 
 /// Reads a shard's (or a whole run's) `study.json`.
 pub fn read_output(dir: &Path) -> Result<StudyOutput, StudyError> {
-    let path = if dir.is_dir() { dir.join("study.json") } else { dir.to_path_buf() };
+    let path = if dir.extension().is_some_and(|e| e == "json") { dir.to_path_buf() } else { dir.join("study.json") };
     let file = path.display().to_string();
     let text = std::fs::read_to_string(&path).map_err(|source| StudyError::Io {
         file: file.clone(),

@@ -59,6 +59,8 @@ pub struct PlanOutcome {
     pub warm_start: WarmStart,
     /// The warm-started solve failed and the plan was solved again from the initial guess.
     pub retried_cold: bool,
+    /// Then: how the warm-started solve ended.
+    pub warm_status: Option<String>,
     /// Constraint families with an active row at the final point, by total multiplier.
     pub active: Vec<String>,
     /// At an optimum: the family with the largest multiplier; otherwise the most violated one.
@@ -258,16 +260,21 @@ pub fn plan_point(
     let from = start.map_or(WarmStart::InitialGuess, |s| s.0);
     let first = optimize(&built.robot, &req, &mut |_| {});
     let warm = match (start, first) {
-        (None, r) => return r.map(|plan| (outcome(&plan, from, false, t), plan)),
-        (Some(_), Ok(plan)) if is_feasible(&plan) => return Ok((outcome(&plan, from, false, t), plan)),
-        (Some(_), r) => r.ok(),
+        (None, r) => return r.map(|plan| (outcome(&plan, from, None, t), plan)),
+        (Some(_), Ok(plan)) if is_feasible(&plan) => return Ok((outcome(&plan, from, None, t), plan)),
+        (Some(_), r) => r,
     };
+    let warm_status = Some(match &warm {
+        Ok(w) if w.result.status == SqpStatus::Optimal => format!("optimal, max violation {:.1e}", w.evaluation.max_violation),
+        Ok(w) => w.result.status.to_string(),
+        Err(e) => e.to_string(),
+    });
     req.start = None;
     let cold = optimize(&built.robot, &req, &mut |_| {});
-    match (cold, warm) {
-        (Ok(c), Some(w)) if !is_feasible(&c) => Ok((outcome(&w, from, true, t), w)),
-        (Ok(c), _) => Ok((outcome(&c, WarmStart::InitialGuess, true, t), c)),
-        (Err(_), Some(w)) => Ok((outcome(&w, from, true, t), w)),
+    match (cold, warm.ok()) {
+        (Ok(c), Some(w)) if !is_feasible(&c) => Ok((outcome(&w, from, warm_status, t), w)),
+        (Ok(c), _) => Ok((outcome(&c, WarmStart::InitialGuess, warm_status, t), c)),
+        (Err(_), Some(w)) => Ok((outcome(&w, from, warm_status, t), w)),
         (Err(e), None) => Err(e),
     }
 }
@@ -276,7 +283,7 @@ fn is_feasible(plan: &Plan) -> bool {
     plan.result.status == SqpStatus::Optimal && plan.evaluation.max_violation <= FEASIBILITY_TOL
 }
 
-fn outcome(plan: &Plan, from: WarmStart, retried: bool, t: std::time::Instant) -> PlanOutcome {
+fn outcome(plan: &Plan, from: WarmStart, warm_status: Option<String>, t: std::time::Instant) -> PlanOutcome {
     let ev = &plan.evaluation;
     let finite = |x: f64| x.is_finite().then_some(x);
     let (active, limiting) = active_families(plan);
@@ -289,7 +296,8 @@ fn outcome(plan: &Plan, from: WarmStart, retried: bool, t: std::time::Instant) -
         max_violation: finite(ev.max_violation),
         iterations: plan.result.iterations,
         warm_start: from,
-        retried_cold: retried,
+        retried_cold: warm_status.is_some(),
+        warm_status,
         active: active.iter().map(|f| f.key().to_string()).collect(),
         limiting: limiting.map(|f| f.key().to_string()),
         params: ev.params.to_vec(),
