@@ -65,7 +65,7 @@ fn line_1d(o: &StudyOutput, dir: &Path) -> Result<Vec<PathBuf>, PlotError> {
         let (fx, fy) = pick(&|p| p.feasible());
         let (ix, iy) = pick(&|p| !p.feasible());
         let (dx, dy) = pick(&|p| p.replay.as_ref().is_some_and(|r| r.fell));
-        let mut fig = Figure::new(out.label, var.name.as_str(), out.label)
+        let mut fig = Figure::new(out.label, axis_label(var), out.label)
             .series(Series::new("feasible", fx, fy, LineStyle::SolidWithPoints).with_color(0));
         if !ix.is_empty() {
             fig = fig.series(Series::new("infeasible (final iterate)", ix, iy, LineStyle::Points).with_color(3));
@@ -109,8 +109,8 @@ fn heat_maps(o: &StudyOutput, dir: &Path) -> Result<Vec<PathBuf>, PlotError> {
     for out in OUTPUTS.iter().chain(replayed.then_some(&HALF_STEPS)) {
         let mut fig = Figure::new(
             format!("{}: {} (× infeasible{})", o.name, out.label, if replayed { ", F fell" } else { "" }),
-            vx.name.as_str(),
-            vy.name.as_str(),
+            axis_label(vx),
+            axis_label(vy),
         )
         .x_range(ex[0], ex[xs.len()])
         .y_range(ey[0], ey[ys.len()])
@@ -124,6 +124,7 @@ fn heat_maps(o: &StudyOutput, dir: &Path) -> Result<Vec<PathBuf>, PlotError> {
             let value = if p.feasible() || out.key == HALF_STEPS.key { (out.get)(p) } else { None };
             let text = match (p.feasible(), value) {
                 (false, _) => "×".to_string(),
+                (true, Some(v)) if out.key == HALF_STEPS.key => format!("{v:.0}{}", if fell { " F" } else { "" }),
                 (true, Some(v)) => format!("{}{}", short(v), if fell { " F" } else { "" }),
                 (true, None) => String::new(),
             };
@@ -153,9 +154,13 @@ fn one_at_a_time(o: &StudyOutput, dir: &Path) -> Result<Vec<PathBuf>, PlotError>
             format!("change of {sym} (%)"),
         )
         .hline(0.0, "");
+        let (mut lo, mut hi) = (0.0f64, 0.0f64);
         for (n, r) in o.summary.ranking.iter().enumerate() {
             let Some(vi) = o.variables.iter().position(|v| v.name == r.variable) else { continue };
             let base = o.variables[vi].base.as_ref().and_then(Value::num);
+            if base.is_none_or(|b| b == 0.0) {
+                continue; // no relative change of a zero (the table has it)
+            }
             let mut pts: Vec<(f64, f64)> = vec![(0.0, 0.0)];
             for row in r.rows.iter().filter(|row| row.feasible) {
                 let (Some(x), Some(b)) = (row.value.num(), base) else { continue };
@@ -165,14 +170,19 @@ fn one_at_a_time(o: &StudyOutput, dir: &Path) -> Result<Vec<PathBuf>, PlotError>
                     _ => row.criterion_change,
                 };
                 if let Some(y) = y {
-                    let dx = if b != 0.0 { 100.0 * (x / b - 1.0) } else { x };
-                    pts.push((dx, 100.0 * y));
+                    pts.push((100.0 * (x / b - 1.0), 100.0 * y));
                 }
             }
             pts.sort_by(|a, b| a.0.total_cmp(&b.0));
             let (x, y): (Vec<f64>, Vec<f64>) = pts.into_iter().unzip();
             let style = if n < 10 { LineStyle::SolidWithPoints } else { LineStyle::Dashed };
+            lo = x.iter().copied().fold(lo, f64::min);
+            hi = x.iter().copied().fold(hi, f64::max);
             fig = fig.series(Series::new(r.variable.as_str(), x, y, style).with_color(n));
+        }
+        // Room on the right for the legend.
+        if hi > lo {
+            fig = fig.x_range(lo - 0.05 * (hi - lo), hi + 0.9 * (hi - lo));
         }
         files.extend(save(&fig, &dir.join(format!("one_at_a_time_{key}")))?);
     }
@@ -193,9 +203,12 @@ fn rates(o: &StudyOutput, dir: &Path) -> Result<Vec<PathBuf>, PlotError> {
                     .map(|b| if b.count > 0 { k(b) as f64 / b.count as f64 } else { f64::NAN })
                     .collect()
             };
-            let mut fig = Figure::new(c.variable.as_str(), c.variable.as_str(), "rate")
-                .y_range(-0.02, 1.02)
-                .series(Series::new("failed", mid.clone(), rate(|b| b.failed), LineStyle::SolidWithPoints).with_color(3));
+            let label = o.variables.iter().find(|v| v.name == c.variable).map_or(c.variable.clone(), axis_label);
+            let mut fig = Figure::new(c.variable.as_str(), label, "rate").y_range(-0.02, 1.02);
+            let same = c.bins.iter().all(|b| b.failed == b.fell);
+            if !(replayed && same) {
+                fig = fig.series(Series::new("failed", mid.clone(), rate(|b| b.failed), LineStyle::SolidWithPoints).with_color(3));
+            }
             if replayed {
                 fig = fig.series(Series::new("fell", mid, rate(|b| b.fell), LineStyle::SolidWithPoints).with_color(0));
             }
@@ -213,4 +226,36 @@ fn rates(o: &StudyOutput, dir: &Path) -> Result<Vec<PathBuf>, PlotError> {
         super::summary::RATE_BINS
     );
     save_grid(&figs, figs.len().min(3), &title, &dir.join("rates"))
+}
+
+/// A variable's axis label: its name, and "× base" for a factor or the unit of its paths.
+fn axis_label(v: &super::table::VariableInfo) -> String {
+    if v.kind == super::apply::Kind::Scale {
+        return format!("{} (× base)", v.name);
+    }
+    let p = v.paths.first().map_or("", String::as_str);
+    let last = p.rsplit('.').next().unwrap_or("");
+    let last = last.split('[').next().unwrap_or("");
+    let unit = match (p.split('.').next().unwrap_or(""), last) {
+        ("foot", _) | ("joint" | "frame13", "r" | "d") => "m",
+        ("link", "mass") => "kg",
+        ("link", "com") => "m",
+        ("link", "inertia") => "kg·m²",
+        (_, "dq_max") => "rad/s",
+        (_, "tau_max") => "N·m",
+        (_, "q_min" | "q_max" | "alpha" | "theta_offset") => "rad",
+        ("gait", "ts") | ("sim", "dt") => "s",
+        ("gait", "speed") => "m/s",
+        ("gait", "foot_gap" | "leg_gap") => "m",
+        ("sim", "kp") => "N·m/rad",
+        ("sim", "kd") => "N·m·s/rad",
+        ("perturbation", _) => "rad/s",
+        ("gravity", _) => "m/s²",
+        _ => "",
+    };
+    if unit.is_empty() || v.name.contains('(') {
+        v.name.clone()
+    } else {
+        format!("{} ({unit})", v.name)
+    }
 }

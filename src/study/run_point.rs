@@ -266,7 +266,7 @@ pub fn plan_point(
     };
     let warm_status = Some(match &warm {
         Ok(w) if w.result.status == SqpStatus::Optimal => format!("optimal, max violation {:.1e}", w.evaluation.max_violation),
-        Ok(w) => w.result.status.to_string(),
+        Ok(w) => format!("{} ({})", w.result.status, w.result.message),
         Err(e) => e.to_string(),
     });
     req.start = None;

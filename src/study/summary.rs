@@ -61,6 +61,8 @@ pub struct RankRow {
     pub index: usize,
     pub value: Value,
     pub feasible: bool,
+    /// The solver's status (or the point's error).
+    pub status: String,
     pub step_length_change: Option<f64>,
     pub speed_change: Option<f64>,
     pub criterion_change: Option<f64>,
@@ -148,6 +150,11 @@ fn ranking(vars: &[VariableInfo], points: &[PointResult]) -> Vec<Rank> {
                         index: p.index,
                         value: p.values[i].clone(),
                         feasible: o.is_some(),
+                        status: match (&p.plan, &p.error) {
+                            (Some(o), _) => o.status.clone(),
+                            (None, Some(e)) => e.clone(),
+                            (None, None) => String::new(),
+                        },
                         step_length_change: rel(o.and_then(|o| o.step_length), base.step_length),
                         speed_change: rel(o.and_then(|o| o.speed), base.speed),
                         criterion_change: rel(o.and_then(|o| o.criterion), base.criterion),
@@ -291,7 +298,7 @@ pub fn text(o: &StudyOutput) -> String {
                     "| `{}` | {} | {} | {} | {} |\n",
                     r.variable,
                     row.value,
-                    if row.feasible { pct(row.step_length_change) } else { "infeasible".into() },
+                    if row.feasible { pct(row.step_length_change) } else { row.status.clone() },
                     pct(row.speed_change),
                     pct(row.criterion_change)
                 ));
@@ -299,23 +306,23 @@ pub fn text(o: &StudyOutput) -> String {
         }
     }
     for c in &s.rates {
-        t.push_str(&format!("\n`{}`: ", c.variable));
-        let cells: Vec<String> = c
-            .bins
-            .iter()
-            .map(|b| {
-                format!(
-                    "[{}, {}] {}/{} failed{}",
-                    num(Some(b.lo)),
-                    num(Some(b.hi)),
-                    b.failed,
-                    b.count,
-                    if s.replayed > 0 { format!(" ({} fell)", b.fell) } else { String::new() }
-                )
-            })
-            .collect();
-        t.push_str(&cells.join("; "));
-        t.push('\n');
+        t.push_str(&format!(
+            "\n| `{}` | samples | failed{} |\n|---|---|---|{}\n",
+            c.variable,
+            if s.replayed > 0 { " | fell" } else { "" },
+            if s.replayed > 0 { "---|" } else { "" }
+        ));
+        for b in &c.bins {
+            let rate = |k: usize| if b.count > 0 { format!("{k} ({:.0} %)", 100.0 * k as f64 / b.count as f64) } else { "–".into() };
+            t.push_str(&format!(
+                "| {}–{} | {} | {}{} |\n",
+                num(Some(b.lo)),
+                num(Some(b.hi)),
+                b.count,
+                rate(b.failed),
+                if s.replayed > 0 { format!(" | {}", rate(b.fell)) } else { String::new() }
+            ));
+        }
     }
     t
 }
