@@ -138,7 +138,8 @@ fn second_robot_passes() {
 fn model_error_shrinks_with_the_time_step() {
     let o = run("timestep_convergence");
     let c = o.convergence.as_ref().unwrap();
-    assert_eq!(c.rows.len(), 4);
+    assert_eq!(c.rows.len(), 6);
+    assert!(c.impacts_converge, "{}", c.impact_note);
     assert!(
         c.monotone,
         "{:?}",

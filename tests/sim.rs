@@ -540,14 +540,14 @@ fn a_landing_swing_foot_is_detected_and_its_impact_compared() {
     assert!(!td.double_support);
     assert_eq!(res.comparison.impacts.len(), 1);
     let imp = &res.comparison.impacts[0];
-    let pred = imp.impulse_pred.unwrap();
+    let pred = imp.predicted.unwrap().impulse;
     let m = &res.comparison.metrics;
     println!(
         "landing at t = {:.3} s (T_s = 0.3): impulse sim {:?} N·s, predicted {:?} N·s; velocity \
          jump rel err {:.3}, impulse rel err {:.3} (plan: {:.3}, {:.3}); continuous phase: normal \
          rms {:?} W, CoP rms {:?} mm, moving-base normal rms {:?} W",
         td.t_half,
-        imp.impulse_sim.force.as_slice(),
+        imp.measured.impulse.force.as_slice(),
         pred.force.as_slice(),
         m.impact_velocity_jump_rel_err.unwrap(),
         m.impact_impulse_rel_err.unwrap(),
@@ -562,22 +562,21 @@ fn a_landing_swing_foot_is_detected_and_its_impact_compared() {
          impulse {:.4} N·s; t_c {:.2} ms",
         imp.velocity_jump_rel_err_raw.unwrap(),
         imp.impulse_rel_err_raw.unwrap(),
-        imp.old_stance_impulse.force.x,
-        imp.t_impact * 1e3
+        imp.measured.old_stance_impulse.force.x,
+        imp.measured.t_impact * 1e3
     );
     // The normal impulse is upward in the model frame and of the predicted order.
-    assert!(imp.impulse_sim.force.x > 0.0 && pred.force.x > 0.0);
+    assert!(imp.measured.impulse.force.x > 0.0 && pred.force.x > 0.0);
     assert!(m.impact_impulse_rel_err.unwrap() < 1.0);
 }
 
 /// Regression test of the impact measurement: the single-support posture lands its swing foot
 /// flat on the ground at T_s (this is also the run's LAST touchdown, measured in the tail after
-/// it), at two landing speeds; the measured velocity jump and impulse (extrapolated to the
-/// impact instant, see `gaitlab::validate::impact`) agree with `impact_map` on the measured
-/// pre-impact state. Measured at dt = 1 ms (end rate 1.5 / 3): jump 0.014 / 0.014, impulse
-/// 0.092 / 0.089 relative error; tolerances ~2–3× margin. Holding the final posture with
-/// q̇_d = 0 after the last touchdown (the old tail) made the PD brake the post-impact motion
-/// (0.107 here, 0.74 on the planned gait).
+/// it, with the passive controller), at two landing speeds; the measured velocity jump and
+/// impulse (extrapolated to the impact instant, see `gaitlab::validate::impact`) agree with
+/// `impact_map` on the measured pre-impact state. Measured at dt = 0.1 ms (end rate 1.5 / 3):
+/// jump 0.052 / 0.015, impulse 0.014 / 0.010 relative error, old stance foot's impulsive normal
+/// 0.040 / 0.009 of the predicted; tolerances ~1.5–3× margin.
 #[test]
 fn a_controlled_landing_matches_the_impact_map() {
     let robot = Robot::spejbl();
@@ -588,7 +587,7 @@ fn a_controlled_landing_matches_the_impact_map() {
         };
         let s = SimSettings {
             half_steps: 1,
-            ..SimSettings::default()
+            ..SimSettings::default().with_dt(1e-4)
         };
         let res = run(&robot, &reference, &s);
         assert!(!res.replay.fell, "{:?}", res.replay.fall_reason);
@@ -605,11 +604,11 @@ fn a_controlled_landing_matches_the_impact_map() {
              predicted normal impulse {:.4} N·s",
             imp.velocity_jump_rel_err_raw.unwrap(),
             imp.impulse_rel_err_raw.unwrap(),
-            imp.t_impact * 1e3,
-            imp.impulse_pred.unwrap().force.x
+            imp.measured.t_impact * 1e3,
+            imp.predicted.unwrap().impulse.force.x
         );
-        assert!(vj < 0.04, "velocity jump rel err {vj}");
-        assert!(ie < 0.2, "impulse rel err {ie}");
-        assert!(old.abs() < 0.2, "old stance impulse {old}");
+        assert!(vj < 0.08, "velocity jump rel err {vj}");
+        assert!(ie < 0.05, "impulse rel err {ie}");
+        assert!(old.abs() < 0.1, "old stance impulse {old}");
     }
 }

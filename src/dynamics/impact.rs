@@ -53,9 +53,27 @@ pub fn impact_map<T: Real>(
     q: &[T; NJ],
     dq: &[T; NJ],
 ) -> Result<Impact<T>, ImpactError> {
+    let z = Vector3::zeros();
+    impact_map_moving(robot, q, &z, &z, dq)
+}
+
+/// The impact map, eq. (11)–(12), with a moving base before the impact: V⁻ = [⁰V₀⁻, ⁰ω₀⁻, q̇⁻]
+/// (the velocity of R0's origin and the angular velocity of link 0, R0 axes) instead of
+/// eq. (13)'s foot at rest — a robot landing on its swing foot from any motion.
+pub fn impact_map_moving<T: Real>(
+    robot: &Robot,
+    q: &[T; NJ],
+    v0: &Vector3<T>,
+    w0: &Vector3<T>,
+    dq: &[T; NJ],
+) -> Result<Impact<T>, ImpactError> {
     let d = crba_full(robot, q);
     let df = contact_matrix_jacobian(robot, q);
     let mut vm = SVector::<T, NV>::zeros();
+    for i in 0..3 {
+        vm[i] = v0[i];
+        vm[3 + i] = w0[i];
+    }
     for i in 0..NJ {
         vm[6 + i] = dq[i];
     }

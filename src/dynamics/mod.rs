@@ -8,7 +8,7 @@ pub mod lagrange;
 pub mod newton_euler;
 
 pub use crba::{crba, crba_full};
-pub use impact::{impact_map, Impact};
+pub use impact::{impact_map, impact_map_moving, Impact};
 pub use newton_euler::{inverse_dynamics, newton_euler, BaseMotion, InverseDynamics, Wrench};
 
 use nalgebra::SMatrix;

@@ -6,6 +6,7 @@
 //!   a left-foot stance: written once.
 //! * [`world`] — the rapier world built from a [`Robot`](crate::model::Robot).
 //! * [`contact`] — a foot's ground wrench from the contact impulses.
+//! * [`impact_window`] — the steps an impact spans, found the same way online and offline.
 //! * [`measure`] — what is recorded per step and its view in the model convention.
 //! * [`reference`](mod@reference) — the [`Reference`] trait the planner implements, and simple references.
 //! * [`replay`](mod@replay) — the walking loop: touchdown detection, leg exchange, falls.
@@ -15,6 +16,7 @@
 
 pub mod contact;
 pub mod frame;
+pub mod impact_window;
 pub mod measure;
 pub mod reference;
 pub mod replay;

@@ -31,6 +31,7 @@
 //! * `max_time` (if set) ends the run normally once that much time is simulated.
 
 use super::frame::{relabel, Side};
+use super::impact_window::pulse_threshold;
 use super::measure::{slip_and_tilt, StepRecord};
 use super::reference::{PlannedImpact, RefSample, Reference};
 use super::settings::SimSettings;
@@ -167,8 +168,17 @@ enum Control {
     Tracking,
     /// The swing foot is about to land: PD off, the reference's feed-forward.
     Approach,
-    /// After a touchdown: PD off, the pre-impact feed-forward frozen; `left` steps to go.
-    Passive { left: usize },
+    /// After a touchdown, for `left` more steps (the longest impact window and the
+    /// post-impact fit): PD off; the pre-impact feed-forward (`pre_tau`, physical) until the
+    /// landing foot takes the impact's force pulse (`loaded`), then the gravity compensation of
+    /// the touchdown posture on the new stance foot.
+    Passive {
+        /// Foot index of the landing foot.
+        landing: usize,
+        left: usize,
+        loaded: bool,
+        pre_tau: [f64; NJ],
+    },
 }
 
 /// The simulated state's difference from the reference when tracking resumes after a passive
@@ -361,9 +371,8 @@ impl<'a> Walk<'a> {
             // state; the torque is the reference's feed-forward until the foot lands, then the
             // gravity compensation of the touchdown posture on the new stance foot (the model's
             // statics, nothing from its impact map or its post-impact plan).
-            let exp = std::env::var("GAITLAB_EXP").unwrap_or_default();
             let tau = match (self.control, self.phase) {
-                (Control::Passive { .. }, Phase::Walking) if exp.contains("ffplan") => relabel(robot, side, &tau),
+                (Control::Passive { pre_tau, loaded: false, .. }, _) => pre_tau,
                 (Control::Passive { .. }, Phase::Walking) => relabel(robot, side, &self.hold_next),
                 (Control::Passive { .. }, Phase::Tail { .. }) => {
                     relabel(robot, side.other(), &self.hold_next)
@@ -380,20 +389,15 @@ impl<'a> Walk<'a> {
             });
         }
         if let (Some(r), Phase::Walking) = (&self.resume, self.phase) {
-            // Blend from the simulated state into the reference: a smooth step on the difference.
-            let blend = std::env::var("GAITLAB_BLEND").ok().and_then(|v| v.parse().ok()).unwrap_or(self.settings.resume_blend);
-            let x = ((t_end - r.t0) / blend).clamp(0.0, 1.0);
-            let (b, db) = if x < 1.0 {
-                let b = 1.0 - x * x * (3.0 - 2.0 * x);
-                (b, -6.0 * x * (1.0 - x) / blend)
-            } else {
-                (0.0, 0.0)
-            };
-            let dt0 = t_end - r.t0;
+            // From the simulated state into the reference: the difference decays like a
+            // critically damped pair with time constant τ (value and rate continuous at t0).
+            let tau = self.settings.resume_blend / 4.0;
+            let d = t_end - r.t0;
+            let decay = (-d / tau).exp();
             for j in 0..NJ {
-                let e = r.q[j] + r.dq[j] * dt0;
-                q[j] += e * b;
-                dq[j] += r.dq[j] * b + e * db;
+                let a = r.dq[j] + r.q[j] / tau;
+                q[j] += (r.q[j] + a * d) * decay;
+                dq[j] += (r.dq[j] - a * d / tau) * decay;
             }
         }
         Ok(Targets {
@@ -491,7 +495,7 @@ impl<'a> Walk<'a> {
         }
         self.update_control(rec);
         if let Phase::Tail { left, done } = self.phase {
-            if left == 1 {
+            if left == 1 || (self.settings.passive_impacts && self.control == Control::Tracking) {
                 return Next::Stop(None);
             }
             self.phase = Phase::Tail {
@@ -535,12 +539,23 @@ impl<'a> Walk<'a> {
         false
     }
 
-    /// The passive window's countdown (then tracking resumes from the simulated state), and
-    /// the switch to passive when the swing foot is about to land.
+    /// The passive window's progress (then tracking resumes from the simulated state), and the
+    /// switch to passive when the swing foot is about to land.
     fn update_control(&mut self, rec: &StepRecord) {
         match self.control {
-            Control::Passive { left } if left > 1 => {
-                self.control = Control::Passive { left: left - 1 }
+            Control::Passive {
+                landing,
+                left,
+                loaded,
+                pre_tau,
+            } if left > 1 => {
+                let force = rec.feet[landing].force.dot(&self.fall.up);
+                self.control = Control::Passive {
+                    landing,
+                    left: left - 1,
+                    loaded: loaded || force >= pulse_threshold(self.settings, self.robot.weight()),
+                    pre_tau,
+                }
             }
             Control::Passive { .. } => {
                 self.control = Control::Tracking;
@@ -593,8 +608,13 @@ impl<'a> Walk<'a> {
     /// After a touchdown: the leg exchange and the next half step, or the tail after the last.
     fn touchdown(&mut self, rec: &StepRecord) {
         if self.settings.passive_impacts {
+            let landing = foot_index(self.side.other());
+            let force = rec.feet[landing].force.dot(&self.fall.up);
             self.control = Control::Passive {
+                landing,
                 left: self.settings.impact_record_steps(),
+                loaded: force >= pulse_threshold(self.settings, self.robot.weight()),
+                pre_tau: rec.tau_ff,
             };
         }
         self.resume = None;

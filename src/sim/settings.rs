@@ -59,9 +59,9 @@ pub struct SimSettings {
     /// If the swing foot has not landed by `T_s + touchdown_timeout` the run stops with
     /// `fell = true` and a reason (s).
     pub touchdown_timeout: f64,
-    /// Number of steps after the first contact step over which the impact is measured (the
-    /// state before the first step with impulse is compared with the state this many steps
-    /// after it; the impulse is summed over the same steps).
+    /// The most steps an impact window may span (see [`super::impact_window`]): it opens at the
+    /// first step with a normal impulse on the landing foot and closes when the force is back
+    /// below `impact_settle_frac` × the weight after exceeding it, or after this many steps.
     pub impact_window_steps: usize,
     /// Number of steps on each side of the impact window over which the joint rates (before) and
     /// the joint rates and the landing foot's cumulative impulse (after) are fitted with straight
@@ -69,24 +69,33 @@ pub struct SimSettings {
     /// feed-forward, the new stance foot's weight support) acting during the compliant impact
     /// are removed from the jump and the impulse. 0 disables the fit (raw window values).
     pub impact_fit_steps: usize,
+    /// The landing foot's normal force, as a multiple of the weight, that separates the impact's
+    /// force pulse from the finite force the foot carries afterwards.
+    pub impact_settle_frac: f64,
     /// Impacts with a passive controller: from shortly before each touchdown (see
-    /// `passive_lead`) until `impact_record_steps()` steps after it, the PD is off and the joints
-    /// get only the pre-impact feed-forward (the ending half step's, frozen at touchdown), so
-    /// that nothing the controller does comes from the model's predicted post-impact state; then
+    /// `passive_lead`) until the impact window has closed and `impact_fit_steps` more steps have
+    /// passed, the PD is off; the joints get the ending half step's feed-forward until the foot
+    /// lands, then the gravity compensation of the touchdown posture on the new stance foot (the
+    /// model's statics — nothing from its impact map or its post-impact plan). So nothing the
+    /// controller does over an impact comes from the model's predicted post-impact state; then
     /// tracking resumes from the simulated post-impact state (see `resume_blend`). `false`
     /// tracks the next half step's reference straight through the impact (a PD pulling towards
     /// the planned post-impact rates — what the plan expects, but it biases the measured jump
-    /// towards the impact map under test).
+    /// towards the impact map under test: measured on SPEJBL, a dropped parallel-axis term in D
+    /// then matched the buggy map better than the correct one).
     pub passive_impacts: bool,
     /// The controller goes passive once the swing sole's lowest corner would reach the ground
     /// within this time at its current approach speed (s).
     pub passive_lead: f64,
     /// After the passive window the targets start at the simulated state and blend into the
-    /// reference over this long (s; a smooth step on the state difference).
+    /// reference over about this long (s): the difference (value and rate) decays like a
+    /// critically damped pair with time constant `resume_blend / 4`.
     pub resume_blend: f64,
     /// Continuous-phase metrics leave out this long before each touchdown (s).
     pub exclude_before_impact: f64,
-    /// … and this long after each touchdown (s).
+    /// … and this long after each touchdown (s). 60 ms: the passive impact window and the
+    /// return to tracking that follows it (measured on SPEJBL: the rigid-foot normal-force error
+    /// is back to its continuous-phase level about 60 ms after a passive touchdown).
     pub exclude_after_impact: f64,
     /// … and this long at the start of the run (contact settling) (s).
     pub exclude_start: f64,
@@ -117,13 +126,14 @@ impl Default for SimSettings {
             touchdown_early: 0.05,
             touchdown_late: 0.15,
             touchdown_timeout: 1.0,
-            impact_window_steps: 3,
+            impact_window_steps: 6,
             impact_fit_steps: 10,
+            impact_settle_frac: 2.0,
             passive_impacts: true,
             passive_lead: 0.002,
-            resume_blend: 0.05,
+            resume_blend: 0.02,
             exclude_before_impact: 0.005,
-            exclude_after_impact: 0.03,
+            exclude_after_impact: 0.06,
             exclude_start: 0.02,
             cop_min_normal_frac: 0.05,
             max_time: None,
@@ -209,6 +219,7 @@ impl SimSettings {
             ("cop_min_normal_frac", self.cop_min_normal_frac),
             ("fall_clearance", self.fall_clearance),
             ("passive_lead", self.passive_lead),
+            ("impact_settle_frac", self.impact_settle_frac),
             ("resume_blend", self.resume_blend),
         ] {
             if !nonneg(v) {
@@ -241,7 +252,7 @@ impl SimSettings {
     /// Steps the impact measurement needs after a touchdown (the replay runs this long after the
     /// last one).
     pub fn impact_record_steps(&self) -> usize {
-        self.impact_window_steps + self.impact_fit_steps
+        self.impact_window_steps + self.impact_fit_steps + 1
     }
 
     /// Sets the same gains on every joint.

@@ -326,14 +326,18 @@ fn metrics_of(
         plan_cop_max_mm: p_cop.max_abs(),
         impact_velocity_jump_rel_err: max_of(&|i| i.velocity_jump_rel_err),
         impact_impulse_rel_err: max_of(&|i| i.impulse_rel_err),
+        impact_impulse_moment_err_mm: max_of(&|i| i.impulse_moment_err_mm),
+        impact_base_velocity_jump_err_frac: max_of(&|i| i.base_velocity_jump_err_frac),
+        impact_base_angular_jump_err_frac: max_of(&|i| i.base_angular_jump_err_frac),
         impact_velocity_jump_rel_err_raw: max_of(&|i| i.velocity_jump_rel_err_raw),
         impact_impulse_rel_err_raw: max_of(&|i| i.impulse_rel_err_raw),
         impact_old_stance_normal_frac: impacts
             .iter()
             .filter_map(|i| {
-                i.impulse_pred
+                i.predicted
+                    .map(|p| p.impulse)
                     .filter(|p| p.force.x > 0.0)
-                    .map(|p| i.old_stance_impulse.force.x / p.force.x)
+                    .map(|p| i.measured.old_stance_impulse.force.x / p.force.x)
             })
             .fold(None, |acc: Option<f64>, x| {
                 Some(acc.map_or(x, |a| if x.abs() > a.abs() { x } else { a }))

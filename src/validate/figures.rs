@@ -188,21 +188,20 @@ fn cop_paths(o: &ScenarioOutcome, s: &Series, g: &PlannedGait) -> Figure {
 /// Joint velocity jumps at the first touchdown: simulated and the impact map.
 fn impact_jumps(o: &ScenarioOutcome, imp: &ImpactComparison) -> Figure {
     let joints: Vec<f64> = (1..=NJ).map(|j| j as f64).collect();
-    let sim: Vec<f64> = (0..NJ)
-        .map(|j| imp.dq_plus_sim[j] - imp.dq_minus[j])
-        .collect();
+    let m = &imp.measured;
+    let sim: Vec<f64> = (0..NJ).map(|j| m.dq_plus[j] - m.dq_minus[j]).collect();
     let mut fig = Figure::new(
         format!("{}: joint velocity jump at the first touchdown", o.name),
         "joint",
         "Δq̇ (rad/s)",
     )
     .points("simulated (over the impact window)", joints.clone(), sim);
-    if let Some(pred) = imp.dq_plus_pred {
+    if let Some(pred) = imp.predicted.map(|p| p.dq_plus) {
         fig = fig.points(
             "impact map (eq. 11–13) on the simulated pre-impact state",
             joints,
             (0..NJ)
-                .map(|j| pred[j] - imp.dq_minus[j])
+                .map(|j| pred[j] - m.dq_minus[j])
                 .collect::<Vec<_>>(),
         );
     }

@@ -1,69 +1,108 @@
-//! Impacts: the simulated joint-velocity jump and impulse across each touchdown against the
-//! impact map (eq. 11–13) applied to the simulated pre-impact state, and against the plan.
+//! Impacts: the simulated joint-velocity jump, base-twist jump and impulse (force and moment)
+//! across each touchdown against the impact map (eq. 11–13) applied to the simulated pre-impact
+//! state, and against the plan.
 //!
-//! rapier's contact is compliant: a touchdown spreads over 2–3 steps (the first step usually
-//! carries a small edge contact, the second most of the impulse), and the finite forces —
-//! gravity, the PD and feed-forward torques, the new stance foot starting to carry the weight —
-//! act during those steps too. The rigid model's jump is instantaneous, so the measurement
-//! separates the two:
+//! rapier's contact is compliant: a touchdown is a force pulse of a few milliseconds (sometimes
+//! after a corner grazes the ground), during which the finite forces — gravity, the
+//! feed-forward, the new stance foot starting to carry the weight — act too. The rigid model's
+//! jump is instantaneous, so the measurement separates the two:
 //!
-//! * Records: `p` = the last step without impulse on the landing foot (its end state is the
-//!   pre-impact state), the window `p+1 ..= p+w` (`w = impact_window_steps`).
+//! * Records: `c` = the first step with a normal impulse on the landing foot, `p = c − 1` (its
+//!   end state is the pre-impact state), the window `c ..= p+w` found by
+//!   [`window_steps`] (through the last step of the force pulse, a grazing
+//!   corner before it included).
 //! * Impact instant `t_c`: the normal-impulse-weighted mean time of the window's steps.
-//! * With `f = impact_fit_steps ≥ 2`: the joint rates of `p−f+1 ..= p` and of
-//!   `p+w ..= p+w+f−1` and the landing foot's cumulative impulse over the latter are fitted
-//!   with straight lines (least squares) and evaluated at `t_c`: `q̇⁻ = pre(t_c)`,
-//!   `q̇⁺ = post(t_c)`, `I = cumulative(t_c)` — what the motion would be if the same impulse had
-//!   acted at one instant (the finite forces' share over the window's duration is removed). The
-//!   map is evaluated at `q(t_c)`, `q̇⁻`.
-//! * With `f < 2` (raw): `q̇⁻, q̇⁺` are the rates at the end of `p` and of `p+w`, `I` the sum of
-//!   the window's impulses, the map is evaluated at the end state of `p`.
+//! * With `f = impact_fit_steps ≥ 2`: the joint rates and the old stance foot's twist over
+//!   `p−f+1 ..= p` and over `p+w ..= p+w+f−1`, and the landing foot's cumulative impulse over the
+//!   latter, are fitted with straight lines (least squares) and evaluated at `t_c` — what the
+//!   motion would be if the same impulse had acted at one instant (the finite forces' share over
+//!   the window's duration is removed). The map is evaluated at `q(t_c)` with the fitted
+//!   pre-impact rates and base twist ([`impact_map_moving`]).
+//! * With `f < 2` (raw): the rates at the end of `p` and of `p+w`, the window's summed impulse.
 //!
-//! The raw values are always reported too. The impulse is reduced at the landing sole origin
-//! (O13) of record `p`. Everything is in the model convention of the half step that ends
-//! (before relabelling). The old stance foot is assumed by the model to leave the ground without
-//! impulse; its impulsive part (same extrapolation, minus its pre-impact force) is reported.
+//! The replay keeps its controller passive over the window and the post-impact fit, so nothing
+//! in these steps comes from the model's predicted post-impact state. The impulse is reduced at
+//! the landing sole origin (O13) of record `p`; the base twist is the old stance foot's (R0's
+//! origin velocity, angular velocity). Everything is in the model convention of the half step
+//! that ends (before relabelling). The old stance foot is assumed by the model to leave the
+//! ground without impulse; its impulsive part (same extrapolation, minus its pre-impact force)
+//! is reported.
 
-use crate::dynamics::{impact_map, Wrench};
+use crate::dynamics::{impact_map_moving, Impact, Wrench};
+use crate::kinematics::{dh_transform, Frame};
 use crate::model::{Robot, NJ};
+use crate::sim::frame::Side;
+use crate::sim::impact_window::window_steps;
 use crate::sim::measure::StepRecord;
 use crate::sim::replay::Touchdown;
-use crate::sim::world::foot_index;
+use crate::sim::world::{foot_index, foot_link};
 use crate::sim::{Reference, SimSettings};
 use nalgebra::{SVector, Vector3};
 
-/// One touchdown.
+/// What the simulator did across one impact (model convention of the ending half step).
 #[derive(Debug, Clone, Copy)]
-pub struct ImpactComparison {
-    pub half_step: usize,
+pub struct MeasuredImpact {
+    /// Index of the last record before the first contact.
+    pub pre_record: usize,
+    /// Window length in steps (first contact ..= last impulsive step).
+    pub window_steps: usize,
     /// Impact instant `t_c` after the pre-impact record's end (s).
     pub t_impact: f64,
-    /// Configuration and pre-impact rates the impact map was evaluated at (see the module doc).
-    pub q_minus: [f64; NJ],
+    /// Configuration at the impact instant, joint rates just before and after.
+    pub q: [f64; NJ],
     pub dq_minus: [f64; NJ],
-    /// Simulated post-impact joint rates (extrapolated to `t_c`, or raw).
-    pub dq_plus_sim: [f64; NJ],
-    /// `impact_map` on (q_minus, dq_minus).
-    pub dq_plus_pred: Option<[f64; NJ]>,
+    pub dq_plus: [f64; NJ],
+    /// The old stance foot's twist (velocity of R0's origin, angular velocity; R0 axes) just
+    /// before and after.
+    pub base_minus: [Vector3<f64>; 2],
+    pub base_plus: [Vector3<f64>; 2],
+    /// Speed of the landing sole's origin just before the impact (m/s): the scale of the
+    /// base-twist errors.
+    pub landing_speed: f64,
     /// Ground on landing foot (N·s; moment about O13), R0 axes.
-    pub impulse_sim: Wrench<f64>,
-    pub impulse_pred: Option<Wrench<f64>>,
+    pub impulse: Wrench<f64>,
     /// Impulsive part of the ground's action on the old stance foot (N·s; moment about R0's
     /// origin; R0 axes): its cumulative impulse extrapolated to `t_c` like the landing foot's
     /// (raw: summed over the window), minus the pre-impact force times that time. The model
     /// assumes 0 (it lifts off without impulse); negative = it unloaded faster than instantly.
     pub old_stance_impulse: Wrench<f64>,
+    /// Raw window values: rates at the end of the pre-impact record and of the window, summed
+    /// impulse.
+    pub raw_q: [f64; NJ],
+    pub raw_dq_minus: [f64; NJ],
+    pub raw_dq_plus: [f64; NJ],
+    pub raw_impulse: Wrench<f64>,
+}
+
+/// One touchdown: the measurement, the impact map on the measured pre-impact state, the errors.
+#[derive(Debug, Clone, Copy)]
+pub struct ImpactComparison {
+    pub half_step: usize,
+    pub measured: MeasuredImpact,
+    /// [`impact_map_moving`] on the measured pre-impact state.
+    pub predicted: Option<Impact<f64>>,
+    /// |Δq̇_sim − Δq̇_map| / |Δq̇_map|.
     pub velocity_jump_rel_err: Option<f64>,
+    /// The old stance foot's jump in velocity (of R0's origin) against the map's, as a fraction
+    /// of the landing foot's approach speed (the velocity the impact stops); and its jump in
+    /// angular velocity, times the sole length, as the same fraction.
+    pub base_velocity_jump_err_frac: Option<f64>,
+    pub base_angular_jump_err_frac: Option<f64>,
+    /// |I_sim − I_map| / |I_map| on the impulse force.
     pub impulse_rel_err: Option<f64>,
-    /// The same two from the raw window values (no extrapolation).
+    /// |M_sim − M_map| / |I_map| on the impulse's moment about O13 (mm): the distance by which
+    /// the measured impulse acts away from where the map puts it.
+    pub impulse_moment_err_mm: Option<f64>,
+    /// The joint jump and impulse force from the raw window values (no extrapolation).
     pub velocity_jump_rel_err_raw: Option<f64>,
     pub impulse_rel_err_raw: Option<f64>,
+    /// The same two against the plan's impact.
     pub plan_velocity_jump_rel_err: Option<f64>,
     pub plan_impulse_rel_err: Option<f64>,
 }
 
-fn rel(a: &[f64; NJ], b: &[f64; NJ]) -> Option<f64> {
-    let (a, b) = (SVector::<f64, NJ>::from(*a), SVector::<f64, NJ>::from(*b));
+fn rel<const N: usize>(a: &[f64; N], b: &[f64; N]) -> Option<f64> {
+    let (a, b) = (SVector::<f64, N>::from(*a), SVector::<f64, N>::from(*b));
     let s = b.norm();
     (s > 1e-12).then(|| (a - b).norm() / s)
 }
@@ -71,6 +110,10 @@ fn rel(a: &[f64; NJ], b: &[f64; NJ]) -> Option<f64> {
 fn rel3(a: &Vector3<f64>, b: &Vector3<f64>) -> Option<f64> {
     let s = b.norm();
     (s > 1e-12).then(|| (a - b).norm() / s)
+}
+
+fn diff<const N: usize>(a: &[f64; N], b: &[f64; N]) -> [f64; N] {
+    std::array::from_fn(|j| a[j] - b[j])
 }
 
 /// Least-squares line through `(t_i, y_i)` evaluated at `t`.
@@ -86,7 +129,196 @@ fn line_at<const N: usize>(ts: &[f64], ys: &[[f64; N]], t: f64) -> [f64; N] {
     })
 }
 
-/// Compares every touchdown whose window (and fits) lie inside the records.
+fn wrench(a: &[f64; 6]) -> Wrench<f64> {
+    Wrench {
+        force: Vector3::new(a[0], a[1], a[2]),
+        moment: Vector3::new(a[3], a[4], a[5]),
+    }
+}
+
+fn twist6(t: &[Vector3<f64>; 2]) -> [f64; 6] {
+    [t[0].x, t[0].y, t[0].z, t[1].x, t[1].y, t[1].z]
+}
+
+fn twist_of(a: &[f64; 6]) -> [Vector3<f64>; 2] {
+    [
+        Vector3::new(a[0], a[1], a[2]),
+        Vector3::new(a[3], a[4], a[5]),
+    ]
+}
+
+/// The twist of foot `side`'s sole origin (velocity of the origin, angular velocity) at a record,
+/// in the model frame `mf` (R0 of the half step whose stance foot is `side`).
+fn sole_twist(
+    robot: &Robot,
+    rec: &StepRecord,
+    side: Side,
+    mf: &crate::sim::ModelFrame,
+) -> [f64; 6] {
+    let i = foot_index(side);
+    let sole_in_link = if i == 0 {
+        Frame::identity()
+    } else {
+        dh_transform(robot.dh(NJ), 0.0)
+    };
+    let com = &robot.links[foot_link(side)].com;
+    let c_sole = sole_in_link.rot.transpose() * (com - sole_in_link.pos);
+    let (vc, w) = rec.foot_twists[i];
+    let sole = &rec.soles[i];
+    let v = vc + w.cross(&(sole.pos - sole.apply(&c_sole)));
+    twist6(&[mf.vector(&v), mf.pseudo(&w)])
+}
+
+/// Measures the impact whose first contact step is record `c` (a stance of `side` ending; the
+/// other foot lands), if the window and the fits lie inside the records.
+pub fn measure_impact(
+    robot: &Robot,
+    settings: &SimSettings,
+    records: &[StepRecord],
+    c: usize,
+    side: Side,
+    min_normal: f64,
+) -> Option<MeasuredImpact> {
+    let dt = settings.dt;
+    let f = if settings.impact_fit_steps >= 2 {
+        settings.impact_fit_steps
+    } else {
+        0
+    };
+    let p = c.checked_sub(1)?;
+    if p + 1 < f.max(1) {
+        return None;
+    }
+    let pre = &records[p];
+    let mf = pre.model_frame_for(side);
+    let landing = foot_index(side.other());
+    let old = foot_index(side);
+    let up = mf.vector_to_world(&Vector3::x());
+    // The window: c ..= p+w.
+    let forces: Vec<f64> = records[c..]
+        .iter()
+        .take(settings.impact_window_steps)
+        .map(|r| r.feet[landing].force.dot(&up))
+        .collect();
+    let w = window_steps(&forces, settings, robot.weight())?;
+    let view = |i: usize| records[i].view(robot, side, min_normal);
+    // Cumulative impulses from c on: landing foot about O13, old stance foot about R0's origin.
+    let o13 = pre.soles[landing].pos;
+    let cumulative = |foot: usize, about: Vector3<f64>| -> Vec<[f64; 6]> {
+        let (mut fs, mut ms) = (Vector3::zeros(), Vector3::zeros());
+        records[c..p + w + f.max(1)]
+            .iter()
+            .map(|r| {
+                let k = &r.feet[foot];
+                fs += k.force * dt;
+                ms += (k.moment + (k.point - about).cross(&k.force)) * dt;
+                let (fm, mm) = (mf.vector(&fs), mf.pseudo(&ms));
+                [fm.x, fm.y, fm.z, mm.x, mm.y, mm.z]
+            })
+            .collect()
+    };
+    let base = |i: usize| sole_twist(robot, &records[i], side, &mf);
+    let cum = cumulative(landing, o13);
+    let cum_old = cumulative(old, mf.origin);
+    // Impact instant: normal-impulse-weighted mean of the window steps' mid-times.
+    let (mut sn, mut snt) = (0.0, 0.0);
+    for (i, r) in records[c..=p + w].iter().enumerate() {
+        let n = r.feet[landing].normal_impulse.max(0.0);
+        sn += n;
+        snt += n * (i as f64 + 0.5) * dt;
+    }
+    let t_c = if sn > 0.0 { snt / sn } else { 0.0 };
+    let (vpre, vpost) = (view(p), view(p + w));
+    let raw_impulse = wrench(&cum[w - 1]);
+    let old_pre = vpre.stance.to_array();
+    let mut m = MeasuredImpact {
+        pre_record: p,
+        window_steps: w,
+        t_impact: w as f64 * dt,
+        q: vpre.q,
+        dq_minus: vpre.dq,
+        dq_plus: vpost.dq,
+        base_minus: twist_of(&base(p)),
+        base_plus: twist_of(&base(p + w)),
+        landing_speed: twist_of(&sole_twist(robot, pre, side.other(), &mf))[0].norm(),
+        impulse: raw_impulse,
+        old_stance_impulse: wrench(&std::array::from_fn(|i| {
+            cum_old[w - 1][i] - old_pre[i] * w as f64 * dt
+        })),
+        raw_q: vpre.q,
+        raw_dq_minus: vpre.dq,
+        raw_dq_plus: vpost.dq,
+        raw_impulse,
+    };
+    if f >= 2 {
+        let tb: Vec<f64> = (0..f).map(|i| (i as f64 + 1.0 - f as f64) * dt).collect();
+        let ta: Vec<f64> = (0..f).map(|i| (w + i) as f64 * dt).collect();
+        let (before, after) = (p + 1 - f..=p, p + w..=p + w + f - 1);
+        let rates = |r: std::ops::RangeInclusive<usize>| r.map(|i| view(i).dq).collect::<Vec<_>>();
+        let twists = |r: std::ops::RangeInclusive<usize>| r.map(base).collect::<Vec<_>>();
+        m.t_impact = t_c;
+        m.dq_minus = line_at(&tb, &rates(before.clone()), t_c);
+        m.dq_plus = line_at(&ta, &rates(after.clone()), t_c);
+        m.base_minus = twist_of(&line_at(&tb, &twists(before), t_c));
+        m.base_plus = twist_of(&line_at(&ta, &twists(after), t_c));
+        m.impulse = wrench(&line_at(&ta, &cum[w - 1..], t_c));
+        m.q = std::array::from_fn(|j| vpre.q[j] + vpre.dq[j] * t_c);
+        let old_cum = line_at(&ta, &cum_old[w - 1..], t_c);
+        m.old_stance_impulse = wrench(&std::array::from_fn(|i| old_cum[i] - old_pre[i] * t_c));
+    }
+    Some(m)
+}
+
+/// The impact map on a measured pre-impact state, against the measurement.
+pub fn compare_impact(
+    robot: &Robot,
+    half_step: usize,
+    m: &MeasuredImpact,
+    plan: Option<&crate::sim::PlannedImpact>,
+) -> ImpactComparison {
+    let [v0, w0] = &m.base_minus;
+    let pred = impact_map_moving(robot, &m.q, v0, w0, &m.dq_minus).ok();
+    let z = Vector3::zeros();
+    let pred_raw = impact_map_moving(robot, &m.raw_q, &z, &z, &m.raw_dq_minus).ok();
+    let jump = diff(&m.dq_plus, &m.dq_minus);
+    let base_jump = [m.base_plus[0] - v0, m.base_plus[1] - w0];
+    ImpactComparison {
+        half_step,
+        measured: *m,
+        predicted: pred,
+        velocity_jump_rel_err: pred
+            .as_ref()
+            .and_then(|p| rel(&jump, &diff(&p.dq_plus, &m.dq_minus))),
+        base_velocity_jump_err_frac: pred
+            .as_ref()
+            .filter(|_| m.landing_speed > 1e-9)
+            .map(|p| (base_jump[0] - (p.v0 - v0)).norm() / m.landing_speed),
+        base_angular_jump_err_frac: pred
+            .as_ref()
+            .filter(|_| m.landing_speed > 1e-9)
+            .map(|p| (base_jump[1] - (p.w0 - w0)).norm() * robot.foot.length / m.landing_speed),
+        impulse_rel_err: pred
+            .as_ref()
+            .and_then(|p| rel3(&m.impulse.force, &p.impulse.force)),
+        impulse_moment_err_mm: pred
+            .as_ref()
+            .filter(|p| p.impulse.force.norm() > 1e-12)
+            .map(|p| (m.impulse.moment - p.impulse.moment).norm() / p.impulse.force.norm() * 1e3),
+        velocity_jump_rel_err_raw: pred_raw.as_ref().and_then(|p| {
+            rel(
+                &diff(&m.raw_dq_plus, &m.raw_dq_minus),
+                &diff(&p.dq_plus, &m.raw_dq_minus),
+            )
+        }),
+        impulse_rel_err_raw: pred_raw
+            .as_ref()
+            .and_then(|p| rel3(&m.raw_impulse.force, &p.impulse.force)),
+        plan_velocity_jump_rel_err: plan.and_then(|p| rel(&jump, &diff(&p.dq_plus, &p.dq_minus))),
+        plan_impulse_rel_err: plan.and_then(|p| rel3(&m.impulse.force, &p.impulse.force)),
+    }
+}
+
+/// Compares every touchdown of a replay whose window (and fits) lie inside the records.
 pub fn compare_impacts(
     robot: &Robot,
     reference: &dyn Reference,
@@ -96,121 +328,13 @@ pub fn compare_impacts(
     min_normal: f64,
 ) -> Vec<ImpactComparison> {
     let plan = reference.impact();
-    let plan_jump: [f64; NJ] = std::array::from_fn(|j| plan.dq_plus[j] - plan.dq_minus[j]);
-    let (w, dt) = (settings.impact_window_steps, settings.dt);
-    let f = if settings.impact_fit_steps >= 2 {
-        settings.impact_fit_steps
-    } else {
-        0
-    };
-    let mut out = Vec::with_capacity(touchdowns.len());
-    for td in touchdowns {
-        let p = match td.record.checked_sub(1) {
-            Some(p) if !td.double_support => p,
-            _ => continue,
-        };
-        if p + 1 < f.max(1) || p + w + f.max(1) > records.len() {
-            continue;
-        }
-        let pre = &records[p];
-        let side = pre.stance;
-        let views = |r: std::ops::RangeInclusive<usize>| -> Vec<_> {
-            records[r]
-                .iter()
-                .map(|x| x.view(robot, side, min_normal))
-                .collect()
-        };
-        let mf = pre.model_frame_for(side);
-        let landing = foot_index(side.other());
-        let old = foot_index(side);
-        let o13 = pre.soles[landing].pos;
-        // Cumulative landing-foot impulse (force, moment about O13; R0 axes) at the end of each
-        // record p+1 ..= p+w+f−1, and the old stance foot's over the window.
-        let mut cum = Vec::new();
-        let (mut fs, mut ms) = (Vector3::zeros(), Vector3::zeros());
-        for r in &records[p + 1..p + w + f.max(1)] {
-            let c = &r.feet[landing];
-            fs += c.force * dt;
-            ms += (c.moment + (c.point - o13).cross(&c.force)) * dt;
-            let (fm, mm) = (mf.vector(&fs), mf.pseudo(&ms));
-            cum.push([fm.x, fm.y, fm.z, mm.x, mm.y, mm.z]);
-        }
-        // The same for the old stance foot (moment about R0's origin).
-        let mut cum_old = Vec::new();
-        let (mut fo, mut mo) = (Vector3::zeros(), Vector3::zeros());
-        for r in &records[p + 1..p + w + f.max(1)] {
-            let c = &r.feet[old];
-            fo += c.force * dt;
-            mo += (c.moment + (c.point - mf.origin).cross(&c.force)) * dt;
-            let (fm, mm) = (mf.vector(&fo), mf.pseudo(&mo));
-            cum_old.push([fm.x, fm.y, fm.z, mm.x, mm.y, mm.z]);
-        }
-        let old_pre = pre.view(robot, side, min_normal).stance.to_array();
-        let wrench = |a: &[f64; 6]| Wrench {
-            force: Vector3::new(a[0], a[1], a[2]),
-            moment: Vector3::new(a[3], a[4], a[5]),
-        };
-        // Impact instant: normal-impulse-weighted mean of the window steps' mid-times.
-        let (mut sn, mut snt) = (0.0, 0.0);
-        for (i, r) in records[p + 1..=p + w].iter().enumerate() {
-            let n = r.feet[landing].normal_impulse.max(0.0);
-            sn += n;
-            snt += n * (i as f64 + 0.5) * dt;
-        }
-        let t_c = if sn > 0.0 { snt / sn } else { 0.0 };
-
-        let vpre = pre.view(robot, side, min_normal);
-        let vpost = records[p + w].view(robot, side, min_normal);
-        let raw_impulse = wrench(&cum[w - 1]);
-        let (q_minus, dq_minus, dq_plus_sim, impulse_sim, old_cum, t_old) = if f >= 2 {
-            let before = views(p + 1 - f..=p);
-            let after = views(p + w..=p + w + f - 1);
-            let tb: Vec<f64> = (0..f).map(|i| (i as f64 + 1.0 - f as f64) * dt).collect();
-            let ta: Vec<f64> = (0..f).map(|i| (w + i) as f64 * dt).collect();
-            let dqm = line_at(&tb, &before.iter().map(|v| v.dq).collect::<Vec<_>>(), t_c);
-            let dqp = line_at(&ta, &after.iter().map(|v| v.dq).collect::<Vec<_>>(), t_c);
-            let imp = line_at(&ta, &cum[w - 1..], t_c);
-            let q: [f64; NJ] = std::array::from_fn(|j| vpre.q[j] + vpre.dq[j] * t_c);
-            let old = line_at(&ta, &cum_old[w - 1..], t_c);
-            (q, dqm, dqp, wrench(&imp), old, t_c)
-        } else {
-            let t_w = w as f64 * dt;
-            (vpre.q, vpre.dq, vpost.dq, raw_impulse, cum_old[w - 1], t_w)
-        };
-        // Old stance foot: what it took beyond the finite force it carried before the impact.
-        let old_stance_impulse = wrench(&std::array::from_fn(|i| old_cum[i] - old_pre[i] * t_old));
-        let jump_sim: [f64; NJ] = std::array::from_fn(|j| dq_plus_sim[j] - dq_minus[j]);
-        let jump_raw: [f64; NJ] = std::array::from_fn(|j| vpost.dq[j] - vpre.dq[j]);
-        let pred = impact_map(robot, &q_minus, &dq_minus).ok();
-        let pred_raw = impact_map(robot, &vpre.q, &vpre.dq).ok();
-        let jump_of = |p: &crate::dynamics::Impact<f64>, dqm: &[f64; NJ]| -> [f64; NJ] {
-            std::array::from_fn(|j| p.dq_plus[j] - dqm[j])
-        };
-        out.push(ImpactComparison {
-            half_step: td.half_step,
-            t_impact: t_c,
-            q_minus,
-            dq_minus,
-            dq_plus_sim,
-            dq_plus_pred: pred.as_ref().map(|p| p.dq_plus),
-            impulse_sim,
-            impulse_pred: pred.as_ref().map(|p| p.impulse),
-            old_stance_impulse,
-            velocity_jump_rel_err: pred
-                .as_ref()
-                .and_then(|p| rel(&jump_sim, &jump_of(p, &dq_minus))),
-            impulse_rel_err: pred
-                .as_ref()
-                .and_then(|p| rel3(&impulse_sim.force, &p.impulse.force)),
-            velocity_jump_rel_err_raw: pred_raw
-                .as_ref()
-                .and_then(|p| rel(&jump_raw, &jump_of(p, &vpre.dq))),
-            impulse_rel_err_raw: pred_raw
-                .as_ref()
-                .and_then(|p| rel3(&raw_impulse.force, &p.impulse.force)),
-            plan_velocity_jump_rel_err: rel(&jump_sim, &plan_jump),
-            plan_impulse_rel_err: rel3(&impulse_sim.force, &plan.impulse.force),
-        });
-    }
-    out
+    touchdowns
+        .iter()
+        .filter(|td| !td.double_support)
+        .filter_map(|td| {
+            let side = records[td.record.checked_sub(1)?].stance;
+            let m = measure_impact(robot, settings, records, td.record, side, min_normal)?;
+            Some(compare_impact(robot, td.half_step, &m, Some(&plan)))
+        })
+        .collect()
 }

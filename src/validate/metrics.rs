@@ -43,8 +43,16 @@ pub struct Metrics {
     pub plan_cop_max_mm: Option<f64>,
     /// |Δq̇_sim − Δq̇_pred| / |Δq̇_pred| with `impact_map` on the simulated pre-impact state.
     pub impact_velocity_jump_rel_err: Option<f64>,
-    /// |I_sim − I_pred| / |I_pred| on the impulse force (N·s), summed over the impact window.
+    /// |I_sim − I_pred| / |I_pred| on the impulse force (N·s), over the impact window.
     pub impact_impulse_rel_err: Option<f64>,
+    /// |M_sim − M_pred| / |I_pred| of the impulse's moment about the landing sole origin O13
+    /// (mm): how far from the map's line of action the measured impulse acts.
+    pub impact_impulse_moment_err_mm: Option<f64>,
+    /// The old stance foot's jump in velocity (of R0's origin) against the map's, and its jump
+    /// in angular velocity times the sole length, as fractions of the landing foot's approach
+    /// speed.
+    pub impact_base_velocity_jump_err_frac: Option<f64>,
+    pub impact_base_angular_jump_err_frac: Option<f64>,
     /// The same two from the raw window (rates `impact_window_steps` after the last contact-free
     /// step, impulse summed over the window, no extrapolation to the impact instant).
     pub impact_velocity_jump_rel_err_raw: Option<f64>,
@@ -128,6 +136,9 @@ pub const FIELDS: &[&str] = &[
     "plan_cop_max_mm",
     "impact_velocity_jump_rel_err",
     "impact_impulse_rel_err",
+    "impact_impulse_moment_err_mm",
+    "impact_base_velocity_jump_err_frac",
+    "impact_base_angular_jump_err_frac",
     "impact_velocity_jump_rel_err_raw",
     "impact_impulse_rel_err_raw",
     "impact_old_stance_normal_frac",

@@ -73,6 +73,16 @@ pub fn verdict_table(o: &ScenarioOutcome) -> String {
             c.observed_order.map_or("—".into(), |p| format!("{p:.2}")),
             c.note
         );
+        let _ = writeln!(
+            s,
+            "  impact errors {}: {}",
+            if c.impacts_converge {
+                "converge (pass)"
+            } else {
+                "do NOT converge (FAIL)"
+            },
+            c.impact_note
+        );
     }
     if let Some(d) = &o.detection {
         let _ = writeln!(s, "  mass-error detection ({}):", d.link);
@@ -160,7 +170,9 @@ pub fn summary_markdown(o: &ScenarioOutcome, figures: &[PathBuf]) -> String {
             "mb_cop_rms_mm",
             "normal_force_rms_frac_weight",
             "stance_tilt_max_deg",
+            "impact_velocity_jump_rel_err",
             "impact_impulse_rel_err",
+            "impact_impulse_moment_err_mm",
         ];
         let _ = writeln!(s, "\n## Time-step convergence\n");
         let _ = writeln!(
@@ -187,6 +199,16 @@ pub fn summary_markdown(o: &ScenarioOutcome, figures: &[PathBuf]) -> String {
             "\nObserved order {} (least-squares slope of log error against log dt); {}.",
             c.observed_order.map_or("—".into(), |p| format!("{p:.2}")),
             c.note
+        );
+        let _ = writeln!(
+            s,
+            "Impact errors {}: {}.",
+            if c.impacts_converge {
+                "converge"
+            } else {
+                "do not converge"
+            },
+            c.impact_note
         );
     }
     if let Some(d) = &o.detection {

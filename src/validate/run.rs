@@ -44,8 +44,20 @@ pub struct Convergence {
     pub observed_order: Option<f64>,
     /// Whether the error shrinks at every halving of the step.
     pub monotone: bool,
+    /// Whether the impact errors ([`IMPACT_METRICS`]) converge: at the finest step each is at
+    /// most half its value at the coarsest, and none exceeds its coarsest value anywhere.
+    pub impacts_converge: bool,
     pub note: String,
+    /// What the impact errors do as the step shrinks.
+    pub impact_note: String,
 }
+
+/// The impact errors the convergence study watches.
+pub const IMPACT_METRICS: [&str; 3] = [
+    "impact_velocity_jump_rel_err",
+    "impact_impulse_rel_err",
+    "impact_impulse_moment_err_mm",
+];
 
 #[derive(Debug, Clone, Serialize)]
 pub struct DetectionRow {
@@ -331,6 +343,10 @@ pub fn run_scenario(
         && result.replay.half_steps_completed >= setup.settings.half_steps
         && verdicts.iter().all(|v| v.pass);
     let convergence = convergence_study(scn, &setup, progress)?;
+    let passed = passed
+        && convergence
+            .as_ref()
+            .is_none_or(|c| c.monotone && c.impacts_converge);
     let detection = detection_study(scn, &setup)?;
     let recovery = match &spec.perturbation {
         Some(_) => Some(recovery_study(&setup, &result)?),
@@ -657,12 +673,39 @@ fn convergence_summary(rows: Vec<ConvergenceRow>) -> Convergence {
             100.0 * last_gain
         )
     };
+    let (impacts_converge, impact_note) = impact_convergence(&sorted);
     Convergence {
-        rows,
         observed_order: order,
         monotone,
+        impacts_converge,
         note,
+        impact_note,
+        rows,
     }
+}
+
+/// The impact errors across the time steps (`sorted` coarsest first): converging, and where
+/// they stop improving.
+fn impact_convergence(sorted: &[&ConvergenceRow]) -> (bool, String) {
+    let mut ok = sorted.len() >= 2;
+    let mut parts = Vec::new();
+    for key in IMPACT_METRICS {
+        let vals: Vec<(f64, f64)> = sorted
+            .iter()
+            .filter_map(|r| r.metrics.get(key).copied().flatten().map(|v| (r.dt, v)))
+            .collect();
+        let (Some(first), Some(last)) = (vals.first(), vals.last()) else {
+            ok = false;
+            continue;
+        };
+        let best = vals.iter().copied().fold(*first, |a, b| if b.1 < a.1 { b } else { a });
+        ok &= last.1 <= 0.5 * first.1 && vals.iter().all(|v| v.1 <= first.1);
+        parts.push(format!(
+            "`{key}` {:.3} at {} s → {:.3} at {} s (smallest {:.3} at {} s)",
+            first.1, first.0, last.1, last.0, best.1, best.0
+        ));
+    }
+    (ok, parts.join("; "))
 }
 
 /// RMS joint tracking error of each half step (rad).

@@ -1,0 +1,34 @@
+//! The window of one impact, as the comparison measures it (the replay keeps its controller
+//! passive over the longest window it can be plus the post-impact fit).
+//!
+//! rapier's contact is compliant, so a touchdown is not one step but a force pulse lasting a few
+//! milliseconds (set by the contact stiffness, not by the time step), sometimes preceded by a
+//! corner grazing the ground a few milliseconds earlier. The window opens at the first step with
+//! a normal impulse on the landing foot and ends after the last step, within
+//! `impact_window_steps`, whose landing normal force reaches `impact_settle_frac` × the weight;
+//! after it the foot carries a finite force and the impulsive part is over. (A landing so soft
+//! that the force never reaches that level spans the whole `impact_window_steps`.)
+
+use super::SimSettings;
+
+/// The landing normal force (N) above which a step belongs to the impact's force pulse.
+pub fn pulse_threshold(settings: &SimSettings, weight: f64) -> f64 {
+    settings.impact_settle_frac * weight
+}
+
+/// Number of steps of the window that starts with `forces[0]` (the landing foot's mean normal
+/// force in each step from the first contact on): at most `settings.impact_window_steps`, and
+/// `None` if `forces` is too short to tell.
+pub fn window_steps(forces: &[f64], settings: &SimSettings, weight: f64) -> Option<usize> {
+    let max = settings.impact_window_steps;
+    if forces.len() < max {
+        return None;
+    }
+    let threshold = pulse_threshold(settings, weight);
+    Some(
+        forces[..max]
+            .iter()
+            .rposition(|&f| f >= threshold)
+            .map_or(max, |i| i + 1),
+    )
+}
