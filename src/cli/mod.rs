@@ -4,6 +4,7 @@
 //! 5 time limit, 6 numerical failure).
 
 mod gait;
+mod import;
 mod model;
 mod progress;
 mod validate;
@@ -46,6 +47,37 @@ pub enum Command {
         robot: Option<PathBuf>,
         #[arg(short, long)]
         output: Option<PathBuf>,
+    },
+    /// Import a biped from its URDF: writes a gaitlab robot file.
+    Import {
+        /// The URDF file.
+        urdf: PathBuf,
+        /// The right foot's link (gaitlab's link 0, the stance foot).
+        #[arg(long)]
+        right_foot: String,
+        /// The left foot's link (link 12).
+        #[arg(long)]
+        left_foot: String,
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        /// Lock a joint at a value (rad or m): NAME=VALUE; off-path joints default to 0.
+        #[arg(long = "lock", value_name = "NAME=VALUE")]
+        locks: Vec<String>,
+        /// The sole rectangle (m), in the plane of the foot link's origin:
+        /// WIDTH,LENGTH[,OFFSET_Y,OFFSET_Z] (offsets outward and forward).
+        #[arg(long)]
+        sole: Option<String>,
+        /// Joint limits overriding the URDF's: TOML, one [JOINT] table with q_min, q_max,
+        /// dq_max, tau_max.
+        #[arg(long = "limits", value_name = "FILE")]
+        limits_file: Option<PathBuf>,
+        /// One limit overriding the URDF's: JOINT.FIELD=VALUE (q_min, q_max, dq_max, tau_max).
+        #[arg(long = "limit", value_name = "JOINT.FIELD=VALUE")]
+        limit: Vec<String>,
+        /// Average each link and joint with its mirror image (an asymmetric robot is rejected
+        /// otherwise).
+        #[arg(long)]
+        symmetrize: bool,
     },
     /// Newton–Euler on states from CSV (q1..q12,dq1..dq12,ddq1..ddq12).
     Dynamics {
@@ -149,6 +181,28 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
     match command {
         Command::Model { robot, write } => model::model(&robot, write.as_deref(), quiet)?,
         Command::Urdf { robot, output } => model::urdf(&robot, &output)?,
+        Command::Import {
+            urdf,
+            right_foot,
+            left_foot,
+            output,
+            locks,
+            sole,
+            limits_file,
+            limit,
+            symmetrize,
+        } => import::import(&import::Args {
+            urdf: &urdf,
+            right_foot: &right_foot,
+            left_foot: &left_foot,
+            output: &output,
+            locks: &locks,
+            sole: sole.as_deref(),
+            limits_file: limits_file.as_deref(),
+            limits: &limit,
+            symmetrize,
+            quiet,
+        })?,
         Command::Dynamics {
             robot,
             input,

@@ -10,6 +10,7 @@
 mod file;
 mod summary;
 pub mod urdf;
+pub mod urdf_import;
 
 use crate::model::Robot;
 use std::path::Path;

@@ -1,0 +1,101 @@
+//! `gaitlab import`: a URDF biped as a gaitlab robot file.
+
+use super::emit;
+use anyhow::{anyhow, Context, Result};
+use gaitlab::robot_file::urdf_import::{
+    import_file, parse_limit_arg, parse_limits_file, ImportOptions, SoleSpec,
+};
+use std::path::{Path, PathBuf};
+
+/// The command's arguments.
+pub struct Args<'a> {
+    pub urdf: &'a Path,
+    pub right_foot: &'a str,
+    pub left_foot: &'a str,
+    pub output: &'a Option<PathBuf>,
+    pub locks: &'a [String],
+    pub sole: Option<&'a str>,
+    pub limits_file: Option<&'a Path>,
+    pub limits: &'a [String],
+    pub symmetrize: bool,
+    pub quiet: bool,
+}
+
+fn parse_lock(s: &str) -> Result<(String, f64)> {
+    let (n, v) = s
+        .split_once('=')
+        .ok_or_else(|| anyhow!("--lock {s}: expected NAME=VALUE"))?;
+    let v: f64 = v
+        .trim()
+        .parse()
+        .map_err(|_| anyhow!("--lock {s}: `{v}` is not a number"))?;
+    Ok((n.trim().to_string(), v))
+}
+
+fn parse_sole(s: &str) -> Result<SoleSpec> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|x| x.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| anyhow!("--sole {s}: expected WIDTH,LENGTH[,OFFSET_Y,OFFSET_Z] (numbers, m)"))?;
+    match v.as_slice() {
+        [w, l] => Ok(SoleSpec { width: *w, length: *l, offset_y: 0.0, offset_z: 0.0 }),
+        [w, l, y, z] => Ok(SoleSpec { width: *w, length: *l, offset_y: *y, offset_z: *z }),
+        _ => Err(anyhow!("--sole {s}: expected 2 or 4 numbers, WIDTH,LENGTH[,OFFSET_Y,OFFSET_Z]")),
+    }
+}
+
+/// `gaitlab import`: writes the robot file and prints the symmetry figures.
+pub fn import(a: &Args) -> Result<()> {
+    let mut opts = ImportOptions::new(a.right_foot, a.left_foot);
+    for l in a.locks {
+        let (n, v) = parse_lock(l)?;
+        opts.locks.insert(n, v);
+    }
+    opts.sole = a.sole.map(parse_sole).transpose()?;
+    opts.symmetrize = a.symmetrize;
+    if let Some(f) = a.limits_file {
+        let text = std::fs::read_to_string(f).with_context(|| format!("{}: cannot read", f.display()))?;
+        opts.limits = parse_limits_file(&text, &f.display().to_string())?;
+    }
+    for l in a.limits {
+        let (joint, field, v) = parse_limit_arg(l).map_err(|e| anyhow!("--limit {e}"))?;
+        opts.limits
+            .entry(joint)
+            .or_default()
+            .set(&field, v)
+            .map_err(|e| anyhow!("--limit {l}: {e}"))?;
+    }
+    let imp = import_file(a.urdf, &opts)?;
+    let command = std::env::args()
+        .skip(1)
+        .collect::<Vec<_>>()
+        .join(" ");
+    let text = imp.to_toml(&a.urdf.display().to_string(), &format!("gaitlab {command}"));
+    emit(a.output, &text)?;
+    if !a.quiet {
+        let r = &imp.robot;
+        eprintln!(
+            "{}: {} links, {:.3} kg, {} joints reversed, {} joints locked",
+            r.name,
+            r.links.len(),
+            r.total_mass(),
+            imp.reversed.len(),
+            imp.locked.len()
+        );
+        eprintln!("left–right differences of the URDF robot:");
+        for l in imp.asymmetry.lines() {
+            eprintln!("  {l}");
+        }
+        if let Some(m) = &imp.moved {
+            eprintln!("symmetrised; largest changes:");
+            for l in m.lines() {
+                eprintln!("  {l}");
+            }
+        }
+        if let Some(o) = a.output {
+            eprintln!("wrote {}", o.display());
+        }
+    }
+    Ok(())
+}
