@@ -63,7 +63,7 @@ pub fn exchange_signs(joints: &[Joint; NJ], frame13: &Dh) -> Result<[f64; NJ], M
     Ok(s)
 }
 
-/// Checks that relabelling maps the robot onto itself: joint origins, link centres of mass,
+/// Checks that relabelling maps the robot onto itself: the soles, joint axes, link centres of mass,
 /// masses, inertia tensors and joint limits, at a few configurations away from q = 0.
 pub fn check_symmetry(robot: &Robot) -> Result<(), MirrorError> {
     let err = |field: String, problem: String| MirrorError {
@@ -134,17 +134,36 @@ pub fn check_symmetry(robot: &Robot) -> Result<(), MirrorError> {
         let qe = exchange(robot, q);
         let f = forward_kinematics(robot, q);
         let g = forward_kinematics(robot, &qe);
+        // The soles (frames 0 and 13) must mirror each other point for point; a joint axis only
+        // as a line (its DH origin is where the common normal to the next axis meets it, and
+        // the mirrored chain's next axis is the previous one, so r ≠ 0 moves it along the line).
         for j in 0..=NL {
             let want = relabel_point(&f[NL], &f[j].pos);
-            if (g[NL - j].pos - want).norm() > 1e-9 * scale {
+            let other = &g[NL - j];
+            let off = if j == 0 || j == NL {
+                (other.pos - want).norm()
+            } else {
+                let z = other.rot.column(2).into_owned();
+                let d = want - other.pos;
+                let dir = relabel_dir(&f[NL], &f[j].rot.column(2).into_owned());
+                (d - z * d.dot(&z)).norm() + z.cross(&dir).norm() * scale
+            };
+            if off > 1e-9 * scale {
                 return Err(err(
                     format!("joint[{}]", j.min(NJ).saturating_sub(1)),
-                    format!(
-                        "the origin of frame {j} does not mirror the origin of frame {} \
-                         (off by {:.3e} m): the DH rows are not symmetric",
-                        NL - j,
-                        (g[NL - j].pos - want).norm()
-                    ),
+                    if j == 0 || j == NL {
+                        format!(
+                            "the origin of frame {j} does not mirror the origin of frame {} \
+                             (off by {off:.3e} m): the DH rows are not symmetric",
+                            NL - j
+                        )
+                    } else {
+                        format!(
+                            "the axis of joint {j} does not mirror the axis of joint {} (off \
+                             by {off:.3e} m): the DH rows are not symmetric",
+                            NL - j
+                        )
+                    },
                 ));
             }
         }
