@@ -37,12 +37,20 @@ fn parse_sole(s: &str) -> Result<SoleSpec> {
         .split(',')
         .map(|x| x.trim().parse::<f64>())
         .collect::<Result<_, _>>()
-        .map_err(|_| anyhow!("--sole {s}: expected WIDTH,LENGTH[,OFFSET_Y,OFFSET_Z] (numbers, m)"))?;
-    match v.as_slice() {
-        [w, l] => Ok(SoleSpec { width: *w, length: *l, offset_y: 0.0, offset_z: 0.0 }),
-        [w, l, y, z] => Ok(SoleSpec { width: *w, length: *l, offset_y: *y, offset_z: *z }),
-        _ => Err(anyhow!("--sole {s}: expected 2 or 4 numbers, WIDTH,LENGTH[,OFFSET_Y,OFFSET_Z]")),
-    }
+        .map_err(|_| {
+            anyhow!("--sole {s}: expected WIDTH,LENGTH[,OFFSET_Y,OFFSET_Z[,DEPTH]] (numbers, m)")
+        })?;
+    let (offset_y, offset_z, depth) = match v.as_slice() {
+        [_, _] => (0.0, 0.0, 0.0),
+        [_, _, y, z] => (*y, *z, 0.0),
+        [_, _, y, z, d] => (*y, *z, *d),
+        _ => {
+            return Err(anyhow!(
+                "--sole {s}: expected 2, 4 or 5 numbers, WIDTH,LENGTH[,OFFSET_Y,OFFSET_Z[,DEPTH]]"
+            ))
+        }
+    };
+    Ok(SoleSpec { width: v[0], length: v[1], offset_y, offset_z, depth })
 }
 
 /// `gaitlab import`: writes the robot file and prints the symmetry figures.

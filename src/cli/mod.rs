@@ -63,8 +63,8 @@ pub enum Command {
         /// Lock a joint at a value (rad or m): NAME=VALUE; off-path joints default to 0.
         #[arg(long = "lock", value_name = "NAME=VALUE")]
         locks: Vec<String>,
-        /// The sole rectangle (m), in the plane of the foot link's origin:
-        /// WIDTH,LENGTH[,OFFSET_Y,OFFSET_Z] (offsets outward and forward).
+        /// The sole rectangle (m): WIDTH,LENGTH[,OFFSET_Y,OFFSET_Z[,DEPTH]], centred OFFSET_Y
+        /// outward and OFFSET_Z forward of the foot link's origin, DEPTH below it (default 0).
         #[arg(long)]
         sole: Option<String>,
         /// Joint limits overriding the URDF's: TOML, one [JOINT] table with q_min, q_max,

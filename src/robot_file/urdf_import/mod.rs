@@ -145,7 +145,7 @@ pub fn import_urdf(text: &str, file: &str, opts: &ImportOptions) -> Result<Impor
     };
     if let Some(s) = &opts.sole {
         let ok = |v: f64| v.is_finite() && v > 0.0;
-        if !(ok(s.width) && ok(s.length) && s.offset_y.is_finite() && s.offset_z.is_finite()) {
+        if !(ok(s.width) && ok(s.length) && [s.offset_y, s.offset_z, s.depth].iter().all(|v| v.is_finite())) {
             return Err(fail.at("--sole", "WIDTH and LENGTH must be positive, the offsets finite"));
         }
     }

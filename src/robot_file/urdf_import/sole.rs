@@ -1,8 +1,8 @@
 //! The soles: where each foot touches the ground, in the URDF root frame at the zero
 //! configuration. From the foot's collision boxes (the lowest face of the lowest box) or
 //! spheres (the rectangle around the lowest points), or from `--sole WIDTH,LENGTH[,OFFSET_Y,
-//! OFFSET_Z]`: a rectangle in the plane through the foot link's origin, normal to the link axis
-//! nearest the vertical. "Up" is the direction from the ankle to the hips, "forward" is
+//! OFFSET_Z[,DEPTH]]`: a rectangle in the plane DEPTH below the foot link's origin (0 for a
+//! sole frame link), normal to the link axis nearest the vertical. "Up" is the direction from the ankle to the hips, "forward" is
 //! left × up with "left" from the right foot to the left one; the sole's axes are the box's (or
 //! the foot link's) axes nearest those directions, so that they are exact.
 
@@ -12,13 +12,15 @@ use super::{Fail, ImportError};
 use nalgebra::{Matrix3, Vector3};
 
 /// `--sole`: the rectangle's size and its centre's offset from the foot link's origin, in the
-/// sole's axes (outward from the robot's middle, forward).
+/// sole's axes (outward from the robot's middle, forward), and the depth of its plane below
+/// that origin.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SoleSpec {
     pub width: f64,
     pub length: f64,
     pub offset_y: f64,
     pub offset_z: f64,
+    pub depth: f64,
 }
 
 /// A flat rectangular sole.
@@ -105,7 +107,7 @@ pub fn sole(
         let ((_, up), (_, forward)) = axes(&foot.frame.rot, up_guess, &fwd_guess, &what, fail)?;
         let lateral = forward.cross(&up) * outward;
         return Ok(Sole {
-            centre: foot.frame.pos + lateral * s.offset_y + forward * s.offset_z,
+            centre: foot.frame.pos + lateral * s.offset_y + forward * s.offset_z - up * s.depth,
             up,
             forward,
             width: s.width,
@@ -178,7 +180,8 @@ pub fn sole(
     Err(fail.at(
         &what,
         "the foot has no collision box (nor three or more spheres) to take the sole from \
-         (meshes are not read): give --sole WIDTH,LENGTH[,OFFSET_Y,OFFSET_Z], a rectangle in \
-         the plane of this link's origin (name the foot's sole frame link if it has one)",
+         (meshes are not read): give --sole WIDTH,LENGTH[,OFFSET_Y,OFFSET_Z[,DEPTH]], a \
+         rectangle DEPTH below this link's origin (name the foot's sole frame link if it has \
+         one, with DEPTH 0)",
     ))
 }

@@ -27,7 +27,7 @@ pub struct Worst {
 
 impl Worst {
     fn see(&mut self, v: f64, at: impl FnOnce() -> String) {
-        if v > self.value || (self.at.is_empty() && v >= self.value) {
+        if v > self.value {
             self.value = v;
             self.at = at();
         }
