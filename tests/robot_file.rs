@@ -342,3 +342,20 @@ fn load_reads_a_file_from_disk() {
     assert!(msg.contains("link[2] (right_shin).mass"), "{msg}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn spejbl_size_constants_are_its_own_figures_bit_for_bit() {
+    // The size-dependent defaults scale by ratios to these constants; for SPEJBL each ratio must
+    // be exactly 1.0 so that its results do not change.
+    use gaitlab::kinematics::size::{Size, SPEJBL_HIP_WIDTH, SPEJBL_MASS, SPEJBL_REACH};
+    let r = Robot::spejbl();
+    assert_eq!(gaitlab::kinematics::ik::leg_reach(&r), SPEJBL_REACH);
+    assert_eq!(
+        gaitlab::kinematics::dh_transform::<f64>(r.dh(6), 0.0).pos.norm(),
+        SPEJBL_HIP_WIDTH
+    );
+    assert_eq!(r.total_mass(), SPEJBL_MASS);
+    let s = Size::of(&r);
+    assert_eq!((s.length, s.width, s.mass), (1.0, 1.0, 1.0));
+    assert_eq!((s.time(), s.speed(), s.torque()), (1.0, 1.0, 1.0));
+}

@@ -19,7 +19,7 @@ use std::process::ExitCode;
 /// `gaitlab params --initial`: the built-in initial guess as a parameter file.
 pub fn params(path: &Option<PathBuf>, ts: f64, output: &Option<PathBuf>) -> Result<()> {
     let r = robot(path)?;
-    let p = initial_guess(&r, &settings(ts)?)
+    let p = initial_guess(&r, &settings(&r, ts)?)
         .context("the built-in initial guess does not fit this robot")?;
     emit(output, &ParamFile::from_vector(&p).to_toml())
 }
@@ -34,7 +34,7 @@ pub fn evaluate(
     quiet: bool,
 ) -> Result<()> {
     let r = robot(path)?;
-    let s = settings(ts)?;
+    let s = settings(&r, ts)?;
     let p = ParamFile::load(params)?;
     let model = GaitModel::new(r.clone(), s.clone());
     let ev = evaluate_params(&model, &p).with_context(|| {
@@ -64,10 +64,10 @@ pub fn optimize(
 ) -> Result<ExitCode> {
     let r = robot(path)?;
     let req = PlanRequest {
-        settings: settings(ts)?,
+        settings: settings(&r, ts)?,
         speed,
         start: from.map(start_params).transpose()?,
-        ..PlanRequest::default()
+        ..PlanRequest::for_robot(&r)
     };
     Ok(plan_gait(&r, &req, output, quiet)?.1)
 }
@@ -119,8 +119,8 @@ pub fn sweep(
     let r = robot(path)?;
     let speeds = parse_speeds(speeds)?;
     let req = PlanRequest {
-        settings: settings(ts)?,
-        ..PlanRequest::default()
+        settings: settings(&r, ts)?,
+        ..PlanRequest::for_robot(&r)
     };
     if !quiet {
         eprintln!(

@@ -256,11 +256,11 @@ fn robot(path: &Option<PathBuf>) -> Result<Robot> {
     Ok(Robot::load_or_default(path.as_deref())?)
 }
 
-/// The default gait settings at half-step duration `ts`, validated.
-fn settings(ts: f64) -> Result<GaitSettings> {
+/// The default gait settings for `robot` at half-step duration `ts`, validated.
+fn settings(robot: &Robot, ts: f64) -> Result<GaitSettings> {
     let s = GaitSettings {
         ts,
-        ..GaitSettings::default()
+        ..GaitSettings::for_robot(robot)
     };
     s.validate()?;
     Ok(s)

@@ -3,6 +3,7 @@
 use super::gait::plan_gait;
 use super::progress;
 use anyhow::Result;
+use gaitlab::kinematics::size::Size;
 use gaitlab::model::Robot;
 use gaitlab::plan::reference::PlannedGait;
 use gaitlab::plan::PlanRequest;
@@ -52,7 +53,7 @@ pub fn replay(
     let (planned, _) = PlannedGait::load(gait)?;
     let mut settings = SimSettings {
         half_steps: steps,
-        ..SimSettings::default()
+        ..SimSettings::default().scaled(&Size::of(&planned.robot))
     };
     if let Some(dt) = dt {
         settings = settings.with_dt(dt);
@@ -87,7 +88,7 @@ const NOMINAL: &str = include_str!("../../scenarios/nominal.toml");
 pub fn main_job(quiet: bool) -> Result<ExitCode> {
     let started = std::time::Instant::now();
     let r = Robot::spejbl();
-    let req = PlanRequest::default();
+    let req = PlanRequest::for_robot(&r);
     let root = Path::new("report");
     let (plan, code) = plan_gait(&r, &req, &root.join("gait"), quiet)?;
     let scn = Scenario::parse(NOMINAL, Path::new("scenarios/nominal.toml"))?;

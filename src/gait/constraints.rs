@@ -219,6 +219,9 @@ pub fn evaluate_rows<T: Real>(
     mut sink: impl FnMut(Family, Option<f64>, usize, T),
 ) {
     let w = robot.weight();
+    // Row scales tuned on SPEJBL, scaled to this robot's size (exactly 1 for SPEJBL).
+    let size = crate::kinematics::size::Size::of(robot);
+    let (lateral, height, speed) = (0.05 * size.width, 0.01 * size.length, 0.1 * size.speed());
     let mu = T::c(settings.friction);
     let eps = T::c(1e-6 * w * w);
     let foot = &robot.foot;
@@ -288,17 +291,17 @@ pub fn evaluate_rows<T: Real>(
                 Family::LateralClearance,
                 ts,
                 c + 1,
-                (p.y - T::c(y_edge)) / T::c(0.05),
+                (p.y - T::c(y_edge)) / T::c(lateral),
             );
         }
         // Knee (frame 10 vs frame 3) and ankle (frame 11 vs frame 1) origins.
         for (i, (swing, stance)) in [(10usize, 3usize), (11, 1)].iter().enumerate() {
             let gap = ins.frames[*swing].pos.y - ins.frames[*stance].pos.y + T::c(settings.leg_gap);
-            sink(Family::LegClearance, ts, i + 1, gap / T::c(0.05));
+            sink(Family::LegClearance, ts, i + 1, gap / T::c(lateral));
         }
         if k > 0 && k < settings.grid {
             for (c, p) in corners.iter().enumerate() {
-                sink(Family::SwingClearance, ts, c + 1, -p.x / T::c(0.01));
+                sink(Family::SwingClearance, ts, c + 1, -p.x / T::c(height));
             }
         }
     }
@@ -349,7 +352,7 @@ pub fn evaluate_rows<T: Real>(
     for (c, yz) in foot.corners().iter().enumerate() {
         let p = Vector3::new(T::zero(), T::c(yz[0]), T::c(yz[1]));
         let v = imp.v0 + imp.w0.cross(&p);
-        sink(Family::Liftoff, None, c + 1, -v.x / T::c(0.1));
+        sink(Family::Liftoff, None, c + 1, -v.x / T::c(speed));
     }
     // The landing sole's corners must approach the ground just before the impact.
     let j12 = jacobian_12_r0(robot, &hs.q_f);
@@ -363,6 +366,6 @@ pub fn evaluate_rows<T: Real>(
     let w12 = Vector3::new(twist[3], twist[4], twist[5]);
     for (c, p) in swing_sole_corners(robot, &ff).iter().enumerate() {
         let v = v12 + w12.cross(&(p - ff[NJ].pos));
-        sink(Family::Touchdown, None, c + 1, v.x / T::c(0.1));
+        sink(Family::Touchdown, None, c + 1, v.x / T::c(speed));
     }
 }

@@ -6,7 +6,7 @@
 
 use super::params::{DQ_MINUS, NP, POSTURE, Q_INT1, Q_INT2};
 use super::GaitSettings;
-use crate::kinematics::ik::{leg_reach, solve_posture, IkError, Posture};
+use crate::kinematics::ik::{leg_reach, pitch_joints, solve_posture, IkError, Leg, Posture};
 use crate::kinematics::{dh_transform, forward_kinematics};
 use crate::model::{exchange, Robot, NJ};
 
@@ -41,18 +41,14 @@ pub fn initial_guess(robot: &Robot, settings: &GaitSettings) -> Result<[f64; NP]
     let q_i = solve_posture(robot, &posture)?;
     let q_f = exchange(robot, &q_i);
     let mut p = [0.0; NP];
-    // Swing-leg flexion: knee (joint 10) flexes, hip and ankle pitch (9, 11) share the
-    // compensation so the sole stays parallel to the ground. Signs follow the knee's limits.
-    let knee = &robot.joints[9].limits;
-    let flex = if knee.q_max.abs() >= knee.q_min.abs() {
-        SWING_FLEXION
-    } else {
-        -SWING_FLEXION
-    };
+    // Swing-leg flexion: the knee (joint 10) flexes, hip and ankle pitch share the compensation
+    // so the sole stays parallel to the ground. Signs follow the knee's limits and the axes.
+    let pj = pitch_joints(robot, Leg::Left);
+    let flex = SWING_FLEXION * pj.knee_bend;
     let mut lift = [0.0; NJ];
-    lift[8] = -0.5 * flex;
-    lift[9] = flex;
-    lift[10] = -0.5 * flex;
+    lift[pj.hip] = 0.5 * flex * pj.hip_sign;
+    lift[pj.knee] = flex;
+    lift[pj.ankle] = 0.5 * flex * pj.ankle_sign;
     for j in 0..NJ {
         let a = q_i[j] + (q_f[j] - q_i[j]) * settings.knots[0] + lift[j];
         let b = q_i[j] + (q_f[j] - q_i[j]) * settings.knots[1] + lift[j];

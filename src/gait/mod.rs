@@ -68,6 +68,18 @@ pub struct SettingsError {
 }
 
 impl GaitSettings {
+    /// The defaults for `robot`: the lateral gaps (`foot_gap`, `leg_gap`, tuned on SPEJBL)
+    /// scaled by its hip width relative to SPEJBL's — exactly the defaults for SPEJBL.
+    pub fn for_robot(robot: &crate::model::Robot) -> Self {
+        let w = crate::kinematics::size::Size::of(robot).width;
+        let d = Self::default();
+        GaitSettings {
+            foot_gap: d.foot_gap * w,
+            leg_gap: d.leg_gap * w,
+            ..d
+        }
+    }
+
     pub fn validate(&self) -> Result<(), SettingsError> {
         let bad = |field, problem: String| Err(SettingsError { field, problem });
         if !(self.ts.is_finite() && self.ts > 0.0) {

@@ -217,6 +217,57 @@ fn solve_leg(
     })
 }
 
+/// The joints of one leg that bend it in its sagittal plane: the knee (joint 3 of the right leg,
+/// 10 of the left, 0-based 2 and 9), the ankle pitch next to it on the foot's side, and among
+/// the hip joints the one whose axis is most nearly parallel to the knee's (hip pitch; joint 4
+/// or 9 for SPEJBL's order). A bent knee with a flat foot and an upright pelvis turns the
+/// ankle and hip by minus half the knee angle each, signs following the axes' directions.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PitchJoints {
+    pub ankle: usize,
+    pub knee: usize,
+    pub hip: usize,
+    /// ±1: the knee flexes toward the side its limits allow more of.
+    pub knee_bend: f64,
+    /// −sign(z_ankle · z_knee), −sign(z_hip · z_knee) at q = 0: ankle and hip angles that
+    /// compensate a knee angle of +1.
+    pub ankle_sign: f64,
+    pub hip_sign: f64,
+}
+
+/// The [`PitchJoints`] of a leg.
+pub fn pitch_joints(robot: &Robot, leg: Leg) -> PitchJoints {
+    let f = forward_kinematics::<f64>(robot, &[0.0; NJ]);
+    let z = |j: usize| f[j + 1].rot.column(2).into_owned();
+    let (ankle, knee, hips) = match leg {
+        Leg::Right => (1, 2, [3, 4, 5]),
+        Leg::Left => (10, 9, [8, 7, 6]),
+    };
+    let zk = z(knee);
+    let hip = hips
+        .iter()
+        .copied()
+        .fold((hips[0], -1.0), |best, h| {
+            let c = z(h).dot(&zk).abs();
+            if c > best.1 + 1e-9 {
+                (h, c)
+            } else {
+                best
+            }
+        })
+        .0;
+    let l = &robot.joints[knee].limits;
+    let sign = |x: f64| if x < 0.0 { -1.0 } else { 1.0 };
+    PitchJoints {
+        ankle,
+        knee,
+        hip,
+        knee_bend: if l.q_max.abs() >= l.q_min.abs() { 1.0 } else { -1.0 },
+        ankle_sign: -sign(z(ankle).dot(&zk)),
+        hip_sign: -sign(z(hip).dot(&zk)),
+    }
+}
+
 /// Straight-leg reach: distance from the ankle (frame 1) to the hip centre (frame 4) at q = 0.
 pub fn leg_reach(robot: &Robot) -> f64 {
     let f = forward_kinematics::<f64>(robot, &[0.0; NJ]);
@@ -246,15 +297,23 @@ pub fn solve_posture<T: Real>(robot: &Robot, p: &Posture<T>) -> Result<[T; NJ], 
         }
     }
     let a = 0.3;
+    let guess = |leg: Leg, first: usize| {
+        let p = pitch_joints(robot, leg);
+        let mut g = [0.0; 6];
+        g[p.knee - first] = 2.0 * a * p.knee_bend;
+        g[p.ankle - first] = a * p.knee_bend * p.ankle_sign;
+        g[p.hip - first] = a * p.knee_bend * p.hip_sign;
+        g
+    };
     let right = LegChain {
         leg: Leg::Right,
         rows: 0..6,
-        guess: [0.0, a, -2.0 * a, a, 0.0, 0.0],
+        guess: guess(Leg::Right, 0),
     };
     let left = LegChain {
         leg: Leg::Left,
         rows: 6..13,
-        guess: [0.0, 0.0, -a, 2.0 * a, -a, 0.0],
+        guess: guess(Leg::Left, 6),
     };
     let qr = solve_leg(robot, &right, &Frame::identity(), &pelvis)?;
     // The left chain starts at frame 6, which the right leg's solution places exactly.

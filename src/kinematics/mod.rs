@@ -4,9 +4,11 @@
 //! * [`ik`] — the legs' inverse kinematics: double-support postures from seven parameters (§3.1).
 //! * [`mirror`] — the sagittal mirror behind the leg exchange E (eq. 14–15): its signs from the
 //!   geometry, and the symmetry check.
+//! * [`size`] — the robot's size relative to SPEJBL, for the size-dependent defaults.
 
 pub mod ik;
 pub mod mirror;
+pub mod size;
 
 use crate::model::{Dh, Robot, NJ, NL};
 use crate::scalar::Real;

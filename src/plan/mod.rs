@@ -42,6 +42,17 @@ impl Default for PlanRequest {
     }
 }
 
+impl PlanRequest {
+    /// The default request with the gait settings' defaults for `robot`
+    /// ([`GaitSettings::for_robot`]).
+    pub fn for_robot(robot: &Robot) -> Self {
+        PlanRequest {
+            settings: GaitSettings::for_robot(robot),
+            ..PlanRequest::default()
+        }
+    }
+}
+
 /// A planned gait.
 #[derive(Debug, Clone)]
 pub struct Plan {

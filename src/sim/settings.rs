@@ -208,6 +208,18 @@ impl SimSettings {
         self
     }
 
+    /// The defaults (tuned on SPEJBL) for a robot of another size: PD gains scaled by the torque
+    /// of gravity on the legs (k_p ∝ m·l, k_d ∝ m·l·√l: the same stiffness relative to the
+    /// load and the same damping relative to the gait's time scale), the fall clearance by the
+    /// leg length. `Size` ratios are exactly 1 for SPEJBL.
+    pub fn scaled(mut self, size: &crate::kinematics::size::Size) -> Self {
+        let (kp, kd) = (size.torque(), size.torque() * size.time());
+        self.kp = self.kp.map(|k| k * kp);
+        self.kd = self.kd.map(|k| k * kd);
+        self.fall_clearance *= size.length;
+        self
+    }
+
     pub fn with_gains(mut self, kp: f64, kd: f64) -> Self {
         self.kp = [kp; NJ];
         self.kd = [kd; NJ];

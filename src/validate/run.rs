@@ -169,7 +169,7 @@ impl PlanCache {
         }
         let mut req = PlanRequest {
             speed,
-            ..PlanRequest::default()
+            ..PlanRequest::for_robot(robot)
         };
         req.settings.ts = ts;
         let plan = optimize(robot, &req, &mut |_| {}).map_err(|source| ValidateError::Plan {
@@ -313,7 +313,7 @@ pub fn run_scenario(
     let ratio = plan_friction_ratio(&planned);
 
     // Simulator settings.
-    let mut settings = SimSettings::default();
+    let mut settings = SimSettings::default().scaled(&crate::kinematics::size::Size::of(&robot));
     let s = &spec.sim;
     if let Some(v) = s.dt {
         settings = settings.with_dt(v);
@@ -509,7 +509,7 @@ fn model_view(
     }
     let settings = crate::gait::GaitSettings {
         ts: planned.ts(),
-        ..crate::gait::GaitSettings::default()
+        ..crate::gait::GaitSettings::for_robot(model)
     };
     let half_step = HalfStep::build(model, &settings, &planned.params).map_err(|source| {
         ValidateError::Mismatch {
