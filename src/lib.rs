@@ -21,9 +21,10 @@
 //!
 //! Below them, with no gaitlab dependencies: [`scalar`] (f64 or dual numbers), [`optim`]
 //! (a generic SQP on Clarabel), [`plot`] (figures), [`io`] (atomic file writes). [`batch`]
-//! evaluates the dynamics over CSV files for the command line.
+//! evaluates the dynamics over CSV files for the command line, [`bench`] times them.
 
 pub mod batch;
+pub mod bench;
 pub mod dynamics;
 pub mod gait;
 pub mod io;

@@ -229,3 +229,13 @@ fn a_scenario_can_replay_a_gait_directory() {
         .to_string();
     assert!(err.contains("gait"), "{err}");
 }
+
+#[test]
+fn imported_humanoid_walks_and_passes() {
+    // A full-size (86 kg, 1 m legs) robot imported from its URDF, planned and replayed with the
+    // defaults scaled to its size.
+    let o = run("humanoid");
+    assert_eq!(o.robot, "humanoid");
+    assert_eq!(o.half_steps_completed, 10);
+    assert!(o.passed && o.as_expected, "{:?}", o.verdicts);
+}

@@ -498,3 +498,22 @@ fn a_first_ankle_axis_out_of_the_sole_plane_cannot_be_represented() {
     });
     has(&import_err(&urdf, &options()), &["bad.urdf", "joint `r_ankle_roll`", "not parallel to the sole", "cannot represent"]);
 }
+
+#[test]
+fn shipped_humanoid_robot_file_is_its_urdf_imported() {
+    // scenarios/robots/humanoid.toml is what `gaitlab import robots/humanoid.urdf --right-foot
+    // r_foot --left-foot l_foot --symmetrize` writes; re-importing gives the same robot.
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/robots");
+    let urdf = std::fs::read_to_string(dir.join("humanoid.urdf")).unwrap();
+    let mut o = ImportOptions::new("r_foot", "l_foot");
+    // Without --symmetrize the battery on the torso's left is reported.
+    let err = import_urdf(&urdf, "humanoid.urdf", &o).unwrap_err().to_string();
+    has(&err, &["humanoid.urdf", "pelvis", "centre of mass", "--symmetrize"]);
+    o.symmetrize = true;
+    let imp = import_urdf(&urdf, "humanoid.urdf", &o).unwrap();
+    let shipped = Robot::load(&dir.join("humanoid.toml")).unwrap();
+    assert_eq!(imp.robot, shipped);
+    // 86.4 kg: pelvis 10, torso 24, battery 0.4, head 5, arms 2 × 5.5, legs 2 × 18.
+    assert!((shipped.total_mass() - 86.4).abs() < 1e-9);
+    assert_eq!(imp.reversed.len(), 6);
+}

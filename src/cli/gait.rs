@@ -56,15 +56,20 @@ pub fn evaluate(
 /// `gaitlab optimize`: the optimal gait; the exit status tells the solver's outcome.
 pub fn optimize(
     path: &Option<PathBuf>,
-    ts: f64,
+    (ts, swing_clearance): (f64, f64),
     speed: Option<f64>,
     from: Option<&Path>,
     output: &Path,
     quiet: bool,
 ) -> Result<ExitCode> {
     let r = robot(path)?;
+    let s = gaitlab::gait::GaitSettings {
+        swing_clearance,
+        ..settings(&r, ts)?
+    };
+    s.validate()?;
     let req = PlanRequest {
-        settings: settings(&r, ts)?,
+        settings: s,
         speed,
         start: from.map(start_params).transpose()?,
         ..PlanRequest::for_robot(&r)

@@ -79,6 +79,17 @@ pub enum Command {
         #[arg(long)]
         symmetrize: bool,
     },
+    /// Time Newton–Euler, the CRBA, the mass matrix by unit accelerations and the impact map.
+    Bench {
+        #[arg(long)]
+        robot: Option<PathBuf>,
+        /// Timed batches per computation (after a warm-up batch).
+        #[arg(long, default_value_t = 15)]
+        repeats: usize,
+        /// Approximate duration of one batch (s).
+        #[arg(long, default_value_t = 0.05)]
+        batch: f64,
+    },
     /// Newton–Euler on states from CSV (q1..q12,dq1..dq12,ddq1..ddq12).
     Dynamics {
         #[arg(long)]
@@ -129,6 +140,9 @@ pub enum Command {
         /// Impose this average speed (m/s).
         #[arg(long)]
         speed: Option<f64>,
+        /// Least height of the swing sole in single support (m; default 0).
+        #[arg(long, default_value_t = 0.0)]
+        swing_clearance: f64,
         /// Start from a parameter file (TOML) or a gait directory / gait.json.
         #[arg(long)]
         from: Option<PathBuf>,
@@ -203,6 +217,11 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             symmetrize,
             quiet,
         })?,
+        Command::Bench {
+            robot,
+            repeats,
+            batch,
+        } => model::bench(&robot, repeats, batch)?,
         Command::Dynamics {
             robot,
             input,
@@ -229,9 +248,19 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             robot,
             ts,
             speed,
+            swing_clearance,
             from,
             output,
-        } => return gait::optimize(&robot, ts, speed, from.as_deref(), &output, quiet),
+        } => {
+            return gait::optimize(
+                &robot,
+                (ts, swing_clearance),
+                speed,
+                from.as_deref(),
+                &output,
+                quiet,
+            )
+        }
         Command::Sweep {
             robot,
             ts,

@@ -1,4 +1,4 @@
-//! `gaitlab model`, `urdf`, `dynamics` and `impact`: the robot and its dynamics on CSV states.
+//! `gaitlab model`, `urdf`, `bench`, `dynamics` and `impact`: the robot and its dynamics.
 
 use super::{emit, read, robot};
 use anyhow::Result;
@@ -25,6 +25,17 @@ pub fn model(path: &Option<PathBuf>, write: Option<&Path>, quiet: bool) -> Resul
 pub fn urdf(path: &Option<PathBuf>, output: &Option<PathBuf>) -> Result<()> {
     let r = robot(path)?;
     emit(output, &gaitlab::robot_file::urdf::to_urdf(&r))
+}
+
+/// `gaitlab bench`: the dynamics timed on the robot.
+pub fn bench(path: &Option<PathBuf>, repeats: usize, batch: f64) -> Result<()> {
+    let r = robot(path)?;
+    if !(batch.is_finite() && batch > 0.0 && batch <= 10.0) || repeats == 0 {
+        anyhow::bail!("--batch must be in (0, 10] s and --repeats at least 1");
+    }
+    let rows = gaitlab::bench::bench_dynamics(&r, repeats, batch);
+    print!("{}", gaitlab::bench::bench_table(&r, &rows, repeats));
+    Ok(())
 }
 
 /// `gaitlab dynamics` and `gaitlab impact`: robot, CSV in, CSV out (or stdout).

@@ -301,7 +301,12 @@ pub fn evaluate_rows<T: Real>(
         }
         if k > 0 && k < settings.grid {
             for (c, p) in corners.iter().enumerate() {
-                sink(Family::SwingClearance, ts, c + 1, -p.x / T::c(height));
+                let low = if settings.swing_clearance == 0.0 {
+                    -p.x
+                } else {
+                    T::c(settings.swing_clearance) - p.x
+                };
+                sink(Family::SwingClearance, ts, c + 1, low / T::c(height));
             }
         }
     }

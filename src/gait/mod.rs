@@ -42,6 +42,16 @@ pub struct GaitSettings {
     pub leg_gap: f64,
     /// Eq. (19): hip–ankle distance at most this fraction of the straight-leg reach.
     pub hip_reach: f64,
+    /// Least height of the swing sole's corners in single support (m). 0 (the paper's
+    /// constraint, SPEJBL's default) cannot scale with the robot; a full-size robot needs a
+    /// margin over its tracking error (1 cm for the shipped humanoid), or its swing foot grazes
+    /// the ground in simulation. Written to gait files only when not 0.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub swing_clearance: f64,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 impl Default for GaitSettings {
@@ -55,6 +65,7 @@ impl Default for GaitSettings {
             foot_gap: 0.01,
             leg_gap: 0.04,
             hip_reach: 0.98,
+            swing_clearance: 0.0,
         }
     }
 }
@@ -110,7 +121,11 @@ impl GaitSettings {
                 format!("must be positive, got {}", self.friction),
             );
         }
-        for (field, v) in [("foot_gap", self.foot_gap), ("leg_gap", self.leg_gap)] {
+        for (field, v) in [
+            ("foot_gap", self.foot_gap),
+            ("leg_gap", self.leg_gap),
+            ("swing_clearance", self.swing_clearance),
+        ] {
             if !(v.is_finite() && v >= 0.0) {
                 return bad(field, format!("must be ≥ 0, got {v}"));
             }

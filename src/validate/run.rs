@@ -153,10 +153,11 @@ impl PlanCache {
         robot: &Robot,
         ts: f64,
         speed: Option<f64>,
+        clearance: f64,
         file: &str,
         quiet: bool,
     ) -> Result<PlannedGait, ValidateError> {
-        let key = Self::key(robot, ts, speed);
+        let key = Self::key(robot, ts, speed) + &format!("|{clearance}");
         if let Some(p) = self.plans.get(&key) {
             return Ok(p.clone());
         }
@@ -172,6 +173,7 @@ impl PlanCache {
             ..PlanRequest::for_robot(robot)
         };
         req.settings.ts = ts;
+        req.settings.swing_clearance = clearance;
         let plan = optimize(robot, &req, &mut |_| {}).map_err(|source| ValidateError::Plan {
             file: file.into(),
             source,
@@ -195,7 +197,8 @@ impl PlanCache {
 
     /// Seeds the cache with an already planned gait (the main job plans once, with progress).
     pub fn insert(&mut self, robot: &Robot, ts: f64, speed: Option<f64>, planned: PlannedGait) {
-        self.plans.insert(Self::key(robot, ts, speed), planned);
+        self.plans
+            .insert(Self::key(robot, ts, speed) + "|0", planned);
     }
 }
 
@@ -289,7 +292,14 @@ pub fn run_scenario(
                 })?
                 .0
         }
-        (None, Some(ts)) => plans.get(&robot, ts, spec.gait.speed, &file, quiet)?,
+        (None, Some(ts)) => plans.get(
+            &robot,
+            ts,
+            spec.gait.speed,
+            spec.gait.swing_clearance.unwrap_or(0.0),
+            &file,
+            quiet,
+        )?,
         (None, None) => {
             return Err(ScenarioError::Invalid {
                 file,
@@ -302,11 +312,15 @@ pub fn run_scenario(
     let gait_desc = match &scn.gait_path {
         Some(p) => p.display().to_string(),
         None => format!(
-            "planned: T_s = {} s{}",
+            "planned: T_s = {} s{}{}",
             planned.ts(),
             spec.gait
                 .speed
                 .map(|v| format!(", speed {v} m/s"))
+                .unwrap_or_default(),
+            spec.gait
+                .swing_clearance
+                .map(|c| format!(", swing clearance {c} m"))
                 .unwrap_or_default()
         ),
     };

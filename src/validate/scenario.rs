@@ -47,8 +47,10 @@ pub struct GaitSpec {
     pub file: Option<PathBuf>,
     /// Or plan it: half-step duration (s) …
     pub ts: Option<f64>,
-    /// … and optional average speed (m/s).
+    /// … and optional average speed (m/s) …
     pub speed: Option<f64>,
+    /// … and swing-foot clearance (m, default 0; see `GaitSettings::swing_clearance`).
+    pub swing_clearance: Option<f64>,
 }
 
 /// Simulator settings; absent keys take the harness defaults.
@@ -175,6 +177,12 @@ impl Scenario {
                     "give `file` (a gait directory) or `ts` (plan it)".into(),
                 ))
             }
+            (Some(_), None) if spec.gait.swing_clearance.is_some() => {
+                return Err(bad(
+                    "gait.swing_clearance",
+                    "only meaningful when the gait is planned (`ts`)".into(),
+                ))
+            }
             (Some(_), None) if spec.gait.speed.is_some() => {
                 return Err(bad(
                     "gait.speed",
@@ -193,6 +201,11 @@ impl Scenario {
         };
         positive("gait.ts", spec.gait.ts)?;
         positive("gait.speed", spec.gait.speed)?;
+        if let Some(c) = spec.gait.swing_clearance {
+            if !(c.is_finite() && c >= 0.0) {
+                return Err(bad("gait.swing_clearance", format!("must be ≥ 0 (m), got {c}")));
+            }
+        }
         let s = &spec.sim;
         positive("sim.dt", s.dt)?;
         positive("sim.friction", s.friction)?;
