@@ -290,3 +290,54 @@ fn params_then_evaluate_writes_the_gait_directory() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8(out.stderr).unwrap().contains("bogus"));
 }
+
+#[test]
+fn import_writes_a_robot_file_and_rejects_bad_input_with_status_2() {
+    let dir = scratch("import");
+    let urdf = dir.join("spejbl.urdf");
+    let out = gaitlab().arg("urdf").arg("-o").arg(&urdf).status().unwrap();
+    assert!(out.success());
+    let toml = dir.join("imported.toml");
+    let out = gaitlab()
+        .arg("import")
+        .arg(&urdf)
+        .args(["--right-foot", "right_foot", "--left-foot", "left_foot", "-o"])
+        .arg(&toml)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(err.contains("left–right differences"), "{err}");
+    // The written file loads and its joints carry the URDF names.
+    let summary = gaitlab().args(["model", "--robot"]).arg(&toml).output().unwrap();
+    assert!(summary.status.success());
+    assert!(String::from_utf8(summary.stdout).unwrap().contains("right_ankle_roll"));
+    // Bad input: an unknown link, a malformed --lock, a malformed --sole: status 2, named.
+    for (args, needle) in [
+        (vec!["--right-foot", "nope", "--left-foot", "left_foot"], "no link named `nope`"),
+        (vec!["--right-foot", "right_foot", "--left-foot", "left_foot", "--lock", "x"], "--lock x"),
+        (vec!["--right-foot", "right_foot", "--left-foot", "left_foot", "--sole", "0.1"], "--sole 0.1"),
+        (vec!["--right-foot", "right_foot", "--left-foot", "left_foot", "--limit", "right_knee.q_lo=1"], "unknown limit `q_lo`"),
+    ] {
+        let out = gaitlab().arg("import").arg(&urdf).args(&args).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8(out.stderr).unwrap();
+        assert!(err.contains(needle), "{needle}: {err}");
+    }
+}
+
+#[test]
+fn bench_prints_a_row_per_computation() {
+    // Runs, prints the four rows and the ratios (timings themselves are not checked).
+    let out = gaitlab()
+        .args(["bench", "--repeats", "1", "--batch", "0.001"])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    for row in ["newton_euler", "crba", "mass_matrix_newton_euler", "impact", "unit accelerations / CRBA"] {
+        assert!(text.contains(row), "{row}: {text}");
+    }
+    let out = gaitlab().args(["bench", "--repeats", "0"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+}
