@@ -56,18 +56,18 @@ pub fn evaluate(
 /// `gaitlab optimize`: the optimal gait; the exit status tells the solver's outcome.
 pub fn optimize(
     path: &Option<PathBuf>,
-    (ts, swing_clearance): (f64, f64),
+    (ts, swing_clearance): (f64, Option<f64>),
     speed: Option<f64>,
     from: Option<&Path>,
     output: &Path,
     quiet: bool,
 ) -> Result<ExitCode> {
     let r = robot(path)?;
-    let s = gaitlab::gait::GaitSettings {
-        swing_clearance,
-        ..settings(&r, ts)?
-    };
-    s.validate()?;
+    let mut s = settings(&r, ts)?;
+    if let Some(c) = swing_clearance {
+        s.swing_clearance = c;
+        s.validate()?;
+    }
     let req = PlanRequest {
         settings: s,
         speed,

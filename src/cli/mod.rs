@@ -140,9 +140,10 @@ pub enum Command {
         /// Impose this average speed (m/s).
         #[arg(long)]
         speed: Option<f64>,
-        /// Least height of the swing sole in single support (m; default 0).
-        #[arg(long, default_value_t = 0.0)]
-        swing_clearance: f64,
+        /// Least height of the swing sole in single support (m; default 0 for SPEJBL, 15 mm per
+        /// metre of leg beyond SPEJBL's for larger robots).
+        #[arg(long)]
+        swing_clearance: Option<f64>,
         /// Start from a parameter file (TOML) or a gait directory / gait.json.
         #[arg(long)]
         from: Option<PathBuf>,

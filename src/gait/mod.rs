@@ -42,13 +42,16 @@ pub struct GaitSettings {
     pub leg_gap: f64,
     /// Eq. (19): hip–ankle distance at most this fraction of the straight-leg reach.
     pub hip_reach: f64,
-    /// Least height of the swing sole's corners in single support (m). 0 (the paper's
-    /// constraint, SPEJBL's default) cannot scale with the robot; a full-size robot needs a
-    /// margin over its tracking error (1 cm for the shipped humanoid), or its swing foot grazes
-    /// the ground in simulation. Written to gait files only when not 0.
+    /// Least height of the swing sole's corners in single support (m). 0 by default (the
+    /// paper's constraint, SPEJBL's); [`GaitSettings::for_robot`] adds a margin for larger
+    /// robots. Written to gait files only when not 0.
     #[serde(skip_serializing_if = "is_zero")]
     pub swing_clearance: f64,
 }
+
+/// Default swing clearance per metre of leg reach beyond SPEJBL's (see
+/// [`GaitSettings::for_robot`]).
+pub const SWING_CLEARANCE_PER_METRE: f64 = 0.015;
 
 fn is_zero(v: &f64) -> bool {
     *v == 0.0
@@ -80,13 +83,19 @@ pub struct SettingsError {
 
 impl GaitSettings {
     /// The defaults for `robot`: the lateral gaps (`foot_gap`, `leg_gap`, tuned on SPEJBL)
-    /// scaled by its hip width relative to SPEJBL's — exactly the defaults for SPEJBL.
+    /// scaled by its hip width relative to SPEJBL's, and a swing clearance of 15 mm per metre of
+    /// leg reach beyond SPEJBL's (SPEJBL's 0 cannot scale by a ratio; measured in rapier, a
+    /// full-size robot at zero clearance grazes the ground with its swing foot and may fall:
+    /// Talos at T_s = 0.6 and 1.0 s). Exactly the defaults for SPEJBL.
     pub fn for_robot(robot: &crate::model::Robot) -> Self {
-        let w = crate::kinematics::size::Size::of(robot).width;
+        use crate::kinematics::size::{Size, SPEJBL_REACH};
+        let w = Size::of(robot).width;
+        let longer = crate::kinematics::ik::leg_reach(robot) - SPEJBL_REACH;
         let d = Self::default();
         GaitSettings {
             foot_gap: d.foot_gap * w,
             leg_gap: d.leg_gap * w,
+            swing_clearance: SWING_CLEARANCE_PER_METRE * longer.max(0.0),
             ..d
         }
     }

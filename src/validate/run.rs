@@ -153,11 +153,11 @@ impl PlanCache {
         robot: &Robot,
         ts: f64,
         speed: Option<f64>,
-        clearance: f64,
+        clearance: Option<f64>,
         file: &str,
         quiet: bool,
     ) -> Result<PlannedGait, ValidateError> {
-        let key = Self::key(robot, ts, speed) + &format!("|{clearance}");
+        let key = Self::key(robot, ts, speed) + &format!("|{clearance:?}");
         if let Some(p) = self.plans.get(&key) {
             return Ok(p.clone());
         }
@@ -173,7 +173,9 @@ impl PlanCache {
             ..PlanRequest::for_robot(robot)
         };
         req.settings.ts = ts;
-        req.settings.swing_clearance = clearance;
+        if let Some(c) = clearance {
+            req.settings.swing_clearance = c;
+        }
         let plan = optimize(robot, &req, &mut |_| {}).map_err(|source| ValidateError::Plan {
             file: file.into(),
             source,
@@ -198,7 +200,7 @@ impl PlanCache {
     /// Seeds the cache with an already planned gait (the main job plans once, with progress).
     pub fn insert(&mut self, robot: &Robot, ts: f64, speed: Option<f64>, planned: PlannedGait) {
         self.plans
-            .insert(Self::key(robot, ts, speed) + "|0", planned);
+            .insert(Self::key(robot, ts, speed) + "|None", planned);
     }
 }
 
@@ -296,7 +298,7 @@ pub fn run_scenario(
             &robot,
             ts,
             spec.gait.speed,
-            spec.gait.swing_clearance.unwrap_or(0.0),
+            spec.gait.swing_clearance,
             &file,
             quiet,
         )?,

@@ -49,7 +49,7 @@ pub struct GaitSpec {
     pub ts: Option<f64>,
     /// … and optional average speed (m/s) …
     pub speed: Option<f64>,
-    /// … and swing-foot clearance (m, default 0; see `GaitSettings::swing_clearance`).
+    /// … and swing-foot clearance (m; default `GaitSettings::for_robot`'s).
     pub swing_clearance: Option<f64>,
 }
 
