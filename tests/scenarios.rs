@@ -1,6 +1,6 @@
 //! The shipped scenario suite gives the verdicts it promises (issue: validation harness part 2):
 //! nominal passes, the torso mass mismatch is caught (and the smallest caught error is small),
-//! low friction fails on slip, the push is reported, the second robot passes, and the
+//! low friction fails on slip, the push recovers (and a harder one fails), the second robot passes, and the
 //! model-on-simulated-motion error shrinks with the time step. Also: the same run twice gives
 //! the same report, and malformed scenarios are rejected with the file, key and reason.
 
@@ -21,7 +21,7 @@ fn run(name: &str) -> ScenarioOutcome {
         .join(format!("{name}.toml"));
     let scn = Scenario::load(&path).unwrap();
     let mut plans = cache().lock().unwrap_or_else(|e| e.into_inner());
-    run_scenario(&scn, &mut plans, true).unwrap()
+    run_scenario(&scn, &mut plans, &mut |_| {}).unwrap()
 }
 
 #[test]
@@ -88,9 +88,10 @@ fn low_friction_fails_with_a_slip_verdict() {
 }
 
 #[test]
-fn push_is_reported() {
+fn push_recovers_and_a_harder_push_fails() {
     let o = run("push");
-    assert_eq!(o.expect, Expect::Report);
+    assert_eq!(o.expect, Expect::Pass);
+    assert!(o.passed && o.as_expected, "{:?}", o.verdicts);
     let r = o.recovery.as_ref().unwrap();
     assert!(r.tracking_rms_per_half_step.len() >= 2);
     // The push raises the first half step's tracking error above the nominal run's.
@@ -113,6 +114,17 @@ fn push_is_reported() {
         "{} vs {nominal_first}",
         r.tracking_rms_per_half_step[0]
     );
+    // The same scenario with a push sixteen times harder: the robot falls, and the verdict
+    // must say so.
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/push.toml");
+    let text = std::fs::read_to_string(&path)
+        .unwrap()
+        .replace("0.5, 0.5, 0.0, 0.0, 0.5", "8.0, 8.0, 0.0, 0.0, 8.0");
+    let scn = Scenario::parse(&text, &path).unwrap();
+    let mut plans = cache().lock().unwrap_or_else(|e| e.into_inner());
+    let hard = run_scenario(&scn, &mut plans, &mut |_| {}).unwrap();
+    assert!(hard.fell, "an 8 rad/s push did not topple the robot");
+    assert!(!hard.passed && !hard.as_expected);
 }
 
 #[test]
@@ -219,15 +231,62 @@ fn a_scenario_can_replay_a_gait_directory() {
     std::fs::write(&path, text).unwrap();
     let scn = Scenario::load(&path).unwrap();
     let mut plans = PlanCache::default();
-    let o = run_scenario(&scn, &mut plans, true).unwrap();
+    let o = run_scenario(&scn, &mut plans, &mut |_| {}).unwrap();
     assert_eq!(o.half_steps_completed, 2);
     assert!(o.passed, "{:?}", o.verdicts);
     // A missing gait directory is an error naming it.
     std::fs::remove_dir_all(dir.join("gait")).unwrap();
-    let err = run_scenario(&scn, &mut plans, true)
+    let err = run_scenario(&scn, &mut plans, &mut |_| {})
         .unwrap_err()
         .to_string();
     assert!(err.contains("gait"), "{err}");
+}
+
+#[test]
+fn scenario_names_metrics_and_bounds_are_checked() {
+    let path = Path::new("bad.toml");
+    let with_name = |n: &str| format!("name = \"{n}\"\nexpect = \"pass\"\n[gait]\nts = 0.58\n");
+    for n in ["", "../../x", "a/b", "..", "a b", "x\\\\y", "ä"] {
+        let err = Scenario::parse(&with_name(n), path).unwrap_err().to_string();
+        assert!(err.contains("bad.toml: name:"), "{n:?}: {err}");
+    }
+    for n in ["nominal", "push_2", "low-friction", "A1"] {
+        Scenario::parse(&with_name(n), path).unwrap();
+    }
+    // A misspelt metric is refused with the list of the metrics, from the Metrics type itself.
+    let text = format!("{}[tolerances]\nnormal_force_rms_frac_weigth = 0.02\n", with_name("x"));
+    let err = Scenario::parse(&text, path).unwrap_err().to_string();
+    let known = gaitlab::validate::metrics::metric_names();
+    assert!(known.len() >= gaitlab::validate::metrics::FIELDS.len());
+    for m in gaitlab::validate::metrics::FIELDS {
+        assert!(err.contains(m), "{m} missing from: {err}");
+    }
+    assert!(err.contains("tolerances.normal_force_rms_frac_weigth"), "{err}");
+    // Finite but absurd values are refused by the replay's and the planner's bounds.
+    let base = with_name("x");
+    for (extra, key) in [
+        ("[sim]\nkp = 1e300\n", "sim.kp"),
+        ("[sim]\nfriction = 1e300\n", "sim.friction"),
+        ("[sim]\nhalf_steps = 100000\n", "sim.half_steps"),
+        ("[sim]\ndt = 1e-9\n", "sim.dt"),
+        ("[mismatch]\nside = \"model\"\nlink = 6\nmass = 1e300\n", "mismatch.mass"),
+        ("[perturbation]\njoint_velocity = [1e300, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0]\n", "perturbation.joint_velocity[0]"),
+    ] {
+        let err = Scenario::parse(&format!("{base}{extra}"), path).unwrap_err().to_string();
+        assert!(err.contains(key), "{key}: {err}");
+    }
+    let err = Scenario::parse(&base.replace("ts = 0.58", "ts = 1e300"), path)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("gait.ts"), "{err}");
+    // Two scenarios of one run with the same name: refused, naming both files.
+    let a = Scenario::parse(&base, Path::new("a.toml")).unwrap();
+    let b = Scenario::parse(&base, Path::new("b.toml")).unwrap();
+    let err = gaitlab::validate::scenario::check_unique_names(&[a.clone(), b])
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("b.toml") && err.contains("a.toml"), "{err}");
+    assert!(gaitlab::validate::scenario::check_unique_names(&[a]).is_ok());
 }
 
 #[test]
