@@ -18,8 +18,9 @@ pub fn run(path: Option<&Path>) -> Result<(), Box<dyn std::error::Error>> {
     // 1. A robot: a robot file, or the embedded SPEJBL.
     let robot = Robot::load_or_default(path)?;
 
-    // 2. Plan: the optimal half step at the default T_s = 0.58 s (SQP on the gait NLP).
-    let plan = optimize(&robot, &PlanRequest::default(), &mut |_| {})?;
+    // 2. Plan: the optimal half step at the default T_s = 0.58 s (SQP on the gait NLP), with
+    //    the gait defaults for the robot's size.
+    let plan = optimize(&robot, &PlanRequest::for_robot(&robot), &mut |_| {})?;
     let ev = &plan.evaluation;
     println!(
         "{}: {} after {} iterations; J = {:.4} N²·m·s, d = {:.3} m, v = {:.3} m/s, max violation {:.1e}",
@@ -36,7 +37,8 @@ pub fn run(path: Option<&Path>) -> Result<(), Box<dyn std::error::Error>> {
     let gait = PlannedGait::from_plan(&robot, &plan);
     let settings = SimSettings {
         half_steps: 4,
-        ..SimSettings::default()
+        // The harness's defaults scaled to the robot's size (exactly the defaults for SPEJBL).
+        ..SimSettings::default().scaled(&gaitlab::kinematics::size::Size::of(&robot))
     };
     let v = replay_and_compare(&robot, &robot, &gait, &settings, &mut |_, _| {})?;
     let m = &v.comparison.metrics;
