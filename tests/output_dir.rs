@@ -36,7 +36,12 @@ fn a_committed_directory_replaces_the_old_one_whole() {
     let out = OutputDir::begin(&target).unwrap();
     // The temporary directory is hidden, beside the target, empty; the target is untouched.
     assert_eq!(out.path().parent(), Some(dir.as_path()));
-    let tmp_name = out.path().file_name().unwrap().to_string_lossy().to_string();
+    let tmp_name = out
+        .path()
+        .file_name()
+        .unwrap()
+        .to_string_lossy()
+        .to_string();
     assert!(
         tmp_name.starts_with(".out.tmp-") && tmp_name.contains(&std::process::id().to_string()),
         "{tmp_name}"
@@ -48,7 +53,10 @@ fn a_committed_directory_replaces_the_old_one_whole() {
     let tmp = out.path().to_path_buf();
     assert_eq!(out.commit().unwrap(), target);
     assert_eq!(entries(&target), ["a.txt", "sub"]);
-    assert_eq!(std::fs::read_to_string(target.join("a.txt")).unwrap(), "new");
+    assert_eq!(
+        std::fs::read_to_string(target.join("a.txt")).unwrap(),
+        "new"
+    );
     assert!(!tmp.exists());
     assert_eq!(entries(&dir), ["out"], "no temporary left beside it");
 }
@@ -84,7 +92,10 @@ fn temporary_names_are_unique_and_locations_are_checked() {
     drop((a, b));
     std::fs::write(dir.join("file"), "x").unwrap();
     let e = OutputDir::begin(&dir.join("file")).unwrap_err();
-    assert!(format!("{e}: {}", e.source).contains("existing file"), "{e:?}");
+    assert!(
+        format!("{e}: {}", e.source).contains("existing file"),
+        "{e:?}"
+    );
     let e = OutputDir::begin(&dir.join("file/sub")).unwrap_err();
     assert!(e.source.to_string().contains("not a directory"), "{e:?}");
     for p in [".", "..", "/"] {
@@ -140,7 +151,10 @@ fn stale_temporaries_of_dead_processes_are_removed() {
         std::fs::create_dir(d).unwrap();
     }
     std::fs::write(&stale_file, "half").unwrap();
-    OutputDir::begin(&dir.join("out")).unwrap().commit().unwrap();
+    OutputDir::begin(&dir.join("out"))
+        .unwrap()
+        .commit()
+        .unwrap();
     write_atomic(&dir.join("x.csv"), b"a\n").unwrap();
     assert!(!stale.exists() && !stale_file.exists());
     assert!(mine.exists(), "a live process's temporary is kept");
@@ -210,13 +224,29 @@ fn an_interrupted_run_leaves_nothing() {
     // SIGINT, into an existing directory (kept as it was) under a parent the run creates.
     std::fs::create_dir_all(dir.join("old/sw")).unwrap();
     std::fs::write(dir.join("old/sw/sweep.csv"), "old").unwrap();
-    let code = interrupt(&dir.join("old"), &dir.join("old"), &["sweep", "-o", "sw"], "sw", "-INT");
+    let code = interrupt(
+        &dir.join("old"),
+        &dir.join("old"),
+        &["sweep", "-o", "sw"],
+        "sw",
+        "-INT",
+    );
     assert_eq!(code, Some(INTERRUPTED as i32));
     assert_eq!(entries(&dir.join("old")), ["sw"]);
     assert_eq!(entries(&dir.join("old/sw")), ["sweep.csv"]);
-    let code = interrupt(&dir, &dir.join("a/b"), &["sweep", "-o", "a/b/sw"], "sw", "-INT");
+    let code = interrupt(
+        &dir,
+        &dir.join("a/b"),
+        &["sweep", "-o", "a/b/sw"],
+        "sw",
+        "-INT",
+    );
     assert_eq!(code, Some(INTERRUPTED as i32));
-    assert_eq!(entries(&dir), ["old"], "the parents it created are removed too");
+    assert_eq!(
+        entries(&dir),
+        ["old"],
+        "the parents it created are removed too"
+    );
 }
 
 /// The gait directory's files all come from one run: gait.json is consistent with itself and
@@ -225,7 +255,12 @@ fn one_run(dir: &Path) {
     let mut expect: Vec<String> = ["gait.json", "samples.csv", "robot.toml"]
         .map(String::from)
         .to_vec();
-    for f in ["stance_normal_reaction", "joint_trajectories", "cop_in_foot", "torques"] {
+    for f in [
+        "stance_normal_reaction",
+        "joint_trajectories",
+        "cop_in_foot",
+        "torques",
+    ] {
         expect.push(format!("{f}.png"));
         expect.push(format!("{f}.svg"));
     }
@@ -243,18 +278,21 @@ fn one_run(dir: &Path) {
 #[test]
 fn concurrent_and_repeated_runs_into_one_directory() {
     let dir = scratch("race");
-    let runs: Vec<_> = [&["optimize", "-q", "-o", "g"][..], &["optimize", "-q", "--speed", "0.40", "-o", "g"]]
-        .iter()
-        .map(|args| {
-            gaitlab()
-                .current_dir(&dir)
-                .args(*args)
-                .stdout(Stdio::null())
-                .stderr(Stdio::piped())
-                .spawn()
-                .unwrap()
-        })
-        .collect();
+    let runs: Vec<_> = [
+        &["optimize", "-q", "-o", "g"][..],
+        &["optimize", "-q", "--speed", "0.40", "-o", "g"],
+    ]
+    .iter()
+    .map(|args| {
+        gaitlab()
+            .current_dir(&dir)
+            .args(*args)
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap()
+    })
+    .collect();
     for r in runs {
         let out = r.wait_with_output().unwrap();
         // Not bad input: the solver's outcome (0 or 3..6).

@@ -23,7 +23,7 @@ use std::process::ExitCode;
 pub fn params(path: &Option<PathBuf>, ts: f64, output: &Option<PathBuf>) -> Result<()> {
     check_file_output(output)?;
     let r = robot(path)?;
-    let p = initial_guess(&r, &settings(ts)?).with_context(|| {
+    let p = initial_guess(&r, &settings(&r, ts)?).with_context(|| {
         format!(
             "{}the built-in initial guess does not fit this robot",
             robot_label(path)
@@ -42,7 +42,7 @@ pub fn evaluate(
     quiet: bool,
 ) -> Result<()> {
     let r = robot(path)?;
-    let s = settings(ts)?;
+    let s = settings(&r, ts)?;
     let p = ParamFile::load(params)?;
     let mut inputs = vec![params];
     inputs.extend(path.as_deref());
@@ -70,18 +70,23 @@ pub fn evaluate(
 /// `gaitlab optimize`: the optimal gait; the exit status tells the solver's outcome.
 pub fn optimize(
     path: &Option<PathBuf>,
-    ts: f64,
+    (ts, swing_clearance): (f64, Option<f64>),
     speed: Option<f64>,
     from: Option<&Path>,
     output: &Path,
     quiet: bool,
 ) -> Result<ExitCode> {
     let r = robot(path)?;
+    let mut s = settings(&r, ts)?;
+    if let Some(c) = swing_clearance {
+        s.swing_clearance = c;
+        s.validate()?;
+    }
     let req = PlanRequest {
-        settings: settings(ts)?,
+        settings: s,
         speed,
         start: from.map(start_params).transpose()?,
-        ..PlanRequest::default()
+        ..PlanRequest::for_robot(&r)
     };
     let mut inputs: Vec<&Path> = path.iter().map(|p| p.as_path()).collect();
     // `--from DIR -o DIR` re-plans a gait in place: it is read before the directory is replaced.
@@ -147,8 +152,8 @@ pub fn sweep(
     let r = robot(path)?;
     let speeds = parse_speeds(speeds)?;
     let req = PlanRequest {
-        settings: settings(ts)?,
-        ..PlanRequest::default()
+        settings: settings(&r, ts)?,
+        ..PlanRequest::for_robot(&r)
     };
     let inputs: Vec<&Path> = path.iter().map(|p| p.as_path()).collect();
     inputs_outside(output, &inputs)?;
@@ -170,7 +175,10 @@ pub fn sweep(
     });
     let csv = result.to_csv();
     if let Err((line, column)) = gaitlab::io::check_csv_finite(&csv) {
-        anyhow::bail!("{}: sweep.csv line {line}, column {column}: refusing to write a non-finite value", output.display());
+        anyhow::bail!(
+            "{}: sweep.csv line {line}, column {column}: refusing to write a non-finite value",
+            output.display()
+        );
     }
     write_atomic(&out.path().join("sweep.csv"), csv.as_bytes())?;
     write_atomic(

@@ -4,6 +4,7 @@
 //! 5 time limit, 6 numerical failure).
 
 mod gait;
+mod import;
 mod model;
 mod progress;
 mod validate;
@@ -47,6 +48,48 @@ pub enum Command {
         robot: Option<PathBuf>,
         #[arg(short, long)]
         output: Option<PathBuf>,
+    },
+    /// Import a biped from its URDF: writes a gaitlab robot file.
+    Import {
+        /// The URDF file.
+        urdf: PathBuf,
+        /// The right foot's link (gaitlab's link 0, the stance foot).
+        #[arg(long)]
+        right_foot: String,
+        /// The left foot's link (link 12).
+        #[arg(long)]
+        left_foot: String,
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        /// Lock a joint at a value (rad or m): NAME=VALUE; off-path joints default to 0.
+        #[arg(long = "lock", value_name = "NAME=VALUE")]
+        locks: Vec<String>,
+        /// The sole rectangle (m): WIDTH,LENGTH[,OFFSET_Y,OFFSET_Z[,DEPTH]], centred OFFSET_Y
+        /// outward and OFFSET_Z forward of the foot link's origin, DEPTH below it (default 0).
+        #[arg(long)]
+        sole: Option<String>,
+        /// Joint limits overriding the URDF's: TOML, one [JOINT] table with q_min, q_max,
+        /// dq_max, tau_max.
+        #[arg(long = "limits", value_name = "FILE")]
+        limits_file: Option<PathBuf>,
+        /// One limit overriding the URDF's: JOINT.FIELD=VALUE (q_min, q_max, dq_max, tau_max).
+        #[arg(long = "limit", value_name = "JOINT.FIELD=VALUE")]
+        limit: Vec<String>,
+        /// Average each link and joint with its mirror image (an asymmetric robot is rejected
+        /// otherwise).
+        #[arg(long)]
+        symmetrize: bool,
+    },
+    /// Time Newton–Euler, the CRBA, the mass matrix by unit accelerations and the impact map.
+    Bench {
+        #[arg(long)]
+        robot: Option<PathBuf>,
+        /// Timed batches per computation (after a warm-up batch).
+        #[arg(long, default_value_t = 15)]
+        repeats: usize,
+        /// Approximate duration of one batch (s).
+        #[arg(long, default_value_t = 0.05)]
+        batch: f64,
     },
     /// Newton–Euler on states from CSV (q1..q12,dq1..dq12,ddq1..ddq12).
     Dynamics {
@@ -98,6 +141,10 @@ pub enum Command {
         /// Impose this average speed (m/s).
         #[arg(long, allow_hyphen_values = true, value_parser = parse_speed)]
         speed: Option<f64>,
+        /// Least height of the swing sole in single support (m; default 0 for SPEJBL, 15 mm per
+        /// metre of leg beyond SPEJBL's for larger robots).
+        #[arg(long)]
+        swing_clearance: Option<f64>,
         /// Start from a parameter file (TOML) or a gait directory / gait.json.
         #[arg(long)]
         from: Option<PathBuf>,
@@ -197,7 +244,9 @@ fn parse_steps(s: &str) -> Result<usize, String> {
     let max = gaitlab::sim::settings::MAX_HALF_STEPS;
     match s.trim().parse::<i64>() {
         Ok(n) if n >= 1 && n as u64 <= max as u64 => Ok(n as usize),
-        Ok(n) => Err(format!("the number of half steps must be in 1..={max}, got {n}")),
+        Ok(n) => Err(format!(
+            "the number of half steps must be in 1..={max}, got {n}"
+        )),
         Err(_) => Err(format!("`{s}` is not a whole number")),
     }
 }
@@ -245,9 +294,7 @@ fn shorten_numbers(msg: &str) -> String {
         let word = |c: Option<char>| c.is_some_and(|c| c.is_alphanumeric() || "/_.\\".contains(c));
         let alone = !word(out.chars().next_back()) && !word(after.chars().next());
         match num.parse::<f64>() {
-            Ok(v) if digits > 15 && alone && !num.ends_with('.') => {
-                out.push_str(&format!("{v:e}"))
-            }
+            Ok(v) if digits > 15 && alone && !num.ends_with('.') => out.push_str(&format!("{v:e}")),
             _ => out.push_str(num),
         }
         rest = after;
@@ -267,6 +314,33 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
     match command {
         Command::Model { robot, write } => model::model(&robot, write.as_deref(), quiet)?,
         Command::Urdf { robot, output } => model::urdf(&robot, &output)?,
+        Command::Import {
+            urdf,
+            right_foot,
+            left_foot,
+            output,
+            locks,
+            sole,
+            limits_file,
+            limit,
+            symmetrize,
+        } => import::import(&import::Args {
+            urdf: &urdf,
+            right_foot: &right_foot,
+            left_foot: &left_foot,
+            output: &output,
+            locks: &locks,
+            sole: sole.as_deref(),
+            limits_file: limits_file.as_deref(),
+            limits: &limit,
+            symmetrize,
+            quiet,
+        })?,
+        Command::Bench {
+            robot,
+            repeats,
+            batch,
+        } => model::bench(&robot, repeats, batch)?,
         Command::Dynamics {
             robot,
             input,
@@ -293,9 +367,19 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             robot,
             ts,
             speed,
+            swing_clearance,
             from,
             output,
-        } => return gait::optimize(&robot, ts, speed, from.as_deref(), &output, quiet),
+        } => {
+            return gait::optimize(
+                &robot,
+                (ts, swing_clearance),
+                speed,
+                from.as_deref(),
+                &output,
+                quiet,
+            )
+        }
         Command::Sweep {
             robot,
             ts,
@@ -320,11 +404,11 @@ fn robot(path: &Option<PathBuf>) -> Result<Robot> {
     Ok(Robot::load_or_default(path.as_deref())?)
 }
 
-/// The default gait settings at half-step duration `ts`, validated.
-fn settings(ts: f64) -> Result<GaitSettings> {
+/// The default gait settings for `robot` at half-step duration `ts`, validated.
+fn settings(robot: &Robot, ts: f64) -> Result<GaitSettings> {
     let s = GaitSettings {
         ts,
-        ..GaitSettings::default()
+        ..GaitSettings::for_robot(robot)
     };
     s.validate()?;
     Ok(s)

@@ -366,12 +366,17 @@ impl GaitFile {
             )
         })?;
         let hs = &ev.half_step;
-        let close = |a: f64, b: f64| (a - b).abs() <= CONSISTENCY_TOL * a.abs().max(b.abs()).max(1.0);
+        let close =
+            |a: f64, b: f64| (a - b).abs() <= CONSISTENCY_TOL * a.abs().max(b.abs()).max(1.0);
         let scalars = [
             ("step_length", self.step_length, ev.step_length),
             ("speed", self.speed, ev.speed),
             ("criterion", self.criterion, ev.criterion),
-            ("impact.energy_lost", self.impact.energy_lost, hs.impact.energy_lost()),
+            (
+                "impact.energy_lost",
+                self.impact.energy_lost,
+                hs.impact.energy_lost(),
+            ),
         ];
         for (field, stored, computed) in scalars {
             if !close(stored, computed) {
@@ -384,8 +389,16 @@ impl GaitFile {
             }
         }
         let arrays: [(&str, &Vec<f64>, Vec<f64>); 3] = [
-            ("impact.dq_minus", &self.impact.dq_minus, hs.dq_minus.to_vec()),
-            ("impact.dq_plus", &self.impact.dq_plus, hs.impact.dq_plus.to_vec()),
+            (
+                "impact.dq_minus",
+                &self.impact.dq_minus,
+                hs.dq_minus.to_vec(),
+            ),
+            (
+                "impact.dq_plus",
+                &self.impact.dq_plus,
+                hs.impact.dq_plus.to_vec(),
+            ),
             (
                 "impact.impulse",
                 &self.impact.impulse,
@@ -396,11 +409,7 @@ impl GaitFile {
             if stored.len() != computed.len() {
                 return Err(bad(
                     field,
-                    format!(
-                        "expected {} values, found {}",
-                        computed.len(),
-                        stored.len()
-                    ),
+                    format!("expected {} values, found {}", computed.len(), stored.len()),
                 ));
             }
             if let Some(i) = (0..stored.len()).find(|&i| !close(stored[i], computed[i])) {

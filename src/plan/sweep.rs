@@ -89,8 +89,20 @@ impl SweepResult {
         for p in &self.points {
             let active: Vec<&str> = p.active.iter().map(|f| f.key()).collect();
             // A value a failed solve does not have (NaN, ∞) is an empty cell.
-            let num = |x: f64| if x.is_finite() { x.to_string() } else { String::new() };
-            let exp = |x: f64| if x.is_finite() { format!("{x:e}") } else { String::new() };
+            let num = |x: f64| {
+                if x.is_finite() {
+                    x.to_string()
+                } else {
+                    String::new()
+                }
+            };
+            let exp = |x: f64| {
+                if x.is_finite() {
+                    format!("{x:e}")
+                } else {
+                    String::new()
+                }
+            };
             out.push_str(&format!(
                 "{},{},{},{},{},{},{},{},{},{:.4},{},{}\n",
                 num(p.speed),

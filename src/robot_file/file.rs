@@ -121,7 +121,13 @@ impl Checker<'_> {
         }
     }
 
-    fn positive_bounded(&self, field: &str, v: f64, max: f64, unit: &str) -> Result<f64, ModelError> {
+    fn positive_bounded(
+        &self,
+        field: &str,
+        v: f64,
+        max: f64,
+        unit: &str,
+    ) -> Result<f64, ModelError> {
         self.positive(field, v)?;
         self.bounded(field, v, max, unit)
     }
@@ -273,7 +279,12 @@ impl RobotFile {
             let limits = Limits {
                 q_min,
                 q_max,
-                dq_max: c.positive_bounded(&format!("{field}.dq_max"), jf.dq_max, MAX_RATE, "rad/s")?,
+                dq_max: c.positive_bounded(
+                    &format!("{field}.dq_max"),
+                    jf.dq_max,
+                    MAX_RATE,
+                    "rad/s",
+                )?,
                 tau_max: c.positive_bounded(
                     &format!("{field}.tau_max"),
                     jf.tau_max,

@@ -73,16 +73,18 @@ pub struct SimSettings {
     /// force pulse from the finite force the foot carries afterwards.
     pub impact_settle_frac: f64,
     /// Impacts with a passive controller: from shortly before each touchdown (see
-    /// `passive_lead`) until the impact window has closed and `impact_fit_steps` more steps have
-    /// passed, the PD is off; the joints get the ending half step's feed-forward until the foot
-    /// lands, then the gravity compensation of the touchdown posture on the new stance foot (the
-    /// model's statics — nothing from its impact map or its post-impact plan). So nothing the
-    /// controller does over an impact comes from the model's predicted post-impact state; then
-    /// tracking resumes from the simulated post-impact state (see `resume_blend`). `false`
-    /// tracks the next half step's reference straight through the impact (a PD pulling towards
-    /// the planned post-impact rates — what the plan expects, but it biases the measured jump
-    /// towards the impact map under test: measured on SPEJBL, a dropped parallel-axis term in D
-    /// then matched the buggy map better than the correct one).
+    /// `passive_lead`) until `impact_record_steps()` steps after it (the longest impact window
+    /// and the post-impact fit), the PD is off and the joints get only open-loop feed-forward:
+    /// the ending half step's until the landing foot takes the impact's force pulse, then the
+    /// next half step's. No feedback acts over an impact, so the measured jump is the
+    /// simulator's own — the PD targets, where the model's predicted post-impact rates live,
+    /// are not used (tested: a reference with a 1.3× wrong impact map leaves the first measured
+    /// jump bit-identical). Then tracking resumes from the simulated post-impact state (see
+    /// `resume_blend`). `false` tracks the next half step's reference straight through the
+    /// impact: a PD pulling towards the planned post-impact rates, which biases the measured
+    /// jump towards the impact map under test (with the 1.3× wrong map the first jump moves by
+    /// 129 %; measured on SPEJBL, a dropped parallel-axis term in D then matched the buggy map
+    /// better than the correct one).
     pub passive_impacts: bool,
     /// The controller goes passive once the swing sole's lowest corner would reach the ground
     /// within this time at its current approach speed (s).
@@ -266,6 +268,20 @@ impl SimSettings {
             self.impact_fit_steps = rescale(self.impact_fit_steps, 2);
         }
         self.dt = dt;
+        self
+    }
+
+    /// The defaults (tuned on SPEJBL) for a robot of another size: PD gains scaled by the torque
+    /// of gravity on the legs (k_p ∝ m·l, k_d ∝ m·l·√l: the same stiffness relative to the
+    /// load and the same damping relative to the gait's time scale), the fall clearance by the
+    /// leg length. `Size` ratios are exactly 1 for SPEJBL.
+    pub fn scaled(mut self, size: &crate::kinematics::size::Size) -> Self {
+        let (kp, kd) = (size.torque(), size.torque() * size.time());
+        self.kp = self.kp.map(|k| k * kp);
+        self.kd = self.kd.map(|k| k * kd);
+        self.fall_clearance *= size.length;
+        // The return to tracking after a passive impact takes the robot's own time scale.
+        self.resume_blend *= size.time();
         self
     }
 

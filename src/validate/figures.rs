@@ -200,9 +200,7 @@ fn impact_jumps(o: &ScenarioOutcome, imp: &ImpactComparison) -> Figure {
         fig = fig.points(
             "impact map (eq. 11–13) on the simulated pre-impact state",
             joints,
-            (0..NJ)
-                .map(|j| pred[j] - m.dq_minus[j])
-                .collect::<Vec<_>>(),
+            (0..NJ).map(|j| pred[j] - m.dq_minus[j]).collect::<Vec<_>>(),
         );
     }
     fig
