@@ -65,7 +65,11 @@ pub fn read_columns(text: &str, file: &str, columns: &[String]) -> Result<Vec<Ve
 }
 
 /// [`read_columns`] with each row's line number.
-fn read_rows(text: &str, file: &str, columns: &[String]) -> Result<Vec<(usize, Vec<f64>)>, CsvError> {
+fn read_rows(
+    text: &str,
+    file: &str,
+    columns: &[String],
+) -> Result<Vec<(usize, Vec<f64>)>, CsvError> {
     let mut rdr = csv::ReaderBuilder::new()
         .has_headers(true)
         .flexible(true)

@@ -439,7 +439,9 @@ pub fn check_csv_finite(text: &str) -> Result<(), (usize, String)> {
                 || f.eq_ignore_ascii_case("inf")
                 || f.eq_ignore_ascii_case("infinity")
             {
-                let col = header.get(c).map_or(format!("#{}", c + 1), |h| h.to_string());
+                let col = header
+                    .get(c)
+                    .map_or(format!("#{}", c + 1), |h| h.to_string());
                 return Err((n + 2, col));
             }
         }

@@ -17,7 +17,12 @@ fn scratch(name: &str) -> PathBuf {
 }
 
 fn run(dir: &Path, args: &[&str]) -> Output {
-    gaitlab().current_dir(dir).arg("-q").args(args).output().unwrap()
+    gaitlab()
+        .current_dir(dir)
+        .arg("-q")
+        .args(args)
+        .output()
+        .unwrap()
 }
 
 /// Expects exit status 2 and a message containing every needle; returns the message.
@@ -56,7 +61,9 @@ fn no_repetition(err: &str) {
 
 fn params_file(dir: &Path) -> PathBuf {
     let p = dir.join("p.toml");
-    assert!(run(dir, &["params", "--initial", "-o", "p.toml"]).status.success());
+    assert!(run(dir, &["params", "--initial", "-o", "p.toml"])
+        .status
+        .success());
     p
 }
 
@@ -64,7 +71,11 @@ fn params_file(dir: &Path) -> PathBuf {
 fn gait_dir(dir: &Path, name: &str) -> PathBuf {
     params_file(dir);
     let out = run(dir, &["evaluate", "--params", "p.toml", "-o", name]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     dir.join(name)
 }
 
@@ -78,7 +89,13 @@ fn duplicate_joint_or_link_names_are_rejected_naming_both() {
         bad(
             &dir,
             &[cmd, "--robot", "j.toml"],
-            &["j.toml", "joint[2]", "joint[0]", "right_ankle_roll", "unique"],
+            &[
+                "j.toml",
+                "joint[2]",
+                "joint[0]",
+                "right_ankle_roll",
+                "unique",
+            ],
         );
     }
     let links = text.replacen("name = \"right_shin\"", "name = \"torso\"", 1);
@@ -119,7 +136,12 @@ fn absurd_csv_values_never_give_nan_outputs() {
     worse[35] = "-1e308".into();
     std::fs::write(
         dir.join("s.csv"),
-        format!("{}\n{}\n{}\n", cols3.join(","), good.join(","), worse.join(",")),
+        format!(
+            "{}\n{}\n{}\n",
+            cols3.join(","),
+            good.join(","),
+            worse.join(",")
+        ),
     )
     .unwrap();
     bad(
@@ -201,7 +223,10 @@ fn huge_parameter_values_name_file_and_field_and_write_nothing() {
     let line = text.lines().find(|l| l.starts_with("q_int2")).unwrap();
     let arr = line.replacen("q_int2 = [", "q_int2 = [1e300, ", 1);
     let arr = arr.replacen(
-        &format!(", {}]", line.rsplit(", ").next().unwrap().trim_end_matches(']')),
+        &format!(
+            ", {}]",
+            line.rsplit(", ").next().unwrap().trim_end_matches(']')
+        ),
         "]",
         1,
     );
@@ -267,7 +292,11 @@ fn an_unknown_tolerance_metric_lists_the_known_ones() {
     let err = bad(
         &dir,
         &["validate", "s.toml", "-o", "rep"],
-        &["s.toml", "tolerances.normal_force_rms_frac_weigth", "unknown metric"],
+        &[
+            "s.toml",
+            "tolerances.normal_force_rms_frac_weigth",
+            "unknown metric",
+        ],
     );
     for m in gaitlab::validate::metrics::metric_names() {
         assert!(err.contains(&m), "the list lacks {m}: {err}");
@@ -305,11 +334,17 @@ fn bad_cli_numbers_name_the_option_and_write_nothing() {
     for v in ["0", "-1", "nan", "inf", "-inf", "1e300", "abc"] {
         bad(&dir, &["optimize", "--speed", v, "-o", "g"], &["--speed"]);
         bad(&dir, &["optimize", "--ts", v, "-o", "g"], &["--ts"]);
-        bad(&dir, &["evaluate", "--params", "p.toml", "--ts", v], &["--ts"]);
+        bad(
+            &dir,
+            &["evaluate", "--params", "p.toml", "--ts", v],
+            &["--ts"],
+        );
     }
     let err = bad(&dir, &["optimize", "--ts", "-1"], &["--ts", "-1"]);
     assert!(!err.contains("unexpected argument"), "{err}");
-    for s in ["0:1:0", "-1:1:0.1", "0.3,nan", "0.3,0", "", "1:0:0.1", "0.3,100"] {
+    for s in [
+        "0:1:0", "-1:1:0.1", "0.3,nan", "0.3,0", "", "1:0:0.1", "0.3,100",
+    ] {
         bad(&dir, &["sweep", "--speeds", s, "-o", "sw"], &["--speeds"]);
     }
     assert_eq!(entries(&dir), Vec::<String>::new(), "nothing written");
@@ -332,10 +367,7 @@ fn gait_files_that_disagree_with_themselves_are_rejected() {
             }),
         ),
         ("speed", Box::new(|j| j["speed"] = 0.9.into())),
-        (
-            "criterion",
-            Box::new(|j| j["criterion"] = 1.0.into()),
-        ),
+        ("criterion", Box::new(|j| j["criterion"] = 1.0.into())),
         (
             // A parameter edited without the derived fields: the half step changes.
             "step_length",
@@ -345,12 +377,21 @@ fn gait_files_that_disagree_with_themselves_are_rejected() {
             }),
         ),
         ("x_h", Box::new(|j| j["params"]["x_h"] = 1e300.into())),
-        ("settings.grid", Box::new(|j| j["settings"]["grid"] = 1_000_000_000u64.into())),
-        ("settings.ts", Box::new(|j| {
-            j["settings"]["ts"] = (-1.0).into();
-            j["ts"] = (-1.0).into()
-        })),
-        ("impact.dq_plus[0]", Box::new(|j| j["impact"]["dq_plus"][0] = 5.0.into())),
+        (
+            "settings.grid",
+            Box::new(|j| j["settings"]["grid"] = 1_000_000_000u64.into()),
+        ),
+        (
+            "settings.ts",
+            Box::new(|j| {
+                j["settings"]["ts"] = (-1.0).into();
+                j["ts"] = (-1.0).into()
+            }),
+        ),
+        (
+            "impact.dq_plus[0]",
+            Box::new(|j| j["impact"]["dq_plus"][0] = 5.0.into()),
+        ),
         ("robot", Box::new(|j| j["robot"] = "other".into())),
     ];
     for (field, edit) in edits {
@@ -387,7 +428,11 @@ fn missing_gait_errors_say_it_once() {
         .unwrap()
         .replace("ts = 0.58", "file = \"gaits/nope\"");
     std::fs::write(dir.join("s.toml"), text).unwrap();
-    let err = bad(&dir, &["validate", "s.toml"], &["s.toml", "gaits/nope", "cannot read"]);
+    let err = bad(
+        &dir,
+        &["validate", "s.toml"],
+        &["s.toml", "gaits/nope", "cannot read"],
+    );
     assert_eq!(err.matches("cannot read").count(), 1, "{err}");
     no_repetition(&err);
 }
@@ -396,8 +441,7 @@ fn missing_gait_errors_say_it_once() {
 fn a_robot_with_absurd_lengths_is_rejected_naming_file_and_field() {
     let dir = scratch("bigrobot");
     // The shins and thighs 1e6 m long (both legs, so the robot stays symmetric).
-    let text = gaitlab::robot_file::SPEJBL_TOML
-        .replace("d = 0.120", "d = 1e6");
+    let text = gaitlab::robot_file::SPEJBL_TOML.replace("d = 0.120", "d = 1e6");
     assert_ne!(text, gaitlab::robot_file::SPEJBL_TOML, "test setup");
     std::fs::write(dir.join("big.toml"), text).unwrap();
     for args in [

@@ -14,10 +14,32 @@ use std::path::Path;
 
 /// Values that break things: zero, negatives, huge, tiny, non-finite, wrong types, empty.
 const NASTY: &[&str] = &[
-    "0", "-1", "1e300", "-1e308", "1e-300", "nan", "inf", "-inf", "1e6", "-0.0", "\"x\"", "\"\"",
-    "true", "[]", "[1.0]", "[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 11.0, 12.0, 13.0]",
-    "[[1.0, 0.0], [0.0]]", "{}", "null", "18446744073709551616", "-9", "0.5", "2", "1000000000",
-    "\"../../x\"", "\"a b\"",
+    "0",
+    "-1",
+    "1e300",
+    "-1e308",
+    "1e-300",
+    "nan",
+    "inf",
+    "-inf",
+    "1e6",
+    "-0.0",
+    "\"x\"",
+    "\"\"",
+    "true",
+    "[]",
+    "[1.0]",
+    "[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 11.0, 12.0, 13.0]",
+    "[[1.0, 0.0], [0.0]]",
+    "{}",
+    "null",
+    "18446744073709551616",
+    "-9",
+    "0.5",
+    "2",
+    "1000000000",
+    "\"../../x\"",
+    "\"a b\"",
 ];
 
 #[derive(Debug, Clone)]
@@ -75,7 +97,10 @@ fn mutate(text: &str, edits: &[Edit]) -> String {
             Edit::SwapLines(a, b) => lines.swap(a % nl, b % nl),
             Edit::Value(i, field, v) => {
                 let l = &mut lines[i % nl];
-                if let Some(k) = l.find(" = ").map(|k| k + 3).or_else(|| l.find(": ").map(|k| k + 2))
+                if let Some(k) = l
+                    .find(" = ")
+                    .map(|k| k + 3)
+                    .or_else(|| l.find(": ").map(|k| k + 2))
                 {
                     let tail = if l.trim_end().ends_with(',') { "," } else { "" };
                     *l = format!("{}{}{tail}", &l[..k], NASTY[v]);
@@ -214,10 +239,15 @@ fn fuzz_gait_files() {
     let record = gaitlab::gait::file::GaitFile::new(&robot, &settings, &ev, None);
     let base = serde_json::to_string_pretty(&record).unwrap();
     let file = "gaits/fuzzed/gait.json";
-    assert!(parse_gait(&base, file, &robot).is_ok(), "the base gait file is valid");
-    fuzz(1500, 30, &base, |text| match parse_gait(text, file, &robot) {
-        Ok(_) => Ok(()),
-        Err(e) => names_file(file, &e.to_string()),
+    assert!(
+        parse_gait(&base, file, &robot).is_ok(),
+        "the base gait file is valid"
+    );
+    fuzz(1500, 30, &base, |text| {
+        match parse_gait(text, file, &robot) {
+            Ok(_) => Ok(()),
+            Err(e) => names_file(file, &e.to_string()),
+        }
     });
 }
 
@@ -244,18 +274,24 @@ fn fuzz_csv_states() {
         Ok(()) => Ok(()),
         Err((l, c)) => Err(format!("non-finite output at line {l}, column {c}")),
     };
-    fuzz(1000, 40, &states_csv(&["q", "dq", "ddq"], 3), |text| {
-        match gaitlab::batch::dynamics_csv(&robot, text, file) {
+    fuzz(
+        1000,
+        40,
+        &states_csv(&["q", "dq", "ddq"], 3),
+        |text| match gaitlab::batch::dynamics_csv(&robot, text, file) {
             Ok(out) => ok_finite(out),
             Err(e) => names_file(file, &e.to_string()),
-        }
-    });
-    fuzz(1000, 41, &states_csv(&["q", "dq"], 3), |text| {
-        match gaitlab::batch::impact_csv(&robot, text, file) {
+        },
+    );
+    fuzz(
+        1000,
+        41,
+        &states_csv(&["q", "dq"], 3),
+        |text| match gaitlab::batch::impact_csv(&robot, text, file) {
             Ok(out) => ok_finite(out),
             Err(e) => names_file(file, &e.to_string()),
-        }
-    });
+        },
+    );
 }
 
 /// A few hundred mutated files through the binary: exit 0, or exit 2 naming the file.
@@ -278,9 +314,21 @@ fn fuzz_through_the_binary() {
         }
     };
     let cases: [(&str, String, &[&str]); 3] = [
-        ("robot.toml", gaitlab::robot_file::SPEJBL_TOML.to_string(), &["urdf", "--robot", "robot.toml", "-o", "out.urdf"]),
-        ("pre.csv", states_csv(&["q", "dq"], 2), &["impact", "--input", "pre.csv", "-o", "out.csv"]),
-        ("states.csv", states_csv(&["q", "dq", "ddq"], 2), &["dynamics", "--input", "states.csv", "-o", "out.csv"]),
+        (
+            "robot.toml",
+            gaitlab::robot_file::SPEJBL_TOML.to_string(),
+            &["urdf", "--robot", "robot.toml", "-o", "out.urdf"],
+        ),
+        (
+            "pre.csv",
+            states_csv(&["q", "dq"], 2),
+            &["impact", "--input", "pre.csv", "-o", "out.csv"],
+        ),
+        (
+            "states.csv",
+            states_csv(&["q", "dq", "ddq"], 2),
+            &["dynamics", "--input", "states.csv", "-o", "out.csv"],
+        ),
     ];
     for (k, (file, base, args)) in cases.iter().enumerate() {
         let n = if k == 0 { 100 } else { 50 };

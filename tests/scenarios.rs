@@ -138,7 +138,8 @@ fn second_robot_passes() {
 fn model_error_shrinks_with_the_time_step() {
     let o = run("timestep_convergence");
     let c = o.convergence.as_ref().unwrap();
-    assert_eq!(c.rows.len(), 4);
+    assert_eq!(c.rows.len(), 6);
+    assert!(c.impacts_converge, "{}", c.impact_note);
     assert!(
         c.monotone,
         "{:?}",
@@ -247,21 +248,29 @@ fn scenario_names_metrics_and_bounds_are_checked() {
     let path = Path::new("bad.toml");
     let with_name = |n: &str| format!("name = \"{n}\"\nexpect = \"pass\"\n[gait]\nts = 0.58\n");
     for n in ["", "../../x", "a/b", "..", "a b", "x\\\\y", "ä"] {
-        let err = Scenario::parse(&with_name(n), path).unwrap_err().to_string();
+        let err = Scenario::parse(&with_name(n), path)
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("bad.toml: name:"), "{n:?}: {err}");
     }
     for n in ["nominal", "push_2", "low-friction", "A1"] {
         Scenario::parse(&with_name(n), path).unwrap();
     }
     // A misspelt metric is refused with the list of the metrics, from the Metrics type itself.
-    let text = format!("{}[tolerances]\nnormal_force_rms_frac_weigth = 0.02\n", with_name("x"));
+    let text = format!(
+        "{}[tolerances]\nnormal_force_rms_frac_weigth = 0.02\n",
+        with_name("x")
+    );
     let err = Scenario::parse(&text, path).unwrap_err().to_string();
     let known = gaitlab::validate::metrics::metric_names();
     assert!(known.len() >= gaitlab::validate::metrics::FIELDS.len());
     for m in gaitlab::validate::metrics::FIELDS {
         assert!(err.contains(m), "{m} missing from: {err}");
     }
-    assert!(err.contains("tolerances.normal_force_rms_frac_weigth"), "{err}");
+    assert!(
+        err.contains("tolerances.normal_force_rms_frac_weigth"),
+        "{err}"
+    );
     // Finite but absurd values are refused by the replay's and the planner's bounds.
     let base = with_name("x");
     for (extra, key) in [
@@ -269,10 +278,18 @@ fn scenario_names_metrics_and_bounds_are_checked() {
         ("[sim]\nfriction = 1e300\n", "sim.friction"),
         ("[sim]\nhalf_steps = 100000\n", "sim.half_steps"),
         ("[sim]\ndt = 1e-9\n", "sim.dt"),
-        ("[mismatch]\nside = \"model\"\nlink = 6\nmass = 1e300\n", "mismatch.mass"),
-        ("[perturbation]\njoint_velocity = [1e300, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0]\n", "perturbation.joint_velocity[0]"),
+        (
+            "[mismatch]\nside = \"model\"\nlink = 6\nmass = 1e300\n",
+            "mismatch.mass",
+        ),
+        (
+            "[perturbation]\njoint_velocity = [1e300, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0]\n",
+            "perturbation.joint_velocity[0]",
+        ),
     ] {
-        let err = Scenario::parse(&format!("{base}{extra}"), path).unwrap_err().to_string();
+        let err = Scenario::parse(&format!("{base}{extra}"), path)
+            .unwrap_err()
+            .to_string();
         assert!(err.contains(key), "{key}: {err}");
     }
     let err = Scenario::parse(&base.replace("ts = 0.58", "ts = 1e300"), path)
@@ -287,4 +304,14 @@ fn scenario_names_metrics_and_bounds_are_checked() {
         .to_string();
     assert!(err.contains("b.toml") && err.contains("a.toml"), "{err}");
     assert!(gaitlab::validate::scenario::check_unique_names(&[a]).is_ok());
+}
+
+#[test]
+fn imported_humanoid_walks_and_passes() {
+    // A full-size (86 kg, 1 m legs) robot imported from its URDF, planned and replayed with the
+    // defaults scaled to its size.
+    let o = run("humanoid");
+    assert_eq!(o.robot, "humanoid");
+    assert_eq!(o.half_steps_completed, 10);
+    assert!(o.passed && o.as_expected, "{:?}", o.verdicts);
 }

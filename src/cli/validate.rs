@@ -4,6 +4,7 @@ use super::gait::plan_gait;
 use super::{committed, file_list, inputs_outside, progress};
 use anyhow::{Context, Result};
 use gaitlab::io::OutputDir;
+use gaitlab::kinematics::size::Size;
 use gaitlab::model::Robot;
 use gaitlab::plan::reference::PlannedGait;
 use gaitlab::plan::PlanRequest;
@@ -80,7 +81,7 @@ pub fn replay(
     let (planned, _) = PlannedGait::load(gait)?;
     let mut settings = SimSettings {
         half_steps: steps,
-        ..SimSettings::default()
+        ..SimSettings::default().scaled(&Size::of(&planned.robot))
     };
     if let Some(dt) = dt {
         settings = settings.with_dt(dt);
@@ -127,7 +128,7 @@ const NOMINAL: &str = include_str!("../../scenarios/nominal.toml");
 pub fn main_job(quiet: bool) -> Result<ExitCode> {
     let started = std::time::Instant::now();
     let r = Robot::spejbl();
-    let req = PlanRequest::default();
+    let req = PlanRequest::for_robot(&r);
     let root = Path::new("report");
     let out = OutputDir::begin(root)?;
     let (plan, code, _) = plan_gait(&r, &req, &out.path().join("gait"), quiet)?;

@@ -54,6 +54,19 @@ pub struct GaitSettings {
     pub leg_gap: f64,
     /// Eq. (19): hip–ankle distance at most this fraction of the straight-leg reach.
     pub hip_reach: f64,
+    /// Least height of the swing sole's corners in single support (m). 0 by default (the
+    /// paper's constraint, SPEJBL's); [`GaitSettings::for_robot`] adds a margin for larger
+    /// robots. Written to gait files only when not 0.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub swing_clearance: f64,
+}
+
+/// Default swing clearance per metre of leg reach beyond SPEJBL's (see
+/// [`GaitSettings::for_robot`]).
+pub const SWING_CLEARANCE_PER_METRE: f64 = 0.015;
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 impl Default for GaitSettings {
@@ -67,6 +80,7 @@ impl Default for GaitSettings {
             foot_gap: 0.01,
             leg_gap: 0.04,
             hip_reach: 0.98,
+            swing_clearance: 0.0,
         }
     }
 }
@@ -80,6 +94,24 @@ pub struct SettingsError {
 }
 
 impl GaitSettings {
+    /// The defaults for `robot`: the lateral gaps (`foot_gap`, `leg_gap`, tuned on SPEJBL)
+    /// scaled by its hip width relative to SPEJBL's, and a swing clearance of 15 mm per metre of
+    /// leg reach beyond SPEJBL's (SPEJBL's 0 cannot scale by a ratio; measured in rapier, a
+    /// full-size robot at zero clearance grazes the ground with its swing foot and may fall:
+    /// Talos at T_s = 0.6 and 1.0 s). Exactly the defaults for SPEJBL.
+    pub fn for_robot(robot: &crate::model::Robot) -> Self {
+        use crate::kinematics::size::{Size, SPEJBL_REACH};
+        let w = Size::of(robot).width;
+        let longer = crate::kinematics::ik::leg_reach(robot) - SPEJBL_REACH;
+        let d = Self::default();
+        GaitSettings {
+            foot_gap: d.foot_gap * w,
+            leg_gap: d.leg_gap * w,
+            swing_clearance: SWING_CLEARANCE_PER_METRE * longer.max(0.0),
+            ..d
+        }
+    }
+
     pub fn validate(&self) -> Result<(), SettingsError> {
         let bad = |field, problem: String| Err(SettingsError { field, problem });
         let (t0, t1) = TS_RANGE;
@@ -119,7 +151,11 @@ impl GaitSettings {
                 format!("must be in (0, {MAX_FRICTION}], got {}", self.friction),
             );
         }
-        for (field, v) in [("foot_gap", self.foot_gap), ("leg_gap", self.leg_gap)] {
+        for (field, v) in [
+            ("foot_gap", self.foot_gap),
+            ("leg_gap", self.leg_gap),
+            ("swing_clearance", self.swing_clearance),
+        ] {
             if !(v.is_finite() && (0.0..=MAX_GAP).contains(&v)) {
                 return bad(field, format!("must be in [0, {MAX_GAP}] m, got {v}"));
             }

@@ -12,12 +12,13 @@
 //!   feed-forward; no touchdown by `T_s + touchdown_timeout` stops the run.
 //! * Impacts are passive ([`SimSettings::passive_impacts`], the default): once the swing sole's
 //!   lowest corner would reach the ground within `passive_lead` at its approach speed, the PD is
-//!   switched off and the joints get only the reference's feed-forward; at the touchdown that
-//!   feed-forward is frozen and the controller stays passive for
-//!   [`SimSettings::impact_record_steps`] steps, the steps the impact measurement uses. Nothing
-//!   the controller does over an impact comes from the model's predicted post-impact state, so
-//!   the measured jump is the simulator's own. Then the next half step's tracking resumes from
-//!   the simulated state: the targets start at it and blend into the reference over
+//!   switched off and the joints get only open-loop feed-forward (the ending half step's until
+//!   the landing foot takes the force pulse, then the next half step's) for
+//!   [`SimSettings::impact_record_steps`] steps after the touchdown, the steps the impact
+//!   measurement uses. No feedback acts over an impact — the PD targets, which carry the
+//!   model's predicted post-impact rates, are not used — so the measured jump is the
+//!   simulator's own. Then the next half step's tracking resumes from the simulated state: the
+//!   targets (and the feed-forward) start at it and blend into the reference over
 //!   `resume_blend`.
 //! * After the last touchdown the run continues for [`SimSettings::impact_record_steps`] steps
 //!   (same labelling, passive) so that the last impact is measured like the others. (With
@@ -31,6 +32,7 @@
 //! * `max_time` (if set) ends the run normally once that much time is simulated.
 
 use super::frame::{relabel, Side};
+use super::impact_window::pulse_threshold;
 use super::measure::{slip_and_tilt, StepRecord};
 use super::reference::{PlannedImpact, RefSample, Reference};
 use super::settings::SimSettings;
@@ -38,7 +40,7 @@ use super::world::{foot_index, foot_link, SimWorld, LEFT, RIGHT};
 use super::SimError;
 use crate::dynamics::{inverse_dynamics, InverseDynamics, Wrench};
 use crate::kinematics::Frame;
-use crate::model::{exchange, Robot, NJ, NL};
+use crate::model::{Robot, NJ, NL};
 use nalgebra::Vector3;
 
 /// A touchdown detected in the replay.
@@ -167,8 +169,16 @@ enum Control {
     Tracking,
     /// The swing foot is about to land: PD off, the reference's feed-forward.
     Approach,
-    /// After a touchdown: PD off, the pre-impact feed-forward frozen; `left` steps to go.
-    Passive { left: usize },
+    /// After a touchdown, over the longest impact window and the post-impact fit (`left` more
+    /// steps): PD off; the pre-impact feed-forward (`pre_tau`, physical) until the landing foot
+    /// takes the impact's force pulse (`loaded`), then the next half step's feed-forward.
+    Limp {
+        /// Foot index of the landing foot.
+        landing: usize,
+        left: usize,
+        loaded: bool,
+        pre_tau: [f64; NJ],
+    },
 }
 
 /// The simulated state's difference from the reference when tracking resumes after a passive
@@ -180,6 +190,8 @@ struct Resume {
     t0: f64,
     q: [f64; NJ],
     dq: [f64; NJ],
+    /// The passive window's feed-forward minus the reference's.
+    tau: [f64; NJ],
 }
 
 /// What follows a recorded step.
@@ -201,9 +213,6 @@ struct Walk<'a> {
     s_end: RefSample,
     /// Gravity compensation of that posture.
     hold: InverseDynamics<f64>,
-    /// Gravity compensation of the same posture with the other foot in stance (model labelling
-    /// of the next half step): the feed-forward over a passive window after a touchdown.
-    hold_next: [f64; NJ],
     planned: PlannedImpact,
     side: Side,
     phase: Phase,
@@ -266,8 +275,6 @@ impl<'a> Walk<'a> {
         let s_end = reference.sample(ts);
         check_finite("sample(T_s)", &[&s_end.q, &s_end.dq, &s_end.tau])?;
         let hold = inverse_dynamics(robot, &s_end.q, &[0.0; NJ], &[0.0; NJ]);
-        let hold_next =
-            inverse_dynamics(robot, &exchange(robot, &s_end.q), &[0.0; NJ], &[0.0; NJ]).tau;
         let pelvis0 = sim.link_frame(6);
         let fall = FallRule {
             up,
@@ -296,7 +303,6 @@ impl<'a> Walk<'a> {
             fall,
             s_end,
             hold,
-            hold_next,
             planned,
             side,
             phase: Phase::Walking,
@@ -324,7 +330,7 @@ impl<'a> Walk<'a> {
         } else {
             kk as f64 * c.dt
         };
-        let (mut q, mut dq, tau, plan, holding) = match self.phase {
+        let (mut q, mut dq, mut tau, plan, holding) = match self.phase {
             Phase::Tail { done, .. } => {
                 // After the last touchdown: the planned post-impact motion, what the next half
                 // step would track (same labelling), with the hold's gravity compensation.
@@ -352,21 +358,25 @@ impl<'a> Walk<'a> {
             }
         };
         let (robot, side) = (self.robot, self.side);
-        let passive = match self.control {
-            Control::Tracking => false,
-            Control::Approach | Control::Passive { .. } => true,
-        };
+        let passive = self.control != Control::Tracking;
         if passive {
             // PD off (the spring keeps only the feed-forward): the targets are the current
-            // state; the torque is the reference's feed-forward until the foot lands, then the
-            // gravity compensation of the touchdown posture on the new stance foot (the model's
-            // statics, nothing from its impact map or its post-impact plan).
-            let exp = std::env::var("GAITLAB_EXP").unwrap_or_default();
+            // state; the torque is open-loop: the ending half step's feed-forward until the
+            // landing foot takes the force pulse, then the next half step's.
             let tau = match (self.control, self.phase) {
-                (Control::Passive { .. }, Phase::Walking) if exp.contains("ffplan") => relabel(robot, side, &tau),
-                (Control::Passive { .. }, Phase::Walking) => relabel(robot, side, &self.hold_next),
-                (Control::Passive { .. }, Phase::Tail { .. }) => {
-                    relabel(robot, side.other(), &self.hold_next)
+                (
+                    Control::Limp {
+                        pre_tau,
+                        loaded: false,
+                        ..
+                    },
+                    _,
+                ) => pre_tau,
+                (Control::Limp { .. }, Phase::Walking) => relabel(robot, side, &tau),
+                (Control::Limp { .. }, Phase::Tail { done, .. }) => {
+                    // No next half step: the cyclic gait's next one is the reference again.
+                    let s = self.reference.sample((done + 1) as f64 * c.dt);
+                    relabel(robot, side.other(), &s.tau)
                 }
                 _ => relabel(robot, side, &tau),
             };
@@ -380,20 +390,17 @@ impl<'a> Walk<'a> {
             });
         }
         if let (Some(r), Phase::Walking) = (&self.resume, self.phase) {
-            // Blend from the simulated state into the reference: a smooth step on the difference.
-            let blend = std::env::var("GAITLAB_BLEND").ok().and_then(|v| v.parse().ok()).unwrap_or(self.settings.resume_blend);
-            let x = ((t_end - r.t0) / blend).clamp(0.0, 1.0);
-            let (b, db) = if x < 1.0 {
-                let b = 1.0 - x * x * (3.0 - 2.0 * x);
-                (b, -6.0 * x * (1.0 - x) / blend)
-            } else {
-                (0.0, 0.0)
-            };
-            let dt0 = t_end - r.t0;
+            // From the simulated state into the reference: the difference decays like a
+            // critically damped pair with time constant τ (value and rate continuous at t0).
+            let tau_c = self.settings.resume_blend / 4.0;
+            let d = t_end - r.t0;
+            let decay = (-d / tau_c).exp();
             for j in 0..NJ {
-                let e = r.q[j] + r.dq[j] * dt0;
-                q[j] += e * b;
-                dq[j] += r.dq[j] * b + e * db;
+                let a = r.dq[j] + r.q[j] / tau_c;
+                q[j] += (r.q[j] + a * d) * decay;
+                dq[j] += (r.dq[j] - a * d / tau_c) * decay;
+                // The feed-forward too, so that no torque jumps when the PD comes back.
+                tau[j] += r.tau[j] * decay;
             }
         }
         Ok(Targets {
@@ -408,8 +415,7 @@ impl<'a> Walk<'a> {
 
     /// Applies the targets, steps the world and measures the step.
     fn advance(&mut self, t: &Targets) -> StepRecord {
-        self.sim
-            .set_gain_scale(if t.passive { 0.0 } else { 1.0 });
+        self.sim.set_gain_scale(if t.passive { 0.0 } else { 1.0 });
         let rest = self.sim.set_targets(&t.q, &t.dq, &t.tau);
         self.sim.step();
         self.k += 1;
@@ -491,7 +497,7 @@ impl<'a> Walk<'a> {
         }
         self.update_control(rec);
         if let Phase::Tail { left, done } = self.phase {
-            if left == 1 {
+            if left == 1 || (self.settings.passive_impacts && self.control == Control::Tracking) {
                 return Next::Stop(None);
             }
             self.phase = Phase::Tail {
@@ -535,14 +541,25 @@ impl<'a> Walk<'a> {
         false
     }
 
-    /// The passive window's countdown (then tracking resumes from the simulated state), and
-    /// the switch to passive when the swing foot is about to land.
+    /// The passive window's progress (then tracking resumes from the simulated state), and the
+    /// switch to passive when the swing foot is about to land.
     fn update_control(&mut self, rec: &StepRecord) {
         match self.control {
-            Control::Passive { left } if left > 1 => {
-                self.control = Control::Passive { left: left - 1 }
+            Control::Limp {
+                landing,
+                left,
+                loaded,
+                pre_tau,
+            } if left > 1 => {
+                let force = rec.feet[landing].force.dot(&self.fall.up);
+                self.control = Control::Limp {
+                    landing,
+                    left: left - 1,
+                    loaded: loaded || force >= pulse_threshold(self.settings, self.robot.weight()),
+                    pre_tau,
+                }
             }
-            Control::Passive { .. } => {
+            Control::Limp { .. } => {
                 self.control = Control::Tracking;
                 if self.phase == Phase::Walking {
                     self.resume = Some(self.resume_from(rec));
@@ -583,18 +600,25 @@ impl<'a> Walk<'a> {
         let s = self.reference.sample(rec.t_half.min(self.clock.ts));
         let q = relabel(self.robot, self.side, &rec.q);
         let dq = relabel(self.robot, self.side, &rec.dq);
+        let tau = relabel(self.robot, self.side, &rec.tau_ff);
         Resume {
             t0: rec.t_half,
             q: std::array::from_fn(|j| q[j] - s.q[j]),
             dq: std::array::from_fn(|j| dq[j] - s.dq[j]),
+            tau: std::array::from_fn(|j| tau[j] - s.tau[j]),
         }
     }
 
     /// After a touchdown: the leg exchange and the next half step, or the tail after the last.
     fn touchdown(&mut self, rec: &StepRecord) {
         if self.settings.passive_impacts {
-            self.control = Control::Passive {
+            let landing = foot_index(self.side.other());
+            let force = rec.feet[landing].force.dot(&self.fall.up);
+            self.control = Control::Limp {
+                landing,
                 left: self.settings.impact_record_steps(),
+                loaded: force >= pulse_threshold(self.settings, self.robot.weight()),
+                pre_tau: rec.tau_ff,
             };
         }
         self.resume = None;

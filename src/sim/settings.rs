@@ -59,9 +59,9 @@ pub struct SimSettings {
     /// If the swing foot has not landed by `T_s + touchdown_timeout` the run stops with
     /// `fell = true` and a reason (s).
     pub touchdown_timeout: f64,
-    /// Number of steps after the first contact step over which the impact is measured (the
-    /// state before the first step with impulse is compared with the state this many steps
-    /// after it; the impulse is summed over the same steps).
+    /// The most steps an impact window may span (see [`super::impact_window`]): it opens at the
+    /// first step with a normal impulse on the landing foot and closes when the force is back
+    /// below `impact_settle_frac` × the weight after exceeding it, or after this many steps.
     pub impact_window_steps: usize,
     /// Number of steps on each side of the impact window over which the joint rates (before) and
     /// the joint rates and the landing foot's cumulative impulse (after) are fitted with straight
@@ -69,24 +69,35 @@ pub struct SimSettings {
     /// feed-forward, the new stance foot's weight support) acting during the compliant impact
     /// are removed from the jump and the impulse. 0 disables the fit (raw window values).
     pub impact_fit_steps: usize,
+    /// The landing foot's normal force, as a multiple of the weight, that separates the impact's
+    /// force pulse from the finite force the foot carries afterwards.
+    pub impact_settle_frac: f64,
     /// Impacts with a passive controller: from shortly before each touchdown (see
-    /// `passive_lead`) until `impact_record_steps()` steps after it, the PD is off and the joints
-    /// get only the pre-impact feed-forward (the ending half step's, frozen at touchdown), so
-    /// that nothing the controller does comes from the model's predicted post-impact state; then
-    /// tracking resumes from the simulated post-impact state (see `resume_blend`). `false`
-    /// tracks the next half step's reference straight through the impact (a PD pulling towards
-    /// the planned post-impact rates — what the plan expects, but it biases the measured jump
-    /// towards the impact map under test).
+    /// `passive_lead`) until `impact_record_steps()` steps after it (the longest impact window
+    /// and the post-impact fit), the PD is off and the joints get only open-loop feed-forward:
+    /// the ending half step's until the landing foot takes the impact's force pulse, then the
+    /// next half step's. No feedback acts over an impact, so the measured jump is the
+    /// simulator's own — the PD targets, where the model's predicted post-impact rates live,
+    /// are not used (tested: a reference with a 1.3× wrong impact map leaves the first measured
+    /// jump bit-identical). Then tracking resumes from the simulated post-impact state (see
+    /// `resume_blend`). `false` tracks the next half step's reference straight through the
+    /// impact: a PD pulling towards the planned post-impact rates, which biases the measured
+    /// jump towards the impact map under test (with the 1.3× wrong map the first jump moves by
+    /// 129 %; measured on SPEJBL, a dropped parallel-axis term in D then matched the buggy map
+    /// better than the correct one).
     pub passive_impacts: bool,
     /// The controller goes passive once the swing sole's lowest corner would reach the ground
     /// within this time at its current approach speed (s).
     pub passive_lead: f64,
     /// After the passive window the targets start at the simulated state and blend into the
-    /// reference over this long (s; a smooth step on the state difference).
+    /// reference over about this long (s): the difference (value and rate) decays like a
+    /// critically damped pair with time constant `resume_blend / 4`.
     pub resume_blend: f64,
     /// Continuous-phase metrics leave out this long before each touchdown (s).
     pub exclude_before_impact: f64,
-    /// … and this long after each touchdown (s).
+    /// … and this long after each touchdown (s). 60 ms: the passive impact window and the
+    /// return to tracking that follows it (measured on SPEJBL: the rigid-foot normal-force error
+    /// is back to its continuous-phase level about 60 ms after a passive touchdown).
     pub exclude_after_impact: f64,
     /// … and this long at the start of the run (contact settling) (s).
     pub exclude_start: f64,
@@ -117,13 +128,14 @@ impl Default for SimSettings {
             touchdown_early: 0.05,
             touchdown_late: 0.15,
             touchdown_timeout: 1.0,
-            impact_window_steps: 3,
+            impact_window_steps: 6,
             impact_fit_steps: 10,
+            impact_settle_frac: 2.0,
             passive_impacts: true,
             passive_lead: 0.002,
-            resume_blend: 0.05,
+            resume_blend: 0.02,
             exclude_before_impact: 0.005,
-            exclude_after_impact: 0.03,
+            exclude_after_impact: 0.06,
             exclude_start: 0.02,
             cop_min_normal_frac: 0.05,
             max_time: None,
@@ -209,6 +221,7 @@ impl SimSettings {
             ("cop_min_normal_frac", self.cop_min_normal_frac),
             ("fall_clearance", self.fall_clearance),
             ("passive_lead", self.passive_lead),
+            ("impact_settle_frac", self.impact_settle_frac),
             ("resume_blend", self.resume_blend),
         ] {
             if !nonneg(v) {
@@ -241,7 +254,7 @@ impl SimSettings {
     /// Steps the impact measurement needs after a touchdown (the replay runs this long after the
     /// last one).
     pub fn impact_record_steps(&self) -> usize {
-        self.impact_window_steps + self.impact_fit_steps
+        self.impact_window_steps + self.impact_fit_steps + 1
     }
 
     /// Sets the same gains on every joint.
@@ -255,6 +268,20 @@ impl SimSettings {
             self.impact_fit_steps = rescale(self.impact_fit_steps, 2);
         }
         self.dt = dt;
+        self
+    }
+
+    /// The defaults (tuned on SPEJBL) for a robot of another size: PD gains scaled by the torque
+    /// of gravity on the legs (k_p ∝ m·l, k_d ∝ m·l·√l: the same stiffness relative to the
+    /// load and the same damping relative to the gait's time scale), the fall clearance by the
+    /// leg length. `Size` ratios are exactly 1 for SPEJBL.
+    pub fn scaled(mut self, size: &crate::kinematics::size::Size) -> Self {
+        let (kp, kd) = (size.torque(), size.torque() * size.time());
+        self.kp = self.kp.map(|k| k * kp);
+        self.kd = self.kd.map(|k| k * kd);
+        self.fall_clearance *= size.length;
+        // The return to tracking after a passive impact takes the robot's own time scale.
+        self.resume_blend *= size.time();
         self
     }
 

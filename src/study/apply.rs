@@ -755,6 +755,19 @@ fn apply_gait(settings: &mut GaitSettings, key: &str, change: &Change) -> Result
     Ok(())
 }
 
+/// `defaults` with the `keys` of `given` (the settings a study sets; the others follow the robot).
+pub fn pin(defaults: &GaitSettings, given: &GaitSettings, keys: &[String]) -> GaitSettings {
+    let (Ok(mut d), Ok(g)) = (serde_json::to_value(defaults), serde_json::to_value(given)) else {
+        return given.clone();
+    };
+    for k in keys {
+        if let (Some(slot), Some(v)) = (d.get_mut(k.as_str()), g.get(k.as_str())) {
+            *slot = v.clone();
+        }
+    }
+    serde_json::from_value(d).unwrap_or_else(|_| given.clone())
+}
+
 /// A whole number as an integer (so integer settings accept it), anything else as a float.
 fn json_number(x: f64) -> serde_json::Value {
     if x.fract() == 0.0 && x.abs() < 9.0e15 {

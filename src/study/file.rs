@@ -3,7 +3,7 @@
 //! empty ranges and values the robot, the planner or the replay would refuse are rejected with
 //! the file, the field and the problem — for every point, before any work.
 
-use super::apply::{gait_keys, Change, Config, Kind, MismatchSpec, PushSpec, Target, Value};
+use super::apply::{gait_keys, pin, Change, Config, Kind, MismatchSpec, PushSpec, Target, Value};
 use super::fingerprint::Fingerprint;
 use super::points::{point_set, Design, Point, Spec, Variable};
 use super::StudyError;
@@ -124,6 +124,9 @@ pub struct Study {
     pub gait: Option<PlannedGait>,
     pub gait_label: Option<String>,
     pub max_iter: usize,
+    /// The planner settings the study sets (`[gait]` keys, varied ones): the others follow the
+    /// point's robot ([`GaitSettings::for_robot`]).
+    pub pinned: Vec<String>,
     /// Push in a random direction per point.
     pub random_push: bool,
     pub tolerances: BTreeMap<String, f64>,
@@ -177,10 +180,14 @@ impl Study {
                 None => (Robot::spejbl(), "SPEJBL".to_string(), None, None),
             },
         };
-        let mut settings = gait.settings.clone();
+        // The planner's defaults for this robot, with the `[gait]` keys over them.
+        let mut pinned: Vec<String> = gait.keys.keys().cloned().collect();
+        let mut settings = pin(&GaitSettings::for_robot(&base_robot), &gait.settings, &pinned);
         if let Some(g) = &planned {
             settings.ts = crate::sim::Reference::ts(g);
+            pinned.push("ts".into());
         }
+        settings.validate().map_err(|e| bad(&format!("gait.{}", e.field), e.problem))?;
         let mismatch = match &raw.mismatch {
             Some(m) => Some(mismatch_spec(m, &base_robot).map_err(|(f, p)| bad(&f, p))?),
             None => None,
@@ -263,6 +270,18 @@ impl Study {
             gait: planned,
             gait_label,
             max_iter: gait.max_iter,
+            pinned: {
+                for v in &variables {
+                    for t in &v.targets {
+                        if let Target::Gait(k) = t {
+                            pinned.push(k.clone());
+                        }
+                    }
+                }
+                pinned.sort();
+                pinned.dedup();
+                pinned
+            },
             random_push,
             tolerances: raw.tolerances,
             variables,
@@ -310,7 +329,10 @@ impl Study {
 /// `[gait]`: planner settings (any [`GaitSettings`] key), `speed`, `file` (the gait a
 /// `validate` study replays) and `max_iter`.
 struct GaitBase {
+    /// The defaults with the keys the file gives.
     settings: GaitSettings,
+    /// Those keys.
+    keys: toml::Table,
     speed: Option<f64>,
     file: Option<PathBuf>,
     max_iter: usize,
@@ -345,12 +367,13 @@ impl GaitBase {
                 format!("a given gait (`file`) brings its settings; remove {keys:?}"),
             ));
         }
+        let keys = rest.clone();
         let settings: GaitSettings = toml::Value::Table(rest)
             .try_into()
             .map_err(|e: toml::de::Error| ("gait".to_string(), format!("{} (the keys are: {}, file, max_iter)", e.message(), gait_keys().join(", "))))?;
-        settings.validate().map_err(|e| (format!("gait.{}", e.field), e.problem))?;
         Ok(GaitBase {
             settings,
+            keys,
             speed,
             file,
             max_iter,

@@ -9,6 +9,7 @@ use super::points::Point;
 use super::rng::{Rng, Stream};
 use crate::gait::report::FEASIBILITY_TOL;
 use crate::gait::{GaitSettings, NP};
+use crate::kinematics::size::Size;
 use crate::model::{Robot, NJ};
 use crate::optim::SqpStatus;
 use crate::plan::reference::PlannedGait;
@@ -155,13 +156,16 @@ impl Study {
                 ModelError::Invalid { field, problem, .. } => (format!("robot {field}"), at(problem)),
                 other => ("robot".into(), at(other.to_string())),
             })?;
-        c.settings
+        // The planner's defaults follow the point's robot (gaps scale with its hip width); the
+        // settings the study gives or varies stay.
+        let settings = super::apply::pin(&GaitSettings::for_robot(&robot), &c.settings, &self.pinned);
+        settings
             .validate()
             .map_err(|e| (format!("gait.{}", e.field), at(e.problem)))?;
         if let Some(v) = c.speed {
             crate::plan::check_speed(v).map_err(|p| ("gait.speed".to_string(), at(p)))?;
         }
-        c.sim.settings(1.0).validate().map_err(|e| match e {
+        c.sim.settings(1.0, &Size::of(&robot)).validate().map_err(|e| match e {
             crate::sim::SimError::Settings { field, problem } => (format!("sim.{field}"), at(problem)),
             other => ("sim".into(), at(other.to_string())),
         })?;
@@ -186,7 +190,7 @@ impl Study {
         }
         Ok(Built {
             robot,
-            settings: c.settings,
+            settings,
             speed: c.speed,
             sim: c.sim,
             mismatch: c.mismatch,
@@ -315,7 +319,8 @@ pub fn replay_point(
 ) -> Result<ReplayOutcome, String> {
     let file = study.path.display().to_string();
     let gait = model_view(&built.robot, gait, &file).map_err(|e| e.to_string())?;
-    let settings = built.sim.settings(plan_friction_ratio(&gait));
+    // The harness defaults for the point's robot (gains scale with its size), `[sim]` over them.
+    let settings = built.sim.settings(plan_friction_ratio(&gait), &Size::of(&built.robot));
     let (sim_robot, model_robot) = match &built.mismatch {
         Some(m) => {
             let mm = Mismatch {

@@ -44,8 +44,20 @@ pub struct Convergence {
     pub observed_order: Option<f64>,
     /// Whether the error shrinks at every halving of the step.
     pub monotone: bool,
+    /// Whether the impact errors ([`IMPACT_METRICS`]) converge: at the finest step each is at
+    /// most half its value at the scenario's own time step, and no finer step exceeds that.
+    pub impacts_converge: bool,
     pub note: String,
+    /// What the impact errors do as the step shrinks.
+    pub impact_note: String,
 }
+
+/// The impact errors the convergence study watches.
+pub const IMPACT_METRICS: [&str; 3] = [
+    "impact_velocity_jump_rel_err",
+    "impact_impulse_rel_err",
+    "impact_impulse_moment_err_mm",
+];
 
 #[derive(Debug, Clone, Serialize)]
 pub struct DetectionRow {
@@ -153,10 +165,11 @@ impl PlanCache {
         robot: &Robot,
         ts: f64,
         speed: Option<f64>,
+        clearance: Option<f64>,
         file: &str,
         progress: &mut dyn FnMut(ScenarioProgress),
     ) -> Result<PlannedGait, ValidateError> {
-        let key = Self::key(robot, ts, speed);
+        let key = Self::key(robot, ts, speed) + &format!("|{clearance:?}");
         if let Some(p) = self.plans.get(&key) {
             return Ok(p.clone());
         }
@@ -167,9 +180,12 @@ impl PlanCache {
         });
         let mut req = PlanRequest {
             speed,
-            ..PlanRequest::default()
+            ..PlanRequest::for_robot(robot)
         };
         req.settings.ts = ts;
+        if let Some(c) = clearance {
+            req.settings.swing_clearance = c;
+        }
         let plan = optimize(robot, &req, &mut |_| {}).map_err(|source| ValidateError::Plan {
             file: file.into(),
             source,
@@ -193,7 +209,8 @@ impl PlanCache {
 
     /// Seeds the cache with an already planned gait (the main job plans once, with progress).
     pub fn insert(&mut self, robot: &Robot, ts: f64, speed: Option<f64>, planned: PlannedGait) {
-        self.plans.insert(Self::key(robot, ts, speed), planned);
+        self.plans
+            .insert(Self::key(robot, ts, speed) + "|None", planned);
     }
 }
 
@@ -334,6 +351,10 @@ pub fn run_scenario(
         && result.replay.half_steps_completed >= setup.settings.half_steps
         && verdicts.iter().all(|v| v.pass);
     let convergence = convergence_study(scn, &setup, progress)?;
+    let passed = passed
+        && convergence
+            .as_ref()
+            .is_none_or(|c| c.monotone && c.impacts_converge);
     let detection = detection_study(scn, &setup)?;
     let recovery = match &spec.perturbation {
         Some(_) => Some(recovery_study(&setup, &result)?),
@@ -382,16 +403,20 @@ impl Setup {
         let gait_desc = match &scn.gait_path {
             Some(p) => p.display().to_string(),
             None => format!(
-                "planned: T_s = {} s{}",
+                "planned: T_s = {} s{}{}",
                 planned.ts(),
                 spec.gait
                     .speed
                     .map(|v| format!(", speed {v} m/s"))
+                    .unwrap_or_default(),
+                spec.gait
+                    .swing_clearance
+                    .map(|c| format!(", swing clearance {c} m"))
                     .unwrap_or_default()
             ),
         };
         let ratio = plan_friction_ratio(&planned);
-        let settings = scn.sim_settings(ratio);
+        let settings = scn.sim_settings(ratio, &crate::kinematics::size::Size::of(&robot));
         // The simulated robot and the analytic model.
         let link = scn.mismatch_link(&robot)?;
         let (sim_robot, model_robot) = match (&spec.mismatch, link) {
@@ -469,7 +494,14 @@ fn scenario_gait(
         (Some(p), _) => Ok(PlannedGait::load(p)
             .map_err(|source| ValidateError::Gait { file, source })?
             .0),
-        (None, Some(ts)) => plans.get(robot, ts, scn.spec.gait.speed, &file, progress),
+        (None, Some(ts)) => plans.get(
+            robot,
+            ts,
+            scn.spec.gait.speed,
+            scn.spec.gait.swing_clearance,
+            &file,
+            progress,
+        ),
         (None, None) => Err(ScenarioError::Invalid {
             file,
             key: "gait".into(),
@@ -512,7 +544,7 @@ fn convergence_study(
             half_steps_completed: r.replay.half_steps_completed,
         });
     }
-    Ok(Some(convergence_summary(rows)))
+    Ok(Some(convergence_summary(rows, setup.settings.dt)))
 }
 
 /// The detection study: the mismatch at each `detect` factor; the smallest one that fails a
@@ -590,7 +622,7 @@ pub fn model_view(
     }
     let settings = crate::gait::GaitSettings {
         ts: planned.ts(),
-        ..crate::gait::GaitSettings::default()
+        ..crate::gait::GaitSettings::for_robot(model)
     };
     let half_step = HalfStep::build(model, &settings, &planned.params).map_err(|source| {
         ValidateError::Mismatch {
@@ -605,7 +637,7 @@ pub fn model_view(
     })
 }
 
-fn convergence_summary(rows: Vec<ConvergenceRow>) -> Convergence {
+fn convergence_summary(rows: Vec<ConvergenceRow>, nominal_dt: f64) -> Convergence {
     let pts: Vec<(f64, f64)> = rows
         .iter()
         .filter_map(|r| {
@@ -660,12 +692,49 @@ fn convergence_summary(rows: Vec<ConvergenceRow>) -> Convergence {
             100.0 * last_gain
         )
     };
+    let (impacts_converge, impact_note) = impact_convergence(&sorted, nominal_dt);
     Convergence {
-        rows,
         observed_order: order,
         monotone,
+        impacts_converge,
         note,
+        impact_note,
+        rows,
     }
+}
+
+/// The impact errors across the time steps (`sorted` coarsest first): at the finest step at
+/// most half their value at the scenario's own step `nominal_dt`, and at no finer step above
+/// it; and where they stop improving.
+fn impact_convergence(sorted: &[&ConvergenceRow], nominal_dt: f64) -> (bool, String) {
+    let mut ok = sorted.len() >= 2;
+    let mut parts = Vec::new();
+    for key in IMPACT_METRICS {
+        let vals: Vec<(f64, f64)> = sorted
+            .iter()
+            .filter_map(|r| r.metrics.get(key).copied().flatten().map(|v| (r.dt, v)))
+            .collect();
+        let reference = vals.iter().copied().min_by(|a, b| {
+            (a.0 - nominal_dt)
+                .abs()
+                .total_cmp(&(b.0 - nominal_dt).abs())
+        });
+        let (Some(r), Some(last)) = (reference, vals.last()) else {
+            ok = false;
+            continue;
+        };
+        let finer: Vec<&(f64, f64)> = vals.iter().filter(|v| v.0 < r.0).collect();
+        let best = vals
+            .iter()
+            .copied()
+            .fold(r, |a, b| if b.1 < a.1 { b } else { a });
+        ok &= !finer.is_empty() && last.1 <= 0.5 * r.1 && finer.iter().all(|v| v.1 <= r.1);
+        parts.push(format!(
+            "`{key}` {:.3} at {} s → {:.3} at {} s (smallest {:.3} at {} s)",
+            r.1, r.0, last.1, last.0, best.1, best.0
+        ));
+    }
+    (ok, parts.join("; "))
 }
 
 /// RMS joint tracking error of each half step (rad).

@@ -48,8 +48,10 @@ pub struct GaitSpec {
     pub file: Option<PathBuf>,
     /// Or plan it: half-step duration (s) …
     pub ts: Option<f64>,
-    /// … and optional average speed (m/s).
+    /// … and optional average speed (m/s) …
     pub speed: Option<f64>,
+    /// … and swing-foot clearance (m; default `GaitSettings::for_robot`'s).
+    pub swing_clearance: Option<f64>,
 }
 
 /// Simulator settings; absent keys take the harness defaults.
@@ -65,13 +67,16 @@ pub struct SimSpec {
     pub kp: Option<f64>,
     pub kd: Option<f64>,
     pub half_steps: Option<usize>,
+    /// Measure impacts with the passive controller (the default) or track through them.
+    pub passive_impacts: Option<bool>,
 }
 
 impl SimSpec {
-    /// The harness defaults with these keys applied; `plan_friction_ratio` (the largest
-    /// |F_t|/F_n the plan needs) scales `friction_fraction_of_plan`.
-    pub fn settings(&self, plan_friction_ratio: f64) -> SimSettings {
-        let mut settings = SimSettings::default();
+    /// The harness defaults, scaled to the robot's `size` ([`SimSettings::scaled`]), with these
+    /// keys applied (absolute); `plan_friction_ratio` (the largest |F_t|/F_n the plan needs)
+    /// scales `friction_fraction_of_plan`.
+    pub fn settings(&self, plan_friction_ratio: f64, size: &crate::kinematics::size::Size) -> SimSettings {
+        let mut settings = SimSettings::default().scaled(size);
         let s = self;
         if let Some(v) = s.dt {
             settings = settings.with_dt(v);
@@ -81,6 +86,9 @@ impl SimSpec {
         }
         if let Some(v) = s.half_steps {
             settings.half_steps = v;
+        }
+        if let Some(v) = s.passive_impacts {
+            settings.passive_impacts = v;
         }
         settings.friction = match (s.friction, s.friction_fraction_of_plan) {
             (Some(mu), _) => mu,
@@ -253,6 +261,12 @@ impl Scenario {
                     "give `file` (a gait directory) or `ts` (plan it)".into(),
                 ))
             }
+            (Some(_), None) if spec.gait.swing_clearance.is_some() => {
+                return Err(bad(
+                    "gait.swing_clearance",
+                    "only meaningful when the gait is planned (`ts`)".into(),
+                ))
+            }
             (Some(_), None) if spec.gait.speed.is_some() => {
                 return Err(bad(
                     "gait.speed",
@@ -280,6 +294,14 @@ impl Scenario {
         }
         if let Some(v) = spec.gait.speed {
             crate::plan::check_speed(v).map_err(|e| bad("gait.speed", e))?;
+        }
+        if let Some(c) = spec.gait.swing_clearance {
+            if !(c.is_finite() && c >= 0.0) {
+                return Err(bad(
+                    "gait.swing_clearance",
+                    format!("must be ≥ 0 (m), got {c}"),
+                ));
+            }
         }
         let s = &spec.sim;
         positive("sim.dt", s.dt)?;
@@ -386,7 +408,14 @@ impl Scenario {
         };
         // Every simulator bound (friction, gains, half steps, …) as the replay will check it,
         // with the largest friction ratio a plan can need standing in for the plan's.
-        scn.sim_settings(1.0)
+        // Gains at SPEJBL's size: the robot is not loaded yet; scaled defaults stay far inside the
+        // bounds for any biped (k_p ≤ 1e6 N·m/rad is a 7-tonne robot with 3 m legs).
+        let unit = crate::kinematics::size::Size {
+            length: 1.0,
+            width: 1.0,
+            mass: 1.0,
+        };
+        scn.sim_settings(1.0, &unit)
             .validate()
             .map_err(|e| match e {
                 crate::sim::SimError::Settings { field, problem } => {
@@ -400,8 +429,14 @@ impl Scenario {
     /// The simulator settings of the scenario: the harness defaults with the `[sim]` keys
     /// applied; `plan_friction_ratio` (the largest |F_t|/F_n the plan needs) scales
     /// `friction_fraction_of_plan`.
-    pub fn sim_settings(&self, plan_friction_ratio: f64) -> SimSettings {
-        self.spec.sim.settings(plan_friction_ratio)
+    /// The defaults are scaled to the robot's `size` ([`SimSettings::scaled`]); `[sim]` keys
+    /// are absolute.
+    pub fn sim_settings(
+        &self,
+        plan_friction_ratio: f64,
+        size: &crate::kinematics::size::Size,
+    ) -> SimSettings {
+        self.spec.sim.settings(plan_friction_ratio, size)
     }
 
     /// Resolves the mismatch link to an index, checking it exists on `robot`.
