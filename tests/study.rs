@@ -180,6 +180,17 @@ fn a_robot_path_changes_that_value_and_its_mirror() {
     let b = built(&one_value("foot.width", "scale", "0.5"));
     assert_eq!(b.robot.foot.width, 0.055);
     assert_eq!(b.absolute["foot.width"], 0.055);
+    // The planner's defaults follow the point's robot: twice SPEJBL's hip width (d7), twice
+    // the lateral gaps (GaitSettings::for_robot) — unless the study sets them.
+    let wide = built(&one_value("joint[6].d", "values", "0.28"));
+    // The torso (its own mirror partner) stays midway between the hips, now 0.14 m from hip 6
+    // along x6, still 4 cm above them, with the same box inertia (diagonal in R6).
+    let t = &wide.robot.links[6];
+    assert!((t.com.x - 0.14).abs() < 1e-12 && t.com.y.abs() < 1e-15 && (t.com.z - 0.04).abs() < 1e-15, "{}", t.com);
+    assert_eq!(t.inertia, base.links[6].inertia);
+    assert!((wide.settings.foot_gap - 0.02).abs() < 1e-15, "{}", wide.settings.foot_gap);
+    let pinned = study("name = \"p\"\naction = \"plan\"\n[gait]\nfoot_gap = 0.01\n[[vary]]\npath = \"joint[6].d\"\nvalues = [0.28]\n");
+    assert_eq!(built(&pinned).settings.foot_gap, 0.01);
     // Planner and replay settings.
     assert_eq!(built(&one_value("gait.hip_reach", "values", "0.9")).settings.hip_reach, 0.9);
     assert_eq!(built(&one_value("sim.kp", "values", "50")).sim.kp, Some(50.0));

@@ -626,11 +626,26 @@ fn mirror_link(r: &mut RobotFile, k: usize, com: bool, inertia: bool) {
 }
 
 /// After a change of the geometry: the left leg's links (7..12) mirror the right leg's again
-/// (a centre of mass given from one end of a longer shin is not where it was from the other).
+/// (a centre of mass given from one end of a longer shin is not where it was from the other),
+/// and the torso, its own mirror partner, is made symmetric about the new middle plane: its
+/// centre of mass and inertia become the mean of theirs and their mirror images (a torso midway
+/// between the hips stays midway when the hips move apart).
 fn remirror_left_leg(r: &mut RobotFile) {
     for k in 0..NL / 2 {
         mirror_link(r, k, true, true);
     }
+    let k = NL / 2;
+    let frames = chain_frames(dh_rows(r).each_ref(), &[0.0; NJ]);
+    let l = &r.link[k];
+    let c = Vector3::from(l.com);
+    let i = Matrix3::from_fn(|a, b| l.inertia[a][b]);
+    let (cm, im) = mirror_inertial(&frames, k, &c, &i);
+    let (c, i) = ((c + cm) * 0.5, (i + im) * 0.5);
+    let tidy = |x: f64, scale: f64| if x.abs() <= 1e-15 * scale { 0.0 } else { x };
+    let (sc, si) = (c.amax().max(f64::MIN_POSITIVE), i.amax().max(f64::MIN_POSITIVE));
+    let l = &mut r.link[k];
+    l.com = [tidy(c.x, sc), tidy(c.y, sc), tidy(c.z, sc)];
+    l.inertia = std::array::from_fn(|a| std::array::from_fn(|b| tidy(i[(a, b)], si)));
 }
 
 /// A joint limit; a single joint's mirror partner gets the mirrored limit.
@@ -713,6 +728,7 @@ fn apply_dh(r: &mut RobotFile, s: Sel, f: DhField, change: &Change) -> Result<()
     };
     let p = NL - 1 - k;
     if p == k {
+        remirror_left_leg(r);
         return Ok(());
     }
     if let Change::Scale(x) = change {

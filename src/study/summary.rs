@@ -217,7 +217,13 @@ fn num(x: Option<f64>) -> String {
     match x {
         Some(v) if v != 0.0 && v.is_finite() => {
             let decimals = (3.0 - v.abs().log10().floor()).clamp(0.0, 10.0) as usize;
-            format!("{v:.decimals$}")
+            let t = format!("{v:.decimals$}");
+            // 4 significant digits, without trailing zeros.
+            if t.contains('.') {
+                t.trim_end_matches('0').trim_end_matches('.').to_string()
+            } else {
+                t
+            }
         }
         Some(v) => format!("{v}"),
         None => "–".into(),
