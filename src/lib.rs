@@ -18,6 +18,8 @@
 //!    simulator's reference.
 //! 7. [`validate`] — the analytic model against the simulation: comparison, metrics,
 //!    scenarios, verdicts, reports.
+//! 8. [`report`] — the report site: HTML pages with the walk player, `summary.md`, stick
+//!    diagrams.
 //!
 //! Below them, with no gaitlab dependencies: [`scalar`] (f64 or dual numbers), [`optim`]
 //! (a generic SQP on Clarabel), [`plot`] (figures), [`io`] (atomic file writes). [`batch`]
@@ -32,6 +34,7 @@ pub mod model;
 pub mod optim;
 pub mod plan;
 pub mod plot;
+pub mod report;
 pub mod robot_file;
 pub mod scalar;
 pub mod sim;

@@ -72,13 +72,14 @@ pub fn optimize(
     Ok(plan_gait(&r, &req, output, quiet)?.1)
 }
 
-/// Plans, writes the gait directory and its figures, prints the report.
+/// Plans, writes the gait directory and its figures, prints the report. Returns the plan, the
+/// exit status the solver's outcome asks for and the files written.
 pub fn plan_gait(
     r: &Robot,
     req: &PlanRequest,
     output: &Path,
     quiet: bool,
-) -> Result<(Plan, ExitCode)> {
+) -> Result<(Plan, ExitCode, Vec<PathBuf>)> {
     if !quiet {
         eprintln!(
             "planning {} gait, T_s = {} s{}",
@@ -105,7 +106,7 @@ pub fn plan_gait(
         eprintln!("wrote {}", file_list(&files));
     }
     let code = ExitCode::from(plan.result.status.exit_code() as u8);
-    Ok((plan, code))
+    Ok((plan, code, files))
 }
 
 /// `gaitlab sweep`: optimal gaits at imposed speeds, the table, the figure and the top speed.

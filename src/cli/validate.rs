@@ -6,6 +6,7 @@ use anyhow::Result;
 use gaitlab::model::Robot;
 use gaitlab::plan::reference::PlannedGait;
 use gaitlab::plan::PlanRequest;
+use gaitlab::report::{write_site, GaitRun, ScenarioRun, Site};
 use gaitlab::sim::SimSettings;
 use gaitlab::validate::replay_and_compare;
 use gaitlab::validate::report::{verdict_table, write_report};
@@ -23,17 +24,41 @@ pub fn validate(scenarios: &[PathBuf], output: &Path, quiet: bool) -> Result<Exi
         .collect::<Result<Vec<_>, _>>()?;
     let mut plans = PlanCache::default();
     let mut all_pass = true;
+    let mut done = Vec::new();
     for scn in &loaded {
         if !quiet {
             eprintln!("scenario {} ({})", scn.spec.name, scn.path.display());
         }
         let outcome = run_scenario(scn, &mut plans, quiet)?;
         let dir = output.join(&outcome.name);
-        write_report(&dir, &outcome)?;
+        let files = write_report(&dir, &outcome)?;
         print!("{}", verdict_table(&outcome));
-        println!("  report: {}/summary.md\n", dir.display());
+        println!("  report: {}/index.html, {}/summary.md\n", dir.display(), dir.display());
         all_pass &= outcome.passed;
+        done.push((outcome, dir, files));
     }
+    let command = std::iter::once("gaitlab validate".to_string())
+        .chain(scenarios.iter().map(|p| p.display().to_string()))
+        .collect::<Vec<_>>()
+        .join(" ");
+    let site = Site {
+        command,
+        gait: None,
+        scenarios: done
+            .iter()
+            .map(|(outcome, dir, files)| ScenarioRun {
+                outcome,
+                dir: dir.clone(),
+                files: files.clone(),
+            })
+            .collect(),
+    };
+    write_site(output, &site)?;
+    println!(
+        "report index: {}/index.html, {}/summary.md",
+        output.display(),
+        output.display()
+    );
     Ok(if all_pass {
         ExitCode::SUCCESS
     } else {
@@ -89,7 +114,8 @@ pub fn main_job(quiet: bool) -> Result<ExitCode> {
     let r = Robot::spejbl();
     let req = PlanRequest::default();
     let root = Path::new("report");
-    let (plan, code) = plan_gait(&r, &req, &root.join("gait"), quiet)?;
+    let gait_dir = root.join("gait");
+    let (plan, code, gait_files) = plan_gait(&r, &req, &gait_dir, quiet)?;
     let scn = Scenario::parse(NOMINAL, Path::new("scenarios/nominal.toml"))?;
     let mut plans = PlanCache::default();
     plans.insert(&r, req.settings.ts, None, PlannedGait::from_plan(&r, &plan));
@@ -98,10 +124,29 @@ pub fn main_job(quiet: bool) -> Result<ExitCode> {
     }
     let outcome = run_scenario(&scn, &mut plans, quiet)?;
     let dir = root.join(&outcome.name);
-    write_report(&dir, &outcome)?;
+    let files = write_report(&dir, &outcome)?;
+    let site = Site {
+        command: "gaitlab".into(),
+        gait: Some(GaitRun {
+            plan: &plan,
+            dir: gait_dir,
+            files: gait_files,
+        }),
+        scenarios: vec![ScenarioRun {
+            outcome: &outcome,
+            dir: dir.clone(),
+            files,
+        }],
+    };
+    write_site(root, &site)?;
     print!("\n{}", verdict_table(&outcome));
     println!("\nfigures and data: {}/ (gait: stance_normal_reaction, joint_trajectories, cop_in_foot, torques)", root.join("gait").display());
-    println!("validation report: {}/summary.md (normal_force, moments, cop_paths, impact_velocity_jumps, tracking_error)", dir.display());
+    println!("validation report: {}/summary.md (normal_force, moments, cop_paths, impact_velocity_jumps, tracking_error, stick_plan, stick_simulation)", dir.display());
+    println!(
+        "report: {}/index.html (the walk player, every figure), {}/summary.md",
+        root.display(),
+        root.display()
+    );
     println!(
         "verdict: {} ({:.1} s)",
         if outcome.passed { "PASS" } else { "FAIL" },

@@ -1,0 +1,289 @@
+//! The report's front pages: `index.html` (the verdicts of every scenario that ran, the
+//! planned gait's headline numbers, the walk player of the first scenario and every figure of
+//! the run, linked to the scenario pages and data files) and `summary.md`, the same index as
+//! text for a terminal or a code forge.
+
+use super::html::{badge, esc, figure, headline, href, num, page, player_section, table};
+use super::scenario_page::{caption, pngs, scenario_headline, verdict_line};
+use super::{relative, GaitNumbers, ScenarioExtras, Site};
+use crate::plan::reference::PlannedGait;
+use std::fmt::Write;
+use std::path::{Path, PathBuf};
+
+fn stem(p: &Path) -> String {
+    p.file_stem().unwrap_or_default().to_string_lossy().into_owned()
+}
+
+/// Verdict, expected, half steps, T_s, d, v, J and the failing metrics of each scenario.
+fn verdict_rows(root: &Path, site: &Site, extras: &[ScenarioExtras]) -> Vec<Vec<String>> {
+    site.scenarios
+        .iter()
+        .zip(extras)
+        .map(|(run, x)| {
+            let o = run.outcome;
+            let g = o.planned.as_ref().map(GaitNumbers::of);
+            let failing: Vec<String> = o
+                .verdicts
+                .iter()
+                .filter(|v| !v.pass)
+                .map(|v| format!("<code>{}</code>", esc(&v.metric)))
+                .collect();
+            vec![
+                format!(
+                    "<a href=\"{}\">{}</a>",
+                    href(&relative(root, &x.page)),
+                    esc(&o.name)
+                ),
+                verdict_line(o),
+                format!("{}/{}", o.half_steps_completed, o.half_steps),
+                num(g.map(|g| g.ts), 2),
+                num(g.map(|g| g.step_length), 3),
+                num(g.map(|g| g.speed), 3),
+                num(g.map(|g| g.criterion), 3),
+                if o.fell {
+                    format!("fell: {}", esc(o.fall_reason.as_deref().unwrap_or("")))
+                } else {
+                    failing.join(", ")
+                },
+            ]
+        })
+        .collect()
+}
+
+const VERDICT_HEAD: [&str; 8] = [
+    "scenario",
+    "verdict",
+    "half steps",
+    "T_s (s)",
+    "d (m)",
+    "v (m/s)",
+    "J (N²·m·s)",
+    "failing",
+];
+
+fn gait_section(root: &Path, site: &Site) -> String {
+    let Some(gr) = &site.gait else {
+        return String::new();
+    };
+    let ev = &gr.plan.evaluation;
+    let r = &gr.plan.result;
+    let mut s = String::from("<h2>The planned gait</h2>\n");
+    s.push_str(&headline(&[
+        (
+            format!("{} s", num(Some(ev.half_step.spline.duration()), 2)),
+            "half-step duration T_s".into(),
+        ),
+        (
+            format!("{} m", num(Some(ev.step_length), 3)),
+            "half-step length d".into(),
+        ),
+        (
+            format!("{} m/s", num(Some(ev.speed), 3)),
+            "speed v = d/T_s".into(),
+        ),
+        (num(Some(ev.criterion), 3), "J (N²·m·s), eq. 27".into()),
+        (
+            format!("{:.1e}", ev.max_violation),
+            "max scaled violation (≤ 0 feasible)".into(),
+        ),
+        (
+            format!("{}", r.status),
+            format!("SQP, {} iterations", r.iterations),
+        ),
+    ]));
+    let links: Vec<String> = gr
+        .files
+        .iter()
+        .filter(|f| f.extension().is_none_or(|e| e != "png" && e != "svg"))
+        .map(|f| {
+            let rel = relative(root, f);
+            format!("<a href=\"{}\">{}</a>", href(&rel), esc(&rel.display().to_string()))
+        })
+        .collect();
+    let _ = write!(s, "<p>Gait files: {}.</p>\n", links.join(", "));
+    s
+}
+
+fn gallery(root: &Path, files: &[&Path]) -> String {
+    let mut s = String::from("<div class=\"gallery\">\n");
+    for p in files {
+        s.push_str(&figure(&href(&relative(root, p)), &caption(&stem(p))));
+    }
+    s.push_str("</div>\n");
+    s
+}
+
+/// `index.html`. `player` is the JSON of the first scenario's player.
+pub fn index_page(
+    root: &Path,
+    site: &Site,
+    extras: &[ScenarioExtras],
+    player: Option<&str>,
+) -> String {
+    let mut b = String::new();
+    let all_pass = site.scenarios.iter().all(|r| r.outcome.passed);
+    let robots: Vec<String> = {
+        let mut v: Vec<String> = site
+            .scenarios
+            .iter()
+            .map(|r| r.outcome.robot.clone())
+            .collect();
+        v.dedup();
+        v
+    };
+    let _ = write!(
+        b,
+        "<header class=\"top\"><h1>gaitlab report</h1><nav class=\"crumbs\"><a href=\"summary.md\">summary.md</a></nav></header>\n\
+         <p class=\"lead\">Written by <code>{}</code>: {} scenario(s) on {}. {}</p>\n",
+        esc(&site.command),
+        site.scenarios.len(),
+        esc(&robots.join(", ")),
+        if site.scenarios.is_empty() {
+            String::new()
+        } else {
+            format!("Overall: {}", badge(all_pass))
+        }
+    );
+    if !site.scenarios.is_empty() {
+        let _ = write!(
+            b,
+            "<h2>Verdicts</h2>\n{}",
+            table(&VERDICT_HEAD, &verdict_rows(root, site, extras))
+        );
+    }
+    b.push_str(&gait_section(root, site));
+    if let (Some(run), Some(_)) = (site.scenarios.first(), player) {
+        let _ = write!(
+            b,
+            "<h2>The walk: scenario <code>{}</code></h2>\n<p class=\"lead\">The simulated robot (solid) and the plan chained over the same half steps (orange wireframe). Other scenarios have their own player on their page.</p>\n",
+            esc(&run.outcome.name)
+        );
+        b.push_str(&scenario_headline(run.outcome, site.gait.is_none()));
+        b.push_str(&player_section(&[
+            ("simulation", "simulation"),
+            ("plan", "plan"),
+        ]));
+    }
+    b.push_str("<h2>Figures</h2>\n");
+    if let Some(gr) = &site.gait {
+        b.push_str("<h3>The planned gait</h3>\n");
+        b.push_str(&gallery(root, &pngs(&gr.files)));
+    }
+    for (run, x) in site.scenarios.iter().zip(extras) {
+        let _ = write!(
+            b,
+            "<h3>Scenario <a href=\"{}\"><code>{}</code></a></h3>\n",
+            href(&relative(root, &x.page)),
+            esc(&run.outcome.name)
+        );
+        let mut figs = pngs(&x.sticks);
+        figs.extend(pngs(&run.files));
+        b.push_str(&gallery(root, &figs));
+    }
+    page("gaitlab report", &b, player)
+}
+
+fn md_link(root: &Path, p: &Path) -> String {
+    let rel = relative(root, p);
+    format!("[{}]({})", rel.display(), href(&rel))
+}
+
+fn gait_line(g: &PlannedGait) -> String {
+    let n = GaitNumbers::of(g);
+    format!(
+        "T_s = {} s, d = {} m, v = {} m/s, J = {} N²·m·s",
+        num(Some(n.ts), 2),
+        num(Some(n.step_length), 3),
+        num(Some(n.speed), 3),
+        num(Some(n.criterion), 3)
+    )
+}
+
+/// `summary.md`: the verdicts and where every page, figure and data file is.
+pub fn summary_markdown(root: &Path, site: &Site, extras: &[ScenarioExtras]) -> String {
+    let mut s = String::from("# gaitlab report\n\n");
+    let _ = writeln!(
+        s,
+        "Written by `{}`. Open [index.html](index.html) in a browser for the walk player (no network or server needed).\n",
+        site.command
+    );
+    if !site.scenarios.is_empty() {
+        s.push_str("| scenario | verdict | expected | half steps | page | summary |\n|---|---|---|---|---|---|\n");
+        for (run, x) in site.scenarios.iter().zip(extras) {
+            let o = run.outcome;
+            let summary = run
+                .files
+                .iter()
+                .find(|f| f.file_name().is_some_and(|n| n == "summary.md"))
+                .map(|f| md_link(root, f))
+                .unwrap_or_default();
+            let _ = writeln!(
+                s,
+                "| `{}` | {} | {:?} ({}) | {}/{} | {} | {} |",
+                o.name,
+                if o.passed { "PASS" } else { "**FAIL**" },
+                o.expect,
+                if o.as_expected {
+                    "as expected"
+                } else {
+                    "**not as expected**"
+                },
+                o.half_steps_completed,
+                o.half_steps,
+                md_link(root, &x.page),
+                summary
+            );
+        }
+        s.push('\n');
+    }
+    if let Some(gr) = &site.gait {
+        let ev = &gr.plan.evaluation;
+        let _ = writeln!(
+            s,
+            "## The planned gait\n\nT_s = {} s, d = {} m, v = {} m/s, J = {} N²·m·s; SQP {} after {} iterations; max scaled violation {:.1e}.\n",
+            num(Some(ev.half_step.spline.duration()), 2),
+            num(Some(ev.step_length), 3),
+            num(Some(ev.speed), 3),
+            num(Some(ev.criterion), 3),
+            gr.plan.result.status,
+            gr.plan.result.iterations,
+            ev.max_violation
+        );
+        file_list(&mut s, root, &gr.files);
+    }
+    for (run, x) in site.scenarios.iter().zip(extras) {
+        let o = run.outcome;
+        let _ = writeln!(s, "## Scenario `{}`\n", o.name);
+        if let Some(g) = &o.planned {
+            let _ = writeln!(s, "Gait: {}.\n", gait_line(g));
+        }
+        let _ = writeln!(s, "Page: {}.\n", md_link(root, &x.page));
+        let mut all: Vec<PathBuf> = x.sticks.clone();
+        all.extend(run.files.iter().cloned());
+        file_list(&mut s, root, &all);
+    }
+    s
+}
+
+/// "Figures: …" (PNG, with the SVG beside) and "Data: …" lines.
+fn file_list(s: &mut String, root: &Path, files: &[PathBuf]) {
+    let figs: Vec<String> = pngs(files)
+        .iter()
+        .map(|p| format!("{} ({})", md_link(root, p), caption(&stem(p))))
+        .collect();
+    let data: Vec<String> = files
+        .iter()
+        .filter(|f| f.extension().is_none_or(|e| e != "png" && e != "svg"))
+        .map(|f| md_link(root, f))
+        .collect();
+    if !figs.is_empty() {
+        let _ = writeln!(s, "Figures (PNG; an SVG beside each):\n");
+        for f in figs {
+            let _ = writeln!(s, "* {f}");
+        }
+        s.push('\n');
+    }
+    if !data.is_empty() {
+        let _ = writeln!(s, "Data: {}.\n", data.join(", "));
+    }
+}

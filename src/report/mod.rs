@@ -1,0 +1,180 @@
+//! The report site of a run: `index.html` (verdicts of every scenario, the planned gait's
+//! headline numbers, the walk player, every figure), one page per scenario
+//! (`<scenario>/index.html`), `summary.md` (the same index as text) and the stick diagrams. The
+//! pages open from the file system with no network and no server: style, script and data are
+//! inline, figures are the PNGs beside them. This is the top library layer: it reads what
+//! [`crate::plan`] and [`crate::validate`] produced.
+//!
+//! * [`body`] — the robot as drawn (skeleton nodes, foot boxes, torso box) from the robot file.
+//! * [`player_data`] — the motion data of the player: plan (chained half steps) and simulation.
+//! * [`stick`] — stick diagrams of one half step (PNG + SVG).
+//! * [`html`] — the page skeleton and its builders; `player.js` and `report.css` beside it.
+//! * [`scenario_page`] — a scenario's page.
+//! * [`index`] — `index.html` and `summary.md`.
+
+pub mod body;
+pub mod html;
+pub mod index;
+pub mod player_data;
+pub mod scenario_page;
+pub mod stick;
+
+use crate::gait::criterion::{criterion, nodes};
+use crate::gait::GaitSettings;
+use crate::io::{write_atomic, WriteError};
+use crate::plan::reference::PlannedGait;
+use crate::plan::Plan;
+use crate::plot::PlotError;
+use crate::sim::Reference;
+use crate::validate::run::ScenarioOutcome;
+use std::path::{Path, PathBuf};
+
+/// A report could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    #[error(transparent)]
+    Write(#[from] WriteError),
+    #[error("{}: cannot draw the figure: {source}", path.display())]
+    Figure {
+        path: PathBuf,
+        #[source]
+        source: PlotError,
+    },
+}
+
+/// The gait a run planned itself (the main job): the plan and the gait directory it wrote.
+pub struct GaitRun<'a> {
+    pub plan: &'a Plan,
+    /// The gait directory (under the report root to be linked).
+    pub dir: PathBuf,
+    /// The files written there.
+    pub files: Vec<PathBuf>,
+}
+
+/// A scenario that ran, and its report directory.
+pub struct ScenarioRun<'a> {
+    pub outcome: &'a ScenarioOutcome,
+    /// The scenario's report directory (under the report root).
+    pub dir: PathBuf,
+    /// The files [`crate::validate::report::write_report`] wrote there.
+    pub files: Vec<PathBuf>,
+}
+
+/// Everything a report site shows.
+pub struct Site<'a> {
+    /// The command that produced the run, shown on the index (e.g. `gaitlab`).
+    pub command: String,
+    pub gait: Option<GaitRun<'a>>,
+    pub scenarios: Vec<ScenarioRun<'a>>,
+}
+
+/// T_s, d, v and J of a planned half step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GaitNumbers {
+    pub ts: f64,
+    pub step_length: f64,
+    pub speed: f64,
+    /// J = (1/d)∫ΓᵀΓ dt (eq. 27), by the planner's quadrature on the spline's pieces.
+    pub criterion: f64,
+}
+
+impl GaitNumbers {
+    pub fn of(g: &PlannedGait) -> GaitNumbers {
+        let hs = &g.half_step;
+        let n = nodes(&hs.spline.knots, GaitSettings::default().quadrature);
+        let ts = g.ts();
+        GaitNumbers {
+            ts,
+            step_length: hs.step_length,
+            speed: hs.step_length / ts,
+            criterion: criterion(&g.robot, hs, &n),
+        }
+    }
+}
+
+/// What [`write_site`] adds to a scenario directory.
+pub struct ScenarioExtras {
+    /// The stick diagrams (PNG and SVG).
+    pub sticks: Vec<PathBuf>,
+    /// The page.
+    pub page: PathBuf,
+}
+
+/// `path` relative to `root` (unchanged when it is not under it).
+pub(crate) fn relative(root: &Path, path: &Path) -> PathBuf {
+    path.strip_prefix(root).unwrap_or(path).to_path_buf()
+}
+
+/// The stick diagrams of a scenario: the planned half step and a simulated one.
+fn write_sticks(run: &ScenarioRun) -> Result<Vec<PathBuf>, ReportError> {
+    let o = run.outcome;
+    let mut files = Vec::new();
+    let fig_err = |path: PathBuf| move |source| ReportError::Figure { path, source };
+    if let Some(g) = &o.planned {
+        let body = body::Body::new(&g.robot);
+        let stem = run.dir.join("stick_plan");
+        let title = format!("{} plan: one half step", g.robot.name);
+        files.extend(
+            stick::stick_figure(&stem, &title, &body, &stick::plan_poses(&body, g))
+                .map_err(fig_err(stem.clone()))?,
+        );
+    }
+    if let (Some(v), Some(g)) = (&o.replay, &o.planned) {
+        // The simulated robot is the model's unless the scenario changes the simulator's; the
+        // drawn geometry (lengths, soles) is the same either way.
+        let body = body::Body::new(&g.robot);
+        let k = stick::sim_half_step(&v.replay);
+        if let Some(poses) = stick::sim_poses(&body, &g.robot, &v.replay, k) {
+            let stem = run.dir.join("stick_simulation");
+            let title = format!(
+                "{} simulation: half step {} of {}",
+                g.robot.name,
+                k + 1,
+                v.replay.half_steps_completed.max(k + 1)
+            );
+            files.extend(
+                stick::stick_figure(&stem, &title, &body, &poses)
+                    .map_err(fig_err(stem.clone()))?,
+            );
+        }
+    }
+    Ok(files)
+}
+
+/// The player's JSON for a scenario (plan and simulation).
+pub(crate) fn player_json(o: &ScenarioOutcome) -> Option<String> {
+    let g = o.planned.as_ref()?;
+    let data = player_data::PlayerData::new(g, o.replay.as_ref().map(|v| (&g.robot, &v.replay)));
+    Some(data.to_json())
+}
+
+/// Writes the site under `root`: each scenario's stick diagrams and page, then `index.html`
+/// and `summary.md`. Returns the files written.
+pub fn write_site(root: &Path, site: &Site) -> Result<Vec<PathBuf>, ReportError> {
+    let mut files = Vec::new();
+    let mut extras = Vec::new();
+    let mut first_json = None;
+    for (i, run) in site.scenarios.iter().enumerate() {
+        let sticks = write_sticks(run)?;
+        let json = player_json(run.outcome);
+        if i == 0 {
+            first_json = json.clone();
+        }
+        let page = run.dir.join("index.html");
+        let html = scenario_page::scenario_page(run, &sticks, json.as_deref());
+        write_atomic(&page, html.as_bytes())?;
+        files.extend(sticks.iter().cloned());
+        files.push(page.clone());
+        extras.push(ScenarioExtras { sticks, page });
+    }
+    let index = root.join("index.html");
+    write_atomic(
+        &index,
+        index::index_page(root, site, &extras, first_json.as_deref()).as_bytes(),
+    )?;
+    files.push(index);
+    let md = root.join("summary.md");
+    write_atomic(&md, index::summary_markdown(root, site, &extras).as_bytes())?;
+    files.push(md);
+    Ok(files)
+}
