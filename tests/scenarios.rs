@@ -21,7 +21,7 @@ fn run(name: &str) -> ScenarioOutcome {
         .join(format!("{name}.toml"));
     let scn = Scenario::load(&path).unwrap();
     let mut plans = cache().lock().unwrap_or_else(|e| e.into_inner());
-    run_scenario(&scn, &mut plans, true).unwrap()
+    run_scenario(&scn, &mut plans, &mut |_| {}).unwrap()
 }
 
 #[test]
@@ -219,12 +219,12 @@ fn a_scenario_can_replay_a_gait_directory() {
     std::fs::write(&path, text).unwrap();
     let scn = Scenario::load(&path).unwrap();
     let mut plans = PlanCache::default();
-    let o = run_scenario(&scn, &mut plans, true).unwrap();
+    let o = run_scenario(&scn, &mut plans, &mut |_| {}).unwrap();
     assert_eq!(o.half_steps_completed, 2);
     assert!(o.passed, "{:?}", o.verdicts);
     // A missing gait directory is an error naming it.
     std::fs::remove_dir_all(dir.join("gait")).unwrap();
-    let err = run_scenario(&scn, &mut plans, true)
+    let err = run_scenario(&scn, &mut plans, &mut |_| {})
         .unwrap_err()
         .to_string();
     assert!(err.contains("gait"), "{err}");

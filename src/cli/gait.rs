@@ -1,7 +1,8 @@
 //! `gaitlab params`, `evaluate`, `optimize` and `sweep`: gaits from parameters and from the
 //! planner.
 
-use super::{emit, file_list, progress, robot, settings, start_params};
+use super::progress::Progress;
+use super::{emit, file_list, robot, settings, start_params};
 use anyhow::{Context, Result};
 use gaitlab::gait::evaluation::{evaluate as evaluate_params, GaitModel};
 use gaitlab::gait::figures::{criterion_vs_speed, gait_figures};
@@ -69,7 +70,7 @@ pub fn optimize(
         start: from.map(start_params).transpose()?,
         ..PlanRequest::default()
     };
-    Ok(plan_gait(&r, &req, output, quiet)?.1)
+    Ok(plan_gait(&r, &req, output, &mut Progress::new(quiet))?.1)
 }
 
 /// Plans, writes the gait directory and its figures, prints the report. Returns the plan, the
@@ -78,19 +79,20 @@ pub fn plan_gait(
     r: &Robot,
     req: &PlanRequest,
     output: &Path,
-    quiet: bool,
+    progress: &mut Progress,
 ) -> Result<(Plan, ExitCode, Vec<PathBuf>)> {
-    if !quiet {
-        eprintln!(
-            "planning {} gait, T_s = {} s{}",
-            r.name,
-            req.settings.ts,
-            req.speed
-                .map(|v| format!(", speed {v} m/s"))
-                .unwrap_or_default()
-        );
-    }
-    let plan = plan(r, req, &mut progress::iterations(quiet))?;
+    let label = format!(
+        "planning the {} gait, T_s = {} s{}",
+        r.name,
+        req.settings.ts,
+        req.speed
+            .map(|v| format!(", speed {v} m/s"))
+            .unwrap_or_default()
+    );
+    progress.plan_start(&label, req.sqp.max_iter);
+    let plan = plan(r, req, &mut progress.iterations());
+    progress.finish();
+    let plan = plan?;
     let mut files = write_gait_dir(output, r, &plan.record, &plan.evaluation)?;
     files.extend(gait_figures(output, r, &plan.evaluation)?);
     print!("{}", constraint_report(r, &plan.evaluation));
@@ -102,9 +104,7 @@ pub fn plan_gait(
         plan.result.evaluations + plan.result.derivative_evaluations,
         plan.result.seconds
     );
-    if !quiet {
-        eprintln!("wrote {}", file_list(&files));
-    }
+    progress.line(&format!("wrote {}", file_list(&files)));
     let code = ExitCode::from(plan.result.status.exit_code() as u8);
     Ok((plan, code, files))
 }
@@ -123,21 +123,15 @@ pub fn sweep(
         settings: settings(ts)?,
         ..PlanRequest::default()
     };
-    if !quiet {
-        eprintln!(
-            "sweeping {} speeds on {} (T_s = {ts} s, two threads)",
-            speeds.len(),
-            r.name
-        );
-    }
-    let result = gaitlab::plan::sweep::sweep(&r, &speeds, &req, &|p| {
-        if !quiet {
-            eprintln!(
-                "  v = {:.3} m/s: {} J = {:.4} ({} iterations, {:.2} s)",
-                p.speed, p.status, p.criterion, p.iterations, p.seconds
-            );
-        }
-    });
+    let mut progress = Progress::new(quiet);
+    progress.line(&format!(
+        "sweeping {} speeds on {} (T_s = {ts} s, two threads)",
+        speeds.len(),
+        r.name
+    ));
+    let bar = progress.sweep(speeds.len());
+    let result = gaitlab::plan::sweep::sweep(&r, &speeds, &req, &|p| bar.point(p));
+    drop(bar);
     write_atomic(&output.join("sweep.csv"), result.to_csv().as_bytes())?;
     write_atomic(
         &output.join("sweep.json"),
@@ -167,12 +161,10 @@ pub fn sweep(
         ),
         None => println!("no speed was feasible"),
     }
-    if !quiet {
-        eprintln!(
-            "wrote {0}/sweep.csv, {0}/sweep.json, {0}/criterion_vs_speed.png/.svg ({1:.1} s)",
-            output.display(),
-            result.seconds
-        );
-    }
+    progress.line(&format!(
+        "wrote {0}/sweep.csv, {0}/sweep.json, {0}/criterion_vs_speed.png/.svg ({1:.1} s)",
+        output.display(),
+        result.seconds
+    ));
     Ok(())
 }

@@ -1,26 +1,297 @@
-//! Progress lines on standard error (silenced by `--quiet`).
+//! Progress on standard error, fitted to where it is shown: on a terminal, progress bars with
+//! the rate and the time left (indicatif); otherwise (a log file, CI) one plain line per stage,
+//! with no carriage returns; nothing at all with `--quiet`. The library only reports through
+//! callbacks; all rendering happens here.
 
 use gaitlab::optim::IterationLog;
+use gaitlab::plan::sweep::SweepPoint;
+use gaitlab::validate::run::Progress as ScenarioProgress;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use std::io::IsTerminal;
+use std::time::Instant;
 
-/// One line per SQP iteration.
-pub fn iterations(quiet: bool) -> impl FnMut(&IterationLog) {
-    move |l| {
-        if !quiet {
-            eprintln!(
-                "  iter {:>3}  J/J0 {:>10.6}  violation {:>9.2e}  step {:>9.2e}  KKT {:>9.2e}  QP rows {:>4}",
-                l.iter, l.f, l.violation, l.step_norm, l.kkt, l.qp_rows
-            );
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Mode {
+    Quiet,
+    Bars,
+    Lines,
+}
+
+/// The progress of one command.
+pub struct Progress {
+    mode: Mode,
+    bar: Option<ProgressBar>,
+    /// The stage on the bar (or, in line mode, the one to report when it ends).
+    stage: Option<Stage>,
+}
+
+/// What the current stage is doing, for its closing line.
+struct Stage {
+    label: String,
+    started: Instant,
+    /// Last iteration seen (plans) or half steps done (replays).
+    last_iteration: Option<IterationLog>,
+    half_steps: usize,
+    steps_per_half: u64,
+    /// Half steps of the replay, and the one on the bar's message.
+    total_half: usize,
+    shown: Option<usize>,
+}
+
+/// A bar style; `{rate}` in the template is the rate in `unit` per second (times `scale`
+/// shown after it as a real-time factor when `scale` is given: simulated seconds per second).
+fn style(template: &str, unit: &'static str, scale: Option<f64>) -> ProgressStyle {
+    ProgressStyle::with_template(template)
+        .expect("progress templates are valid")
+        .with_key(
+            "rate",
+            move |s: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+                let r = s.per_sec();
+                let _ = match scale {
+                    Some(k) => write!(w, "{r:.0} {unit}/s, ×{:.1} real time", r * k),
+                    None if r < 10.0 => write!(w, "{r:.2} {unit}/s"),
+                    None => write!(w, "{r:.0} {unit}/s"),
+                };
+            },
+        )
+        .progress_chars("█▉▊▋▌▍▎▏ ")
+}
+
+impl Progress {
+    /// Bars on a terminal, lines elsewhere, nothing when `quiet`.
+    pub fn new(quiet: bool) -> Progress {
+        let mode = if quiet {
+            Mode::Quiet
+        } else if std::io::stderr().is_terminal() {
+            Mode::Bars
+        } else {
+            Mode::Lines
+        };
+        Progress {
+            mode,
+            bar: None,
+            stage: None,
+        }
+    }
+
+    /// A line of its own (above a bar, if one is drawn).
+    pub fn line(&self, text: &str) {
+        match (self.mode, &self.bar) {
+            (Mode::Quiet, _) => {}
+            (Mode::Bars, Some(bar)) => bar.println(text),
+            _ => eprintln!("{text}"),
+        }
+    }
+
+    fn start_bar(&mut self, len: u64, label: &str, style: ProgressStyle) {
+        if self.mode == Mode::Bars {
+            let bar = ProgressBar::with_draw_target(Some(len), ProgressDrawTarget::stderr());
+            bar.set_style(style);
+            bar.set_prefix(label.to_string());
+            self.bar = Some(bar);
+        }
+    }
+
+    fn end_stage(&mut self) {
+        if let Some(bar) = self.bar.take() {
+            bar.finish_and_clear();
+        }
+        if let Some(st) = self.stage.take() {
+            let secs = st.started.elapsed().as_secs_f64();
+            let text = match (&st.last_iteration, st.steps_per_half) {
+                (Some(l), _) => format!(
+                    "{}: {} SQP iterations, J/J0 {:.6}, violation {:.2e} ({secs:.1} s)",
+                    st.label, l.iter, l.f, l.violation
+                ),
+                (None, 0) => format!("{}: done ({secs:.1} s)", st.label),
+                (None, _) => format!(
+                    "{}: {} half steps simulated ({secs:.1} s)",
+                    st.label, st.half_steps
+                ),
+            };
+            self.line(&text);
+        }
+    }
+
+    /// The start of a planning stage: SQP iterations against the iteration `limit` (the bar's
+    /// time left is an upper bound: the solver usually stops well before the limit).
+    pub fn plan_start(&mut self, label: &str, limit: usize) {
+        self.end_stage();
+        if self.mode == Mode::Quiet {
+            return;
+        }
+        let t = "{prefix} [{bar:28}] iteration {pos} (limit {len}) · {rate} · at most {eta} left · {msg}";
+        self.start_bar(limit as u64, label, style(t, "it", None));
+        self.stage = Some(Stage {
+            label: label.to_string(),
+            started: Instant::now(),
+            last_iteration: None,
+            half_steps: 0,
+            steps_per_half: 0,
+            total_half: 0,
+            shown: None,
+        });
+    }
+
+    /// One SQP iteration.
+    pub fn iteration(&mut self, l: &IterationLog) {
+        if let Some(bar) = &self.bar {
+            bar.set_position(l.iter as u64);
+            bar.set_message(format!("J/J0 {:.6}, violation {:.1e}", l.f, l.violation));
+        }
+        if let Some(st) = &mut self.stage {
+            st.last_iteration = Some(l.clone());
+        }
+    }
+
+    /// The end of the current stage (its closing line in line mode, and on a terminal too).
+    pub fn finish(&mut self) {
+        self.end_stage();
+    }
+
+    /// A replay of `half_steps` half steps of `ts` at time step `dt`.
+    pub fn replay_start(&mut self, label: &str, half_steps: usize, ts: f64, dt: f64) {
+        self.end_stage();
+        if self.mode == Mode::Quiet {
+            return;
+        }
+        let per = (ts / dt).round().max(1.0) as u64;
+        let t = "{prefix} [{bar:28}] {msg} · {rate} · {eta} left";
+        self.start_bar(half_steps as u64 * per, label, style(t, "steps", Some(dt)));
+        self.stage = Some(Stage {
+            label: label.to_string(),
+            started: Instant::now(),
+            last_iteration: None,
+            half_steps: 0,
+            steps_per_half: per,
+            total_half: half_steps,
+            shown: None,
+        });
+        self.step(0, 0.0, dt);
+    }
+
+    /// A simulated step: `k` is the half step, `t` the time within it.
+    pub fn step(&mut self, k: usize, t: f64, dt: f64) {
+        let (Some(st), Some(bar)) = (&mut self.stage, &self.bar) else {
+            return;
+        };
+        let total = st.total_half as u64 * st.steps_per_half;
+        bar.set_position((k as u64 * st.steps_per_half + (t / dt).round() as u64).min(total));
+        if st.shown != Some(k) {
+            st.shown = Some(k);
+            bar.set_message(format!(
+                "half step {}/{}",
+                (k + 1).min(st.total_half),
+                st.total_half
+            ));
+        }
+    }
+
+    /// The replay ended with `done` half steps completed.
+    pub fn replay_end(&mut self, done: usize, fell: bool) {
+        if let Some(st) = &mut self.stage {
+            st.half_steps = done;
+            if fell {
+                st.label.push_str(" (the robot fell)");
+            }
+        }
+        self.end_stage();
+    }
+
+    /// SQP iterations of a plan (for `plan::optimize`).
+    pub fn iterations(&mut self) -> impl FnMut(&IterationLog) + '_ {
+        move |l| self.iteration(l)
+    }
+
+    /// Half steps of a replay (for `sim::replay`); call [`Progress::replay_start`] first.
+    pub fn half_steps(&mut self, dt: f64) -> impl FnMut(usize, f64) + '_ {
+        move |k, t| self.step(k, t, dt)
+    }
+
+    /// The events of a scenario run (for `validate::run::run_scenario`), under `name`.
+    pub fn scenario<'a>(&'a mut self, name: &'a str) -> impl FnMut(ScenarioProgress) + 'a {
+        let mut dt = 1e-3;
+        move |e| match e {
+            ScenarioProgress::Planning { robot, ts, speed } => self.plan_start(
+                &format!(
+                    "  planning the {robot} gait (T_s = {ts} s{})",
+                    speed.map(|v| format!(", {v} m/s")).unwrap_or_default()
+                ),
+                300,
+            ),
+            ScenarioProgress::Iteration { log, limit } => {
+                if let Some(bar) = &self.bar {
+                    bar.set_length(limit as u64);
+                }
+                self.iteration(log)
+            }
+            ScenarioProgress::Replay {
+                what,
+                half_steps,
+                ts,
+                dt: d,
+            } => {
+                dt = d;
+                self.replay_start(&format!("  {name}: {what} at dt {d} s"), half_steps, ts, d)
+            }
+            ScenarioProgress::Step { half_step, t_half } => self.step(half_step, t_half, dt),
+            ScenarioProgress::ReplayEnd {
+                half_steps_completed,
+                fell,
+            } => self.replay_end(half_steps_completed, fell),
+        }
+    }
+
+    /// A sweep over `n` speeds: a bar of speeds on a terminal, one line per speed.
+    pub fn sweep(&mut self, n: usize) -> SweepProgress {
+        self.end_stage();
+        if self.mode == Mode::Bars {
+            let t = "{prefix} [{bar:28}] {pos}/{len} speeds · {rate} · {eta} left";
+            self.start_bar(n as u64, "  sweep", style(t, "speeds", None));
+        }
+        SweepProgress {
+            mode: self.mode,
+            bar: self.bar.take(),
         }
     }
 }
 
-/// The half step being simulated, rewritten in place.
-pub fn half_steps(quiet: bool, steps: usize) -> impl FnMut(usize, f64) {
-    let mut last = usize::MAX;
-    move |k, _t| {
-        if !quiet && k != last {
-            last = k;
-            eprint!("\r  simulating half step {}/{steps}", (k + 1).min(steps));
+impl Drop for Progress {
+    fn drop(&mut self) {
+        if let Some(bar) = self.bar.take() {
+            bar.finish_and_clear();
+        }
+    }
+}
+
+/// The sweep's callback side: called from the sweep's threads.
+pub struct SweepProgress {
+    mode: Mode,
+    bar: Option<ProgressBar>,
+}
+
+impl SweepProgress {
+    /// One optimised speed.
+    pub fn point(&self, p: &SweepPoint) {
+        let text = format!(
+            "  v = {:.3} m/s: {} J = {:.4} ({} iterations, {:.2} s)",
+            p.speed, p.status, p.criterion, p.iterations, p.seconds
+        );
+        match (self.mode, &self.bar) {
+            (Mode::Quiet, _) => {}
+            (_, Some(bar)) => {
+                bar.println(text);
+                bar.inc(1);
+            }
+            _ => eprintln!("{text}"),
+        }
+    }
+}
+
+impl Drop for SweepProgress {
+    fn drop(&mut self) {
+        if let Some(bar) = self.bar.take() {
+            bar.finish_and_clear();
         }
     }
 }

@@ -1,7 +1,7 @@
 //! `gaitlab validate`, `replay` and the main job: the planned gait in rapier against the model.
 
 use super::gait::plan_gait;
-use super::progress;
+use super::progress::Progress;
 use anyhow::Result;
 use gaitlab::model::Robot;
 use gaitlab::plan::reference::PlannedGait;
@@ -25,11 +25,15 @@ pub fn validate(scenarios: &[PathBuf], output: &Path, quiet: bool) -> Result<Exi
     let mut plans = PlanCache::default();
     let mut all_pass = true;
     let mut done = Vec::new();
+    let mut progress = Progress::new(quiet);
     for scn in &loaded {
-        if !quiet {
-            eprintln!("scenario {} ({})", scn.spec.name, scn.path.display());
-        }
-        let outcome = run_scenario(scn, &mut plans, quiet)?;
+        progress.line(&format!(
+            "scenario {} ({})",
+            scn.spec.name,
+            scn.path.display()
+        ));
+        let outcome = run_scenario(scn, &mut plans, &mut progress.scenario(&scn.spec.name))?;
+        progress.finish();
         let dir = output.join(&outcome.name);
         let files = write_report(&dir, &outcome)?;
         print!("{}", verdict_table(&outcome));
@@ -82,26 +86,24 @@ pub fn replay(
     if let Some(dt) = dt {
         settings = settings.with_dt(dt);
     }
+    let mut progress = Progress::new(quiet);
+    progress.replay_start("replaying", steps, planned.half_step.spline.duration(), settings.dt);
     let result = replay_and_compare(
         &planned.robot,
         &planned.robot,
         &planned,
         &settings,
-        &mut progress::half_steps(quiet, steps),
+        &mut progress.half_steps(settings.dt),
     )?;
-    if !quiet {
-        eprintln!();
-    }
+    progress.replay_end(result.replay.half_steps_completed, result.replay.fell);
     result.write_timeseries_csv(&output.join("timeseries.csv"))?;
     result.write_summary_json(&output.join("summary.json"))?;
     print!("{}", result.summary_text());
-    if !quiet {
-        eprintln!(
-            "wrote {}/timeseries.csv, {}/summary.json",
-            output.display(),
-            output.display()
-        );
-    }
+    progress.line(&format!(
+        "wrote {}/timeseries.csv, {}/summary.json",
+        output.display(),
+        output.display()
+    ));
     Ok(())
 }
 
@@ -115,14 +117,14 @@ pub fn main_job(quiet: bool) -> Result<ExitCode> {
     let req = PlanRequest::default();
     let root = Path::new("report");
     let gait_dir = root.join("gait");
-    let (plan, code, gait_files) = plan_gait(&r, &req, &gait_dir, quiet)?;
+    let mut progress = Progress::new(quiet);
+    let (plan, code, gait_files) = plan_gait(&r, &req, &gait_dir, &mut progress)?;
     let scn = Scenario::parse(NOMINAL, Path::new("scenarios/nominal.toml"))?;
     let mut plans = PlanCache::default();
     plans.insert(&r, req.settings.ts, None, PlannedGait::from_plan(&r, &plan));
-    if !quiet {
-        eprintln!("validating in rapier: scenario {}", scn.spec.name);
-    }
-    let outcome = run_scenario(&scn, &mut plans, quiet)?;
+    progress.line(&format!("validating in rapier: scenario {}", scn.spec.name));
+    let outcome = run_scenario(&scn, &mut plans, &mut progress.scenario(&scn.spec.name))?;
+    progress.finish();
     let dir = root.join(&outcome.name);
     let files = write_report(&dir, &outcome)?;
     let site = Site {

@@ -6,6 +6,7 @@
 use super::{replay_and_compare, Validation};
 use crate::gait::half_step::HalfStep;
 use crate::model::{Robot, NJ};
+use crate::optim::IterationLog;
 use crate::plan::reference::PlannedGait;
 use crate::plan::{optimize, PlanRequest};
 use crate::sim::reference::{PlannedImpact, RefSample, Reference};
@@ -19,6 +20,36 @@ use std::collections::BTreeMap;
 /// The rigid-foot variant (`normal_force_rms_frac_weight`, the planner's assumption) adds the
 /// stance foot's rocking in the compliant contact, which is not a property of the dynamics.
 pub const CENTRAL_METRIC: &str = "mb_normal_force_rms_frac_weight";
+
+/// What [`run_scenario`] reports while it works; the caller renders it (the library prints
+/// nothing).
+#[derive(Debug, Clone, Copy)]
+pub enum Progress<'a> {
+    /// A gait is being planned (the scenario gives `ts`, not a gait directory).
+    Planning {
+        robot: &'a str,
+        ts: f64,
+        speed: Option<f64>,
+    },
+    /// One SQP iteration of that plan, against the iteration limit.
+    Iteration { log: &'a IterationLog, limit: usize },
+    /// A replay starts: what it is for (`scenario run`, `convergence study`, `detection, mass
+    /// ×1.05`, `the run without the push`), how many half steps of which duration, at which
+    /// time step.
+    Replay {
+        what: &'a str,
+        half_steps: usize,
+        ts: f64,
+        dt: f64,
+    },
+    /// One simulated step of the current replay: the half step and the time within it.
+    Step { half_step: usize, t_half: f64 },
+    /// The current replay has ended.
+    ReplayEnd {
+        half_steps_completed: usize,
+        fell: bool,
+    },
+}
 
 /// One metric against its tolerance.
 #[derive(Debug, Clone, Serialize)]
@@ -154,25 +185,27 @@ impl PlanCache {
         ts: f64,
         speed: Option<f64>,
         file: &str,
-        quiet: bool,
+        progress: &mut dyn FnMut(Progress),
     ) -> Result<PlannedGait, ValidateError> {
         let key = Self::key(robot, ts, speed);
         if let Some(p) = self.plans.get(&key) {
             return Ok(p.clone());
         }
-        if !quiet {
-            eprintln!(
-                "  planning the {} gait (T_s = {ts} s{})",
-                robot.name,
-                speed.map(|v| format!(", {v} m/s")).unwrap_or_default()
-            );
-        }
+        progress(Progress::Planning {
+            robot: &robot.name,
+            ts,
+            speed,
+        });
         let mut req = PlanRequest {
             speed,
             ..PlanRequest::default()
         };
         req.settings.ts = ts;
-        let plan = optimize(robot, &req, &mut |_| {}).map_err(|source| ValidateError::Plan {
+        let limit = req.sqp.max_iter;
+        let plan = optimize(robot, &req, &mut |log| {
+            progress(Progress::Iteration { log, limit })
+        })
+        .map_err(|source| ValidateError::Plan {
             file: file.into(),
             source,
         })?;
@@ -271,11 +304,42 @@ fn perturbed(
     robot.scaled(link, mass, m.inertia, m.com)
 }
 
-/// Runs one scenario. `plans` caches planned gaits across scenarios.
+/// One replay with its progress events (see [`Progress`]).
+fn replay_with_progress(
+    sim_robot: &Robot,
+    model: &Robot,
+    reference: &dyn Reference,
+    settings: &SimSettings,
+    what: &str,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<Validation, crate::sim::SimError> {
+    progress(Progress::Replay {
+        what,
+        half_steps: settings.half_steps,
+        ts: reference.ts(),
+        dt: settings.dt,
+    });
+    let result = replay_and_compare(sim_robot, model, reference, settings, &mut |k, t| {
+        progress(Progress::Step {
+            half_step: k,
+            t_half: t,
+        })
+    });
+    if let Ok(v) = &result {
+        progress(Progress::ReplayEnd {
+            half_steps_completed: v.replay.half_steps_completed,
+            fell: v.replay.fell,
+        });
+    }
+    result
+}
+
+/// Runs one scenario. `plans` caches planned gaits across scenarios; `progress` hears about
+/// the planning and every replay (it may ignore them: `&mut |_| {}`).
 pub fn run_scenario(
     scn: &Scenario,
     plans: &mut PlanCache,
-    quiet: bool,
+    progress: &mut dyn FnMut(Progress),
 ) -> Result<ScenarioOutcome, ValidateError> {
     let file = scn.path.display().to_string();
     let spec = &scn.spec;
@@ -289,7 +353,7 @@ pub fn run_scenario(
                 })?
                 .0
         }
-        (None, Some(ts)) => plans.get(&robot, ts, spec.gait.speed, &file, quiet)?,
+        (None, Some(ts)) => plans.get(&robot, ts, spec.gait.speed, &file, progress)?,
         (None, None) => {
             return Err(ScenarioError::Invalid {
                 file,
@@ -351,40 +415,30 @@ pub fn run_scenario(
         .perturbation
         .as_ref()
         .map(|p| std::array::from_fn(|j| p.joint_velocity[j]));
-    let run = |settings: &SimSettings, model: &PlannedGait| -> Result<Validation, ValidateError> {
-        let mut last = usize::MAX;
-        let mut progress = |k: usize, _t: f64| {
-            if !quiet && k < settings.half_steps && k != last {
-                last = k;
-                eprint!(
-                    "\r  {}: dt {} s, half step {}/{}   ",
-                    spec.name,
-                    settings.dt,
-                    k + 1,
-                    settings.half_steps
-                );
-            }
-        };
-        // Predictions come from the analytic model, not from the simulated robot.
-        let result = match perturbation {
-            Some(dq) => replay_and_compare(
+    let sim_err = |source| ValidateError::Sim {
+        file: file.clone(),
+        source,
+    };
+    // Predictions come from the analytic model, not from the simulated robot.
+    let run = |settings: &SimSettings,
+                   model: &PlannedGait,
+                   what: &str,
+                   progress: &mut dyn FnMut(Progress)|
+     -> Result<Validation, ValidateError> {
+        match perturbation {
+            Some(dq) => replay_with_progress(
                 &sim_robot,
                 &model.robot,
                 &Perturbed { inner: model, dq },
                 settings,
-                &mut progress,
+                what,
+                progress,
             ),
-            None => replay_and_compare(&sim_robot, &model.robot, model, settings, &mut progress),
-        };
-        if !quiet {
-            eprint!("\r{:60}\r", "");
+            None => replay_with_progress(&sim_robot, &model.robot, model, settings, what, progress),
         }
-        result.map_err(|source| ValidateError::Sim {
-            file: file.clone(),
-            source,
-        })
+        .map_err(sim_err)
     };
-    let result = run(&settings, &model_gait)?;
+    let result = run(&settings, &model_gait, "scenario run", progress)?;
     let metrics = metric_map(&result);
     let verdicts = judge(&spec.tolerances, &metrics);
     let passed = !result.replay.fell
@@ -397,7 +451,7 @@ pub fn run_scenario(
         let mut rows = Vec::new();
         for &dt in &spec.convergence {
             let st = settings.clone().with_dt(dt);
-            let r = run(&st, &model_gait)?;
+            let r = run(&st, &model_gait, "convergence study", progress)?;
             rows.push(ConvergenceRow {
                 dt,
                 metrics: metric_map(&r),
@@ -418,11 +472,15 @@ pub fn run_scenario(
                 // The model drives the feed-forward as well as the predictions, so each factor
                 // is simulated anew.
                 let g = model_view(&model_r, &planned, &file)?;
-                let r = replay_and_compare(&sim_r, &g.robot, &g, &settings, &mut |_, _| {})
-                    .map_err(|source| ValidateError::Sim {
-                        file: file.clone(),
-                        source,
-                    })?;
+                let r = replay_with_progress(
+                    &sim_r,
+                    &g.robot,
+                    &g,
+                    &settings,
+                    &format!("detection, mass ×{factor}"),
+                    progress,
+                )
+                .map_err(sim_err)?;
                 let v = judge(&spec.tolerances, &metric_map(&r));
                 let failing: Vec<String> = v
                     .iter()
@@ -452,17 +510,15 @@ pub fn run_scenario(
     let recovery = match &spec.perturbation {
         Some(_) => {
             // The same run without the push sets the level the tracking must come back to.
-            let unperturbed = replay_and_compare(
+            let unperturbed = replay_with_progress(
                 &sim_robot,
                 &model_gait.robot,
                 &model_gait,
                 &settings,
-                &mut |_, _| {},
+                "the run without the push",
+                progress,
             )
-            .map_err(|source| ValidateError::Sim {
-                file: file.clone(),
-                source,
-            })?;
+            .map_err(sim_err)?;
             Some(recovery_summary(&result, &unperturbed))
         }
         None => None,

@@ -1,0 +1,305 @@
+//! The report site (issue 13): the player's motion data is the plan walked through the leg
+//! exchange and the simulation as rapier measured it, in one world; the stick diagrams sit in
+//! the half step's model frame; the pages link only to files that exist and load nothing from
+//! the network; progress in a log is one plain line per stage.
+
+use gaitlab::kinematics::forward_kinematics;
+use gaitlab::model::{Robot, NL};
+use gaitlab::plan::reference::PlannedGait;
+use gaitlab::plan::{optimize, PlanRequest};
+use gaitlab::report::body::Body;
+use gaitlab::report::player_data::{plan_placements, PlayerData, Placement, RATE};
+use gaitlab::report::stick;
+use gaitlab::sim::frame::{relabel, Side};
+use gaitlab::sim::SimSettings;
+use gaitlab::validate::{replay_and_compare, Validation};
+use nalgebra::Vector3;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::OnceLock;
+
+/// The optimal SPEJBL gait and its ten-half-step replay, computed once.
+fn run() -> &'static (PlannedGait, Validation) {
+    static R: OnceLock<(PlannedGait, Validation)> = OnceLock::new();
+    R.get_or_init(|| {
+        let r = Robot::spejbl();
+        let plan = optimize(&r, &PlanRequest::default(), &mut |_| {}).unwrap();
+        let g = PlannedGait::from_plan(&r, &plan);
+        let v = replay_and_compare(&r, &r, &g, &SimSettings::default(), &mut |_, _| {}).unwrap();
+        (g, v)
+    })
+}
+
+fn up() -> Vector3<f64> {
+    Vector3::y()
+}
+
+#[test]
+fn the_plan_chained_by_the_leg_exchange_is_continuous_and_stands_on_the_ground() {
+    let (g, _) = run();
+    let r = &g.robot;
+    let body = Body::new(r);
+    let places = plan_placements(g, Side::Right, 6);
+    let hs = &g.half_step;
+    let pose = |p: &Placement, q: &[f64; 12]| {
+        let f13 = forward_kinematics(r, q)[NL];
+        body.pose(r, &p.right_sole(&f13), &relabel(r, p.stance, q))
+    };
+    for k in 0..places.len() - 1 {
+        // The end of half step k and the start of k + 1 are one configuration of the robot:
+        // q_i = E q_f (eq. 14) seen from the next stance frame.
+        let end = pose(&places[k], &hs.q_f);
+        let start = pose(&places[k + 1], &hs.q_i);
+        for (a, b) in end.points().zip(start.points()) {
+            assert!((a - b).norm() < 1e-9, "half step {k}: {a:?} against {b:?}");
+        }
+        // The stance sole lies flat on the ground where the model frame says, mirrored or not.
+        let mid = hs.spline.eval(0.5 * hs.spline.duration()).q;
+        let p = pose(&places[k], &mid);
+        let foot = match places[k].stance {
+            Side::Right => 0,
+            Side::Left => 1,
+        };
+        for (i, c) in r.foot.corners().iter().enumerate() {
+            let model = places[k].point(&Vector3::new(0.0, c[0], c[1]));
+            assert!((p.feet[foot][i] - model).norm() < 1e-9);
+            assert!(model.dot(&up()).abs() < 1e-9, "stance sole off the ground: {model:?}");
+        }
+    }
+    // Two half steps (one stride) turn the stance frame back to itself: the chain walks
+    // straight.
+    assert!((places[2].m - places[0].m).norm() < 1e-9);
+    assert!((places[4].m - places[0].m).norm() < 1e-9);
+}
+
+#[test]
+fn the_simulation_walks_with_the_plan_in_one_world() {
+    let (g, v) = run();
+    let data = PlayerData::new(g, Some((&g.robot, &v.replay)));
+    let (plan, sim) = (&data.motions[0], &data.motions[1]);
+    assert_eq!((plan.key, sim.key), ("plan", "simulation"));
+    assert_eq!(v.replay.half_steps_completed, 10);
+    let n = plan.poses.len().min(sim.poses.len());
+    assert!(n as f64 >= 10.0 * g.half_step.spline.duration() * RATE);
+    let mut worst: f64 = 0.0;
+    for i in 0..n {
+        for (a, b) in plan.poses[i].points().zip(sim.poses[i].points()) {
+            worst = worst.max((a - b).norm());
+        }
+    }
+    // rapier tracks the plan to 0.4 mrad and the stance foot slips by 0.2 mm: the two robots
+    // drawn in the world must stay together (a wrong axis or mirror would be decimetres off).
+    assert!(worst < 0.01, "plan and simulation part by {worst} m");
+    // Ten half steps carry the torso ten half-step lengths forward (world X).
+    let advance = |m: &gaitlab::report::player_data::Motion| {
+        m.poses[n - 1].torso_centre().x - m.poses[0].torso_centre().x
+    };
+    let ten_d = 10.0 * g.half_step.step_length;
+    for m in [plan, sim] {
+        assert!(
+            (advance(m) - ten_d).abs() < 0.02,
+            "{}: {} m against 10 d = {ten_d} m",
+            m.key,
+            advance(m)
+        );
+    }
+}
+
+#[test]
+fn the_simulated_cop_is_the_one_the_harness_measures() {
+    // The player computes each foot's CoP from the world contact wrench (n × M / n·F); the
+    // harness reads it in the stance sole frame (−M_z/F_x, M_y/F_x). In mid-stance the two
+    // agree to within the CoP's motion over the display interval.
+    let (g, v) = run();
+    let data = PlayerData::new(g, Some((&g.robot, &v.replay)));
+    let sim = &data.motions[1];
+    let recs = &v.replay.records;
+    let min_normal = v.replay.settings.cop_min_normal_frac * v.replay.weight;
+    let mut compared = 0;
+    for (i, loads) in sim.loads.iter().enumerate() {
+        let t = i as f64 / RATE;
+        let j = recs.partition_point(|r| r.t < t - 1e-9);
+        let Some(rec) = recs.get(j) else { break };
+        if rec.t_half < 0.1 || rec.t_half > 0.45 || rec.holding {
+            continue;
+        }
+        let view = rec.view(&g.robot, rec.stance, min_normal);
+        let (Some((y, z)), Some(load)) = (view.cop[0], loads[match rec.stance {
+            Side::Right => 0,
+            Side::Left => 1,
+        }]) else {
+            continue;
+        };
+        let mf = rec.model_frame();
+        let world = mf.a.transpose() * Vector3::new(0.0, y, z) + mf.origin;
+        assert!(
+            (world - load.cop).norm() < 0.002,
+            "t = {t}: {:?} against {:?}",
+            load.cop,
+            world
+        );
+        compared += 1;
+    }
+    assert!(compared > 200, "only {compared} samples compared");
+}
+
+#[test]
+fn the_player_data_is_compact_json_of_every_frame() {
+    let (g, v) = run();
+    let data = PlayerData::new(g, Some((&g.robot, &v.replay)));
+    let text = data.to_json();
+    assert!(text.len() < 3_000_000, "{} bytes", text.len());
+    assert!(!text.contains('<'), "must not close the script element");
+    let j: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let points = j["points"].as_u64().unwrap() as usize;
+    assert_eq!(points, j["nodes"].as_u64().unwrap() as usize + 24);
+    for m in j["motions"].as_array().unwrap() {
+        let frames = m["frames"].as_u64().unwrap() as usize;
+        let p = m["p"].as_array().unwrap();
+        assert_eq!(p.len(), frames * points * 3);
+        assert!(p.iter().all(|x| x.is_i64()));
+        assert_eq!(m["l"].as_array().unwrap().len(), frames * 12);
+        assert_eq!(m["touchdowns"].as_array().unwrap().len(), 10);
+    }
+}
+
+#[test]
+fn stick_diagrams_sit_in_the_half_steps_model_frame() {
+    let (g, v) = run();
+    let r = &g.robot;
+    let body = Body::new(r);
+    let plan = stick::plan_poses(&body, g);
+    let k = stick::sim_half_step(&v.replay);
+    assert_eq!(k % 2, 0, "the same foot in stance as the plan's half step");
+    let sim = stick::sim_poses(&body, r, &v.replay, k).unwrap();
+    for poses in [&plan, &sim] {
+        assert_eq!(poses.stance, Side::Right);
+        assert!(poses.snapshots.len() >= 10);
+        // The stance sole is R0 itself at the start of the half step (within the simulated
+        // foot's slip and sinking, a fraction of a millimetre).
+        for (i, c) in r.foot.corners().iter().enumerate() {
+            let p = poses.snapshots[0].feet[0][i];
+            assert!((p - Vector3::new(0.0, c[0], c[1])).norm() < 1e-3, "{p:?}");
+        }
+        // The swing sole lands a half-step length ahead.
+        let last = poses.snapshots.last().unwrap();
+        let centre: Vector3<f64> = (0..4).map(|i| last.feet[1][i]).sum::<Vector3<f64>>() / 4.0;
+        assert!((centre.z - g.half_step.step_length).abs() < 3e-3, "{centre:?}");
+    }
+    let dir = scratch("stick");
+    let files = stick::stick_figure(&dir.join("stick_plan"), "plan", &body, &plan).unwrap();
+    assert_eq!(files.len(), 2);
+    assert!(files.iter().all(|f| std::fs::metadata(f).unwrap().len() > 1000));
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("gaitlab-report-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Every `href="…"` and `src="…"` of an HTML page.
+fn links(html: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    for key in ["href=\"", "src=\""] {
+        let mut rest = html;
+        while let Some(i) = rest.find(key) {
+            rest = &rest[i + key.len()..];
+            let end = rest.find('"').unwrap();
+            out.push(rest[..end].to_string());
+            rest = &rest[end..];
+        }
+    }
+    out
+}
+
+fn html_pages(dir: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            out.extend(html_pages(&p));
+        } else if p.extension().is_some_and(|x| x == "html") {
+            out.push(p);
+        }
+    }
+    out.sort();
+    out
+}
+
+/// A short copy of a shipped scenario (two half steps), so the site is quick to build.
+fn short_scenario(dir: &Path, name: &str) -> PathBuf {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("scenarios/{name}.toml"));
+    let text = std::fs::read_to_string(src).unwrap();
+    let text = text.replace("half_steps = 10", "half_steps = 2");
+    assert!(text.contains("half_steps = 2"), "{name}: no half_steps key to shorten");
+    let p = dir.join(format!("{name}.toml"));
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+#[test]
+fn validate_writes_a_linked_site_with_plain_progress() {
+    let dir = scratch("site");
+    let a = short_scenario(&dir, "nominal");
+    let b = short_scenario(&dir, "low_friction");
+    let out = Command::new(env!("CARGO_BIN_EXE_gaitlab"))
+        .arg("validate")
+        .args([&a, &b])
+        .arg("-o")
+        .arg(dir.join("report"))
+        .output()
+        .unwrap();
+    // low_friction fails by design: exit status 1, and the site is written all the same.
+    assert_eq!(out.status.code(), Some(1), "{}", String::from_utf8_lossy(&out.stderr));
+    let err = String::from_utf8(out.stderr).unwrap();
+    // Standard error is not a terminal here: plain lines, one per stage, no carriage return.
+    assert!(!err.contains('\r'), "{err:?}");
+    assert!(err.lines().any(|l| l.contains("planning the SPEJBL gait") && l.contains("SQP iterations")), "{err}");
+    assert_eq!(
+        err.lines().filter(|l| l.contains("half steps simulated")).count(),
+        2,
+        "{err}"
+    );
+    let root = dir.join("report");
+    let pages = html_pages(&root);
+    let names: Vec<String> = pages
+        .iter()
+        .map(|p| p.strip_prefix(&root).unwrap().display().to_string())
+        .collect();
+    assert_eq!(names, ["index.html", "low_friction/index.html", "nominal/index.html"]);
+    for page in &pages {
+        let html = std::fs::read_to_string(page).unwrap();
+        assert!(html.len() < 3_000_000);
+        assert!(!html.contains("http://") && !html.contains("https://"), "{}", page.display());
+        for l in links(&html) {
+            let target = page.parent().unwrap().join(&l);
+            assert!(target.exists(), "{}: broken link {l}", page.display());
+        }
+    }
+    let index = std::fs::read_to_string(root.join("index.html")).unwrap();
+    for want in ["nominal/index.html", "low_friction/index.html", "stick_plan.png", "stick_simulation.png", "cop_paths.png", "id=\"player-data\""] {
+        assert!(index.contains(want), "index.html lacks {want}");
+    }
+    let md = std::fs::read_to_string(root.join("summary.md")).unwrap();
+    assert!(md.contains("| `nominal` | PASS |") && md.contains("| `low_friction` | **FAIL** |"), "{md}");
+    // Every file summary.md names exists.
+    let mut rest = md.as_str();
+    while let Some(i) = rest.find("](") {
+        rest = &rest[i + 2..];
+        let end = rest.find(')').unwrap();
+        assert!(root.join(&rest[..end]).exists(), "summary.md: {}", &rest[..end]);
+        rest = &rest[end..];
+    }
+    // Quiet means quiet.
+    let quiet = Command::new(env!("CARGO_BIN_EXE_gaitlab"))
+        .args(["-q", "validate"])
+        .arg(&a)
+        .arg("-o")
+        .arg(dir.join("quiet"))
+        .output()
+        .unwrap();
+    assert!(quiet.status.success());
+    assert_eq!(String::from_utf8_lossy(&quiet.stderr), "");
+}
