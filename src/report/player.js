@@ -458,7 +458,7 @@
   }
 
   // ---- the frame ----
-  let t = 0, playing = true, speed = 1, dirty = true, lastNow = null, drawn = 0;
+  let t = 0, playing = true, speed = 1, dirty = true, lastNow = null, drawn = {};
   function followTarget() {
     const m = (byKey.simulation && byKey.simulation.visible) ? byKey.simulation : motions.find(function (x) { return x.visible; }) || motions[0];
     if (!m || m.frames === 0) return;
@@ -480,14 +480,16 @@
     visible.forEach(function (m) { drawGroundMarks(g, m, t); });
     if (showShadow.checked) visible.filter(function (m) { return !m.style.wire; }).forEach(function (m) { drawShadow(g, m, at(m, t)); });
     // Solid bodies depth-sorted together, then the wireframes over them.
-    drawn = 0;
+    drawn = {};
     [false, true].forEach(function (wire) {
       const prims = [];
-      visible.filter(function (m) { return !!m.style.wire === wire; })
-        .forEach(function (m) { robotPrimitives(prims, m, at(m, t)); });
+      visible.filter(function (m) { return !!m.style.wire === wire; }).forEach(function (m) {
+        const before = prims.length;
+        robotPrimitives(prims, m, at(m, t));
+        drawn[m.key] = prims.length - before;
+      });
       prims.sort(function (a, b) { return b.z - a.z; });
       prims.forEach(function (p) { p.draw(g); });
-      drawn += prims.length;
     });
     drawTimeline();
     updateReadout();
@@ -674,7 +676,8 @@
   draw();
   dirty = false;
   document.body.setAttribute('data-player', 'ready');
-  document.body.setAttribute('data-primitives', String(drawn));
+  // What the first frame drew, per motion (read by the browser test).
+  document.body.setAttribute('data-primitives', motions.map(function (m) { return m.key + ':' + (drawn[m.key] || 0); }).join(' '));
   document.body.setAttribute('data-frames', motions.map(function (m) { return m.key + ':' + m.frames; }).join(' '));
 
   function tick(now) {
