@@ -5,7 +5,7 @@
 
 use gaitlab::optim::IterationLog;
 use gaitlab::plan::sweep::SweepPoint;
-use gaitlab::validate::run::Progress as ScenarioProgress;
+use gaitlab::validate::run::ScenarioProgress;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
 use std::time::Instant;
@@ -235,7 +235,7 @@ impl Progress {
                 self.replay_start(&format!("  {name}: {what} at dt {d} s"), half_steps, ts, d)
             }
             ScenarioProgress::Step { half_step, t_half } => self.step(half_step, t_half, dt),
-            ScenarioProgress::ReplayEnd {
+            ScenarioProgress::ReplayDone {
                 half_steps_completed,
                 fell,
             } => self.replay_end(half_steps_completed, fell),

@@ -2,31 +2,46 @@
 
 use super::gait::plan_gait;
 use super::progress::Progress;
-use anyhow::Result;
+use super::{committed, file_list, inputs_outside};
+use anyhow::{Context, Result};
+use gaitlab::io::OutputDir;
 use gaitlab::model::Robot;
 use gaitlab::plan::reference::PlannedGait;
 use gaitlab::plan::PlanRequest;
-use gaitlab::report::{write_site, GaitRun, ScenarioRun, Site};
+use gaitlab::report::{write_index, write_scenario_pages, write_site, GaitRun, ScenarioRun, Site};
 use gaitlab::sim::SimSettings;
 use gaitlab::validate::replay_and_compare;
 use gaitlab::validate::report::{verdict_table, write_report};
-use gaitlab::validate::run::{run_scenario, PlanCache};
-use gaitlab::validate::scenario::Scenario;
+use gaitlab::validate::run::{check_inputs, run_scenario, PlanCache};
+use gaitlab::validate::scenario::{check_unique_names, Scenario};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-/// `gaitlab validate`: every scenario, its verdict table and report directory; exit 1 when a
-/// scenario does not pass.
+/// `gaitlab validate`: every scenario, its verdict table and report directory; exit 0 when
+/// every scenario's verdict is the one its `expect` says, 1 when any is not.
 pub fn validate(scenarios: &[PathBuf], output: &Path, quiet: bool) -> Result<ExitCode> {
     let loaded = scenarios
         .iter()
         .map(|p| Scenario::load(p))
         .collect::<Result<Vec<_>, _>>()?;
-    let mut plans = PlanCache::default();
-    let mut all_pass = true;
-    let mut done = Vec::new();
-    let mut progress = Progress::new(quiet);
+    check_unique_names(&loaded)?;
+    // Every input and every report location is checked before the first simulation; the
+    // reports are committed together once every scenario has run.
+    let mut dirs = Vec::with_capacity(loaded.len());
     for scn in &loaded {
+        check_inputs(scn)?;
+        let dir = output.join(&scn.spec.name);
+        let mut inputs = vec![scn.path.as_path()];
+        inputs.extend(scn.robot_path.as_deref());
+        inputs.extend(scn.gait_path.as_deref());
+        inputs_outside(&dir, &inputs)?;
+        dirs.push(OutputDir::begin(&dir)?);
+    }
+    let mut plans = PlanCache::default();
+    let mut unexpected = Vec::new();
+    let mut progress = Progress::new(quiet);
+    let mut done = Vec::with_capacity(loaded.len());
+    for (scn, out) in loaded.iter().zip(&dirs) {
         progress.line(&format!(
             "scenario {} ({})",
             scn.spec.name,
@@ -34,40 +49,56 @@ pub fn validate(scenarios: &[PathBuf], output: &Path, quiet: bool) -> Result<Exi
         ));
         let outcome = run_scenario(scn, &mut plans, &mut progress.scenario(&scn.spec.name))?;
         progress.finish();
-        let dir = output.join(&outcome.name);
-        let files = write_report(&dir, &outcome)?;
+        let files = write_report(out.path(), &outcome)?;
         print!("{}", verdict_table(&outcome));
-        println!("  report: {}/index.html, {}/summary.md\n", dir.display(), dir.display());
-        all_pass &= outcome.passed;
-        done.push((outcome, dir, files));
+        println!(
+            "  report: {0}/index.html, {0}/summary.md\n",
+            out.target().display()
+        );
+        if !outcome.as_expected {
+            unexpected.push(outcome.name.clone());
+        }
+        done.push((outcome, files));
     }
-    let command = std::iter::once("gaitlab validate".to_string())
-        .chain(scenarios.iter().map(|p| p.display().to_string()))
-        .collect::<Vec<_>>()
-        .join(" ");
+    // The scenario pages go into the directories before they are committed; the index, which
+    // links them, after.
     let site = Site {
-        command,
+        command: std::iter::once("gaitlab validate".to_string())
+            .chain(scenarios.iter().map(|p| p.display().to_string()))
+            .collect::<Vec<_>>()
+            .join(" "),
         gait: None,
         scenarios: done
             .iter()
-            .map(|(outcome, dir, files)| ScenarioRun {
+            .zip(&dirs)
+            .map(|((outcome, files), out)| ScenarioRun {
                 outcome,
-                dir: dir.clone(),
+                dir: out.path().to_path_buf(),
+                href: PathBuf::from(&outcome.name),
                 files: files.clone(),
             })
             .collect(),
     };
-    write_site(output, &site)?;
+    let pages = write_scenario_pages(&site)?;
+    for out in dirs {
+        out.commit()?;
+    }
+    write_index(output, &site, &pages)?;
     println!(
-        "report index: {}/index.html, {}/summary.md",
-        output.display(),
+        "report index: {0}/index.html, {0}/summary.md",
         output.display()
     );
-    Ok(if all_pass {
-        ExitCode::SUCCESS
+    if unexpected.is_empty() {
+        println!("{} scenario(s): every verdict as expected", loaded.len());
+        Ok(ExitCode::SUCCESS)
     } else {
-        ExitCode::from(1)
-    })
+        println!(
+            "{} scenario(s): NOT as expected: {}",
+            loaded.len(),
+            unexpected.join(", ")
+        );
+        Ok(ExitCode::from(1))
+    }
 }
 
 /// `gaitlab replay`: a gait directory replayed in rapier and compared with the model.
@@ -86,6 +117,9 @@ pub fn replay(
     if let Some(dt) = dt {
         settings = settings.with_dt(dt);
     }
+    settings.validate().context("--steps/--dt")?;
+    inputs_outside(output, &[gait])?;
+    let out = OutputDir::begin(output)?;
     let mut progress = Progress::new(quiet);
     progress.replay_start("replaying", steps, planned.half_step.spline.duration(), settings.dt);
     let result = replay_and_compare(
@@ -94,16 +128,25 @@ pub fn replay(
         &planned,
         &settings,
         &mut progress.half_steps(settings.dt),
-    )?;
+    )
+    .with_context(|| format!("{}: simulation", gait.display()))?;
     progress.replay_end(result.replay.half_steps_completed, result.replay.fell);
-    result.write_timeseries_csv(&output.join("timeseries.csv"))?;
-    result.write_summary_json(&output.join("summary.json"))?;
+    let csv = result.timeseries_csv();
+    if let Err((line, column)) = gaitlab::io::check_csv_finite(&csv) {
+        anyhow::bail!(
+            "{}: the simulation diverged (timeseries.csv line {line}, column {column} is not finite)",
+            gait.display()
+        );
+    }
+    let files = vec![
+        out.path().join("timeseries.csv"),
+        out.path().join("summary.json"),
+    ];
+    gaitlab::io::write_atomic(&files[0], csv.as_bytes())?;
+    result.write_summary_json(&files[1])?;
     print!("{}", result.summary_text());
-    progress.line(&format!(
-        "wrote {}/timeseries.csv, {}/summary.json",
-        output.display(),
-        output.display()
-    ));
+    let files = committed(out, files)?;
+    progress.line(&format!("wrote {}", file_list(&files)));
     Ok(())
 }
 
@@ -116,8 +159,9 @@ pub fn main_job(quiet: bool) -> Result<ExitCode> {
     let r = Robot::spejbl();
     let req = PlanRequest::default();
     let root = Path::new("report");
-    let gait_dir = root.join("gait");
+    let out = OutputDir::begin(root)?;
     let mut progress = Progress::new(quiet);
+    let gait_dir = out.path().join("gait");
     let (plan, code, gait_files) = plan_gait(&r, &req, &gait_dir, &mut progress)?;
     let scn = Scenario::parse(NOMINAL, Path::new("scenarios/nominal.toml"))?;
     let mut plans = PlanCache::default();
@@ -126,27 +170,30 @@ pub fn main_job(quiet: bool) -> Result<ExitCode> {
     let outcome = run_scenario(&scn, &mut plans, &mut progress.scenario(&scn.spec.name))?;
     progress.finish();
     let dir = root.join(&outcome.name);
-    let files = write_report(&dir, &outcome)?;
+    let scn_dir = out.path().join(&outcome.name);
+    let files = write_report(&scn_dir, &outcome)?;
     let site = Site {
         command: "gaitlab".into(),
         gait: Some(GaitRun {
             plan: &plan,
             dir: gait_dir,
+            href: PathBuf::from("gait"),
             files: gait_files,
         }),
         scenarios: vec![ScenarioRun {
             outcome: &outcome,
-            dir: dir.clone(),
+            dir: scn_dir,
+            href: PathBuf::from(&outcome.name),
             files,
         }],
     };
-    write_site(root, &site)?;
+    write_site(out.path(), &site)?;
+    out.commit()?;
     print!("\n{}", verdict_table(&outcome));
     println!("\nfigures and data: {}/ (gait: stance_normal_reaction, joint_trajectories, cop_in_foot, torques)", root.join("gait").display());
     println!("validation report: {}/summary.md (normal_force, moments, cop_paths, impact_velocity_jumps, tracking_error, stick_plan, stick_simulation)", dir.display());
     println!(
-        "report: {}/index.html (the walk player, every figure), {}/summary.md",
-        root.display(),
+        "report: {0}/index.html (the walk player and every figure), {0}/summary.md",
         root.display()
     );
     println!(

@@ -5,7 +5,7 @@
 
 use super::html::{badge, esc, figure, headline, href, num, page, player_section, table};
 use super::scenario_page::{caption, pngs, scenario_headline, verdict_line};
-use super::{relative, GaitNumbers, ScenarioExtras, Site};
+use super::{link, GaitNumbers, ScenarioPages, Site};
 use crate::plan::reference::PlannedGait;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
@@ -15,7 +15,7 @@ fn stem(p: &Path) -> String {
 }
 
 /// Verdict, expected, half steps, T_s, d, v, J and the failing metrics of each scenario.
-fn verdict_rows(root: &Path, site: &Site, extras: &[ScenarioExtras]) -> Vec<Vec<String>> {
+fn verdict_rows(site: &Site, extras: &[ScenarioPages]) -> Vec<Vec<String>> {
     site.scenarios
         .iter()
         .zip(extras)
@@ -31,7 +31,7 @@ fn verdict_rows(root: &Path, site: &Site, extras: &[ScenarioExtras]) -> Vec<Vec<
             vec![
                 format!(
                     "<a href=\"{}\">{}</a>",
-                    href(&relative(root, &x.page)),
+                    href(&link(site, &x.page)),
                     esc(&o.name)
                 ),
                 verdict_line(o),
@@ -61,7 +61,7 @@ const VERDICT_HEAD: [&str; 8] = [
     "failing",
 ];
 
-fn gait_section(root: &Path, site: &Site) -> String {
+fn gait_section(site: &Site) -> String {
     let Some(gr) = &site.gait else {
         return String::new();
     };
@@ -96,7 +96,7 @@ fn gait_section(root: &Path, site: &Site) -> String {
         .iter()
         .filter(|f| f.extension().is_none_or(|e| e != "png" && e != "svg"))
         .map(|f| {
-            let rel = relative(root, f);
+            let rel = link(site, f);
             format!("<a href=\"{}\">{}</a>", href(&rel), esc(&rel.display().to_string()))
         })
         .collect();
@@ -104,10 +104,10 @@ fn gait_section(root: &Path, site: &Site) -> String {
     s
 }
 
-fn gallery(root: &Path, files: &[&Path]) -> String {
+fn gallery(site: &Site, files: &[&Path]) -> String {
     let mut s = String::from("<div class=\"gallery\">\n");
     for p in files {
-        s.push_str(&figure(&href(&relative(root, p)), &caption(&stem(p))));
+        s.push_str(&figure(&href(&link(site, p)), &caption(&stem(p))));
     }
     s.push_str("</div>\n");
     s
@@ -115,9 +115,8 @@ fn gallery(root: &Path, files: &[&Path]) -> String {
 
 /// `index.html`. `player` is the JSON of the first scenario's player.
 pub fn index_page(
-    root: &Path,
     site: &Site,
-    extras: &[ScenarioExtras],
+    extras: &[ScenarioPages],
     player: Option<&str>,
 ) -> String {
     let mut b = String::new();
@@ -148,10 +147,10 @@ pub fn index_page(
         let _ = write!(
             b,
             "<h2>Verdicts</h2>\n{}",
-            table(&VERDICT_HEAD, &verdict_rows(root, site, extras))
+            table(&VERDICT_HEAD, &verdict_rows(site, extras))
         );
     }
-    b.push_str(&gait_section(root, site));
+    b.push_str(&gait_section(site));
     if let (Some(run), Some(_)) = (site.scenarios.first(), player) {
         let _ = write!(
             b,
@@ -167,24 +166,24 @@ pub fn index_page(
     b.push_str("<h2>Figures</h2>\n");
     if let Some(gr) = &site.gait {
         b.push_str("<h3>The planned gait</h3>\n");
-        b.push_str(&gallery(root, &pngs(&gr.files)));
+        b.push_str(&gallery(site, &pngs(&gr.files)));
     }
     for (run, x) in site.scenarios.iter().zip(extras) {
         let _ = write!(
             b,
             "<h3>Scenario <a href=\"{}\"><code>{}</code></a></h3>\n",
-            href(&relative(root, &x.page)),
+            href(&link(site, &x.page)),
             esc(&run.outcome.name)
         );
         let mut figs = pngs(&x.sticks);
         figs.extend(pngs(&run.files));
-        b.push_str(&gallery(root, &figs));
+        b.push_str(&gallery(site, &figs));
     }
     page("gaitlab report", &b, player)
 }
 
-fn md_link(root: &Path, p: &Path) -> String {
-    let rel = relative(root, p);
+fn md_link(site: &Site, p: &Path) -> String {
+    let rel = link(site, p);
     format!("[{}]({})", rel.display(), href(&rel))
 }
 
@@ -200,7 +199,7 @@ fn gait_line(g: &PlannedGait) -> String {
 }
 
 /// `summary.md`: the verdicts and where every page, figure and data file is.
-pub fn summary_markdown(root: &Path, site: &Site, extras: &[ScenarioExtras]) -> String {
+pub fn summary_markdown(site: &Site, extras: &[ScenarioPages]) -> String {
     let mut s = String::from("# gaitlab report\n\n");
     let _ = writeln!(
         s,
@@ -215,7 +214,7 @@ pub fn summary_markdown(root: &Path, site: &Site, extras: &[ScenarioExtras]) -> 
                 .files
                 .iter()
                 .find(|f| f.file_name().is_some_and(|n| n == "summary.md"))
-                .map(|f| md_link(root, f))
+                .map(|f| md_link(site, f))
                 .unwrap_or_default();
             let _ = writeln!(
                 s,
@@ -230,7 +229,7 @@ pub fn summary_markdown(root: &Path, site: &Site, extras: &[ScenarioExtras]) -> 
                 },
                 o.half_steps_completed,
                 o.half_steps,
-                md_link(root, &x.page),
+                md_link(site, &x.page),
                 summary
             );
         }
@@ -249,7 +248,7 @@ pub fn summary_markdown(root: &Path, site: &Site, extras: &[ScenarioExtras]) -> 
             gr.plan.result.iterations,
             ev.max_violation
         );
-        file_list(&mut s, root, &gr.files);
+        file_list(&mut s, site, &gr.files);
     }
     for (run, x) in site.scenarios.iter().zip(extras) {
         let o = run.outcome;
@@ -257,24 +256,24 @@ pub fn summary_markdown(root: &Path, site: &Site, extras: &[ScenarioExtras]) -> 
         if let Some(g) = &o.planned {
             let _ = writeln!(s, "Gait: {}.\n", gait_line(g));
         }
-        let _ = writeln!(s, "Page: {}.\n", md_link(root, &x.page));
+        let _ = writeln!(s, "Page: {}.\n", md_link(site, &x.page));
         let mut all: Vec<PathBuf> = x.sticks.clone();
         all.extend(run.files.iter().cloned());
-        file_list(&mut s, root, &all);
+        file_list(&mut s, site, &all);
     }
     s
 }
 
 /// "Figures: …" (PNG, with the SVG beside) and "Data: …" lines.
-fn file_list(s: &mut String, root: &Path, files: &[PathBuf]) {
+fn file_list(s: &mut String, site: &Site, files: &[PathBuf]) {
     let figs: Vec<String> = pngs(files)
         .iter()
-        .map(|p| format!("{} ({})", md_link(root, p), caption(&stem(p))))
+        .map(|p| format!("{} ({})", md_link(site, p), caption(&stem(p))))
         .collect();
     let data: Vec<String> = files
         .iter()
         .filter(|f| f.extension().is_none_or(|e| e != "png" && e != "svg"))
-        .map(|f| md_link(root, f))
+        .map(|f| md_link(site, f))
         .collect();
     if !figs.is_empty() {
         let _ = writeln!(s, "Figures (PNG; an SVG beside each):\n");

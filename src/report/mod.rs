@@ -45,18 +45,23 @@ pub enum ReportError {
 /// The gait a run planned itself (the main job): the plan and the gait directory it wrote.
 pub struct GaitRun<'a> {
     pub plan: &'a Plan,
-    /// The gait directory (under the report root to be linked).
+    /// The gait directory as it is being written (it may be a temporary directory).
     pub dir: PathBuf,
-    /// The files written there.
+    /// Where that directory is relative to the report root once in place (e.g. `gait`).
+    pub href: PathBuf,
+    /// The files written in `dir`.
     pub files: Vec<PathBuf>,
 }
 
 /// A scenario that ran, and its report directory.
 pub struct ScenarioRun<'a> {
     pub outcome: &'a ScenarioOutcome,
-    /// The scenario's report directory (under the report root).
+    /// The scenario's report directory as it is being written (it may be temporary): its page
+    /// and stick diagrams are written there.
     pub dir: PathBuf,
-    /// The files [`crate::validate::report::write_report`] wrote there.
+    /// Where that directory is relative to the report root once in place (e.g. `nominal`).
+    pub href: PathBuf,
+    /// The files [`crate::validate::report::write_report`] wrote in `dir`.
     pub files: Vec<PathBuf>,
 }
 
@@ -92,17 +97,49 @@ impl GaitNumbers {
     }
 }
 
-/// What [`write_site`] adds to a scenario directory.
-pub struct ScenarioExtras {
+/// What [`write_scenario_pages`] added to a scenario directory.
+pub struct ScenarioPages {
     /// The stick diagrams (PNG and SVG).
     pub sticks: Vec<PathBuf>,
     /// The page.
     pub page: PathBuf,
 }
 
+/// The scenario pages of a site, and the player data of the first (the index shows it).
+pub struct Pages {
+    pub scenarios: Vec<ScenarioPages>,
+    first_player: Option<String>,
+}
+
+impl Pages {
+    /// Every file written.
+    pub fn files(&self) -> Vec<PathBuf> {
+        self.scenarios
+            .iter()
+            .flat_map(|s| s.sticks.iter().chain(std::iter::once(&s.page)).cloned())
+            .collect()
+    }
+}
+
 /// `path` relative to `root` (unchanged when it is not under it).
 pub(crate) fn relative(root: &Path, path: &Path) -> PathBuf {
     path.strip_prefix(root).unwrap_or(path).to_path_buf()
+}
+
+/// Where a file written in one of the site's run directories is, relative to the report root
+/// once the directories are in place.
+pub(crate) fn link(site: &Site, p: &Path) -> PathBuf {
+    let dirs = site
+        .gait
+        .iter()
+        .map(|g| (&g.dir, &g.href))
+        .chain(site.scenarios.iter().map(|s| (&s.dir, &s.href)));
+    for (dir, href) in dirs {
+        if let Ok(rel) = p.strip_prefix(dir) {
+            return href.join(rel);
+        }
+    }
+    p.to_path_buf()
 }
 
 /// The stick diagrams of a scenario: the planned half step and a simulated one.
@@ -148,33 +185,42 @@ pub(crate) fn player_json(o: &ScenarioOutcome) -> Option<String> {
     Some(data.to_json())
 }
 
-/// Writes the site under `root`: each scenario's stick diagrams and page, then `index.html`
-/// and `summary.md`. Returns the files written.
-pub fn write_site(root: &Path, site: &Site) -> Result<Vec<PathBuf>, ReportError> {
-    let mut files = Vec::new();
-    let mut extras = Vec::new();
-    let mut first_json = None;
+/// Writes each scenario's stick diagrams and page into its directory.
+pub fn write_scenario_pages(site: &Site) -> Result<Pages, ReportError> {
+    let mut scenarios = Vec::new();
+    let mut first_player = None;
     for (i, run) in site.scenarios.iter().enumerate() {
         let sticks = write_sticks(run)?;
         let json = player_json(run.outcome);
-        if i == 0 {
-            first_json = json.clone();
-        }
         let page = run.dir.join("index.html");
         let html = scenario_page::scenario_page(run, &sticks, json.as_deref());
         write_atomic(&page, html.as_bytes())?;
-        files.extend(sticks.iter().cloned());
-        files.push(page.clone());
-        extras.push(ScenarioExtras { sticks, page });
+        if i == 0 {
+            first_player = json;
+        }
+        scenarios.push(ScenarioPages { sticks, page });
     }
+    Ok(Pages {
+        scenarios,
+        first_player,
+    })
+}
+
+/// Writes `index.html` and `summary.md` into `root`; returns them.
+pub fn write_index(root: &Path, site: &Site, pages: &Pages) -> Result<Vec<PathBuf>, ReportError> {
     let index = root.join("index.html");
-    write_atomic(
-        &index,
-        index::index_page(root, site, &extras, first_json.as_deref()).as_bytes(),
-    )?;
-    files.push(index);
+    let html = index::index_page(site, &pages.scenarios, pages.first_player.as_deref());
+    write_atomic(&index, html.as_bytes())?;
     let md = root.join("summary.md");
-    write_atomic(&md, index::summary_markdown(root, site, &extras).as_bytes())?;
-    files.push(md);
+    write_atomic(&md, index::summary_markdown(site, &pages.scenarios).as_bytes())?;
+    Ok(vec![index, md])
+}
+
+/// The whole site: the scenario pages ([`write_scenario_pages`]), then the index
+/// ([`write_index`]) under `root`. Returns the files written.
+pub fn write_site(root: &Path, site: &Site) -> Result<Vec<PathBuf>, ReportError> {
+    let pages = write_scenario_pages(site)?;
+    let mut files = pages.files();
+    files.extend(write_index(root, site, &pages)?);
     Ok(files)
 }
