@@ -251,8 +251,8 @@ fn validate_writes_a_linked_site_with_plain_progress() {
         .arg(dir.join("report"))
         .output()
         .unwrap();
-    // low_friction fails by design: exit status 1, and the site is written all the same.
-    assert_eq!(out.status.code(), Some(1), "{}", String::from_utf8_lossy(&out.stderr));
+    // low_friction fails by design, as it expects: exit status 0.
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
     let err = String::from_utf8(out.stderr).unwrap();
     // Standard error is not a terminal here: plain lines, one per stage, no carriage return.
     assert!(!err.contains('\r'), "{err:?}");
