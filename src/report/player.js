@@ -16,7 +16,7 @@
   const STYLE = {
     simulation: {
       legs: ['#1d4f91', '#2b2d42', '#5b9bd5'], // right leg, pelvis, left leg
-      torso: '#34495e',
+      torso: '#51677d',
       foot: ['#1d4f91', '#5b9bd5'],
       alpha: 1.0,
       arrow: '#1a9641',
@@ -38,7 +38,7 @@
       label: 'plan (model), orange wireframe',
     },
   };
-  const ARROW_PER_WEIGHT = 0.12; // m of arrow for m·g
+  const ARROW_PER_WEIGHT = 0.2; // m of arrow for m·g
   const LINK_RADIUS = 0.011; // m, drawn thickness of the skeleton
   const LIGHT = norm([0.35, 0.85, 0.4]);
 
@@ -119,7 +119,7 @@
 
   // ---- camera ----
   const VIEWS = {
-    persp: { az: 35, el: 13, dist: 1.45 },
+    persp: { az: 24, el: 15, dist: 1.4 },
     side: { az: 0, el: 3, dist: 1.6 },
     front: { az: 90, el: 4, dist: 1.45 },
     top: { az: 0, el: 88, dist: 2.0 },
@@ -409,11 +409,14 @@
       });
     });
   }
+  // A box is one primitive, sorted by its centre: its front faces never overlap each other,
+  // and sorting whole boxes is steadier than sorting faces of neighbouring boxes.
   function boxPrimitives(out, m, s, base, color, alpha) {
     const pts = [];
     for (let c = 0; c < 8; c++) pts.push(point(m, s, base + c));
     let centre = [0, 0, 0];
     pts.forEach(function (p) { centre = add(centre, scale(p, 1 / 8)); });
+    const faces = [];
     BOX_FACES.forEach(function (face) {
       const fp = face.map(function (i) { return pts[i]; });
       let fc = [0, 0, 0];
@@ -422,17 +425,20 @@
       if (dot(n, sub(basis.eye, fc)) <= 0) return; // back face
       const cs = fp.map(toCam);
       if (cs.some(function (c) { return c[2] < NEAR; })) return;
-      const light = 0.62 + 0.38 * Math.max(0, dot(n, LIGHT));
-      out.push({
-        z: 0.25 * (cs[0][2] + cs[1][2] + cs[2][2] + cs[3][2]),
-        draw: function (g) {
+      faces.push({ cs: cs, light: 0.62 + 0.38 * Math.max(0, dot(n, LIGHT)) });
+    });
+    if (!faces.length) return;
+    out.push({
+      z: toCam(centre)[2],
+      draw: function (g) {
+        faces.forEach(function (f) {
           g.beginPath();
-          cs.forEach(function (c, k) { const p = proj(c); if (k) g.lineTo(p[0], p[1]); else g.moveTo(p[0], p[1]); });
+          f.cs.forEach(function (c, k) { const p = proj(c); if (k) g.lineTo(p[0], p[1]); else g.moveTo(p[0], p[1]); });
           g.closePath();
-          g.fillStyle = rgba(shade(color, light), alpha); g.fill();
+          g.fillStyle = rgba(shade(color, f.light), alpha); g.fill();
           g.strokeStyle = rgba('#111111', 0.55 * alpha); g.lineWidth = 1; g.stroke();
-        },
-      });
+        });
+      },
     });
   }
   function arrowPrimitive(out, a, b, color, alpha, width) {
