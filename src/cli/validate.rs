@@ -173,7 +173,7 @@ pub fn main_job(quiet: bool) -> Result<ExitCode> {
     let scn_dir = out.path().join(&outcome.name);
     let files = write_report(&scn_dir, &outcome)?;
     let site = Site {
-        command: "gaitlab".into(),
+        command: "gaitlab (the main job, cargo run --release)".into(),
         gait: Some(GaitRun {
             plan: &plan,
             dir: gait_dir,
