@@ -2,9 +2,10 @@
 //! planner.
 
 use super::{
-    check_file_output, committed, emit, file_list, inputs_outside, progress, robot, robot_label,
-    settings, start_params,
+    check_file_output, committed, emit, file_list, inputs_outside, robot, robot_label, settings,
+    start_params,
 };
+use super::progress::Progress;
 use anyhow::{Context, Result};
 use gaitlab::gait::evaluation::{evaluate as evaluate_params, GaitModel};
 use gaitlab::gait::figures::{criterion_vs_speed, gait_figures};
@@ -98,12 +99,11 @@ pub fn optimize(
         Some(f) => format!("{}(from {}) ", robot_label(path), f.display()),
         None => robot_label(path),
     };
-    let (_, code, files) = plan_gait(&r, &req, out.path(), quiet)
+    let mut progress = Progress::new(quiet);
+    let (_, code, files) = plan_gait(&r, &req, out.path(), &mut progress)
         .with_context(|| format!("{label}planning failed"))?;
     let files = committed(out, files)?;
-    if !quiet {
-        eprintln!("wrote {}", file_list(&files));
-    }
+    progress.line(&format!("wrote {}", file_list(&files)));
     Ok(code)
 }
 
@@ -113,19 +113,20 @@ pub fn plan_gait(
     r: &Robot,
     req: &PlanRequest,
     output: &Path,
-    quiet: bool,
+    progress: &mut Progress,
 ) -> Result<(Plan, ExitCode, Vec<PathBuf>)> {
-    if !quiet {
-        eprintln!(
-            "planning {} gait, T_s = {} s{}",
-            r.name,
-            req.settings.ts,
-            req.speed
-                .map(|v| format!(", speed {v} m/s"))
-                .unwrap_or_default()
-        );
-    }
-    let plan = plan(r, req, &mut progress::iterations(quiet))?;
+    let label = format!(
+        "planning the {} gait, T_s = {} s{}",
+        r.name,
+        req.settings.ts,
+        req.speed
+            .map(|v| format!(", speed {v} m/s"))
+            .unwrap_or_default()
+    );
+    progress.plan_start(&label, req.sqp.max_iter);
+    let plan = plan(r, req, &mut progress.iterations());
+    progress.finish();
+    let plan = plan?;
     let mut files = write_gait_dir(output, r, &plan.record, &plan.evaluation)?;
     files.extend(gait_figures(output, r, &plan.evaluation)?);
     print!("{}", constraint_report(r, &plan.evaluation));
@@ -158,21 +159,15 @@ pub fn sweep(
     let inputs: Vec<&Path> = path.iter().map(|p| p.as_path()).collect();
     inputs_outside(output, &inputs)?;
     let out = OutputDir::begin(output)?;
-    if !quiet {
-        eprintln!(
-            "sweeping {} speeds on {} (T_s = {ts} s, two threads)",
-            speeds.len(),
-            r.name
-        );
-    }
-    let result = gaitlab::plan::sweep::sweep(&r, &speeds, &req, &|p| {
-        if !quiet {
-            eprintln!(
-                "  v = {:.3} m/s: {} J = {:.4} ({} iterations, {:.2} s)",
-                p.speed, p.status, p.criterion, p.iterations, p.seconds
-            );
-        }
-    });
+    let mut progress = Progress::new(quiet);
+    progress.line(&format!(
+        "sweeping {} speeds on {} (T_s = {ts} s, two threads)",
+        speeds.len(),
+        r.name
+    ));
+    let bar = progress.sweep(speeds.len());
+    let result = gaitlab::plan::sweep::sweep(&r, &speeds, &req, &|p| bar.point(p));
+    drop(bar);
     let csv = result.to_csv();
     if let Err((line, column)) = gaitlab::io::check_csv_finite(&csv) {
         anyhow::bail!(

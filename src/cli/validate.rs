@@ -1,13 +1,15 @@
 //! `gaitlab validate`, `replay` and the main job: the planned gait in rapier against the model.
 
 use super::gait::plan_gait;
-use super::{committed, file_list, inputs_outside, progress};
+use super::progress::Progress;
+use super::{committed, file_list, inputs_outside};
 use anyhow::{Context, Result};
 use gaitlab::io::OutputDir;
 use gaitlab::kinematics::size::Size;
 use gaitlab::model::Robot;
 use gaitlab::plan::reference::PlannedGait;
 use gaitlab::plan::PlanRequest;
+use gaitlab::report::{write_index, write_scenario_pages, write_site, GaitRun, ScenarioRun, Site};
 use gaitlab::sim::SimSettings;
 use gaitlab::validate::replay_and_compare;
 use gaitlab::validate::report::{verdict_table, write_report};
@@ -38,25 +40,55 @@ pub fn validate(scenarios: &[PathBuf], output: &Path, quiet: bool) -> Result<Exi
     }
     let mut plans = PlanCache::default();
     let mut unexpected = Vec::new();
+    let mut progress = Progress::new(quiet);
+    let mut done = Vec::with_capacity(loaded.len());
     for (scn, out) in loaded.iter().zip(&dirs) {
-        if !quiet {
-            eprintln!("scenario {} ({})", scn.spec.name, scn.path.display());
-        }
-        let outcome = run_scenario(
-            scn,
-            &mut plans,
-            &mut progress::scenario(quiet, &scn.spec.name),
-        )?;
-        write_report(out.path(), &outcome)?;
+        progress.line(&format!(
+            "scenario {} ({})",
+            scn.spec.name,
+            scn.path.display()
+        ));
+        let outcome = run_scenario(scn, &mut plans, &mut progress.scenario(&scn.spec.name))?;
+        progress.finish();
+        let files = write_report(out.path(), &outcome)?;
         print!("{}", verdict_table(&outcome));
-        println!("  report: {}/summary.md\n", out.target().display());
+        println!(
+            "  report: {0}/index.html, {0}/summary.md\n",
+            out.target().display()
+        );
         if !outcome.as_expected {
             unexpected.push(outcome.name.clone());
         }
+        done.push((outcome, files));
     }
+    // The scenario pages go into the directories before they are committed; the index, which
+    // links them, after.
+    let site = Site {
+        command: std::iter::once("gaitlab validate".to_string())
+            .chain(scenarios.iter().map(|p| p.display().to_string()))
+            .collect::<Vec<_>>()
+            .join(" "),
+        gait: None,
+        scenarios: done
+            .iter()
+            .zip(&dirs)
+            .map(|((outcome, files), out)| ScenarioRun {
+                outcome,
+                dir: out.path().to_path_buf(),
+                href: PathBuf::from(&outcome.name),
+                files: files.clone(),
+            })
+            .collect(),
+    };
+    let pages = write_scenario_pages(&site)?;
     for out in dirs {
         out.commit()?;
     }
+    write_index(output, &site, &pages)?;
+    println!(
+        "report index: {0}/index.html, {0}/summary.md",
+        output.display()
+    );
     if unexpected.is_empty() {
         println!("{} scenario(s): every verdict as expected", loaded.len());
         Ok(ExitCode::SUCCESS)
@@ -89,17 +121,17 @@ pub fn replay(
     settings.validate().context("--steps/--dt")?;
     inputs_outside(output, &[gait])?;
     let out = OutputDir::begin(output)?;
+    let mut progress = Progress::new(quiet);
+    progress.replay_start("replaying", steps, planned.half_step.spline.duration(), settings.dt);
     let result = replay_and_compare(
         &planned.robot,
         &planned.robot,
         &planned,
         &settings,
-        &mut progress::half_steps(quiet, steps),
+        &mut progress.half_steps(settings.dt),
     )
     .with_context(|| format!("{}: simulation", gait.display()))?;
-    if !quiet {
-        eprintln!();
-    }
+    progress.replay_end(result.replay.half_steps_completed, result.replay.fell);
     let csv = result.timeseries_csv();
     if let Err((line, column)) = gaitlab::io::check_csv_finite(&csv) {
         anyhow::bail!(
@@ -115,9 +147,7 @@ pub fn replay(
     result.write_summary_json(&files[1])?;
     print!("{}", result.summary_text());
     let files = committed(out, files)?;
-    if !quiet {
-        eprintln!("wrote {}", file_list(&files));
-    }
+    progress.line(&format!("wrote {}", file_list(&files)));
     Ok(())
 }
 
@@ -131,24 +161,42 @@ pub fn main_job(quiet: bool) -> Result<ExitCode> {
     let req = PlanRequest::for_robot(&r);
     let root = Path::new("report");
     let out = OutputDir::begin(root)?;
-    let (plan, code, _) = plan_gait(&r, &req, &out.path().join("gait"), quiet)?;
+    let mut progress = Progress::new(quiet);
+    let gait_dir = out.path().join("gait");
+    let (plan, code, gait_files) = plan_gait(&r, &req, &gait_dir, &mut progress)?;
     let scn = Scenario::parse(NOMINAL, Path::new("scenarios/nominal.toml"))?;
     let mut plans = PlanCache::default();
     plans.insert(&r, req.settings.ts, None, PlannedGait::from_plan(&r, &plan));
-    if !quiet {
-        eprintln!("validating in rapier: scenario {}", scn.spec.name);
-    }
-    let outcome = run_scenario(
-        &scn,
-        &mut plans,
-        &mut progress::scenario(quiet, &scn.spec.name),
-    )?;
+    progress.line(&format!("validating in rapier: scenario {}", scn.spec.name));
+    let outcome = run_scenario(&scn, &mut plans, &mut progress.scenario(&scn.spec.name))?;
+    progress.finish();
     let dir = root.join(&outcome.name);
-    write_report(&out.path().join(&outcome.name), &outcome)?;
+    let scn_dir = out.path().join(&outcome.name);
+    let files = write_report(&scn_dir, &outcome)?;
+    let site = Site {
+        command: "gaitlab (the main job, cargo run --release)".into(),
+        gait: Some(GaitRun {
+            plan: &plan,
+            dir: gait_dir,
+            href: PathBuf::from("gait"),
+            files: gait_files,
+        }),
+        scenarios: vec![ScenarioRun {
+            outcome: &outcome,
+            dir: scn_dir,
+            href: PathBuf::from(&outcome.name),
+            files,
+        }],
+    };
+    write_site(out.path(), &site)?;
     out.commit()?;
     print!("\n{}", verdict_table(&outcome));
     println!("\nfigures and data: {}/ (gait: stance_normal_reaction, joint_trajectories, cop_in_foot, torques)", root.join("gait").display());
-    println!("validation report: {}/summary.md (normal_force, moments, cop_paths, impact_velocity_jumps, tracking_error)", dir.display());
+    println!("validation report: {}/summary.md (normal_force, moments, cop_paths, impact_velocity_jumps, tracking_error, stick_plan, stick_simulation)", dir.display());
+    println!(
+        "report: {0}/index.html (the walk player and every figure), {0}/summary.md",
+        root.display()
+    );
     println!(
         "verdict: {} ({:.1} s)",
         if outcome.passed { "PASS" } else { "FAIL" },

@@ -6,6 +6,7 @@
 use super::{replay_and_compare, Validation};
 use crate::gait::half_step::HalfStep;
 use crate::model::{Robot, NJ};
+use crate::optim::IterationLog;
 use crate::plan::reference::PlannedGait;
 use crate::plan::{optimize, PlanRequest};
 use crate::sim::reference::{PlannedImpact, RefSample, Reference};
@@ -186,7 +187,11 @@ impl PlanCache {
         if let Some(c) = clearance {
             req.settings.swing_clearance = c;
         }
-        let plan = optimize(robot, &req, &mut |_| {}).map_err(|source| ValidateError::Plan {
+        let limit = req.sqp.max_iter;
+        let plan = optimize(robot, &req, &mut |log| {
+            progress(ScenarioProgress::Iteration { log, limit })
+        })
+        .map_err(|source| ValidateError::Plan {
             file: file.into(),
             source,
         })?;
@@ -301,7 +306,8 @@ pub fn check_inputs(scn: &Scenario) -> Result<(), ValidateError> {
     Ok(())
 }
 
-/// What [`run_scenario`] reports while it works.
+/// What [`run_scenario`] reports while it works; the caller renders it (the library prints
+/// nothing).
 #[derive(Debug, Clone, Copy)]
 pub enum ScenarioProgress<'a> {
     /// A gait is being planned (it was not in the cache).
@@ -310,10 +316,23 @@ pub enum ScenarioProgress<'a> {
         ts: f64,
         speed: Option<f64>,
     },
-    /// A replay at time step `dt` is in half step `k` (0-based) of `n`.
-    HalfStep { dt: f64, k: usize, n: usize },
+    /// One SQP iteration of that plan, against the iteration limit.
+    Iteration { log: &'a IterationLog, limit: usize },
+    /// A replay starts: what it is for (`scenario run`, `convergence study`, `detection, mass
+    /// ×1.05`, `the run without the push`), its half steps of duration `ts`, at time step `dt`.
+    Replay {
+        what: &'a str,
+        half_steps: usize,
+        ts: f64,
+        dt: f64,
+    },
+    /// One simulated step of that replay: the half step (0-based) and the time within it.
+    Step { half_step: usize, t_half: f64 },
     /// That replay ended.
-    ReplayDone,
+    ReplayDone {
+        half_steps_completed: usize,
+        fell: bool,
+    },
 }
 
 /// Everything a scenario replays: the gait, the simulated robot and the analytic model's view
@@ -341,7 +360,7 @@ pub fn run_scenario(
 ) -> Result<ScenarioOutcome, ValidateError> {
     let setup = Setup::new(scn, plans, progress)?;
     let spec = &scn.spec;
-    let result = setup.run(&setup.settings, &setup.model_gait, progress)?;
+    let result = setup.run(&setup.settings, &setup.model_gait, "scenario run", progress)?;
     let metrics = metric_map(&result);
     let verdicts = judge(&spec.tolerances, &metrics);
     let passed = !result.replay.fell
@@ -352,9 +371,9 @@ pub fn run_scenario(
         && convergence
             .as_ref()
             .is_none_or(|c| c.monotone && c.impacts_converge);
-    let detection = detection_study(scn, &setup)?;
+    let detection = detection_study(scn, &setup, progress)?;
     let recovery = match &spec.perturbation {
-        Some(_) => Some(recovery_study(&setup, &result)?),
+        Some(_) => Some(recovery_study(&setup, &result, progress)?),
         None => None,
     };
     let as_expected = match spec.expect {
@@ -445,38 +464,62 @@ impl Setup {
         &self,
         settings: &SimSettings,
         model: &PlannedGait,
+        what: &str,
         progress: &mut dyn FnMut(ScenarioProgress),
     ) -> Result<Validation, ValidateError> {
-        let mut last = usize::MAX;
-        let n = settings.half_steps;
-        let mut on_step = |k: usize, _t: f64| {
-            if k < n && k != last {
-                last = k;
-                progress(ScenarioProgress::HalfStep {
-                    dt: settings.dt,
-                    k,
-                    n,
-                });
-            }
-        };
         let result = match self.perturbation {
-            Some(dq) => replay_and_compare(
+            Some(dq) => replay_with_progress(
                 &self.sim_robot,
                 &model.robot,
                 &Perturbed { inner: model, dq },
                 settings,
-                &mut on_step,
+                what,
+                progress,
             ),
-            None => {
-                replay_and_compare(&self.sim_robot, &model.robot, model, settings, &mut on_step)
-            }
+            None => replay_with_progress(
+                &self.sim_robot,
+                &model.robot,
+                model,
+                settings,
+                what,
+                progress,
+            ),
         };
-        progress(ScenarioProgress::ReplayDone);
         result.map_err(|source| ValidateError::Sim {
             file: self.file.clone(),
             source,
         })
     }
+}
+
+/// One replay, its start, steps and end reported to `progress`.
+fn replay_with_progress(
+    sim_robot: &Robot,
+    model: &Robot,
+    reference: &dyn Reference,
+    settings: &SimSettings,
+    what: &str,
+    progress: &mut dyn FnMut(ScenarioProgress),
+) -> Result<Validation, crate::sim::SimError> {
+    progress(ScenarioProgress::Replay {
+        what,
+        half_steps: settings.half_steps,
+        ts: reference.ts(),
+        dt: settings.dt,
+    });
+    let result = replay_and_compare(sim_robot, model, reference, settings, &mut |k, t| {
+        progress(ScenarioProgress::Step {
+            half_step: k,
+            t_half: t,
+        })
+    });
+    if let Ok(v) = &result {
+        progress(ScenarioProgress::ReplayDone {
+            half_steps_completed: v.replay.half_steps_completed,
+            fell: v.replay.fell,
+        });
+    }
+    result
 }
 
 /// The scenario's gait: a gait directory, or planned (through the cache).
@@ -534,7 +577,7 @@ fn convergence_study(
     let mut rows = Vec::new();
     for &dt in &scn.spec.convergence {
         let st = setup.settings.clone().with_dt(dt);
-        let r = setup.run(&st, &setup.model_gait, progress)?;
+        let r = setup.run(&st, &setup.model_gait, "convergence study", progress)?;
         rows.push(ConvergenceRow {
             dt,
             metrics: metric_map(&r),
@@ -546,7 +589,11 @@ fn convergence_study(
 
 /// The detection study: the mismatch at each `detect` factor; the smallest one that fails a
 /// tolerance.
-fn detection_study(scn: &Scenario, setup: &Setup) -> Result<Option<Detection>, ValidateError> {
+fn detection_study(
+    scn: &Scenario,
+    setup: &Setup,
+    progress: &mut dyn FnMut(ScenarioProgress),
+) -> Result<Option<Detection>, ValidateError> {
     let (Some(m), Some(l)) = (&scn.spec.mismatch, setup.link) else {
         return Ok(None);
     };
@@ -559,12 +606,12 @@ fn detection_study(scn: &Scenario, setup: &Setup) -> Result<Option<Detection>, V
         // The model drives the feed-forward as well as the predictions, so each factor is
         // simulated anew.
         let g = model_view(&model_r, &setup.planned, &setup.file)?;
-        let r = replay_and_compare(&sim_r, &g.robot, &g, &setup.settings, &mut |_, _| {}).map_err(
-            |source| ValidateError::Sim {
+        let what = format!("detection, mass ×{factor}");
+        let r = replay_with_progress(&sim_r, &g.robot, &g, &setup.settings, &what, progress)
+            .map_err(|source| ValidateError::Sim {
                 file: setup.file.clone(),
                 source,
-            },
-        )?;
+            })?;
         let v = judge(&scn.spec.tolerances, &metric_map(&r));
         let failing: Vec<String> = v
             .iter()
@@ -590,15 +637,20 @@ fn detection_study(scn: &Scenario, setup: &Setup) -> Result<Option<Detection>, V
 }
 
 /// Push recovery: the pushed run against the same run without the push.
-fn recovery_study(setup: &Setup, result: &Validation) -> Result<Recovery, ValidateError> {
+fn recovery_study(
+    setup: &Setup,
+    result: &Validation,
+    progress: &mut dyn FnMut(ScenarioProgress),
+) -> Result<Recovery, ValidateError> {
     // The same run without the push sets the level the tracking must come back to.
     let g = &setup.model_gait;
-    let unperturbed = replay_and_compare(
+    let unperturbed = replay_with_progress(
         &setup.sim_robot,
         &g.robot,
         g,
         &setup.settings,
-        &mut |_, _| {},
+        "the run without the push",
+        progress,
     )
     .map_err(|source| ValidateError::Sim {
         file: setup.file.clone(),
