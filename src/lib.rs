@@ -48,7 +48,8 @@
 //!    diagrams.
 //!
 //! Below them, with no gaitlab dependencies: [`scalar`] (f64 or dual numbers), [`optim`]
-//! (a generic SQP on Clarabel), [`plot`] (figures), [`io`] (atomic file writes). [`batch`]
+//! (a generic SQP on Clarabel), [`plot`] (figures), [`io`] (atomic file writes), [`seeded`]
+//! (a portable seeded random stream). [`batch`]
 //! evaluates the dynamics over CSV files for the command line, [`bench`] times them.
 
 pub mod batch;
@@ -64,5 +65,6 @@ pub mod plot;
 pub mod report;
 pub mod robot_file;
 pub mod scalar;
+pub mod seeded;
 pub mod sim;
 pub mod validate;

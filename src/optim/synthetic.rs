@@ -24,23 +24,7 @@ pub struct DenseNonconvex {
     sin: Vec<f64>,
     cos: Vec<f64>,
 }
-
-/// SplitMix64 (Steele, Lea, Flood 2014): a fixed, portable pseudo-random stream.
-struct SplitMix64(u64);
-
-impl SplitMix64 {
-    fn next_f64(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.next_f64()
-    }
-}
+use crate::seeded::SplitMix64;
 
 impl DenseNonconvex {
     /// `n` variables, `m` rows, coefficients from `seed`. The benchmark uses (43, 400, 1).

@@ -5,9 +5,9 @@
 //! the model's joint labelling (E for a left-foot stance), with the model's reduction points:
 //! the stance wrench about R0's origin, the swing wrench about the swing sole origin (O13).
 
-use super::contact::FootContact;
+use super::contact::{foot_contact, FootContact};
 use super::frame::{relabel, ModelFrame, Side};
-use super::world::{foot_index, LEFT, RIGHT};
+use super::world::{foot_index, foot_link, SimWorld, LEFT, RIGHT};
 use crate::dynamics::Wrench;
 use crate::kinematics::Frame;
 use crate::model::{Robot, NJ};
@@ -164,4 +164,80 @@ pub fn slip_and_tilt(
     let tangential = d - up * d.dot(up);
     let c = normal.dot(up).clamp(-1.0, 1.0);
     (tangential.norm(), c.acos())
+}
+
+/// What the caller of [`record_step`] knows about a step: timing, labelling, targets.
+#[derive(Debug, Clone, Copy)]
+pub struct StepContext {
+    pub t: f64,
+    pub half_step: usize,
+    pub t_half: f64,
+    pub stance: Side,
+    /// Stance sole origin when its half step began (world), for the slip.
+    pub stance_start: Vector3<f64>,
+    pub holding: bool,
+    pub passive: bool,
+    pub tau_ff: [f64; NJ],
+    pub q_ref: [f64; NJ],
+    pub dq_ref: [f64; NJ],
+    pub plan_reaction: Wrench<f64>,
+}
+
+/// Measures the step the world just took: joint state, the torque the implicit PD applied (from
+/// its rest angles and the previous joint state), both feet's contact wrenches and poses and
+/// twists, momentum, centre of mass, the stance foot's slip and tilt.
+pub fn record_step(
+    sim: &SimWorld,
+    rest: &[f64; NJ],
+    (q_prev, dq_prev): (&[f64; NJ], &[f64; NJ]),
+    c: StepContext,
+) -> StepRecord {
+    let dt = sim.dt();
+    let (q, dq) = sim.joint_state();
+    let tau = sim.applied_torque(rest, q_prev, dq_prev, &q, &dq);
+    let soles = [sim.sole_frame(Side::Right), sim.sole_frame(Side::Left)];
+    let feet = [RIGHT, LEFT].map(|i| {
+        foot_contact(
+            &sim.world.narrow_phase,
+            &sim.world.bodies,
+            sim.ground,
+            sim.feet[i],
+            soles[i].pos,
+            dt,
+        )
+    });
+    let (momentum, com) = sim.momentum_and_com();
+    let foot_twists = [
+        sim.link_twist(foot_link(Side::Right)),
+        sim.link_twist(foot_link(Side::Left)),
+    ];
+    let st = &soles[foot_index(c.stance)];
+    let normal = match c.stance {
+        Side::Right => st.rot.column(0).into_owned(),
+        Side::Left => -st.rot.column(0).into_owned(),
+    };
+    let (stance_slip, stance_tilt) =
+        slip_and_tilt(&c.stance_start, &st.pos, &normal, &sim.frame.up());
+    StepRecord {
+        t: c.t,
+        half_step: c.half_step,
+        t_half: c.t_half,
+        stance: c.stance,
+        holding: c.holding,
+        passive: c.passive,
+        q,
+        dq,
+        tau,
+        tau_ff: c.tau_ff,
+        q_ref: c.q_ref,
+        dq_ref: c.dq_ref,
+        plan_reaction: c.plan_reaction,
+        feet,
+        soles,
+        foot_twists,
+        momentum,
+        com,
+        stance_slip,
+        stance_tilt,
+    }
 }

@@ -10,11 +10,13 @@
 //! * [`measure`] — what is recorded per step and its view in the model convention.
 //! * [`reference`](mod@reference) — the [`Reference`] trait the planner implements, and simple references.
 //! * [`replay`](mod@replay) — the walking loop: touchdown detection, leg exchange, falls.
+//! * [`drop`](mod@drop) — a drop test: the robot in flight landing on one foot, passive.
 //!
 //! The simulator knows nothing of the analytic model: [`replay()`] returns the records and the
 //! touchdowns, and [`crate::validate`] compares them with the model.
 
 pub mod contact;
+pub mod drop;
 pub mod frame;
 pub mod impact_window;
 pub mod measure;

@@ -33,10 +33,10 @@
 
 use super::frame::{relabel, Side};
 use super::impact_window::pulse_threshold;
-use super::measure::{slip_and_tilt, StepRecord};
+use super::measure::{record_step, StepContext, StepRecord};
 use super::reference::{PlannedImpact, RefSample, Reference};
 use super::settings::SimSettings;
-use super::world::{foot_index, foot_link, SimWorld, LEFT, RIGHT};
+use super::world::{foot_index, foot_link, SimWorld};
 use super::SimError;
 use crate::dynamics::{inverse_dynamics, InverseDynamics, Wrench};
 use crate::kinematics::Frame;
@@ -428,54 +428,25 @@ impl<'a> Walk<'a> {
 
     /// The record of the step just taken.
     fn measure(&self, rest: &[f64; NJ], t: &Targets) -> StepRecord {
-        let (sim, dt) = (&self.sim, self.clock.dt);
-        let (q, dq) = sim.joint_state();
-        let tau = sim.applied_torque(rest, &self.q_prev, &self.dq_prev, &q, &dq);
-        let soles = [sim.sole_frame(Side::Right), sim.sole_frame(Side::Left)];
-        let feet = [RIGHT, LEFT].map(|i| {
-            super::contact::foot_contact(
-                &sim.world.narrow_phase,
-                &sim.world.bodies,
-                sim.ground,
-                sim.feet[i],
-                soles[i].pos,
-                dt,
-            )
-        });
-        let (momentum, com) = sim.momentum_and_com();
-        let foot_twists = [
-            sim.link_twist(foot_link(Side::Right)),
-            sim.link_twist(foot_link(Side::Left)),
-        ];
-        let st = &soles[foot_index(self.side)];
-        let normal = match self.side {
-            Side::Right => st.rot.column(0).into_owned(),
-            Side::Left => -st.rot.column(0).into_owned(),
-        };
-        let (stance_slip, stance_tilt) =
-            slip_and_tilt(&self.stance_start, &st.pos, &normal, &self.fall.up);
-        StepRecord {
-            t: self.n as f64 * dt,
-            half_step: self.half,
-            t_half: self.k as f64 * dt,
-            stance: self.side,
-            holding: t.holding,
-            passive: t.passive,
-            q,
-            dq,
-            tau,
-            tau_ff: t.tau,
-            q_ref: t.q,
-            dq_ref: t.dq,
-            plan_reaction: t.plan,
-            feet,
-            soles,
-            foot_twists,
-            momentum,
-            com,
-            stance_slip,
-            stance_tilt,
-        }
+        let dt = self.clock.dt;
+        record_step(
+            &self.sim,
+            rest,
+            (&self.q_prev, &self.dq_prev),
+            StepContext {
+                t: self.n as f64 * dt,
+                half_step: self.half,
+                t_half: self.k as f64 * dt,
+                stance: self.side,
+                stance_start: self.stance_start,
+                holding: t.holding,
+                passive: t.passive,
+                tau_ff: t.tau,
+                q_ref: t.q,
+                dq_ref: t.dq,
+                plan_reaction: t.plan,
+            },
+        )
     }
 
     /// After a recorded step: falls, the time limit, the tail's countdown, touchdowns (with the

@@ -311,7 +311,24 @@ impl SimWorld {
         dq: &[f64; NJ],
         sole_world: &Frame<f64>,
     ) -> Result<(), SimError> {
-        if q.iter().chain(dq.iter()).any(|x| !x.is_finite()) {
+        let z = Vector3::zeros();
+        self.set_state_moving(side, q, dq, sole_world, (&z, &z))
+    }
+
+    /// [`SimWorld::set_state`] with the foot `side` moving: `base` is its sole frame's twist
+    /// (velocity of the sole origin, angular velocity) in the sole frame's own axes — for the
+    /// right foot, the model's ⁰V₀ and ⁰ω₀ of R0 — so the robot can start in flight (a drop).
+    pub fn set_state_moving(
+        &mut self,
+        side: Side,
+        q: &[f64; NJ],
+        dq: &[f64; NJ],
+        sole_world: &Frame<f64>,
+        base: (&Vector3<f64>, &Vector3<f64>),
+    ) -> Result<(), SimError> {
+        if q.iter().chain(dq.iter()).any(|x| !x.is_finite())
+            || base.0.iter().chain(base.1.iter()).any(|x| !x.is_finite())
+        {
             return Err(SimError::Reference("non-finite initial state".into()));
         }
         let f = forward_kinematics(&self.robot, q);
@@ -328,8 +345,11 @@ impl SimWorld {
         if side == Side::Left {
             tw -= jacobian_at(&f, NJ, &p) * dqv;
         }
-        let lin = t0.rot * tw.fixed_rows::<3>(0);
-        let ang = t0.rot * tw.fixed_rows::<3>(3);
+        // The base's own motion, carried to the pelvis (in R0 axes, about R0's origin).
+        let (v_s, w_s) = (stance_in_r0.rot * base.0, stance_in_r0.rot * base.1);
+        let v_origin = v_s - w_s.cross(&stance_in_r0.pos);
+        let lin = t0.rot * (tw.fixed_rows::<3>(0) + v_origin + w_s.cross(&p));
+        let ang = t0.rot * (tw.fixed_rows::<3>(3) + w_s);
 
         let root = self.bodies[6];
         self.world.bodies[root].set_position(to_pose(&pelvis_body), true);

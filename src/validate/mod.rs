@@ -12,6 +12,7 @@
 //! * [`scenario`] — scenario files.
 
 pub mod compare;
+pub mod drop;
 pub mod figures;
 pub mod impact;
 pub mod metrics;

@@ -38,6 +38,32 @@ pub struct ScenarioFile {
     /// Time-step convergence study: the same run at each of these steps (s).
     #[serde(default)]
     pub convergence: Vec<f64>,
+    /// A drop test of the impact map alone instead of a walk (see [`DropSpec`]).
+    pub drop: Option<DropSpec>,
+}
+
+/// The drop test: `states` seeded landings from touchdown postures near the gait's (its seven
+/// posture parameters moved by up to `posture_spread` of the leg reach, and by up to
+/// `posture_spread` rad for the angles), joint rates uniform in ±`joint_rate`, the landing sole
+/// flat, moving down at a speed in `approach_speed` and sideways at up to `tangential_speed`,
+/// without rotating; the base twist follows, and the old stance foot must rise. The robot is
+/// passive (no joint torque) and flies `flight` seconds before the landing.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DropSpec {
+    pub states: usize,
+    pub seed: u64,
+    /// [lowest, highest] approach speed of the landing sole (m/s).
+    pub approach_speed: [f64; 2],
+    #[serde(default)]
+    pub tangential_speed: f64,
+    /// Largest |q̇_k| (rad/s).
+    #[serde(default)]
+    pub joint_rate: f64,
+    #[serde(default)]
+    pub posture_spread: f64,
+    /// Time in flight before the landing (s); at least the post-impact fit's duration.
+    pub flight: f64,
 }
 
 /// The gait to replay.
@@ -115,6 +141,33 @@ pub struct Perturbation {
     /// Added to the initial joint rates (rad/s), joints 1..12, model labelling. The stance
     /// foot stays at rest; the targets are not perturbed, so PD tracking must absorb it.
     pub joint_velocity: Vec<f64>,
+}
+
+/// Bounds of a drop test: (field, problem) of the first value out of them.
+fn check_drop(d: &DropSpec) -> Result<(), (&'static str, String)> {
+    if !(1..=1000).contains(&d.states) {
+        return Err(("states", format!("must be in 1..=1000, got {}", d.states)));
+    }
+    let [lo, hi] = d.approach_speed;
+    if !(lo.is_finite() && hi.is_finite() && 0.0 < lo && lo <= hi && hi <= 10.0) {
+        return Err((
+            "approach_speed",
+            format!("need 0 < lowest ≤ highest ≤ 10 m/s, got [{lo}, {hi}]"),
+        ));
+    }
+    for (key, v, max) in [
+        ("tangential_speed", d.tangential_speed, 10.0),
+        ("joint_rate", d.joint_rate, 100.0),
+        ("posture_spread", d.posture_spread, 0.2),
+    ] {
+        if !(v.is_finite() && (0.0..=max).contains(&v)) {
+            return Err((key, format!("must be in [0, {max}], got {v}")));
+        }
+    }
+    if !(d.flight.is_finite() && d.flight > 0.0 && d.flight <= 1.0) {
+        return Err(("flight", format!("must be in (0, 1] s, got {}", d.flight)));
+    }
+    Ok(())
 }
 
 /// Accepted model-mismatch scale factors (mass, inertia, centre of mass, `detect`).
@@ -331,6 +384,9 @@ impl Scenario {
                     ));
                 }
             }
+        }
+        if let Some(d) = &spec.drop {
+            check_drop(d).map_err(|(key, problem)| bad(&format!("drop.{key}"), problem))?;
         }
         if let Some(p) = &spec.perturbation {
             let v = &p.joint_velocity;
