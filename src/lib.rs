@@ -44,11 +44,14 @@
 //!    simulator's reference.
 //! 7. [`validate`] — the analytic model against the simulation: comparison, metrics,
 //!    scenarios, verdicts, reports.
-//! 8. [`study`] — design and robustness studies: many plans and replays over a grid, one value
+//! 8. [`report`] — the report site: HTML pages with the walk player, `summary.md`, stick
+//!    diagrams.
+//! 9. [`study`] — design and robustness studies: many plans and replays over a grid, one value
 //!    at a time, or seeded samples; warm starts, threads, shards and their merge.
 //!
 //! Below them, with no gaitlab dependencies: [`scalar`] (f64 or dual numbers), [`optim`]
-//! (a generic SQP on Clarabel), [`plot`] (figures), [`io`] (atomic file writes). [`batch`]
+//! (a generic SQP on Clarabel), [`plot`] (figures), [`io`] (atomic file writes), [`seeded`]
+//! (a portable seeded random stream). [`batch`]
 //! evaluates the dynamics over CSV files for the command line, [`bench`] times them.
 
 pub mod batch;
@@ -61,8 +64,10 @@ pub mod model;
 pub mod optim;
 pub mod plan;
 pub mod plot;
+pub mod report;
 pub mod robot_file;
 pub mod scalar;
+pub mod seeded;
 pub mod sim;
 pub mod study;
 pub mod validate;

@@ -46,8 +46,10 @@ pub fn study(
             eprintln!("  note: more shards than blocks; some shards hold no point");
         }
     }
-    let render = progress::study(quiet);
-    let run = gaitlab::study::run(&study, &points, shard, threads, &render)?;
+    let mut progress = progress::Progress::new(quiet);
+    let view = progress.study();
+    let run = gaitlab::study::run(&study, &points, shard, threads, &|e| view.event(e))?;
+    drop(view);
     let o = StudyOutput::new(&study, &points, shard, run);
     let files = write_outputs(&o, out.path())?;
     let files = super::committed(out, files)?;

@@ -3,11 +3,11 @@
 //! the same with every version of every dependency, and a point's values do not depend on how
 //! many points the study draws (point k of 100 samples is point k of 1000).
 
-/// A SplitMix64 stream.
+use crate::seeded::SplitMix64;
+
+/// A SplitMix64 stream ([`crate::seeded`]), seeded per point and purpose.
 #[derive(Debug, Clone)]
-pub struct Rng {
-    state: u64,
-}
+pub struct Rng(SplitMix64);
 
 /// What a stream is for, so that the sampled values and the push directions of one point are
 /// independent.
@@ -20,22 +20,14 @@ pub enum Stream {
 impl Rng {
     /// The stream of point `index` for `purpose`, from the study's seed.
     pub fn for_point(seed: u64, purpose: Stream, index: usize) -> Rng {
-        let mut r = Rng {
-            state: seed ^ (purpose as u64).wrapping_mul(0xD1B5_4A32_D192_ED03),
-        };
+        let state = seed ^ (purpose as u64).wrapping_mul(0xD1B5_4A32_D192_ED03);
         // Decorrelate neighbouring indices: one mixing step per component.
-        r.state = mix(r.state.wrapping_add(index as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
-        r
-    }
-
-    pub fn next_u64(&mut self) -> u64 {
-        self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        mix(self.state)
+        Rng(SplitMix64(mix(state.wrapping_add(index as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15))))
     }
 
     /// Uniform in [0, 1): the top 53 bits.
     pub fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+        self.0.next_f64()
     }
 
     /// Standard normal (Box–Muller, the cosine branch).
@@ -51,7 +43,7 @@ impl Rng {
     }
 }
 
-/// The SplitMix64 output function.
+/// The SplitMix64 output function (seeding the per-point streams).
 fn mix(mut z: u64) -> u64 {
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
@@ -65,10 +57,13 @@ mod tests {
     #[test]
     fn splitmix64_reference_values() {
         // SplitMix64 from state 0: the first outputs of the reference implementation
-        // (Vigna's splitmix64.c): 0xE220A8397B1DCDAF, 0x6E789E6AA1B965F4.
-        let mut r = Rng { state: 0 };
-        assert_eq!(r.next_u64(), 0xE220_A839_7B1D_CDAF);
-        assert_eq!(r.next_u64(), 0x6E78_9E6A_A1B9_65F4);
+        // (Vigna's splitmix64.c): 0xE220A8397B1DCDAF, 0x6E789E6AA1B965F4, as 53-bit fractions.
+        let mut r = Rng(SplitMix64(0));
+        let frac = |x: u64| (x >> 11) as f64 / (1u64 << 53) as f64;
+        assert_eq!(r.uniform(), frac(0xE220_A839_7B1D_CDAF));
+        assert_eq!(r.uniform(), frac(0x6E78_9E6A_A1B9_65F4));
+        // The seeding mix is SplitMix64's output function: state 0 advanced once, mixed.
+        assert_eq!(mix(0x9E37_79B9_7F4A_7C15), 0xE220_A839_7B1D_CDAF);
     }
 
     #[test]
