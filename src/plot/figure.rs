@@ -104,6 +104,10 @@ pub struct Figure {
     /// beside the plot, labelled `color_label`.
     pub cells: Vec<Cell>,
     pub color_label: String,
+    /// Category axes: tick k of the abscissa (ordinate) is labelled `x_categories[k]` and no
+    /// other tick is labelled (heat maps of unevenly spaced values draw one column per value).
+    pub x_categories: Vec<String>,
+    pub y_categories: Vec<String>,
 }
 
 impl Figure {
@@ -233,6 +237,18 @@ impl Figure {
             value,
             text: text.into(),
         });
+        self
+    }
+
+    /// Makes the abscissa a category axis: `labels[k]` at x = k.
+    pub fn x_categories(mut self, labels: Vec<String>) -> Self {
+        self.x_categories = labels;
+        self
+    }
+
+    /// Makes the ordinate a category axis: `labels[k]` at y = k.
+    pub fn y_categories(mut self, labels: Vec<String>) -> Self {
+        self.y_categories = labels;
         self
     }
 

@@ -119,14 +119,30 @@ fn draw_in<DB: DrawingBackend>(
         .build_cartesian_2d(AxisCoord(frame.x), AxisCoord(frame.y))
         .map_err(PlotError::render)?;
     let (x, y) = (frame.x, frame.y);
-    let xfmt = |v: &f64| ticks::format(*v, &x, layout.max_ticks);
-    let yfmt = |v: &f64| ticks::format(*v, &y, layout.max_ticks);
+    let category = |cats: &[String], v: f64| {
+        let k = v.round();
+        if (v - k).abs() < 1e-6 && k >= 0.0 {
+            cats.get(k as usize).cloned().unwrap_or_default()
+        } else {
+            String::new()
+        }
+    };
+    let xfmt = |v: &f64| match fig.x_categories.is_empty() {
+        true => ticks::format(*v, &x, layout.max_ticks),
+        false => category(&fig.x_categories, *v),
+    };
+    let yfmt = |v: &f64| match fig.y_categories.is_empty() {
+        true => ticks::format(*v, &y, layout.max_ticks),
+        false => category(&fig.y_categories, *v),
+    };
+    // A category axis asks for a tick per category (unit steps).
+    let labels = |cats: &[String]| if cats.is_empty() { layout.max_ticks } else { cats.len() + 1 };
     chart
         .configure_mesh()
         .x_desc(fig.x_label.as_str())
         .y_desc(fig.y_label.as_str())
-        .x_labels(layout.max_ticks)
-        .y_labels(layout.max_ticks)
+        .x_labels(labels(&fig.x_categories))
+        .y_labels(labels(&fig.y_categories))
         .x_label_formatter(&xfmt)
         .y_label_formatter(&yfmt)
         .label_style(text(layout.tick_px, &style::TEXT))

@@ -80,10 +80,20 @@ fn line_1d(o: &StudyOutput, dir: &Path) -> Result<Vec<PathBuf>, PlotError> {
 }
 
 /// The sorted distinct numeric values of variable `i`, and the cell edges around them.
-fn edges(o: &StudyOutput, i: usize) -> (Vec<f64>, Vec<f64>) {
+/// The sorted distinct values of variable `i` and the edges of their heat-map cells, in axis
+/// units: the values themselves when evenly spaced, their ranks otherwise (then the third item
+/// holds the category labels), so that every cell is wide enough for its text.
+fn edges(o: &StudyOutput, i: usize) -> (Vec<f64>, Vec<f64>, Vec<String>) {
     let mut xs: Vec<f64> = o.points.iter().filter_map(|p| x_of(p, i)).collect();
     xs.sort_by(f64::total_cmp);
     xs.dedup();
+    let gaps: Vec<f64> = xs.windows(2).map(|w| w[1] - w[0]).collect();
+    let even = gaps.iter().all(|g| (g - gaps[0]).abs() <= 1e-6 * gaps[0].abs());
+    if !even {
+        let e = (0..=xs.len()).map(|k| k as f64 - 0.5).collect();
+        let labels = xs.iter().map(|x| format!("{x}")).collect();
+        return (xs, e, labels);
+    }
     let mut e = Vec::with_capacity(xs.len() + 1);
     for k in 0..=xs.len() {
         let v = match (k.checked_sub(1).map(|j| xs[j]), xs.get(k)) {
@@ -94,13 +104,13 @@ fn edges(o: &StudyOutput, i: usize) -> (Vec<f64>, Vec<f64>) {
         };
         e.push(v);
     }
-    (xs, e)
+    (xs, e, Vec::new())
 }
 
 fn heat_maps(o: &StudyOutput, dir: &Path) -> Result<Vec<PathBuf>, PlotError> {
     let (vx, vy) = (&o.variables[0], &o.variables[1]);
-    let (xs, ex) = edges(o, 0);
-    let (ys, ey) = edges(o, 1);
+    let (xs, ex, cx) = edges(o, 0);
+    let (ys, ey, cy) = edges(o, 1);
     if xs.is_empty() || ys.is_empty() {
         return Ok(Vec::new());
     }
@@ -114,6 +124,8 @@ fn heat_maps(o: &StudyOutput, dir: &Path) -> Result<Vec<PathBuf>, PlotError> {
         )
         .x_range(ex[0], ex[xs.len()])
         .y_range(ey[0], ey[ys.len()])
+        .x_categories(cx.clone())
+        .y_categories(cy.clone())
         .color_label(out.label);
         for p in &o.points {
             let (Some(x), Some(y)) = (x_of(p, 0), x_of(p, 1)) else { continue };
