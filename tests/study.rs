@@ -394,6 +394,51 @@ fn merging_refuses_shards_of_different_studies() {
     bad(&dir, &["study", "merge", "nowhere"], &["nowhere/study.json", "cannot read"]);
     let o = gaitlab(&dir, &["study", "merge", "a1", "a2", "-o", "whole"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert!(dir.join("whole/study.csv").exists());
+    // The command's merge writes the files of the command's unsharded run.
+    let o = gaitlab(&dir, &["study", "a.toml", "-o", "full"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let names = files(&dir.join("full"));
+    assert!(names.contains(&"study.csv".to_string()) && names.contains(&"study.png".to_string()), "{names:?}");
+    assert_eq!(names, files(&dir.join("whole")));
+    for f in names.iter().filter(|f| *f != "study.json") {
+        let (x, y) = (std::fs::read(dir.join("full").join(f)).unwrap(), std::fs::read(dir.join("whole").join(f)).unwrap());
+        assert!(x == y, "whole/{f} differs from the unsharded run's");
+    }
+    assert_eq!(without_seconds(&dir.join("full")), without_seconds(&dir.join("whole")));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_validate_study_replays_the_given_gait_with_each_points_settings() {
+    let dir = scratch("given");
+    let o = gaitlab(&dir, &["optimize", "-o", "gait"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let body = "[sim]\nhalf_steps = 1\n[[vary]]\npath = \"sim.friction\"\nvalues = [0.7, 0.02]\n";
+    std::fs::write(dir.join("given.toml"), format!("name = \"given\"\naction = \"validate\"\n[gait]\nfile = \"gait\"\n{body}")).unwrap();
+    // The same study replaying the base plan (planned in memory with the same defaults).
+    std::fs::write(dir.join("planned.toml"), format!("name = \"planned\"\naction = \"validate\"\n{body}")).unwrap();
+    for (f, out) in [("given.toml", "g"), ("planned.toml", "p")] {
+        let o = gaitlab(&dir, &["study", f, "-o", out]);
+        assert!(o.status.success(), "{f}: {}", String::from_utf8_lossy(&o.stderr));
+    }
+    let read = |d: &str| -> StudyOutput {
+        serde_json::from_str(&std::fs::read_to_string(dir.join(d).join("study.json")).unwrap()).unwrap()
+    };
+    let (g, p) = (read("g"), read("p"));
+    assert_eq!(g.gait.as_deref(), Some("gait"));
+    assert!(g.base.is_none() && p.base.is_some(), "a given gait is not planned");
+    for (a, b) in g.points.iter().zip(&p.points) {
+        assert!(a.plan.is_none(), "point {} planned", a.index);
+        let (ra, rb) = (a.replay.as_ref().unwrap(), b.replay.as_ref().unwrap());
+        assert_eq!(ra.friction, b.values[0].num().unwrap());
+        // The file holds the plan the study makes itself: the same replay, to rounding.
+        for (k, x) in &ra.metrics {
+            let (Some(x), Some(y)) = (x, rb.metrics[k]) else { continue };
+            assert!((x - y).abs() <= 1e-9 * (1.0 + y.abs()), "{k}: given {x}, planned {y}");
+        }
+    }
+    // μ = 0.02, a twenty-sixth of the friction ratio the gait needs: the stance foot slides.
+    let slip = |i: usize| g.points[i].replay.as_ref().unwrap().metrics["stance_slip_max_mm"].unwrap();
+    assert!(slip(1) > 10.0 * slip(0) && slip(1) > 10.0, "slip {} mm at 0.02, {} mm at 0.7", slip(1), slip(0));
     let _ = std::fs::remove_dir_all(&dir);
 }
