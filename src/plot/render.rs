@@ -119,24 +119,9 @@ fn draw_in<DB: DrawingBackend>(
         .build_cartesian_2d(AxisCoord(frame.x), AxisCoord(frame.y))
         .map_err(PlotError::render)?;
     let (x, y) = (frame.x, frame.y);
-    let category = |cats: &[String], v: f64| {
-        let k = v.round();
-        if (v - k).abs() < 1e-6 && k >= 0.0 {
-            cats.get(k as usize).cloned().unwrap_or_default()
-        } else {
-            String::new()
-        }
-    };
-    let xfmt = |v: &f64| match fig.x_categories.is_empty() {
-        true => ticks::format(*v, &x, layout.max_ticks),
-        false => category(&fig.x_categories, *v),
-    };
-    let yfmt = |v: &f64| match fig.y_categories.is_empty() {
-        true => ticks::format(*v, &y, layout.max_ticks),
-        false => category(&fig.y_categories, *v),
-    };
-    // A category axis asks for a tick per category (unit steps).
-    let labels = |cats: &[String]| if cats.is_empty() { layout.max_ticks } else { cats.len() + 1 };
+    let xfmt = |v: &f64| ticks::label(*v, &x, layout.max_ticks, &fig.x_categories);
+    let yfmt = |v: &f64| ticks::label(*v, &y, layout.max_ticks, &fig.y_categories);
+    let labels = |cats: &[String]| ticks::count(layout.max_ticks, cats);
     chart
         .configure_mesh()
         .x_desc(fig.x_label.as_str())

@@ -13,6 +13,29 @@ pub(crate) fn format(v: f64, axis: &Axis, max_ticks: usize) -> String {
     }
 }
 
+/// A tick's label: [`format`], or on a category axis (`categories` not empty) the name of the
+/// category at that integer position and nothing between them.
+pub(crate) fn label(v: f64, axis: &Axis, max_ticks: usize, categories: &[String]) -> String {
+    if categories.is_empty() {
+        return format(v, axis, max_ticks);
+    }
+    let k = v.round();
+    if (v - k).abs() < 1e-6 && k >= 0.0 {
+        categories.get(k as usize).cloned().unwrap_or_default()
+    } else {
+        String::new()
+    }
+}
+
+/// The number of ticks to ask for: a category axis asks for one per category (unit steps).
+pub(crate) fn count(max_ticks: usize, categories: &[String]) -> usize {
+    if categories.is_empty() {
+        max_ticks
+    } else {
+        categories.len() + 1
+    }
+}
+
 fn format_linear(v: f64, step: f64, magnitude: f64) -> String {
     if !v.is_finite() {
         return String::new();

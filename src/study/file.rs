@@ -167,19 +167,7 @@ impl Study {
         if gait.file.is_some() && raw.robot.is_some() {
             return Err(bad("robot", "the gait directory (`gait.file`) holds its robot; give one of them".into()));
         }
-        let (base_robot, robot_label, planned, gait_label) = match &gait.file {
-            Some(g) => {
-                let (pg, _) = PlannedGait::load(&dir.join(g)).map_err(|e| StudyError::Gait {
-                    file: file.clone(),
-                    source: Box::new(e),
-                })?;
-                (pg.robot.clone(), pg.robot.name.clone(), Some(pg), Some(g.display().to_string()))
-            }
-            None => match &raw.robot {
-                Some(r) => (Robot::load(&dir.join(r))?, r.display().to_string(), None, None),
-                None => (Robot::spejbl(), "SPEJBL".to_string(), None, None),
-            },
-        };
+        let (base_robot, robot_label, planned, gait_label) = base_robot(&gait, &raw.robot, dir, &file)?;
         // The planner's defaults for this robot, with the `[gait]` keys over them.
         let mut pinned: Vec<String> = gait.keys.keys().cloned().collect();
         let mut settings = pin(&GaitSettings::for_robot(&base_robot), &gait.settings, &pinned);
@@ -216,29 +204,8 @@ impl Study {
             mismatch,
             push,
         };
-        let (samples, seed) = match (raw.design, raw.samples, raw.seed) {
-            (Design::Random, Some(n), s) => (n, s.unwrap_or(0)),
-            (Design::Random, None, _) => return Err(bad("samples", "a random design needs `samples = N`".into())),
-            (_, Some(_), _) => return Err(bad("samples", "only a random design draws samples".into())),
-            (_, None, Some(_)) if !random_push => {
-                return Err(bad("seed", "only a random design (or a random push direction) uses a seed".into()))
-            }
-            (_, None, s) => (0, s.unwrap_or(0)),
-        };
-        if raw.vary.is_empty() {
-            return Err(bad("vary", "a study varies at least one input ([[vary]] tables)".into()));
-        }
-        let mut variables = Vec::new();
-        for (i, v) in raw.vary.iter().enumerate() {
-            let var = variable(v, i, raw.design, &base_robot, &base).map_err(|(f, p)| bad(&f, p))?;
-            if let Some(j) = variables.iter().position(|w: &Variable| w.name == var.name) {
-                return Err(bad(
-                    &format!("vary[{i}].name"),
-                    format!("`{}` is also the name of vary[{j}]: the names are the table's columns", var.name),
-                ));
-            }
-            variables.push(var);
-        }
+        let (samples, seed) = sampling(&raw, random_push).map_err(|(f, p)| bad(&f, p))?;
+        let variables = variables(&raw, &base_robot, &base).map_err(|(f, p)| bad(&f, p))?;
         let block = match raw.block {
             Some(0) => return Err(bad("block", "at least 1 point per block".into())),
             Some(b) => b,
@@ -271,13 +238,10 @@ impl Study {
             gait_label,
             max_iter: gait.max_iter,
             pinned: {
-                for v in &variables {
-                    for t in &v.targets {
-                        if let Target::Gait(k) = t {
-                            pinned.push(k.clone());
-                        }
-                    }
-                }
+                pinned.extend(variables.iter().flat_map(|v| &v.targets).filter_map(|t| match t {
+                    Target::Gait(k) => Some(k.clone()),
+                    _ => None,
+                }));
                 pinned.sort();
                 pinned.dedup();
                 pinned
@@ -324,6 +288,64 @@ impl Study {
         }
         Ok(c)
     }
+}
+
+/// The base robot, as the study file names it, and the gait a `validate` study replays (its
+/// gait directory holds its robot).
+#[allow(clippy::type_complexity)]
+fn base_robot(
+    gait: &GaitBase,
+    robot: &Option<PathBuf>,
+    dir: &Path,
+    file: &str,
+) -> Result<(Robot, String, Option<PlannedGait>, Option<String>), StudyError> {
+    Ok(match &gait.file {
+        Some(g) => {
+            let (pg, _) = PlannedGait::load(&dir.join(g)).map_err(|e| StudyError::Gait {
+                file: file.to_string(),
+                source: Box::new(e),
+            })?;
+            (pg.robot.clone(), pg.robot.name.clone(), Some(pg), Some(g.display().to_string()))
+        }
+        None => match robot {
+            Some(r) => (Robot::load(&dir.join(r))?, r.display().to_string(), None, None),
+            None => (Robot::spejbl(), "SPEJBL".to_string(), None, None),
+        },
+    })
+}
+
+/// `samples` and `seed`: a random design draws `samples` points from `seed`; a random push
+/// direction also uses the seed.
+fn sampling(raw: &StudyToml, random_push: bool) -> Result<(usize, u64), (String, String)> {
+    let bad = |f: &str, p: &str| Err((f.to_string(), p.to_string()));
+    match (raw.design, raw.samples, raw.seed) {
+        (Design::Random, Some(n), s) => Ok((n, s.unwrap_or(0))),
+        (Design::Random, None, _) => bad("samples", "a random design needs `samples = N`"),
+        (_, Some(_), _) => bad("samples", "only a random design draws samples"),
+        (_, None, Some(_)) if !random_push => {
+            bad("seed", "only a random design (or a random push direction) uses a seed")
+        }
+        (_, None, s) => Ok((0, s.unwrap_or(0))),
+    }
+}
+
+/// The `[[vary]]` tables, each checked, their names unique.
+fn variables(raw: &StudyToml, robot: &Robot, base: &Config) -> Result<Vec<Variable>, (String, String)> {
+    if raw.vary.is_empty() {
+        return Err(("vary".into(), "a study varies at least one input ([[vary]] tables)".into()));
+    }
+    let mut out: Vec<Variable> = Vec::new();
+    for (i, v) in raw.vary.iter().enumerate() {
+        let var = variable(v, i, raw.design, robot, base)?;
+        if let Some(j) = out.iter().position(|w| w.name == var.name) {
+            return Err((
+                format!("vary[{i}].name"),
+                format!("`{}` is also the name of vary[{j}]: the names are the table's columns", var.name),
+            ));
+        }
+        out.push(var);
+    }
+    Ok(out)
 }
 
 /// `[gait]`: planner settings (any [`GaitSettings`] key), `speed`, `file` (the gait a
