@@ -133,6 +133,32 @@ impl Progress {
         });
     }
 
+    /// A stage of `n` items (`unit`, e.g. "states") done one after the other.
+    pub fn count_start(&mut self, label: &str, n: usize, unit: &'static str) {
+        self.end_stage();
+        if self.mode == Mode::Quiet {
+            return;
+        }
+        let t = "{prefix} [{bar:28}] {pos}/{len} · {rate} · {eta} left";
+        self.start_bar(n as u64, label, style(t, unit, None));
+        self.stage = Some(Stage {
+            label: label.to_string(),
+            started: Instant::now(),
+            last_iteration: None,
+            half_steps: 0,
+            steps_per_half: 0,
+            total_half: 0,
+            shown: None,
+        });
+    }
+
+    /// `k` items of the counted stage done.
+    pub fn count(&mut self, k: usize) {
+        if let Some(bar) = &self.bar {
+            bar.set_position(k as u64);
+        }
+    }
+
     /// One SQP iteration.
     pub fn iteration(&mut self, l: &IterationLog) {
         if let Some(bar) = &self.bar {
@@ -239,6 +265,16 @@ impl Progress {
                 half_steps_completed,
                 fell,
             } => self.replay_end(half_steps_completed, fell),
+            ScenarioProgress::Drops { done, states, dt } => {
+                if done == 0 {
+                    let label = format!("  {name}: drop test, {states} states at dt {dt} s");
+                    self.count_start(&label, states, "states");
+                }
+                self.count(done);
+                if done == states {
+                    self.finish();
+                }
+            }
         }
     }
 

@@ -186,6 +186,19 @@ fn studies(o: &ScenarioOutcome) -> String {
             esc(&r.note)
         );
     }
+    if let Some(d) = &o.drop_test {
+        let (head, rows) = d.table();
+        let rows: Vec<Vec<String>> = rows
+            .into_iter()
+            .map(|r| r.iter().map(|c| esc(c)).collect())
+            .collect();
+        let _ = write!(
+            s,
+            "<h2>Drop test</h2>\n<p>{}.</p>\n{}",
+            esc(&d.summary_line()),
+            table(&head, &rows)
+        );
+    }
     s
 }
 

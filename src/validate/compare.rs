@@ -351,5 +351,6 @@ fn metrics_of(
         stance_tilt_max_deg: Some(tilt.to_degrees()),
         half_steps_completed: Some(completed as f64),
         compared_steps: Some(steps.iter().filter(|s| s.included).count() as f64),
+        ..Metrics::default()
     }
 }

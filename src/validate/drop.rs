@@ -4,11 +4,13 @@
 //! (y_lf, z_lf, φ_lf, x_h, y_h, z_h, θ_h) moved by up to `posture_spread` (times the leg reach
 //! for lengths, in rad for angles) and solved for q ([`solve_posture`]); joint rates = the
 //! plan's pre-impact rates plus a uniform ±`joint_rate`; the landing sole (O13) moving down at a
-//! speed in `approach_speed` and sideways at up to `tangential_speed`, without rotating. The
-//! base twist follows from the sole's: ω₀ = −J_ω q̇ and V₀ = V₁₃ − ω₀ × P₁₃ − J_v q̇ (eq. 7 with a
-//! moving base). A state is kept only if every corner of the old stance sole rises at the
-//! landing (after `flight` seconds of free fall), so that the map's assumption — the old stance
-//! foot leaves without impulse — is the simulator's too.
+//! speed in `approach_speed` and sideways at up to `tangential_speed`, the old stance sole
+//! rising at a speed in `rise_speed`, neither rotating: the joint rates solve eq. 7 for that
+//! relative twist, plus a seeded part (uniform ±`joint_rate` per joint, projected on the null
+//! space of the Jacobian) that moves neither sole. The old stance foot rises through the
+//! landing (`rise_speed` exceeds what `flight` seconds of free fall take away), so the map's
+//! assumption — it leaves without impulse — is the simulator's too; a state where it touches
+//! all the same is reported, not measured.
 //!
 //! Each state is dropped in rapier with no joint torque ([`crate::sim::drop`]), and its impact
 //! is measured ([`measure_impact`]) and compared with [`impact_map_moving`](crate::dynamics::impact_map_moving) on the measured
@@ -16,11 +18,12 @@
 //! and impulse moment about O13.
 
 use super::impact::{compare_impact, measure_impact, ImpactComparison};
+use super::metrics::Metrics;
 use super::scenario::DropSpec;
 use crate::gait::params::posture;
 use crate::kinematics::ik::{leg_reach, solve_posture, Posture};
 use crate::kinematics::{forward_kinematics, jacobian_at, Frame};
-use crate::model::{Robot, NJ, NL};
+use crate::model::{exchange, Robot, NJ, NL};
 use crate::plan::reference::PlannedGait;
 use crate::seeded::SplitMix64;
 use crate::sim::drop::{drop, DropState};
@@ -36,8 +39,8 @@ const G: f64 = 9.81;
 #[derive(Debug, thiserror::Error)]
 pub enum DropError {
     #[error(
-        "only {found} of the {wanted} drop states have the old stance foot rising at the landing \
-         after {attempts} draws (lower drop.approach_speed or drop.joint_rate)"
+        "only {found} of the {wanted} drop states have a double-support posture the legs reach \
+         after {attempts} draws (lower drop.posture_spread)"
     )]
     TooFewStates {
         wanted: usize,
@@ -56,8 +59,9 @@ pub struct DropRow {
     pub approach_speed: f64,
     pub landing_speed: Option<f64>,
     pub tangential_speed: f64,
-    /// Largest |q̇_k − q̇⁻_plan,k| of the state (rad/s).
-    pub joint_rate_offset: f64,
+    /// Speed at which the old stance sole rises (m/s), largest |q̇_k| (rad/s).
+    pub rise_speed: f64,
+    pub joint_rate_max: f64,
     pub window_steps: Option<usize>,
     pub velocity_jump_rel_err: Option<f64>,
     pub base_velocity_jump_err_frac: Option<f64>,
@@ -72,7 +76,7 @@ pub struct DropRow {
 #[derive(Debug, Clone, Serialize)]
 pub struct DropTest {
     pub rows: Vec<DropRow>,
-    /// States drawn (kept + rejected because the old stance foot would not rise).
+    /// States drawn (kept + rejected because the legs could not reach the posture).
     pub draws: usize,
     pub dt: f64,
 }
@@ -81,6 +85,75 @@ impl DropTest {
     /// The worst (largest) value of a row field over the measured states.
     pub fn worst(&self, f: impl Fn(&DropRow) -> Option<f64>) -> Option<f64> {
         self.rows.iter().filter_map(f).reduce(f64::max)
+    }
+
+    /// The drop metrics (the rest of [`Metrics`] stays `None`).
+    pub fn metrics(&self) -> Metrics {
+        Metrics {
+            drop_velocity_jump_rel_err: self.worst(|r| r.velocity_jump_rel_err),
+            drop_base_velocity_jump_err_frac: self.worst(|r| r.base_velocity_jump_err_frac),
+            drop_base_angular_jump_err_frac: self.worst(|r| r.base_angular_jump_err_frac),
+            drop_impulse_rel_err: self.worst(|r| r.impulse_rel_err),
+            drop_impulse_moment_err_mm: self.worst(|r| r.impulse_moment_err_mm),
+            drop_states_measured: Some(
+                self.rows.iter().filter(|r| r.note.is_none()).count() as f64,
+            ),
+            ..Metrics::default()
+        }
+    }
+
+    /// The per-state table: column heads and formatted rows (for the reports).
+    pub fn table(&self) -> ([&'static str; 10], Vec<[String; 10]>) {
+        let num = |x: Option<f64>, d: usize| x.map_or("—".into(), |v| format!("{v:.d$}"));
+        let rows = self
+            .rows
+            .iter()
+            .map(|r| {
+                [
+                    r.state.to_string(),
+                    format!("{:.3}", r.approach_speed),
+                    num(r.landing_speed, 3),
+                    format!("{:.3}", r.tangential_speed),
+                    format!("{:.2}", r.joint_rate_max),
+                    num(r.velocity_jump_rel_err, 4),
+                    num(r.base_velocity_jump_err_frac, 5),
+                    num(r.impulse_rel_err, 4),
+                    num(r.impulse_moment_err_mm, 3),
+                    r.note.clone().unwrap_or_default(),
+                ]
+            })
+            .collect();
+        let head = [
+            "state",
+            "asked v_n (m/s)",
+            "landing speed (m/s)",
+            "sideways (m/s)",
+            "max |q̇| (rad/s)",
+            "joint jump err",
+            "base velocity jump err / speed",
+            "impulse err",
+            "impulse moment err (mm)",
+            "note",
+        ];
+        (head, rows)
+    }
+
+    /// One line: how many states were measured, and the worst errors.
+    pub fn summary_line(&self) -> String {
+        let m = self.metrics();
+        let pct = |x: Option<f64>| x.map_or("—".into(), |v| format!("{:.2} %", 100.0 * v));
+        format!(
+            "{} of {} states measured (dt {} s); worst joint-velocity jump error {}, base velocity \
+             jump {} of the landing speed, impulse force {}, impulse moment {} mm",
+            self.rows.iter().filter(|r| r.note.is_none()).count(),
+            self.rows.len(),
+            self.dt,
+            pct(m.drop_velocity_jump_rel_err),
+            pct(m.drop_base_velocity_jump_err_frac),
+            pct(m.drop_impulse_rel_err),
+            m.drop_impulse_moment_err_mm
+                .map_or("—".into(), |v| format!("{v:.3}")),
+        )
     }
 
     /// Every state landed and was measured.
@@ -94,7 +167,8 @@ struct Drawn {
     state: DropState,
     approach_speed: f64,
     tangential_speed: f64,
-    joint_rate_offset: f64,
+    rise_speed: f64,
+    joint_rate_max: f64,
 }
 
 /// Draws `spec.states` touchdown states (see the module doc).
@@ -122,15 +196,15 @@ fn draw_states(gait: &PlannedGait, spec: &DropSpec) -> Result<(Vec<Drawn>, usize
             rng.uniform(-1.0, 1.0),
         ) * spec.tangential_speed
             / 2f64.sqrt();
-        let Ok(q) = solve_posture(robot, &posture_of(&p)) else {
+        // The posture is the start of the half step; the touchdown is its relabelling (eq. 14).
+        let Ok(q) = solve_posture(robot, &posture_of(&p)).map(|q| exchange(robot, &q)) else {
             continue;
         };
-        let dq: [f64; NJ] = std::array::from_fn(|j| gait.half_step.dq_minus[j] + offsets[j]);
+        let rise = rng.uniform(spec.rise_speed[0], spec.rise_speed[1]);
+        let v0 = Vector3::new(rise, 0.0, 0.0);
         let v13 = Vector3::new(-down, 0.0, 0.0) + side;
-        let (v0, w0) = base_twist(robot, &q, &dq, &v13);
-        if !old_foot_rises(robot, &v0, &w0, spec.flight) {
-            continue;
-        }
+        let dq = joint_rates(robot, &q, &(v13 - v0), &offsets);
+        let w0 = Vector3::zeros();
         let gap = down * spec.flight + 0.5 * G * spec.flight * spec.flight;
         kept.push(Drawn {
             state: DropState {
@@ -142,7 +216,8 @@ fn draw_states(gait: &PlannedGait, spec: &DropSpec) -> Result<(Vec<Drawn>, usize
             },
             approach_speed: down,
             tangential_speed: side.norm(),
-            joint_rate_offset: offsets.iter().fold(0.0, |m, x| m.max(x.abs())),
+            rise_speed: rise,
+            joint_rate_max: dq.iter().fold(0.0, |m: f64, x| m.max(x.abs())),
         });
     }
     if kept.len() < spec.states {
@@ -167,32 +242,26 @@ fn posture_of(p: &[f64; 7]) -> Posture<f64> {
     }
 }
 
-/// The base twist (V₀, ω₀) that gives the landing sole origin O13 the velocity `v13` and no
-/// rotation at joint rates `dq` (R0 axes).
-fn base_twist(
+/// Joint rates that move the landing sole origin O13 at `v_rel` relative to the old stance
+/// sole, without rotating it (eq. 7: J q̇ = [v_rel; 0]): the least-norm solution plus the part of
+/// `free` that moves neither sole (its projection on the null space of J).
+fn joint_rates(
     robot: &Robot,
     q: &[f64; NJ],
-    dq: &[f64; NJ],
-    v13: &Vector3<f64>,
-) -> (Vector3<f64>, Vector3<f64>) {
+    v_rel: &Vector3<f64>,
+    free: &[f64; NJ],
+) -> [f64; NJ] {
     let frames: [Frame<f64>; NL + 1] = forward_kinematics(robot, q);
-    let p13 = frames[NL].pos;
-    let j = jacobian_at(&frames, NJ, &p13);
-    let jdq = j * nalgebra::SVector::<f64, NJ>::from(*dq);
-    let (jv, jw) = (jdq.fixed_rows::<3>(0), jdq.fixed_rows::<3>(3));
-    let w0: Vector3<f64> = -jw;
-    let v0 = v13 - w0.cross(&p13) - jv;
-    (v0, w0)
-}
-
-/// Every corner of the old stance sole (R0) moves up at the landing, by at least a tenth of
-/// the landing sole's speed, after `flight` s of free fall.
-fn old_foot_rises(robot: &Robot, v0: &Vector3<f64>, w0: &Vector3<f64>, flight: f64) -> bool {
-    robot.foot.corners().iter().all(|c| {
-        let r = Vector3::new(0.0, c[0], c[1]);
-        let up = (v0 + w0.cross(&r)).x - G * flight;
-        up > 0.05
-    })
+    let j = jacobian_at(&frames, NJ, &frames[NL].pos);
+    let b = nalgebra::Vector6::new(v_rel.x, v_rel.y, v_rel.z, 0.0, 0.0, 0.0);
+    let z = nalgebra::SVector::<f64, NJ>::from(*free);
+    // (J Jᵀ) y = b − J z; q̇ = z + Jᵀ y. The posture is away from singularities (it solved).
+    let jjt = j * j.transpose();
+    let y = jjt
+        .cholesky()
+        .map(|c| c.solve(&(b - j * z)))
+        .unwrap_or_else(nalgebra::Vector6::zeros);
+    (z + j.transpose() * y).into()
 }
 
 /// Runs the drop test of `spec` on the simulated `sim_robot`, comparing with the impact map of
@@ -247,7 +316,8 @@ fn row(k: usize, d: &Drawn, cmp: Option<Result<ImpactComparison, &str>>) -> Drop
         approach_speed: d.approach_speed,
         landing_speed: None,
         tangential_speed: d.tangential_speed,
-        joint_rate_offset: d.joint_rate_offset,
+        rise_speed: d.rise_speed,
+        joint_rate_max: d.joint_rate_max,
         window_steps: None,
         velocity_jump_rel_err: None,
         base_velocity_jump_err_frac: None,

@@ -78,6 +78,15 @@ pub struct Metrics {
     pub half_steps_completed: Option<f64>,
     /// Number of steps in the continuous-phase metrics.
     pub compared_steps: Option<f64>,
+    /// Drop test ([`super::drop`]): the worst over its states of the impact errors above (joint
+    /// jump, base velocity and angular jumps, impulse force, impulse moment about O13), and the
+    /// number of states measured.
+    pub drop_velocity_jump_rel_err: Option<f64>,
+    pub drop_base_velocity_jump_err_frac: Option<f64>,
+    pub drop_base_angular_jump_err_frac: Option<f64>,
+    pub drop_impulse_rel_err: Option<f64>,
+    pub drop_impulse_moment_err_mm: Option<f64>,
+    pub drop_states_measured: Option<f64>,
 }
 
 impl Metrics {
@@ -151,6 +160,12 @@ pub const FIELDS: &[&str] = &[
     "stance_tilt_max_deg",
     "half_steps_completed",
     "compared_steps",
+    "drop_velocity_jump_rel_err",
+    "drop_base_velocity_jump_err_frac",
+    "drop_base_angular_jump_err_frac",
+    "drop_impulse_rel_err",
+    "drop_impulse_moment_err_mm",
+    "drop_states_measured",
 ];
 
 /// Running RMS and largest magnitude of a series.

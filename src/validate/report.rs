@@ -109,6 +109,9 @@ pub fn verdict_table(o: &ScenarioOutcome) -> String {
     if let Some(r) = &o.recovery {
         let _ = writeln!(s, "  push recovery: {}", r.note);
     }
+    if let Some(d) = &o.drop_test {
+        let _ = writeln!(s, "  drop test: {}", d.summary_line());
+    }
     s
 }
 
@@ -244,6 +247,19 @@ pub fn summary_markdown(o: &ScenarioOutcome, figures: &[PathBuf]) -> String {
             per.join(", "),
             r.note
         );
+    }
+    if let Some(d) = &o.drop_test {
+        let (head, rows) = d.table();
+        let _ = writeln!(
+            s,
+            "\n## Drop test\n\n{}.\n\n| {} |\n|{}",
+            d.summary_line(),
+            head.join(" | "),
+            "---|".repeat(head.len())
+        );
+        for r in rows {
+            let _ = writeln!(s, "| {} |", r.join(" | "));
+        }
     }
     if !figures.is_empty() {
         let _ = writeln!(s, "\n## Figures\n");

@@ -11,7 +11,8 @@ use crate::plan::reference::PlannedGait;
 use crate::plan::{optimize, PlanRequest};
 use crate::sim::reference::{PlannedImpact, RefSample, Reference};
 use crate::sim::settings::SimSettings;
-use crate::validate::scenario::{Expect, MismatchSide, Scenario, ScenarioError};
+use super::drop::{drop_test, DropError, DropTest};
+use crate::validate::scenario::{DropSpec, Expect, MismatchSide, Scenario, ScenarioError};
 use serde::Serialize;
 use std::collections::BTreeMap;
 
@@ -110,6 +111,8 @@ pub struct ScenarioOutcome {
     pub convergence: Option<Convergence>,
     pub detection: Option<Detection>,
     pub recovery: Option<Recovery>,
+    /// The drop test's states and errors (a `[drop]` scenario).
+    pub drop_test: Option<DropTest>,
     #[serde(skip)]
     pub replay: Option<Validation>,
     #[serde(skip)]
@@ -145,6 +148,12 @@ pub enum ValidateError {
         file: String,
         #[source]
         source: crate::gait::GaitError,
+    },
+    #[error("{file}: drop test: {source}")]
+    Drop {
+        file: String,
+        #[source]
+        source: DropError,
     },
     #[error("{file}: simulation: {source}")]
     Sim {
@@ -333,6 +342,8 @@ pub enum ScenarioProgress<'a> {
         half_steps_completed: usize,
         fell: bool,
     },
+    /// Drop test: `done` of its `states` dropped, at time step `dt`.
+    Drops { done: usize, states: usize, dt: f64 },
 }
 
 /// Everything a scenario replays: the gait, the simulated robot and the analytic model's view
@@ -360,6 +371,9 @@ pub fn run_scenario(
 ) -> Result<ScenarioOutcome, ValidateError> {
     let setup = Setup::new(scn, plans, progress)?;
     let spec = &scn.spec;
+    if let Some(d) = &spec.drop {
+        return drop_scenario(scn, setup, d, progress);
+    }
     let result = setup.run(&setup.settings, &setup.model_gait, "scenario run", progress)?;
     let metrics = metric_map(&result);
     let verdicts = judge(&spec.tolerances, &metrics);
@@ -376,11 +390,7 @@ pub fn run_scenario(
         Some(_) => Some(recovery_study(&setup, &result, progress)?),
         None => None,
     };
-    let as_expected = match spec.expect {
-        Expect::Pass => passed,
-        Expect::Fail => !passed,
-        Expect::Report => true,
-    };
+    let as_expected = spec.expect.holds(passed);
     Ok(ScenarioOutcome {
         name: spec.name.clone(),
         description: spec.description.clone(),
@@ -401,7 +411,57 @@ pub fn run_scenario(
         convergence,
         detection,
         recovery,
+        drop_test: None,
         replay: Some(result),
+        planned: Some(setup.model_gait),
+    })
+}
+
+/// A `[drop]` scenario: the drop test instead of a walk; its verdicts on the drop metrics, and
+/// every state must land and be measured.
+fn drop_scenario(
+    scn: &Scenario,
+    setup: Setup,
+    spec: &DropSpec,
+    progress: &mut dyn FnMut(ScenarioProgress),
+) -> Result<ScenarioOutcome, ValidateError> {
+    let dt = setup.settings.dt;
+    let test = drop_test(
+        &setup.sim_robot,
+        &setup.model_gait,
+        spec,
+        &setup.settings,
+        &mut |done, states| progress(ScenarioProgress::Drops { done, states, dt }),
+    )
+    .map_err(|source| ValidateError::Drop {
+        file: setup.file.clone(),
+        source,
+    })?;
+    let metrics: BTreeMap<_, _> = test.metrics().pairs().into_iter().collect();
+    let verdicts = judge(&scn.spec.tolerances, &metrics);
+    let passed = test.all_measured() && verdicts.iter().all(|v| v.pass);
+    Ok(ScenarioOutcome {
+        name: scn.spec.name.clone(),
+        description: scn.spec.description.clone(),
+        expect: scn.spec.expect,
+        robot: setup.robot.name.clone(),
+        gait: setup.gait_desc,
+        friction: setup.settings.friction,
+        plan_friction_ratio: setup.plan_friction_ratio,
+        dt,
+        half_steps: 0,
+        half_steps_completed: 0,
+        fell: false,
+        fall_reason: None,
+        metrics,
+        verdicts,
+        passed,
+        as_expected: scn.spec.expect.holds(passed),
+        convergence: None,
+        detection: None,
+        recovery: None,
+        drop_test: Some(test),
+        replay: None,
         planned: Some(setup.model_gait),
     })
 }

@@ -18,6 +18,17 @@ pub enum Expect {
     Report,
 }
 
+impl Expect {
+    /// Whether a scenario that `passed` (or not) gives the expected verdict.
+    pub fn holds(self, passed: bool) -> bool {
+        match self {
+            Expect::Pass => passed,
+            Expect::Fail => !passed,
+            Expect::Report => true,
+        }
+    }
+}
+
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ScenarioFile {
@@ -42,12 +53,13 @@ pub struct ScenarioFile {
     pub drop: Option<DropSpec>,
 }
 
-/// The drop test: `states` seeded landings from touchdown postures near the gait's (its seven
-/// posture parameters moved by up to `posture_spread` of the leg reach, and by up to
-/// `posture_spread` rad for the angles), joint rates uniform in ±`joint_rate`, the landing sole
-/// flat, moving down at a speed in `approach_speed` and sideways at up to `tangential_speed`,
-/// without rotating; the base twist follows, and the old stance foot must rise. The robot is
-/// passive (no joint torque) and flies `flight` seconds before the landing.
+/// The drop test (see `validate::drop`): `states` seeded landings from touchdown postures near
+/// the gait's (its seven posture parameters moved by up to `posture_spread` of the leg reach,
+/// and by up to `posture_spread` rad for the angles), the landing sole flat, moving down at a
+/// speed in `approach_speed` and sideways at up to `tangential_speed`, the old stance sole
+/// rising at a speed in `rise_speed`, neither rotating, plus joint motion (up to `joint_rate`)
+/// that moves neither sole. The robot is passive (no joint torque) and flies `flight` seconds
+/// before the landing.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DropSpec {
@@ -57,7 +69,9 @@ pub struct DropSpec {
     pub approach_speed: [f64; 2],
     #[serde(default)]
     pub tangential_speed: f64,
-    /// Largest |q̇_k| (rad/s).
+    /// [lowest, highest] speed at which the old stance sole rises (m/s).
+    pub rise_speed: [f64; 2],
+    /// Largest seeded joint-rate offset before its projection (rad/s).
     #[serde(default)]
     pub joint_rate: f64,
     #[serde(default)]
@@ -166,6 +180,19 @@ fn check_drop(d: &DropSpec) -> Result<(), (&'static str, String)> {
     }
     if !(d.flight.is_finite() && d.flight > 0.0 && d.flight <= 1.0) {
         return Err(("flight", format!("must be in (0, 1] s, got {}", d.flight)));
+    }
+    let [lo, hi] = d.rise_speed;
+    // Free fall over the flight takes g·flight from the rise; the old stance foot must still
+    // move up at the landing.
+    let fall = 9.81 * d.flight;
+    if !(lo.is_finite() && hi.is_finite() && fall < lo && lo <= hi && hi <= 10.0) {
+        return Err((
+            "rise_speed",
+            format!(
+                "need g·flight = {fall:.3} < lowest ≤ highest ≤ 10 m/s (the old stance foot \
+                 must still rise at the landing), got [{lo}, {hi}]"
+            ),
+        ));
     }
     Ok(())
 }
