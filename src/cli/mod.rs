@@ -171,6 +171,16 @@ pub enum Command {
         /// Report root: each scenario writes into <DIR>/<name>/.
         #[arg(short, long, default_value = "report")]
         output: PathBuf,
+        /// Store every metric of this run in DIR/baseline.json.
+        #[arg(long, value_name = "DIR")]
+        save_baseline: Option<PathBuf>,
+        /// Compare every metric with DIR/baseline.json: print each change, flag (and exit 1 on)
+        /// those worse by more than --worse-by.
+        #[arg(long, value_name = "DIR")]
+        baseline: Option<PathBuf>,
+        /// Relative amount by which a metric may get worse against --baseline (0.1 = 10 %).
+        #[arg(long, default_value_t = gaitlab::validate::baseline::DEFAULT_WORSE_BY, value_parser = parse_fraction)]
+        worse_by: f64,
     },
     /// Replay a planned gait in rapier and compare it with the analytic model.
     Replay {
@@ -218,6 +228,15 @@ fn parse_speed(s: &str) -> Result<f64, String> {
     let v = number(s)?;
     gaitlab::plan::check_speed(v)?;
     Ok(v)
+}
+
+/// `--worse-by`: a relative amount in [0, 10].
+fn parse_fraction(s: &str) -> Result<f64, String> {
+    let x = number(s)?;
+    if !(0.0..=10.0).contains(&x) {
+        return Err(format!("need a relative amount in [0, 10] (0.1 = 10 %), got {x}"));
+    }
+    Ok(x)
 }
 
 /// `--dt`: a simulator time step the replay accepts.
@@ -386,8 +405,19 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             speeds,
             output,
         } => gait::sweep(&robot, ts, &speeds, &output, quiet)?,
-        Command::Validate { scenarios, output } => {
-            return validate::validate(&scenarios, &output, quiet)
+        Command::Validate {
+            scenarios,
+            output,
+            save_baseline,
+            baseline,
+            worse_by,
+        } => {
+            let baselines = validate::Baselines {
+                save: save_baseline,
+                compare: baseline,
+                worse_by,
+            };
+            return validate::validate(&scenarios, &output, &baselines, quiet);
         }
         Command::Replay {
             gait,

@@ -11,6 +11,7 @@ use gaitlab::plan::reference::PlannedGait;
 use gaitlab::plan::PlanRequest;
 use gaitlab::report::{write_index, write_scenario_pages, write_site, GaitRun, ScenarioRun, Site};
 use gaitlab::sim::SimSettings;
+use gaitlab::validate::baseline::{change_table, Baseline};
 use gaitlab::validate::replay_and_compare;
 use gaitlab::validate::report::{verdict_table, write_report};
 use gaitlab::validate::run::{check_inputs, run_scenario, PlanCache};
@@ -18,13 +19,30 @@ use gaitlab::validate::scenario::{check_unique_names, Scenario};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+/// What `validate` does with baselines.
+pub struct Baselines {
+    /// Store this run's metrics here.
+    pub save: Option<PathBuf>,
+    /// Compare this run's metrics with the baseline stored here.
+    pub compare: Option<PathBuf>,
+    pub worse_by: f64,
+}
+
 /// `gaitlab validate`: every scenario, its verdict table and report directory; exit 0 when
-/// every scenario's verdict is the one its `expect` says, 1 when any is not.
-pub fn validate(scenarios: &[PathBuf], output: &Path, quiet: bool) -> Result<ExitCode> {
+/// every scenario's verdict is the one its `expect` says (and, against a baseline, no metric got
+/// worse by more than the stated amount), 1 when any is not.
+pub fn validate(
+    scenarios: &[PathBuf],
+    output: &Path,
+    baselines: &Baselines,
+    quiet: bool,
+) -> Result<ExitCode> {
     let loaded = scenarios
         .iter()
         .map(|p| Scenario::load(p))
         .collect::<Result<Vec<_>, _>>()?;
+    // A baseline to compare with is read before anything runs.
+    let old = baselines.compare.as_deref().map(Baseline::load).transpose()?;
     check_unique_names(&loaded)?;
     // Every input and every report location is checked before the first simulation; the
     // reports are committed together once every scenario has run.
@@ -89,17 +107,51 @@ pub fn validate(scenarios: &[PathBuf], output: &Path, quiet: bool) -> Result<Exi
         "report index: {0}/index.html, {0}/summary.md",
         output.display()
     );
+    let now = Baseline::of(&done.iter().map(|(o, _)| o).collect::<Vec<_>>());
+    if let Some(dir) = &baselines.save {
+        let path = now.save(dir)?;
+        println!("baseline saved: {}", path.display());
+    }
+    let mut worse = Vec::new();
+    if let Some(old) = &old {
+        let changes = old.compare(&now, baselines.worse_by);
+        print!("{}", change_table(&changes, baselines.worse_by));
+        worse = changes.into_iter().filter(|c| c.worse).collect();
+    }
     if unexpected.is_empty() {
         println!("{} scenario(s): every verdict as expected", loaded.len());
-        Ok(ExitCode::SUCCESS)
     } else {
         println!(
             "{} scenario(s): NOT as expected: {}",
             loaded.len(),
             unexpected.join(", ")
         );
-        Ok(ExitCode::from(1))
     }
+    if let Some(dir) = &baselines.compare {
+        let list: Vec<String> = worse
+            .iter()
+            .map(|c| format!("{}.{}", c.scenario, c.metric))
+            .collect();
+        println!(
+            "against the baseline {}: {}",
+            dir.display(),
+            if list.is_empty() {
+                format!("no metric worse by more than {:.0} %", 100.0 * baselines.worse_by)
+            } else {
+                format!(
+                    "{} metric(s) worse by more than {:.0} %: {}",
+                    list.len(),
+                    100.0 * baselines.worse_by,
+                    list.join(", ")
+                )
+            }
+        );
+    }
+    Ok(if unexpected.is_empty() && worse.is_empty() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
 }
 
 /// `gaitlab replay`: a gait directory replayed in rapier and compared with the model.

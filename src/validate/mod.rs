@@ -11,6 +11,7 @@
 //! * [`report`] — the report directory of a scenario.
 //! * [`scenario`] — scenario files.
 
+pub mod baseline;
 pub mod compare;
 pub mod drop;
 pub mod figures;
