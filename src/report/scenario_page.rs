@@ -186,6 +186,18 @@ fn studies(o: &ScenarioOutcome) -> String {
             esc(&r.note)
         );
     }
+    if let Some(t) = &o.sensitivity {
+        let (head, rows) = t.table();
+        let rows: Vec<Vec<String>> = rows
+            .into_iter()
+            .map(|r| r.iter().map(|c| esc(c)).collect())
+            .collect();
+        let _ = write!(
+            s,
+            "<h2>Detection table</h2>\n<p>The smallest error of each link's mass, inertia and centre of mass (a shift along the link's x axis) in the model that fails a verdict, with the first failing metric.</p>\n{}",
+            table(&head, &rows)
+        );
+    }
     if let Some(d) = &o.drop_test {
         let (head, rows) = d.table();
         let rows: Vec<Vec<String>> = rows

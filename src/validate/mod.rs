@@ -21,6 +21,7 @@ pub mod output;
 pub mod report;
 pub mod run;
 pub mod scenario;
+pub mod sensitivity;
 
 pub use compare::{compare, ComparedStep, Comparison};
 pub use impact::ImpactComparison;

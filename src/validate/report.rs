@@ -112,6 +112,14 @@ pub fn verdict_table(o: &ScenarioOutcome) -> String {
     if let Some(d) = &o.drop_test {
         let _ = writeln!(s, "  drop test: {}", d.summary_line());
     }
+    if let Some(t) = &o.sensitivity {
+        let (head, rows) = t.table();
+        let _ = writeln!(s, "  detection table (smallest model error caught, first failing metric):");
+        let _ = writeln!(s, "    {:<22} {:<40} {:<40} {}", head[0], head[1], head[2], head[3]);
+        for r in rows {
+            let _ = writeln!(s, "    {:<22} {:<40} {:<40} {}", r[0], r[1], r[2], r[3]);
+        }
+    }
     s
 }
 
@@ -247,6 +255,18 @@ pub fn summary_markdown(o: &ScenarioOutcome, figures: &[PathBuf]) -> String {
             per.join(", "),
             r.note
         );
+    }
+    if let Some(t) = &o.sensitivity {
+        let (head, rows) = t.table();
+        let _ = writeln!(
+            s,
+            "\n## Detection table\n\nThe smallest error of each link's mass, inertia and centre of mass (shift along the link's x axis) in the model that fails a verdict, and the first metric that fails.\n\n| {} |\n|{}",
+            head.join(" | "),
+            "---|".repeat(head.len())
+        );
+        for r in rows {
+            let _ = writeln!(s, "| {} |", r.join(" | "));
+        }
     }
     if let Some(d) = &o.drop_test {
         let (head, rows) = d.table();

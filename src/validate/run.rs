@@ -12,6 +12,7 @@ use crate::plan::{optimize, PlanRequest};
 use crate::sim::reference::{PlannedImpact, RefSample, Reference};
 use crate::sim::settings::SimSettings;
 use super::drop::{drop_test, DropError, DropTest};
+use super::sensitivity::{Quantity, Sensitivity, SensitivityRow};
 use crate::validate::scenario::{DropSpec, Expect, MismatchSide, Scenario, ScenarioError};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -111,6 +112,8 @@ pub struct ScenarioOutcome {
     pub convergence: Option<Convergence>,
     pub detection: Option<Detection>,
     pub recovery: Option<Recovery>,
+    /// The detection table (a `[sensitivity]` scenario).
+    pub sensitivity: Option<Sensitivity>,
     /// The drop test's states and errors (a `[drop]` scenario).
     pub drop_test: Option<DropTest>,
     #[serde(skip)]
@@ -386,6 +389,7 @@ pub fn run_scenario(
             .as_ref()
             .is_none_or(|c| c.monotone && c.impacts_converge);
     let detection = detection_study(scn, &setup, progress)?;
+    let sensitivity = sensitivity_study(scn, &setup, progress)?;
     let recovery = match &spec.perturbation {
         Some(_) => Some(recovery_study(&setup, &result, progress)?),
         None => None,
@@ -411,6 +415,7 @@ pub fn run_scenario(
         convergence,
         detection,
         recovery,
+        sensitivity,
         drop_test: None,
         replay: Some(result),
         planned: Some(setup.model_gait),
@@ -460,6 +465,7 @@ fn drop_scenario(
         convergence: None,
         detection: None,
         recovery: None,
+        sensitivity: None,
         drop_test: Some(test),
         replay: None,
         planned: Some(setup.model_gait),
@@ -694,6 +700,57 @@ fn detection_study(
         rows,
         smallest_detected: smallest,
     }))
+}
+
+/// The detection table: each link's mass, inertia and centre-of-mass error in the model, tried
+/// smallest first until a verdict fails (see [`super::sensitivity`]).
+fn sensitivity_study(
+    scn: &Scenario,
+    setup: &Setup,
+    progress: &mut dyn FnMut(ScenarioProgress),
+) -> Result<Option<Sensitivity>, ValidateError> {
+    let Some(spec) = &scn.spec.sensitivity else {
+        return Ok(None);
+    };
+    let mut rows = Vec::new();
+    for (l, link) in setup.robot.links.iter().enumerate() {
+        for q in Quantity::ALL {
+            let errors = q.errors(spec);
+            if errors.is_empty() {
+                continue;
+            }
+            let mut row = SensitivityRow {
+                link: link.name.clone(),
+                quantity: q,
+                smallest_detected: None,
+                failing: Vec::new(),
+                tried: 0,
+            };
+            for &e in errors {
+                let model_r = q.apply(&setup.robot, l, e);
+                let g = model_view(&model_r, &setup.planned, &setup.file)?;
+                let what = format!("detection table, {} {} {}", link.name, q.name(), q.format(e));
+                let r = replay_with_progress(&setup.sim_robot, &g.robot, &g, &setup.settings, &what, progress)
+                    .map_err(|source| ValidateError::Sim {
+                        file: setup.file.clone(),
+                        source,
+                    })?;
+                row.tried += 1;
+                let failing: Vec<String> = judge(&scn.spec.tolerances, &metric_map(&r))
+                    .into_iter()
+                    .filter(|v| !v.pass)
+                    .map(|v| v.metric)
+                    .collect();
+                if !failing.is_empty() || r.replay.fell {
+                    row.smallest_detected = Some(e);
+                    row.failing = failing;
+                    break;
+                }
+            }
+            rows.push(row);
+        }
+    }
+    Ok(Some(Sensitivity { rows }))
 }
 
 /// Push recovery: the pushed run against the same run without the push.

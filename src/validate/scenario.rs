@@ -51,6 +51,8 @@ pub struct ScenarioFile {
     pub convergence: Vec<f64>,
     /// A drop test of the impact map alone instead of a walk (see [`DropSpec`]).
     pub drop: Option<DropSpec>,
+    /// The detection table: model errors of every link tried against the verdicts.
+    pub sensitivity: Option<super::sensitivity::SensitivitySpec>,
 }
 
 /// The drop test (see `validate::drop`): `states` seeded landings from touchdown postures near
@@ -414,6 +416,10 @@ impl Scenario {
         }
         if let Some(d) = &spec.drop {
             check_drop(d).map_err(|(key, problem)| bad(&format!("drop.{key}"), problem))?;
+        }
+        if let Some(d) = &spec.sensitivity {
+            super::sensitivity::check(d)
+                .map_err(|(key, problem)| bad(&format!("sensitivity.{key}"), problem))?;
         }
         if let Some(p) = &spec.perturbation {
             let v = &p.joint_velocity;
