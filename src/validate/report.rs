@@ -260,7 +260,7 @@ pub fn summary_markdown(o: &ScenarioOutcome, figures: &[PathBuf]) -> String {
         let (head, rows) = t.table();
         let _ = writeln!(
             s,
-            "\n## Detection table\n\nThe smallest error of each link's mass, inertia and centre of mass (shift along the link's x axis) in the model that fails a verdict, and the first metric that fails.\n\n| {} |\n|{}",
+            "\n## Detection table\n\nThe smallest error of each link's mass, inertia and centre of mass (shift along the link's x axis) in the model that fails a verdict, and the first metric that fails. Links in the model's labelling: link 0 is the stance foot of every half step, link 12 the swing foot.\n\n| {} |\n|{}",
             head.join(" | "),
             "---|".repeat(head.len())
         );

@@ -8,6 +8,11 @@
 //! fall) is the link's detection threshold for that quantity. Mass and inertia errors are
 //! relative (+1 % = ×1.01, the whole inertia tensor for the inertia); a centre-of-mass error is
 //! a shift of the link's centre of mass along its frame's x axis (mm).
+//!
+//! Links are named in the model's labelling, in which link 0 (`right_foot` in SPEJBL's file) is
+//! the stance foot of every half step and link 12 (`left_foot`) the swing foot: the model
+//! relabels the legs at each impact (eq. 14). The stance foot does not move in the model, so
+//! its inertia never enters the dynamics, and no error of it can be detected.
 
 use crate::model::Robot;
 use serde::{Deserialize, Serialize};
