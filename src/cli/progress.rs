@@ -38,6 +38,21 @@ struct Stage {
     shown: Option<usize>,
 }
 
+impl Stage {
+    /// A stage starting now: `steps_per_half` and `total_half` are 0 unless it is a replay.
+    fn new(label: &str, steps_per_half: u64, total_half: usize) -> Stage {
+        Stage {
+            label: label.to_string(),
+            started: Instant::now(),
+            last_iteration: None,
+            half_steps: 0,
+            steps_per_half,
+            total_half,
+            shown: None,
+        }
+    }
+}
+
 /// A bar style; `{rate}` in the template is the rate in `unit` per second (times `scale`
 /// shown after it as a real-time factor when `scale` is given: simulated seconds per second).
 fn style(template: &str, unit: &'static str, scale: Option<f64>) -> ProgressStyle {
@@ -122,15 +137,7 @@ impl Progress {
         }
         let t = "{prefix} [{bar:28}] iteration {pos} (limit {len}) · {rate} · at most {eta} left · {msg}";
         self.start_bar(limit as u64, label, style(t, "it", None));
-        self.stage = Some(Stage {
-            label: label.to_string(),
-            started: Instant::now(),
-            last_iteration: None,
-            half_steps: 0,
-            steps_per_half: 0,
-            total_half: 0,
-            shown: None,
-        });
+        self.stage = Some(Stage::new(label, 0, 0));
     }
 
     /// A stage of `n` items (`unit`, e.g. "states") done one after the other.
@@ -141,15 +148,7 @@ impl Progress {
         }
         let t = "{prefix} [{bar:28}] {pos}/{len} · {rate} · {eta} left";
         self.start_bar(n as u64, label, style(t, unit, None));
-        self.stage = Some(Stage {
-            label: label.to_string(),
-            started: Instant::now(),
-            last_iteration: None,
-            half_steps: 0,
-            steps_per_half: 0,
-            total_half: 0,
-            shown: None,
-        });
+        self.stage = Some(Stage::new(label, 0, 0));
     }
 
     /// `k` items of the counted stage done.
@@ -184,15 +183,7 @@ impl Progress {
         let per = (ts / dt).round().max(1.0) as u64;
         let t = "{prefix} [{bar:28}] {msg} · {rate} · {eta} left";
         self.start_bar(half_steps as u64 * per, label, style(t, "steps", Some(dt)));
-        self.stage = Some(Stage {
-            label: label.to_string(),
-            started: Instant::now(),
-            last_iteration: None,
-            half_steps: 0,
-            steps_per_half: per,
-            total_half: half_steps,
-            shown: None,
-        });
+        self.stage = Some(Stage::new(label, per, half_steps));
         self.step(0, 0.0, dt);
     }
 

@@ -188,30 +188,31 @@ fn studies(o: &ScenarioOutcome) -> String {
     }
     if let Some(t) = &o.sensitivity {
         let (head, rows) = t.table();
-        let rows: Vec<Vec<String>> = rows
-            .into_iter()
-            .map(|r| r.iter().map(|c| esc(c)).collect())
-            .collect();
         let _ = write!(
             s,
             "<h2>Detection table</h2>\n<p>The smallest error of each link's mass, inertia and centre of mass (a shift along the link's x axis) in the model that fails a verdict, with the first failing metric. Links in the model's labelling: link 0 is the stance foot of every half step, link 12 the swing foot.</p>\n{}",
-            table(&head, &rows)
+            text_table(&head, &rows)
         );
     }
     if let Some(d) = &o.drop_test {
         let (head, rows) = d.table();
-        let rows: Vec<Vec<String>> = rows
-            .into_iter()
-            .map(|r| r.iter().map(|c| esc(c)).collect())
-            .collect();
         let _ = write!(
             s,
             "<h2>Drop test</h2>\n<p>{}.</p>\n{}",
             esc(&d.summary_line()),
-            table(&head, &rows)
+            text_table(&head, &rows)
         );
     }
     s
+}
+
+/// A table of plain-text cells (escaped here).
+fn text_table<const N: usize>(head: &[&str; N], rows: &[[String; N]]) -> String {
+    let rows: Vec<Vec<String>> = rows
+        .iter()
+        .map(|r| r.iter().map(|c| esc(c)).collect())
+        .collect();
+    table(head, &rows)
 }
 
 /// The page's HTML. `sticks` are the stick diagrams written beside it; `player` the player's
