@@ -159,6 +159,77 @@ pub struct Perturbation {
     pub joint_velocity: Vec<f64>,
 }
 
+/// The bounds of the `[mismatch]`, `[drop]`, `[sensitivity]`, `[perturbation]` and `[tolerances]`
+/// sections: (key, problem) of the first value out of them.
+fn check_sections(spec: &ScenarioFile) -> Result<(), (String, String)> {
+    if let Some(m) = &spec.mismatch {
+        let (lo, hi) = MISMATCH_FACTOR_RANGE;
+        let factor_ok = |v: f64| v.is_finite() && (lo..=hi).contains(&v);
+        for (key, v) in [
+            ("mismatch.mass", m.mass),
+            ("mismatch.inertia", m.inertia),
+            ("mismatch.com", m.com),
+        ] {
+            if !factor_ok(v) {
+                return Err((
+                    key.into(),
+                    format!("scale factor must be in [{lo}, {hi}], got {v}"),
+                ));
+            }
+        }
+        for (k, v) in m.detect.iter().enumerate() {
+            if !factor_ok(*v) {
+                return Err((
+                    format!("mismatch.detect[{k}]"),
+                    format!("scale factor must be in [{lo}, {hi}], got {v}"),
+                ));
+            }
+        }
+    }
+    if let Some(d) = &spec.drop {
+        check_drop(d).map_err(|(key, problem)| (format!("drop.{key}"), problem))?;
+    }
+    if let Some(d) = &spec.sensitivity {
+        super::sensitivity::check(d)
+            .map_err(|(key, problem)| (format!("sensitivity.{key}"), problem))?;
+    }
+    if let Some(p) = &spec.perturbation {
+        let v = &p.joint_velocity;
+        if v.len() != 12 {
+            return Err((
+                "perturbation.joint_velocity".into(),
+                format!("need 12 values, got {}", v.len()),
+            ));
+        }
+        if let Some((k, x)) = v
+            .iter()
+            .enumerate()
+            .find(|(_, x)| !(x.is_finite() && x.abs() <= MAX_PUSH))
+        {
+            return Err((
+                format!("perturbation.joint_velocity[{k}]"),
+                format!("{x} is not a finite rate within ±{MAX_PUSH} rad/s"),
+            ));
+        }
+    }
+    let known = crate::validate::metrics::metric_names();
+    for (k, v) in &spec.tolerances {
+        if !known.iter().any(|m| m == k) {
+            return Err((
+                format!("tolerances.{k}"),
+                format!("unknown metric; the metrics are: {}", known.join(", ")),
+            ));
+        }
+        if !(v.is_finite() && *v >= 0.0) {
+            return Err((
+                format!("tolerances.{k}"),
+                format!("must be a non-negative number, got {v}"),
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Bounds of a drop test: (field, problem) of the first value out of them.
 fn check_drop(d: &DropSpec) -> Result<(), (&'static str, String)> {
     if !(1..=1000).contains(&d.states) {
@@ -390,71 +461,7 @@ impl Scenario {
                 ));
             }
         }
-        if let Some(m) = &spec.mismatch {
-            let (lo, hi) = MISMATCH_FACTOR_RANGE;
-            let factor_ok = |v: f64| v.is_finite() && (lo..=hi).contains(&v);
-            for (key, v) in [
-                ("mismatch.mass", m.mass),
-                ("mismatch.inertia", m.inertia),
-                ("mismatch.com", m.com),
-            ] {
-                if !factor_ok(v) {
-                    return Err(bad(
-                        key,
-                        format!("scale factor must be in [{lo}, {hi}], got {v}"),
-                    ));
-                }
-            }
-            for (k, v) in m.detect.iter().enumerate() {
-                if !factor_ok(*v) {
-                    return Err(bad(
-                        &format!("mismatch.detect[{k}]"),
-                        format!("scale factor must be in [{lo}, {hi}], got {v}"),
-                    ));
-                }
-            }
-        }
-        if let Some(d) = &spec.drop {
-            check_drop(d).map_err(|(key, problem)| bad(&format!("drop.{key}"), problem))?;
-        }
-        if let Some(d) = &spec.sensitivity {
-            super::sensitivity::check(d)
-                .map_err(|(key, problem)| bad(&format!("sensitivity.{key}"), problem))?;
-        }
-        if let Some(p) = &spec.perturbation {
-            let v = &p.joint_velocity;
-            if v.len() != 12 {
-                return Err(bad(
-                    "perturbation.joint_velocity",
-                    format!("need 12 values, got {}", v.len()),
-                ));
-            }
-            if let Some((k, x)) = v
-                .iter()
-                .enumerate()
-                .find(|(_, x)| !(x.is_finite() && x.abs() <= MAX_PUSH))
-            {
-                return Err(bad(
-                    &format!("perturbation.joint_velocity[{k}]"),
-                    format!("{x} is not a finite rate within ±{MAX_PUSH} rad/s"),
-                ));
-            }
-        }
-        let known = crate::validate::metrics::metric_names();
-        for (k, v) in &spec.tolerances {
-            if !known.iter().any(|m| m == k) {
-                return Err(bad(
-                    &format!("tolerances.{k}"),
-                    format!("unknown metric; the metrics are: {}", known.join(", ")),
-                ));
-            }
-            if !(v.is_finite() && *v >= 0.0) {
-                return Err(bad(
-                    &format!("tolerances.{k}"),
-                    format!("must be a non-negative number, got {v}"),
-                ));
-            }
-        }
+        check_sections(&spec).map_err(|(key, problem)| bad(&key, problem))?;
         let scn = Scenario {
             path: path.to_path_buf(),
             robot_path: spec.robot.as_ref().map(|r| base.join(r)),
