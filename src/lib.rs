@@ -47,10 +47,10 @@
 //! 8. [`report`] — the report site: HTML pages with the walk player, `summary.md`, stick
 //!    diagrams.
 //!
-//! Below them, with no gaitlab dependencies: [`scalar`] (f64 or dual numbers), [`optim`]
+//! Below them, with no gaitlab dependencies but [`seeded`]: [`scalar`] (f64 or dual numbers), [`optim`]
 //! (a generic SQP on Clarabel), [`plot`] (figures), [`io`] (atomic file writes), [`seeded`]
 //! (a portable seeded random stream). [`batch`]
-//! evaluates the dynamics over CSV files for the command line, [`bench`] times them.
+//! evaluates the dynamics over CSV files for the command line, [`bench`](mod@bench) times them.
 
 pub mod batch;
 pub mod bench;

@@ -22,7 +22,7 @@ use std::process::ExitCode;
 
 /// `gaitlab params --initial`: the built-in initial guess as a parameter file.
 pub fn params(path: &Option<PathBuf>, ts: f64, output: &Option<PathBuf>) -> Result<()> {
-    check_file_output(output)?;
+    check_file_output(output, &[path.as_deref()])?;
     let r = robot(path)?;
     let p = initial_guess(&r, &settings(&r, ts)?).with_context(|| {
         format!(

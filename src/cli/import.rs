@@ -61,6 +61,7 @@ fn parse_sole(s: &str) -> Result<SoleSpec> {
 
 /// `gaitlab import`: writes the robot file and prints the symmetry figures.
 pub fn import(a: &Args) -> Result<()> {
+    super::check_file_output(a.output, &[Some(a.urdf), a.limits_file])?;
     let mut opts = ImportOptions::new(a.right_foot, a.left_foot);
     for l in a.locks {
         let (n, v) = parse_lock(l)?;

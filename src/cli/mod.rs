@@ -88,7 +88,7 @@ pub enum Command {
         #[arg(long, default_value_t = 15)]
         repeats: usize,
         /// Approximate duration of one batch (s).
-        #[arg(long, default_value_t = 0.05)]
+        #[arg(long, default_value_t = 0.05, allow_hyphen_values = true)]
         batch: f64,
     },
     /// Newton–Euler on states from CSV (q1..q12,dq1..dq12,ddq1..ddq12).
@@ -143,7 +143,7 @@ pub enum Command {
         speed: Option<f64>,
         /// Least height of the swing sole in single support (m; default 0 for SPEJBL, 15 mm per
         /// metre of leg beyond SPEJBL's for larger robots).
-        #[arg(long)]
+        #[arg(long, allow_hyphen_values = true)]
         swing_clearance: Option<f64>,
         /// Start from a parameter file (TOML) or a gait directory / gait.json.
         #[arg(long)]
@@ -179,7 +179,7 @@ pub enum Command {
         #[arg(long, value_name = "DIR")]
         baseline: Option<PathBuf>,
         /// Relative amount by which a metric may get worse against --baseline (0.1 = 10 %).
-        #[arg(long, default_value_t = gaitlab::validate::baseline::DEFAULT_WORSE_BY, value_parser = parse_fraction)]
+        #[arg(long, default_value_t = gaitlab::validate::baseline::DEFAULT_WORSE_BY, allow_hyphen_values = true, value_parser = parse_fraction)]
         worse_by: f64,
     },
     /// Replay a planned gait in rapier and compare it with the analytic model.
@@ -242,10 +242,13 @@ fn parse_fraction(s: &str) -> Result<f64, String> {
 /// `--dt`: a simulator time step the replay accepts.
 fn parse_dt(s: &str) -> Result<f64, String> {
     let dt = number(s)?;
-    let max = gaitlab::sim::settings::MAX_CONTACT_DT;
-    if !(dt > 0.0 && dt <= max) {
+    let (min, max) = (
+        gaitlab::sim::settings::MIN_DT,
+        gaitlab::sim::settings::MAX_CONTACT_DT,
+    );
+    if !(dt >= min && dt <= max) {
         return Err(format!(
-            "the time step must be positive and at most {max} s (coarser steps let the feet bounce), got {dt}"
+            "the time step must be in [{min:e}, {max}] s (coarser steps let the feet bounce), got {dt}"
         ));
     }
     SimSettings::default()
@@ -445,9 +448,18 @@ fn settings(robot: &Robot, ts: f64) -> Result<GaitSettings> {
 }
 
 /// Checks a single-file output location before the work.
-fn check_file_output(path: &Option<PathBuf>) -> Result<()> {
+fn check_file_output(path: &Option<PathBuf>, inputs: &[Option<&Path>]) -> Result<()> {
     if let Some(p) = path {
         gaitlab::io::check_output_file(p)?;
+        for i in inputs.iter().flatten() {
+            if gaitlab::io::is_within(i, p) {
+                anyhow::bail!(
+                    "{}: the output would replace the input {}; choose another -o",
+                    p.display(),
+                    i.display()
+                );
+            }
+        }
     }
     Ok(())
 }

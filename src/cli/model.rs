@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 /// `gaitlab model`: the robot summary, or the robot file written for editing.
 pub fn model(path: &Option<PathBuf>, write: Option<&Path>, quiet: bool) -> Result<()> {
     if let Some(out) = write {
-        gaitlab::io::check_output_file(out)?;
+        check_file_output(&Some(out.to_path_buf()), &[path.as_deref()])?;
     }
     let r = robot(path)?;
     if let Some(out) = write {
@@ -26,7 +26,7 @@ pub fn model(path: &Option<PathBuf>, write: Option<&Path>, quiet: bool) -> Resul
 
 /// `gaitlab urdf`: the robot as URDF.
 pub fn urdf(path: &Option<PathBuf>, output: &Option<PathBuf>) -> Result<()> {
-    check_file_output(output)?;
+    check_file_output(output, &[path.as_deref()])?;
     let r = robot(path)?;
     emit(output, &gaitlab::robot_file::urdf::to_urdf(&r))
 }
@@ -34,8 +34,11 @@ pub fn urdf(path: &Option<PathBuf>, output: &Option<PathBuf>) -> Result<()> {
 /// `gaitlab bench`: the dynamics timed on the robot.
 pub fn bench(path: &Option<PathBuf>, repeats: usize, batch: f64) -> Result<()> {
     let r = robot(path)?;
-    if !(batch.is_finite() && batch > 0.0 && batch <= 10.0) || repeats == 0 {
-        anyhow::bail!("--batch must be in (0, 10] s and --repeats at least 1");
+    if !(batch.is_finite() && batch > 0.0 && batch <= 10.0) {
+        anyhow::bail!("--batch: must be in (0, 10] s, got {batch}");
+    }
+    if !(1..=1000).contains(&repeats) {
+        anyhow::bail!("--repeats: must be in 1..=1000, got {repeats}");
     }
     let rows = gaitlab::bench::bench_dynamics(&r, repeats, batch);
     print!("{}", gaitlab::bench::bench_table(&r, &rows, repeats));
@@ -49,7 +52,7 @@ pub fn batch(
     output: &Option<PathBuf>,
     run: fn(&Robot, &str, &str) -> Result<String, CsvError>,
 ) -> Result<()> {
-    check_file_output(output)?;
+    check_file_output(output, &[path.as_deref(), Some(input)])?;
     let r = robot(path)?;
     let text = read(input)?;
     emit(output, &run(&r, &text, &input.display().to_string())?)

@@ -126,8 +126,12 @@ pub struct ScenarioOutcome {
 pub enum ValidateError {
     #[error(transparent)]
     Scenario(#[from] ScenarioError),
-    #[error(transparent)]
-    Robot(#[from] crate::robot_file::ModelError),
+    #[error("{file}: robot: {source}")]
+    Robot {
+        file: String,
+        #[source]
+        source: crate::robot_file::ModelError,
+    },
     #[error("{file}: gait: {source}")]
     Gait {
         file: String,
@@ -307,7 +311,7 @@ fn perturbed(
 /// checked whole) and its mismatch link. `gaitlab validate` calls it for every scenario before
 /// the first simulation.
 pub fn check_inputs(scn: &Scenario) -> Result<(), ValidateError> {
-    let robot = Robot::load_or_default(scn.robot_path.as_deref())?;
+    let robot = scenario_robot(scn)?;
     if let Some(p) = &scn.gait_path {
         PlannedGait::load(p).map_err(|source| ValidateError::Gait {
             file: scn.path.display().to_string(),
@@ -480,7 +484,7 @@ impl Setup {
     ) -> Result<Setup, ValidateError> {
         let file = scn.path.display().to_string();
         let spec = &scn.spec;
-        let robot = Robot::load_or_default(scn.robot_path.as_deref())?;
+        let robot = scenario_robot(scn)?;
         let planned = scenario_gait(scn, &robot, plans, progress)?;
         let gait_desc = match &scn.gait_path {
             Some(p) => p.display().to_string(),
@@ -586,6 +590,14 @@ fn replay_with_progress(
         });
     }
     result
+}
+
+/// The scenario's robot (its `robot` file, or SPEJBL).
+fn scenario_robot(scn: &Scenario) -> Result<Robot, ValidateError> {
+    Robot::load_or_default(scn.robot_path.as_deref()).map_err(|source| ValidateError::Robot {
+        file: scn.path.display().to_string(),
+        source,
+    })
 }
 
 /// The scenario's gait: a gait directory, or planned (through the cache).

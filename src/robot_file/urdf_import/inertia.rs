@@ -53,7 +53,7 @@ impl SpatialInertia {
     }
 
     /// The same body written in the parent frame of `f` (f places this body's frame in the
-    /// parent): h' = R h + m p, I' = R I Rᵀ − ([Rh]×[p]× + [p]×[Rh]×) − m [p]×².
+    /// parent): `h' = R h + m p`, `I' = R I Rᵀ − ([Rh]×[p]× + [p]×[Rh]×) − m [p]×²`.
     pub fn transformed(&self, f: &Frame<f64>) -> Self {
         let rh = f.rot * self.h;
         let (px, rhx) = (hat(&f.pos), hat(&rh));

@@ -115,10 +115,10 @@ pub fn joint_limits(
             });
         }
         if p.dq_max.is_none() {
-            lack.push("a velocity limit (dq_max: <limit velocity>)");
+            lack.push("velocity limit (dq_max: <limit velocity>)");
         }
         if p.tau_max.is_none() {
-            lack.push("an effort limit (tau_max: <limit effort>)");
+            lack.push("effort limit (tau_max: <limit effort>)");
         }
         if !lack.is_empty() {
             missing.push(format!("`{}` has no {}", j.name, lack.join(", nor ")));

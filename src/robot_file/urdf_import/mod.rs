@@ -88,7 +88,7 @@ pub enum ImportError {
         file: String,
         report: Box<SymmetryReport>,
     },
-    #[error("{file}: the imported robot does not pass the robot file's checks: {source}")]
+    #[error("the imported robot does not pass the robot file's checks: {source}")]
     Robot {
         file: String,
         #[source]
