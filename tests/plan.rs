@@ -4,7 +4,7 @@
 
 use gaitlab::gait::file::stance_statistics;
 use gaitlab::model::Robot;
-use gaitlab::optim::SqpStatus;
+use gaitlab::plan::PlanStatus;
 use gaitlab::plan::{optimize, Plan, PlanRequest};
 
 fn plan(req: &PlanRequest) -> Plan {
@@ -14,7 +14,7 @@ fn plan(req: &PlanRequest) -> Plan {
 #[test]
 fn default_plan_is_optimal_and_feasible() {
     let p = plan(&PlanRequest::default());
-    assert_eq!(p.status(), SqpStatus::Optimal, "{}", p.result.message);
+    assert_eq!(p.status(), PlanStatus::Optimal, "{}", p.result.message);
     assert!(p.result.max_violation <= 1e-6, "{}", p.result.max_violation);
     assert!(p.evaluation.max_violation <= 1e-6);
     // Momentum balance over the periodic half step (vertical axis x0): the stance reaction and
@@ -41,7 +41,7 @@ fn speed_constrained_plan_hits_its_speed() {
         speed: Some(0.40),
         ..PlanRequest::default()
     });
-    assert_eq!(p.status(), SqpStatus::Optimal, "{}", p.result.message);
+    assert_eq!(p.status(), PlanStatus::Optimal, "{}", p.result.message);
     assert!(p.result.max_violation <= 1e-6);
     assert!(
         (p.evaluation.speed - 0.40).abs() <= 1e-6,
@@ -59,7 +59,7 @@ fn impossible_speed_is_not_optimal() {
     req.sqp.max_iter = 60;
     let p = optimize(&Robot::spejbl(), &req, &mut |_| {});
     if let Ok(p) = p {
-        assert_ne!(p.status(), SqpStatus::Optimal);
+        assert_ne!(p.status(), PlanStatus::Optimal);
         assert!(p.result.max_violation > 1e-6);
     }
 }

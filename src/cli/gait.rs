@@ -94,17 +94,19 @@ pub fn plan_gait(
     files.extend(gait_figures(output, r, &plan.evaluation)?);
     print!("{}", constraint_report(r, &plan.evaluation));
     println!(
-        "solver: {} ({}) after {} iterations, {} evaluations, {:.2} s",
-        plan.result.status,
+        "solver: {} ({}) after {} iterations ({} in {} dense-refinement rounds), {} evaluations, {:.2} s",
+        plan.status,
         plan.result.message,
-        plan.result.iterations,
-        plan.result.evaluations + plan.result.derivative_evaluations,
-        plan.result.seconds
+        plan.iterations,
+        plan.refinement_iterations,
+        plan.refinement_rounds,
+        plan.evaluations,
+        plan.seconds
     );
     if !quiet {
         eprintln!("wrote {}", file_list(&files));
     }
-    let code = ExitCode::from(plan.result.status.exit_code() as u8);
+    let code = ExitCode::from(plan.status.exit_code() as u8);
     Ok((plan, code))
 }
 

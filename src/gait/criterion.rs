@@ -62,9 +62,30 @@ pub fn torque_integral<T: Real>(robot: &Robot, hs: &HalfStep<T>, nodes: &[(f64, 
     acc
 }
 
-/// J = (1/d) ∫ ΓᵀΓ dt, eq. (27) (N²·m²·s/m).
+/// ∫₀^{T_s} ΓᵀΓ dt = T_s ∫₀¹ ΓᵀΓ ds on nodes (s, weight) over the fractions [0, 1] of the half
+/// step (so that a derivative with respect to T_s is exact).
+pub fn torque_integral_fractions<T: Real>(
+    robot: &Robot,
+    hs: &HalfStep<T>,
+    nodes: &[(f64, f64)],
+) -> T {
+    let mut acc = T::zero();
+    for &(s, w) in nodes {
+        let st = hs.spline.eval_at(s);
+        let tau = inverse_dynamics(robot, &st.q, &st.dq, &st.ddq).tau;
+        let mut sq = T::zero();
+        for v in tau {
+            sq += v * v;
+        }
+        acc += sq * T::c(w);
+    }
+    acc * hs.spline.ts
+}
+
+/// J = (1/d) ∫ ΓᵀΓ dt, eq. (27) (N²·m²·s/m), on quadrature nodes over the fractions [0, 1]
+/// of the half step (`nodes(&[0, s1, s2, 1], n)`).
 pub fn criterion<T: Real>(robot: &Robot, hs: &HalfStep<T>, nodes: &[(f64, f64)]) -> T {
-    torque_integral(robot, hs, nodes) / hs.step_length
+    torque_integral_fractions(robot, hs, nodes) / hs.step_length
 }
 
 #[cfg(test)]

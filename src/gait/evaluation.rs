@@ -1,9 +1,12 @@
 //! One evaluation of the half step: criterion, every constraint row, and the summary a report
 //! needs. [`GaitModel`] is the optimiser's inner loop (values, or values and exact first
-//! derivatives by forward-mode dual numbers); [`evaluate`] builds the full [`Evaluation`].
+//! derivatives by forward-mode dual numbers, in the 43 parameters and optionally T_s);
+//! [`evaluate`] builds the full [`Evaluation`], including the dense check in time.
 
-use super::constraints::{evaluate_rows, Family, Layout, Row};
+use super::constraints::{evaluate_rows, locate_peaks, Family, Layout, Row, MAX_PEAKS};
 use super::criterion::{criterion, nodes};
+use super::dense::{dense_check, DenseCheck};
+use super::report::FEASIBILITY_TOL;
 use super::half_step::{GaitError, HalfStep};
 use super::params::NP;
 use super::GaitSettings;
@@ -16,26 +19,40 @@ pub const CHUNK: usize = 4;
 /// The dual number of one chunk of the derivative pass.
 pub type ChunkDual = DualSVec64<CHUNK>;
 
-/// The gait model as a function of the parameters: fixed robot, settings, row layout and
-/// quadrature nodes.
+/// The gait model as a function of the parameters (and of T_s when it is a variable): fixed
+/// robot, settings, row layout and quadrature nodes.
 #[derive(Debug, Clone)]
 pub struct GaitModel {
     pub robot: Robot,
     pub settings: GaitSettings,
     pub layout: Layout,
+    /// Quadrature nodes (s, weight) over the fractions [0, 1] of the half step.
     pub nodes: Vec<(f64, f64)>,
+    /// When set, T_s is free within these bounds (s): variable number [`NP`] (the 44th) of the
+    /// derivative pass.
+    pub ts_bounds: Option<(f64, f64)>,
+    /// Per-family relaxation ε (indexed by [`Family::ordinal`]): the rows are g − ε ≤ 0.
+    pub relax: [f64; Family::COUNT],
 }
 
 impl GaitModel {
+    /// The model on the uniform grid of `settings`.
     pub fn new(robot: Robot, settings: GaitSettings) -> Self {
-        let ts = settings.ts;
+        let layout = Layout::new(&settings);
+        Self::with_layout(robot, settings, layout)
+    }
+
+    /// The model with a given row layout (e.g. a refined one).
+    pub fn with_layout(robot: Robot, settings: GaitSettings, layout: Layout) -> Self {
         let k = settings.knots;
-        let nodes = nodes(&[0.0, k[0] * ts, k[1] * ts, ts], settings.quadrature);
+        let nodes = nodes(&[0.0, k[0], k[1], 1.0], settings.quadrature);
         GaitModel {
-            layout: Layout::new(&settings),
+            layout,
             robot,
             settings,
             nodes,
+            ts_bounds: None,
+            relax: [0.0; Family::COUNT],
         }
     }
 
@@ -44,21 +61,39 @@ impl GaitModel {
         self.layout.len()
     }
 
-    /// J(p) and g(p) (into `g`, layout order). Returns the half step too.
+    /// Number of variables of the derivative pass: 43, or 44 with T_s.
+    pub fn nv(&self) -> usize {
+        NP + usize::from(self.ts_bounds.is_some())
+    }
+
+    /// J(p) and g(p) (into `g`, layout order) at the settings' T_s. Returns the half step too.
     pub fn values(&self, p: &[f64; NP], g: &mut [f64]) -> Result<(f64, HalfStep<f64>), GaitError> {
-        let hs = HalfStep::build(&self.robot, &self.settings, p)?;
+        self.values_at(p, self.settings.ts, g)
+    }
+
+    /// J and g for parameters `p` and half-step duration `ts`.
+    pub fn values_at(
+        &self,
+        p: &[f64; NP],
+        ts: f64,
+        g: &mut [f64],
+    ) -> Result<(f64, HalfStep<f64>), GaitError> {
+        let hs = HalfStep::build_with_duration(&self.robot, &self.settings, p, ts)?;
+        let mut peaks = [0.0; MAX_PEAKS];
+        locate_peaks(&self.robot, &self.settings, &self.layout, &hs, &mut peaks);
         let mut i = 0;
-        evaluate_rows(&self.robot, &self.settings, &hs, |_, _, _, v| {
-            g[i] = v;
+        evaluate_rows(&self.robot, &self.settings, &self.layout, &hs, &peaks, |f, v| {
+            g[i] = v - self.relax[f.ordinal()];
             i += 1;
         });
         debug_assert_eq!(i, g.len());
         Ok((criterion(&self.robot, &hs, &self.nodes), hs))
     }
 
-    /// J, g, ∇J and the Jacobian of g (row-major rows × 43), exact by forward-mode dual numbers.
-    /// The 43 directions are propagated in chunks of [`CHUNK`], which keeps each dual number small
-    /// enough to stay in cache (measured faster than one 43-wide pass).
+    /// J, g, ∇J and the Jacobian of g (row-major rows × [`GaitModel::nv`]) at the settings'
+    /// T_s, exact by forward-mode dual numbers. The directions are propagated in chunks of
+    /// [`CHUNK`], which keeps each dual number small enough to stay in cache (measured faster
+    /// than one 43-wide pass).
     pub fn values_and_derivatives(
         &self,
         p: &[f64; NP],
@@ -66,42 +101,81 @@ impl GaitModel {
         grad: &mut [f64],
         jac: &mut [f64],
     ) -> Result<f64, GaitError> {
+        let ts = self.settings.ts;
+        let nv = self.nv();
+        let peaks = self.peak_fractions(p, ts)?;
         let mut j = 0.0;
-        for start in (0..NP).step_by(CHUNK) {
-            let hs = self.rows_chunk(p, start, g, jac)?;
+        for start in (0..nv).step_by(CHUNK) {
+            let hs = self.rows_chunk(p, ts, &peaks, start, g, jac)?;
             let jd = criterion(&self.robot, &hs, &self.nodes);
-            copy_derivatives(&jd, 1.0, &mut grad[start..(start + CHUNK).min(NP)]);
+            copy_derivatives(&jd, 1.0, &mut grad[start..(start + CHUNK).min(nv)]);
             j = jd.re;
         }
         Ok(j)
     }
 
-    /// One chunk of the derivative pass: builds the half step with derivatives in the
-    /// parameter directions `start..start + CHUNK`, writes every row into `g` and those columns
-    /// of the row-major Jacobian `jac`, and returns the half step for further quantities.
-    pub fn rows_chunk(
-        &self,
-        p: &[f64; NP],
-        start: usize,
-        g: &mut [f64],
-        jac: &mut [f64],
-    ) -> Result<HalfStep<ChunkDual>, GaitError> {
-        let width = CHUNK.min(NP - start);
-        let pd: [ChunkDual; NP] = std::array::from_fn(|k| {
-            let d = ChunkDual::from(p[k]);
+    /// Where the peak rows' maxima sit for parameters `p` and duration `ts` (the first
+    /// `layout.peaks.len()` entries).
+    pub fn peak_fractions(&self, p: &[f64; NP], ts: f64) -> Result<[f64; MAX_PEAKS], GaitError> {
+        let mut peaks = [0.0; MAX_PEAKS];
+        if !self.layout.peaks.is_empty() {
+            let hs = HalfStep::build_with_duration(&self.robot, &self.settings, p, ts)?;
+            locate_peaks(&self.robot, &self.settings, &self.layout, &hs, &mut peaks);
+        }
+        Ok(peaks)
+    }
+
+    /// The dual inputs of one chunk: the parameters and T_s, with unit derivatives in the
+    /// directions `start..start + CHUNK` (direction [`NP`] is T_s when it is free).
+    pub fn chunk_inputs(&self, p: &[f64; NP], ts: f64, start: usize) -> ([ChunkDual; NP], ChunkDual) {
+        let width = CHUNK.min(self.nv() - start);
+        let seed = |k: usize, v: f64| {
+            let d = ChunkDual::from(v);
             if (start..start + width).contains(&k) {
                 d.derivative(k - start)
             } else {
                 d
             }
-        });
-        let hs = HalfStep::build(&self.robot, &self.settings, &pd)?;
+        };
+        let pd: [ChunkDual; NP] = std::array::from_fn(|k| seed(k, p[k]));
+        let tsd = if self.ts_bounds.is_some() {
+            seed(NP, ts)
+        } else {
+            ChunkDual::from(ts)
+        };
+        (pd, tsd)
+    }
+
+    /// One chunk of the derivative pass: builds the half step with derivatives in the
+    /// directions `start..start + CHUNK`, writes every row into `g` and those columns of the
+    /// row-major Jacobian `jac` (row stride [`GaitModel::nv`]), and returns the half step for
+    /// further quantities. `peaks` are the peak rows' maxima ([`GaitModel::peak_fractions`]).
+    pub fn rows_chunk(
+        &self,
+        p: &[f64; NP],
+        ts: f64,
+        peaks: &[f64],
+        start: usize,
+        g: &mut [f64],
+        jac: &mut [f64],
+    ) -> Result<HalfStep<ChunkDual>, GaitError> {
+        let nv = self.nv();
+        let width = CHUNK.min(nv - start);
+        let (pd, tsd) = self.chunk_inputs(p, ts, start);
+        let hs = HalfStep::build_with_duration(&self.robot, &self.settings, &pd, tsd)?;
         let mut i = 0;
-        evaluate_rows(&self.robot, &self.settings, &hs, |_, _, _, v: ChunkDual| {
-            g[i] = v.re;
-            copy_derivatives(&v, 1.0, &mut jac[i * NP + start..i * NP + start + width]);
-            i += 1;
-        });
+        evaluate_rows(
+            &self.robot,
+            &self.settings,
+            &self.layout,
+            &hs,
+            peaks,
+            |f, v: ChunkDual| {
+                g[i] = v.re - self.relax[f.ordinal()];
+                copy_derivatives(&v, 1.0, &mut jac[i * nv + start..i * nv + start + width]);
+                i += 1;
+            },
+        );
         Ok(hs)
     }
 }
@@ -130,6 +204,8 @@ pub struct FamilyWorst {
 #[derive(Debug, Clone)]
 pub struct Evaluation {
     pub params: [f64; NP],
+    /// Half-step duration T_s (s).
+    pub ts: f64,
     pub criterion: f64,
     pub step_length: f64,
     pub speed: f64,
@@ -138,15 +214,24 @@ pub struct Evaluation {
     pub layout: Layout,
     /// Worst scaled violation over all rows (≤ 0 means feasible).
     pub max_violation: f64,
-    /// Worst row of each family, in `Family::ALL` order.
+    /// Worst row of each family of the constraint set, in `Family::ALL` order.
     pub worst: Vec<FamilyWorst>,
     pub half_step: HalfStep<f64>,
+    /// The path constraints checked densely in time (between the rows' times too).
+    pub dense: DenseCheck,
+    /// Where each refinement (peak) row's maximum sits (s), `layout.peaks` order.
+    pub peak_times: Vec<f64>,
 }
 
-/// Evaluates `p` fully.
+/// Evaluates `p` fully at the model's T_s.
 pub fn evaluate(model: &GaitModel, p: &[f64; NP]) -> Result<Evaluation, GaitError> {
+    evaluate_at(model, p, model.settings.ts)
+}
+
+/// Evaluates `p` fully at half-step duration `ts`.
+pub fn evaluate_at(model: &GaitModel, p: &[f64; NP], ts: f64) -> Result<Evaluation, GaitError> {
     let mut g = vec![0.0; model.rows()];
-    let (criterion, hs) = model.values(p, &mut g)?;
+    let (criterion, hs) = model.values_at(p, ts, &mut g)?;
     let mut worst: Vec<FamilyWorst> = Vec::new();
     for fam in Family::ALL {
         let best = model
@@ -159,7 +244,9 @@ pub fn evaluate(model: &GaitModel, p: &[f64; NP]) -> Result<Evaluation, GaitErro
                 Some((_, w)) if w >= *v => acc,
                 _ => Some((*r, *v)),
             });
-        if let Some((row, value)) = best {
+        if let Some((mut row, value)) = best {
+            // Row times were laid out at the settings' T_s.
+            row.time = row.time.map(|t| t / model.settings.ts * ts);
             worst.push(FamilyWorst {
                 family: fam,
                 value,
@@ -168,8 +255,16 @@ pub fn evaluate(model: &GaitModel, p: &[f64; NP]) -> Result<Evaluation, GaitErro
         }
     }
     let max_violation = g.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    let dense = dense_check(&model.robot, &model.settings, &hs);
+    let mut peaks = [0.0; MAX_PEAKS];
+    locate_peaks(&model.robot, &model.settings, &model.layout, &hs, &mut peaks);
+    let peak_times = peaks[..model.layout.peaks.len()]
+        .iter()
+        .map(|s| s * ts)
+        .collect();
     Ok(Evaluation {
         params: *p,
+        ts,
         criterion,
         step_length: hs.step_length,
         speed: hs.speed(),
@@ -178,6 +273,8 @@ pub fn evaluate(model: &GaitModel, p: &[f64; NP]) -> Result<Evaluation, GaitErro
         max_violation,
         worst,
         half_step: hs,
+        dense,
+        peak_times,
     })
 }
 
@@ -196,5 +293,11 @@ impl Evaluation {
     /// Joint velocities before the impact.
     pub fn dq_minus(&self) -> [f64; NJ] {
         self.half_step.dq_minus
+    }
+
+    /// Feasible on the rows (within [`FEASIBILITY_TOL`]) and on the dense check (within its
+    /// tolerance).
+    pub fn is_feasible(&self) -> bool {
+        self.max_violation <= FEASIBILITY_TOL && self.dense.is_feasible()
     }
 }

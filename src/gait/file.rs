@@ -29,6 +29,62 @@ pub struct ImpactRecord {
     pub energy_lost: f64,
 }
 
+/// The joint trajectories exactly as the planner evaluates them: on each piece k
+/// (`knots[k] ≤ t ≤ knots[k+1]`) joint j is the cubic Hermite polynomial with values `q[k][j]`,
+/// `q[k+1][j]` and slopes `dq[k][j]`, `dq[k+1][j]` (rad/s) at the ends (eq. 26; the slopes make
+/// it C² at the interior knots).
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct SplineRecord {
+    /// Knot times 0, t1, t2, T_s (s).
+    pub knots: Vec<f64>,
+    /// Knot positions, `q[k][j]` (rad), joints 1..12.
+    pub q: Vec<Vec<f64>>,
+    /// Knot slopes q̇, `dq[k][j]` (rad/s).
+    pub dq: Vec<Vec<f64>>,
+}
+
+/// The worst value of one family on the dense check.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct DenseWorstRecord {
+    /// Largest scaled value (≤ tolerance satisfied).
+    pub value: f64,
+    /// Where (s).
+    pub time: f64,
+    /// 1-based joint, corner or axis.
+    pub index: usize,
+}
+
+/// The dense check in gait.json.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct DenseRecord {
+    /// Whether every path family is within `tolerance` between the grid points too.
+    pub feasible: bool,
+    pub tolerance: f64,
+    pub max_violation: f64,
+    /// Family → worst value, time and index.
+    pub worst: BTreeMap<String, DenseWorstRecord>,
+    /// Largest sample step (s), the fine step and window next to the impact (s), the number
+    /// of sampled times and of maxima located between samples.
+    pub step: f64,
+    pub fine_step: f64,
+    pub fine_window: f64,
+    pub samples: usize,
+    pub located_maxima: usize,
+    /// The rows the planner added to the uniform grid where a dense check found a violation:
+    /// each the maximum of one row over a time bracket.
+    pub refinement_rows: Vec<RefinementRecord>,
+}
+
+/// One refinement row: max over t ∈ [from, to] of one path row, reached at `at`.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct RefinementRecord {
+    pub family: String,
+    pub index: usize,
+    pub from: f64,
+    pub to: f64,
+    pub at: f64,
+}
+
 /// Solver outcome, when the gait came from the optimiser.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct SolverRecord {
@@ -38,6 +94,15 @@ pub struct SolverRecord {
     pub seconds: f64,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub speed_target: Option<f64>,
+    /// Bounds of T_s (s) when it was optimised with the parameters.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ts_bounds: Option<[f64; 2]>,
+    /// Dense-check refinement rounds (each a warm re-solve with rows added where the dense check
+    /// found a violation) and the SQP iterations they took, included in `iterations`.
+    #[serde(default)]
+    pub refinement_rounds: usize,
+    #[serde(default)]
+    pub refinement_iterations: usize,
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub log: Vec<serde_json::Value>,
 }
@@ -55,13 +120,22 @@ pub struct GaitFile {
     pub speed: f64,
     /// J = (1/d) ∫ ΓᵀΓ dt (N²·m·s).
     pub criterion: f64,
-    /// Worst scaled constraint value (≤ 0 means feasible).
+    /// Feasible: every row within 1e-6 and the dense check within its tolerance.
+    #[serde(default)]
+    pub feasible: bool,
+    /// Worst scaled constraint value on the rows (≤ 0 means feasible).
     pub max_violation: f64,
     /// Family → worst scaled value.
     pub violations: BTreeMap<String, f64>,
     /// Family → where the worst value sits (e.g. `torque[3] t=0.410s`).
     pub worst_rows: BTreeMap<String, String>,
     pub impact: ImpactRecord,
+    /// The path constraints checked between the rows' times.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dense_check: Option<DenseRecord>,
+    /// The joint splines (what samples.csv samples), to rebuild the trajectory exactly.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub spline: Option<SplineRecord>,
     /// Mean vertical stance reaction over the half step (N).
     pub mean_vertical_reaction: f64,
     /// Smallest distance from the CoP to the sole's edge over the grid (m).
@@ -100,13 +174,32 @@ impl GaitFile {
         let hs = &ev.half_step;
         let imp = &hs.impact;
         let stats = stance_statistics(robot, ev);
+        let spline = &hs.spline;
+        let dense = &ev.dense;
+        let refinement: Vec<RefinementRecord> = ev
+            .layout
+            .peaks
+            .iter()
+            .zip(&ev.peak_times)
+            .map(|(p, &at)| {
+                let (family, index) = super::constraints::path_slot(p.slot);
+                RefinementRecord {
+                    family: family.key().to_string(),
+                    index,
+                    from: p.lo * ev.ts,
+                    to: p.hi * ev.ts,
+                    at,
+                }
+            })
+            .collect();
         GaitFile {
             robot: robot.name.clone(),
-            ts: settings.ts,
+            ts: ev.ts,
             params: (0..NP).map(|k| (name(k), ev.params[k])).collect(),
             step_length: ev.step_length,
             speed: ev.speed,
             criterion: ev.criterion,
+            feasible: ev.is_feasible(),
             max_violation: ev.max_violation,
             violations: ev
                 .worst
@@ -124,9 +217,42 @@ impl GaitFile {
                 impulse: imp.impulse.to_array().to_vec(),
                 energy_lost: imp.energy_lost(),
             },
+            dense_check: Some(DenseRecord {
+                feasible: dense.is_feasible(),
+                tolerance: dense.tolerance,
+                max_violation: dense.max_violation,
+                worst: dense
+                    .worst
+                    .iter()
+                    .map(|w| {
+                        (
+                            w.family.key().to_string(),
+                            DenseWorstRecord {
+                                value: w.value,
+                                time: w.time,
+                                index: w.index,
+                            },
+                        )
+                    })
+                    .collect(),
+                step: dense.grid.step,
+                fine_step: dense.grid.fine_step,
+                fine_window: dense.grid.fine_window,
+                samples: dense.grid.samples,
+                located_maxima: dense.grid.located_maxima,
+                refinement_rows: refinement,
+            }),
+            spline: Some(SplineRecord {
+                knots: spline.knots.to_vec(),
+                q: spline.y.iter().map(|r| r.to_vec()).collect(),
+                dq: spline.m.iter().map(|r| r.to_vec()).collect(),
+            }),
             mean_vertical_reaction: stats.0,
             min_cop_margin: stats.1,
-            settings: settings.clone(),
+            settings: GaitSettings {
+                ts: ev.ts,
+                ..settings.clone()
+            },
             solver,
         }
     }
@@ -214,7 +340,7 @@ pub fn samples_csv(robot: &Robot, ev: &Evaluation) -> String {
         row.extend([cy, cz]);
         s.push_str(
             &row.iter()
-                .map(|v| format!("{v:.10e}"))
+                .map(|v| format!("{v:.17e}"))
                 .collect::<Vec<_>>()
                 .join(","),
         );

@@ -31,6 +31,8 @@ pub struct HalfStep<T: Real> {
 pub enum GaitError {
     #[error("parameter {name} is not finite ({value})")]
     NotFinite { name: String, value: f64 },
+    #[error("the half-step duration must be positive and finite, got {0}")]
+    BadDuration(f64),
     #[error("double-support posture: {0}")]
     Posture(#[from] IkError),
     #[error("impact map: {0}")]
@@ -40,8 +42,22 @@ pub enum GaitError {
 }
 
 impl<T: Real> HalfStep<T> {
-    /// Builds the half step for parameters `p` (eq. 14–15, 26).
+    /// Builds the half step for parameters `p` (eq. 14–15, 26) with the duration of `settings`.
     pub fn build(robot: &Robot, settings: &GaitSettings, p: &[T; NP]) -> Result<Self, GaitError> {
+        Self::build_with_duration(robot, settings, p, T::c(settings.ts))
+    }
+
+    /// Builds the half step for parameters `p` and duration `ts` (which may carry a derivative:
+    /// T_s as an optimisation variable).
+    pub fn build_with_duration(
+        robot: &Robot,
+        settings: &GaitSettings,
+        p: &[T; NP],
+        ts: T,
+    ) -> Result<Self, GaitError> {
+        if !(ts.re().is_finite() && ts.re() > 0.0) {
+            return Err(GaitError::BadDuration(ts.re()));
+        }
         for (k, v) in p.iter().enumerate() {
             if !v.re().is_finite() {
                 return Err(GaitError::NotFinite {
@@ -55,10 +71,10 @@ impl<T: Real> HalfStep<T> {
         let dq_minus = joint_block(p, DQ_MINUS);
         let impact = impact_map(robot, &q_f, &dq_minus)?;
         let dq_i = exchange(robot, &impact.dq_plus);
-        let ts = settings.ts;
         let k = settings.knots;
         let spline = Spline::new(
-            [0.0, k[0] * ts, k[1] * ts, ts],
+            [0.0, k[0], k[1], 1.0],
+            ts,
             [q_i, joint_block(p, Q_INT1), joint_block(p, Q_INT2), q_f],
             dq_i,
             dq_minus,
@@ -80,6 +96,6 @@ impl<T: Real> HalfStep<T> {
 
     /// Average speed v = d / T_s.
     pub fn speed(&self) -> T {
-        self.step_length / T::c(self.spline.duration())
+        self.step_length / self.spline.ts
     }
 }

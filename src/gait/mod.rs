@@ -1,8 +1,10 @@
 //! The planner's model of one half step (paper §3–4): parameters → splines → trajectory,
 //! constraints g(p) ≤ 0 (eq. 16–25) and criterion J (eq. 27).
 
+pub mod constraint_set;
 pub mod constraints;
 pub mod criterion;
+pub mod dense;
 pub mod evaluation;
 pub mod figures;
 pub mod file;
@@ -13,6 +15,7 @@ pub mod params;
 pub mod report;
 pub mod spline;
 
+pub use constraint_set::ConstraintSet;
 pub use constraints::{Family, Layout, Row};
 pub use evaluation::{evaluate, Evaluation};
 pub use half_step::{GaitError, HalfStep};
@@ -42,6 +45,8 @@ pub struct GaitSettings {
     pub leg_gap: f64,
     /// Eq. (19): hip–ankle distance at most this fraction of the straight-leg reach.
     pub hip_reach: f64,
+    /// Which constraint families the plan is subject to (`full` or `paper`).
+    pub constraints: ConstraintSet,
 }
 
 impl Default for GaitSettings {
@@ -55,6 +60,7 @@ impl Default for GaitSettings {
             foot_gap: 0.01,
             leg_gap: 0.04,
             hip_reach: 0.98,
+            constraints: ConstraintSet::Full,
         }
     }
 }

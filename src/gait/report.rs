@@ -57,16 +57,52 @@ pub fn constraint_report(robot: &Robot, ev: &Evaluation) -> String {
             w.family.description()
         );
     }
-    let verdict = if ev.max_violation <= 0.0 {
-        "feasible"
-    } else {
-        "INFEASIBLE"
-    };
     let _ = writeln!(
         s,
-        "\nmax violation {:.3e}: {verdict} ({} rows, values scaled to order one; ≤ 1e-6 counts as satisfied, the optimiser's tolerance)",
+        "\nmax violation {:.3e} on the {} rows (values scaled to order one; ≤ {:.0e} counts as satisfied, the optimiser's tolerance): {}",
         ev.max_violation,
-        ev.g.len()
+        ev.g.len(),
+        FEASIBILITY_TOL,
+        if ev.max_violation <= FEASIBILITY_TOL { "feasible" } else { "INFEASIBLE" }
+    );
+    s.push_str(&dense_report(ev));
+    s
+}
+
+/// The dense check: worst value of each path family between the rows' times, and the verdict.
+pub fn dense_report(ev: &Evaluation) -> String {
+    let d = &ev.dense;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "\ndense check ({} times: every {:.2} ms, every {:.3} ms in the first and last {:.0} ms, {} maxima located between samples)",
+        d.grid.samples,
+        d.grid.step * 1e3,
+        d.grid.fine_step * 1e3,
+        d.grid.fine_window * 1e3,
+        d.grid.located_maxima
+    );
+    for w in &d.worst {
+        let _ = writeln!(
+            s,
+            "{:<20} {:>10.3e}  t={:.5}s [{}] {}",
+            w.family.key(),
+            w.value,
+            w.time,
+            w.index,
+            if w.value <= d.tolerance { "ok" } else { "VIOLATED" }
+        );
+    }
+    let _ = writeln!(
+        s,
+        "dense max violation {:.3e} (≤ {:.0e} counts as satisfied): {}",
+        d.max_violation,
+        d.tolerance,
+        if d.is_feasible() {
+            "feasible between the grid points"
+        } else {
+            "INFEASIBLE between the grid points"
+        }
     );
     s
 }

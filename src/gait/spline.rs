@@ -5,6 +5,10 @@
 //! The interior knots sit at fixed fractions of T_s (uniform thirds by default). Slopes at the
 //! two interior knots solve the 2×2 C²-continuity system; each piece is then a cubic Hermite
 //! polynomial.
+//!
+//! The duration T_s is a scalar of the spline's type, so it can carry a derivative (T_s as an
+//! optimisation variable): a point of the half step is addressed by its fraction s = t/T_s of
+//! the duration, and a derivative with respect to T_s keeps s fixed (every piece stretches).
 
 use crate::model::NJ;
 use crate::scalar::Real;
@@ -23,8 +27,12 @@ pub struct JointState<T: Real> {
 /// The joint trajectories of one half step.
 #[derive(Debug, Clone)]
 pub struct Spline<T: Real> {
-    /// Knot times t0 = 0 < t1 < t2 < t3 = T_s.
+    /// Knot times t0 = 0 < t1 < t2 < t3 = T_s (at the value of T_s).
     pub knots: [f64; PIECES + 1],
+    /// Knot times as fractions of T_s: 0 < s1 < s2 < 1.
+    pub fractions: [f64; PIECES + 1],
+    /// The duration T_s.
+    pub ts: T,
     /// Knot positions (joint-major: `y[k][j]` is joint j at knot k).
     pub y: [[T; NJ]; PIECES + 1],
     /// Knot slopes.
@@ -32,19 +40,21 @@ pub struct Spline<T: Real> {
 }
 
 impl<T: Real> Spline<T> {
-    /// The clamped spline through `points` (q_i, q_int1, q_int2, q_f) with end slopes `dq0`, `dq1`.
+    /// The clamped spline of duration `ts` through `points` (q_i, q_int1, q_int2, q_f), at the
+    /// knot `fractions` of `ts` (0, s1, s2, 1), with end slopes `dq0`, `dq1` (per second).
     pub fn new(
-        knots: [f64; PIECES + 1],
+        fractions: [f64; PIECES + 1],
+        ts: T,
         points: [[T; NJ]; PIECES + 1],
         dq0: [T; NJ],
         dq1: [T; NJ],
     ) -> Self {
-        let h: [f64; PIECES] = std::array::from_fn(|k| knots[k + 1] - knots[k]);
+        let hf: [f64; PIECES] = std::array::from_fn(|k| fractions[k + 1] - fractions[k]);
         let mut m = [[T::zero(); NJ]; PIECES + 1];
         m[0] = dq0;
         m[PIECES] = dq1;
         // C² at knots 1, 2: h_k m_{k−1} + 2(h_{k−1}+h_k) m_k + h_{k−1} m_{k+1} = 3(h_k Δ_{k−1} + h_{k−1} Δ_k)
-        let (h0, h1, h2) = (T::c(h[0]), T::c(h[1]), T::c(h[2]));
+        let (h0, h1, h2) = (T::c(hf[0]) * ts, T::c(hf[1]) * ts, T::c(hf[2]) * ts);
         let two = T::c(2.0);
         let three = T::c(3.0);
         let a11 = two * (h0 + h1);
@@ -61,36 +71,55 @@ impl<T: Real> Spline<T> {
             m[1][j] = (a22 * b1 - a12 * b2) / det;
             m[2][j] = (a11 * b2 - a21 * b1) / det;
         }
+        let tr = ts.re();
         Spline {
-            knots,
+            knots: fractions.map(|s| s * tr),
+            fractions,
+            ts,
             y: points,
             m,
         }
     }
 
-    /// Duration T_s.
+    /// Duration T_s (its value).
     pub fn duration(&self) -> f64 {
-        self.knots[PIECES]
+        self.ts.re()
     }
 
-    /// The piece containing t (clamped to [0, T_s]).
-    pub fn piece(&self, t: f64) -> usize {
+    /// The piece containing the fraction s of the duration (clamped to [0, 1]).
+    pub fn piece_at(&self, s: f64) -> usize {
         let mut k = 0;
-        while k + 1 < PIECES && t >= self.knots[k + 1] {
+        while k + 1 < PIECES && s >= self.fractions[k + 1] {
             k += 1;
         }
         k
     }
 
-    /// q, q̇, q̈ at time t (Hermite form on the piece containing t).
+    /// The piece containing t (clamped to [0, T_s]).
+    pub fn piece(&self, t: f64) -> usize {
+        self.piece_at(t / self.duration())
+    }
+
+    /// q, q̇, q̈ at time t = s·T_s (Hermite form on the piece containing t).
     pub fn eval(&self, t: f64) -> JointState<T> {
-        self.eval_on(self.piece(t), t)
+        self.eval_at(t / self.duration())
+    }
+
+    /// q, q̇, q̈ at the fraction s of the duration (t = s·T_s; a derivative with respect to T_s
+    /// keeps s fixed).
+    pub fn eval_at(&self, s: f64) -> JointState<T> {
+        self.eval_piece(self.piece_at(s), s)
     }
 
     /// q, q̇, q̈ at time t using piece k (lets the caller pick the side at a knot).
     pub fn eval_on(&self, k: usize, t: f64) -> JointState<T> {
-        let h = self.knots[k + 1] - self.knots[k];
-        let s = (t - self.knots[k]) / h;
+        self.eval_piece(k, t / self.duration())
+    }
+
+    /// q, q̇, q̈ at the fraction `frac` of the duration, using piece k.
+    pub fn eval_piece(&self, k: usize, frac: f64) -> JointState<T> {
+        let hf = self.fractions[k + 1] - self.fractions[k];
+        let s = (frac - self.fractions[k]) / hf;
         let (s2, s3) = (s * s, s * s * s);
         // Hermite basis and derivatives with respect to s.
         let (h00, h10, h01, h11) = (
@@ -111,7 +140,10 @@ impl<T: Real> Spline<T> {
             -12.0 * s + 6.0,
             6.0 * s - 2.0,
         );
-        let (hh, ih, ih2) = (T::c(h), T::c(1.0 / h), T::c(1.0 / (h * h)));
+        // The piece's duration h = (s_{k+1} − s_k)·T_s carries T_s's derivative.
+        let hh = T::c(hf) * self.ts;
+        let ih = T::one() / hh;
+        let ih2 = ih * ih;
         let mut out = JointState {
             q: [T::zero(); NJ],
             dq: [T::zero(); NJ],
@@ -138,7 +170,7 @@ mod tests {
         });
         let dq0 = std::array::from_fn(|j| 0.3 - 0.05 * j as f64);
         let dq1 = std::array::from_fn(|j| -0.2 + 0.04 * j as f64);
-        Spline::new([0.0, 0.2, 0.41, 0.58], pts, dq0, dq1)
+        Spline::new([0.0, 0.2 / 0.58, 0.41 / 0.58, 1.0], 0.58, pts, dq0, dq1)
     }
 
     #[test]

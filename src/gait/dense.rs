@@ -1,0 +1,236 @@
+//! The dense check: every path constraint of the constraint set (eq. 16–18, 20, 21, 23, 25 and
+//! the clearances) evaluated between the rows' times too, so a plan is known to be feasible in
+//! continuous time, not only on its grid.
+//!
+//! Samples: every [`DENSE_STEP`] (at most 1 ms) over [0, T_s], every [`FINE_STEP`] in the first
+//! and last [`FINE_WINDOW`] of the half step (just after and just before the impact, where the
+//! swing sole's corners graze the ground), the spline knots and the constraint grid, T_s itself
+//! (the impact instant). Each row's local maxima over the samples that come within
+//! [`CANDIDATE`] of its limit are then located by golden-section search between the
+//! neighbouring samples, so the reported worst value is the continuous maximum (to 1e-10 of
+//! T_s in time), not the best sample. Values are in the rows' own scaled units (g ≤ 0
+//! satisfied), in `f64`.
+
+use super::constraints::{
+    golden_max, path_mask, path_slot, path_values, path_values_at, EndRow, Family, Instant,
+    PeakRow, NPATH, PATH_FAMILIES,
+};
+use super::half_step::HalfStep;
+use super::GaitSettings;
+use crate::model::Robot;
+use serde::Serialize;
+
+/// Largest step of the dense samples (s).
+pub const DENSE_STEP: f64 = 1e-3;
+/// Step of the samples next to the impact (s).
+pub const FINE_STEP: f64 = 1e-5;
+/// Length of the finely sampled windows at both ends of the half step (s).
+pub const FINE_WINDOW: f64 = 2e-3;
+/// A path row counts as satisfied on the dense check when its scaled value is at most this
+/// (the optimiser's feasibility tolerance, [`crate::gait::report::FEASIBILITY_TOL`]).
+pub const DENSE_TOL: f64 = 1e-6;
+/// Local maxima of the samples above −CANDIDATE are located exactly (those below cannot hide a
+/// violation between samples 1 ms apart: the rows' curvature is far too small).
+const CANDIDATE: f64 = 1e-2;
+
+/// The sampling the dense check used.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DenseGrid {
+    /// Largest step between samples (s).
+    pub step: f64,
+    /// Step of the samples in the first and last `fine_window` seconds (s).
+    pub fine_step: f64,
+    pub fine_window: f64,
+    /// Number of sampled times (T_s and 0 included).
+    pub samples: usize,
+    /// Local maxima located by golden-section search between neighbouring samples.
+    pub located_maxima: usize,
+}
+
+/// The worst value of one family on the dense check.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DenseWorst {
+    pub family: Family,
+    /// Largest scaled value over the half step (≤ 0 satisfied).
+    pub value: f64,
+    /// Where (s).
+    pub time: f64,
+    /// 1-based joint, corner or axis.
+    pub index: usize,
+}
+
+/// A violated local maximum: where the planner needs a row.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Violation {
+    /// t / T_s.
+    pub fraction: f64,
+    /// Path slot ([`path_slot`]).
+    pub slot: usize,
+    pub value: f64,
+    /// The maximum's basin on the samples (from the local minimum before it to the one after),
+    /// as fractions of T_s: the bracket of the refinement row.
+    pub lo: f64,
+    pub hi: f64,
+}
+
+impl Violation {
+    /// The refinement row for this violation: the slot's maximum over the basin, or, for a
+    /// swing sole corner below the ground in a basin that reaches an end of the half step, the
+    /// corner's vertical velocity at that end ([`EndRow`]): the sole is on the ground at both
+    /// ends by construction, so the maximum there would be a row that is 0 whatever the
+    /// parameters, while the corner is below the ground next to the end exactly when its
+    /// velocity at the end has the wrong sign.
+    pub fn refinement(&self) -> Refinement {
+        let (family, index) = path_slot(self.slot);
+        if family == Family::SwingClearance && (self.lo <= 0.0 || self.hi >= 1.0) {
+            Refinement::End(EndRow {
+                corner: index,
+                at_impact: self.hi >= 1.0,
+            })
+        } else {
+            Refinement::Peak(PeakRow {
+                slot: self.slot,
+                lo: self.lo,
+                hi: self.hi,
+            })
+        }
+    }
+}
+
+/// A row the planner adds for a violation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Refinement {
+    Peak(PeakRow),
+    End(EndRow),
+}
+
+/// The result of the dense check.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DenseCheck {
+    /// Values up to this count as satisfied.
+    pub tolerance: f64,
+    pub grid: DenseGrid,
+    /// Worst value per path family of the constraint set, `Family::ALL` order.
+    pub worst: Vec<DenseWorst>,
+    /// Largest value over all path rows.
+    pub max_violation: f64,
+    /// Every local maximum above the tolerance, for refinement.
+    #[serde(skip)]
+    pub violations: Vec<Violation>,
+}
+
+impl DenseCheck {
+    pub fn is_feasible(&self) -> bool {
+        self.max_violation <= self.tolerance
+    }
+
+    /// The worst value of `family`, if it is checked.
+    pub fn family(&self, family: Family) -> Option<&DenseWorst> {
+        self.worst.iter().find(|w| w.family == family)
+    }
+}
+
+/// The sample fractions of the dense check for duration `ts`.
+pub fn sample_fractions(settings: &GaitSettings, ts: f64) -> Vec<f64> {
+    let n = (ts / DENSE_STEP).ceil().max(1.0) as usize;
+    let mut s: Vec<f64> = (0..=n).map(|k| k as f64 / n as f64).collect();
+    let nf = (FINE_WINDOW / FINE_STEP).round() as usize;
+    let w = (FINE_WINDOW / ts).min(0.5);
+    for k in 1..nf {
+        let f = w * k as f64 / nf as f64;
+        s.push(f);
+        s.push(1.0 - f);
+    }
+    s.extend([settings.knots[0], settings.knots[1]]);
+    s.extend((0..=settings.grid).map(|k| k as f64 / settings.grid as f64));
+    s.sort_by(f64::total_cmp);
+    s.dedup_by(|a, b| (*a - *b).abs() <= 1e-13);
+    s
+}
+
+/// Checks every path row of the settings' constraint set densely along the half step.
+pub fn dense_check(robot: &Robot, settings: &GaitSettings, hs: &HalfStep<f64>) -> DenseCheck {
+    let ts = hs.spline.duration();
+    let s = sample_fractions(settings, ts);
+    let values: Vec<[f64; NPATH]> = s
+        .iter()
+        .map(|&f| path_values(robot, settings, &Instant::at_fraction(robot, hs, f)))
+        .collect();
+    let at = |f: f64, k: usize| path_values_at(robot, settings, hs, f, 1u64 << k)[k];
+    let mask = path_mask(settings.constraints);
+    let n = s.len();
+    let mut best = [(f64::NEG_INFINITY, 0.0f64); NPATH];
+    let mut violations = Vec::new();
+    let mut located = 0;
+    for k in (0..NPATH).filter(|k| mask >> k & 1 == 1) {
+        for i in 0..n {
+            let v = values[i][k];
+            let left = i == 0 || v >= values[i - 1][k];
+            let right = i + 1 == n || v >= values[i + 1][k];
+            let (mut vmax, mut fmax) = (v, s[i]);
+            if left && right && v > -CANDIDATE {
+                let (a, b) = (s[i.saturating_sub(1)], s[(i + 1).min(n - 1)]);
+                let (f, fv) = golden_max(|f| at(f, k), a, b);
+                located += 1;
+                if fv > vmax {
+                    (vmax, fmax) = (fv, f);
+                }
+                if vmax > DENSE_TOL {
+                    let (mut lo, mut hi) = (i, i);
+                    while lo > 0 && values[lo - 1][k] <= values[lo][k] {
+                        lo -= 1;
+                    }
+                    while hi + 1 < n && values[hi + 1][k] <= values[hi][k] {
+                        hi += 1;
+                    }
+                    violations.push(Violation {
+                        fraction: fmax,
+                        slot: k,
+                        value: vmax,
+                        lo: s[lo],
+                        hi: s[hi],
+                    });
+                }
+            }
+            if vmax > best[k].0 {
+                best[k] = (vmax, fmax);
+            }
+        }
+    }
+    let mut worst = Vec::new();
+    let mut k0 = 0;
+    for (family, count) in PATH_FAMILIES {
+        let slots = k0..k0 + count;
+        k0 += count;
+        if !settings.constraints.contains(family) {
+            continue;
+        }
+        let k = slots
+            .clone()
+            .fold(slots.start, |w, k| if best[k].0 > best[w].0 { k } else { w });
+        worst.push(DenseWorst {
+            family,
+            value: best[k].0,
+            time: best[k].1 * ts,
+            index: path_slot(k).1,
+        });
+    }
+    worst.sort_by_key(|w| w.family);
+    let max_violation = worst
+        .iter()
+        .map(|w| w.value)
+        .fold(f64::NEG_INFINITY, f64::max);
+    DenseCheck {
+        tolerance: DENSE_TOL,
+        grid: DenseGrid {
+            step: ts / (ts / DENSE_STEP).ceil().max(1.0),
+            fine_step: FINE_WINDOW.min(0.5 * ts) / (FINE_WINDOW / FINE_STEP).round(),
+            fine_window: FINE_WINDOW.min(0.5 * ts),
+            samples: n,
+            located_maxima: located,
+        },
+        worst,
+        max_violation,
+        violations,
+    }
+}

@@ -1,0 +1,203 @@
+//! The speed edge: the highest average speed the constraints allow (locally, from a given
+//! gait), and what limits it, measured.
+//!
+//! The edge is the solution of the NLP with objective −v (same rows, same dense-check
+//! refinement as the planner). Two measurements say which constraint family holds it there:
+//!
+//! * **Multipliers.** For rows g_i ≤ ε the edge moves by dv/dε = Σ λ_i (in m/s per unit of ε,
+//!   the rows' scaled units) to first order, λ the multipliers of the max-speed solve; summed
+//!   over a family that is the effect of relaxing the whole family by ε.
+//! * **Relaxation.** Every family with an active row is relaxed by [`RELAXATION`] (rows
+//!   g − ε ≤ 0, and the parameter bounds that duplicate a joint-position or joint-velocity row
+//!   widened the same way) and the edge re-solved from the edge gait: the measured shift Δv.
+//!
+//! The binding family is the one whose relaxation moves the edge most.
+
+use serde::Serialize;
+
+use crate::gait::constraints::Family;
+use crate::gait::nlp::Objective;
+use crate::gait::NP;
+use crate::model::Robot;
+use crate::plan::{optimize, Plan, PlanRequest, PlanStatus};
+
+/// The relaxation ε of one family for the re-solve, in the rows' scaled units. On the
+/// two-sided band rows ((v − c)/h)² − 1 it widens a limit by √(1+ε) − 1 ≈ 0.5 % (torque,
+/// joint velocity, joint range); on the clearance rows it is 0.5 mm (lateral, leg) or 0.1 mm
+/// (swing sole); on the stance friction and unilateral rows 1 % of the weight; on the impact
+/// rows 1 % of the impulse that changes the robot's speed by 1 m/s; on the CoP rows about
+/// 0.5 % of the sole's half size; on lift-off and touchdown 1 mm/s.
+pub const RELAXATION: f64 = 0.01;
+/// Rows above −ACTIVE (or with a positive multiplier) count as active.
+const ACTIVE: f64 = 1e-6;
+/// Speed unit of the max-speed objective (m/s; see `gait::nlp`).
+const SPEED_UNIT: f64 = 0.1;
+
+/// One family's effect on the edge.
+#[derive(Debug, Clone, Serialize)]
+pub struct FamilyEffect {
+    pub family: Family,
+    /// Active rows of the family at the edge.
+    pub active_rows: usize,
+    /// Σλ over the family, as dv/dε (m/s per unit of ε): the predicted shift per unit relaxation.
+    pub multiplier_dv_deps: f64,
+    /// The edge with the family relaxed by [`RELAXATION`] (m/s), if that solve was optimal.
+    pub relaxed_speed: Option<f64>,
+    /// Measured shift of the edge, relaxed − edge (m/s).
+    pub measured_shift: Option<f64>,
+    /// The status of the relaxed solve.
+    pub relaxed_status: PlanStatus,
+}
+
+/// The edge and its measurement.
+#[derive(Debug, Clone, Serialize)]
+pub struct SpeedEdge {
+    /// Highest average speed (m/s), when the max-speed solve was optimal and dense-feasible.
+    pub speed: Option<f64>,
+    pub status: PlanStatus,
+    pub step_length: f64,
+    /// Half-step duration at the edge (s).
+    pub ts: f64,
+    /// ε of the relaxation re-solves.
+    pub relaxation: f64,
+    /// Per active family, largest measured shift first.
+    pub effects: Vec<FamilyEffect>,
+    /// The family whose relaxation moves the edge most.
+    pub binding: Option<Family>,
+    pub iterations: usize,
+    /// Wall time of the edge and its relaxations (s).
+    pub seconds: f64,
+    /// Parameters at the edge.
+    pub params: Vec<f64>,
+}
+
+fn max_speed_request(base: &PlanRequest, start: [f64; NP], ts: f64) -> PlanRequest {
+    let mut req = PlanRequest {
+        speed: None,
+        start: Some(start),
+        objective: Objective::MaxSpeed,
+        ..base.clone()
+    };
+    req.settings.ts = ts;
+    req
+}
+
+/// The speed edge from the gait `start` (at half-step duration `ts`), and each active family's
+/// effect on it (the relaxed re-solves run on two threads).
+pub fn speed_edge(robot: &Robot, base: &PlanRequest, start: [f64; NP], ts: f64) -> SpeedEdge {
+    let t0 = std::time::Instant::now();
+    let req = max_speed_request(base, start, ts);
+    let plan = match optimize(robot, &req, &mut |_| {}) {
+        Ok(p) => p,
+        Err(_) => {
+            return SpeedEdge {
+                speed: None,
+                status: PlanStatus::Solver(crate::optim::SqpStatus::NumericalFailure),
+                step_length: f64::NAN,
+                ts,
+                relaxation: RELAXATION,
+                effects: Vec::new(),
+                binding: None,
+                iterations: 0,
+                seconds: t0.elapsed().as_secs_f64(),
+                params: Vec::new(),
+            }
+        }
+    };
+    let edge = plan.status.is_optimal().then_some(plan.evaluation.speed);
+    let mut effects = active_effects(&plan);
+    let mut iterations = plan.iterations;
+    if let Some(v0) = edge {
+        let edge_start = plan.evaluation.params;
+        let edge_ts = plan.evaluation.ts;
+        let families: Vec<Family> = effects.iter().map(|e| e.family).collect();
+        let solved: Vec<(Family, Option<Plan>)> = std::thread::scope(|s| {
+            let handles: Vec<_> = (0..2)
+                .map(|lane| {
+                    let families = &families;
+                    s.spawn(move || {
+                        families
+                            .iter()
+                            .skip(lane)
+                            .step_by(2)
+                            .map(|&f| {
+                                let mut r = max_speed_request(base, edge_start, edge_ts);
+                                r.relax[f.ordinal()] += RELAXATION;
+                                (f, optimize(robot, &r, &mut |_| {}).ok())
+                            })
+                            .collect::<Vec<_>>()
+                    })
+                })
+                .collect();
+            handles
+                .into_iter()
+                .flat_map(|h| h.join().unwrap_or_default())
+                .collect()
+        });
+        for (f, p) in solved {
+            let e = effects.iter_mut().find(|e| e.family == f).expect("family");
+            if let Some(p) = p {
+                iterations += p.iterations;
+                e.relaxed_status = p.status;
+                if p.status.is_optimal() {
+                    e.relaxed_speed = Some(p.evaluation.speed);
+                    e.measured_shift = Some(p.evaluation.speed - v0);
+                }
+            }
+        }
+    }
+    effects.sort_by(|a, b| {
+        b.measured_shift
+            .unwrap_or(f64::NEG_INFINITY)
+            .total_cmp(&a.measured_shift.unwrap_or(f64::NEG_INFINITY))
+            .then(a.family.cmp(&b.family))
+    });
+    let binding = effects
+        .first()
+        .filter(|e| e.measured_shift.is_some())
+        .map(|e| e.family);
+    SpeedEdge {
+        speed: edge,
+        status: plan.status,
+        step_length: plan.evaluation.step_length,
+        ts: plan.evaluation.ts,
+        relaxation: RELAXATION,
+        effects,
+        binding,
+        iterations,
+        seconds: t0.elapsed().as_secs_f64(),
+        params: plan.evaluation.params.to_vec(),
+    }
+}
+
+/// The families with an active row at the max-speed solution, with their multiplier sums.
+fn active_effects(plan: &Plan) -> Vec<FamilyEffect> {
+    let ev = &plan.evaluation;
+    let lam = &plan.result.lambda_ineq;
+    let mut out: Vec<FamilyEffect> = Vec::new();
+    for (i, (row, &v)) in ev.layout.rows.iter().zip(&ev.g).enumerate() {
+        let l = lam.get(i).copied().unwrap_or(0.0).max(0.0);
+        if !(l > 0.0 || v >= -ACTIVE) {
+            continue;
+        }
+        let e = match out.iter_mut().position(|e| e.family == row.family) {
+            Some(k) => &mut out[k],
+            None => {
+                out.push(FamilyEffect {
+                    family: row.family,
+                    active_rows: 0,
+                    multiplier_dv_deps: 0.0,
+                    relaxed_speed: None,
+                    measured_shift: None,
+                    relaxed_status: PlanStatus::Solver(crate::optim::SqpStatus::NumericalFailure),
+                });
+                out.last_mut().expect("pushed")
+            }
+        };
+        e.active_rows += 1;
+        // f = −v / SPEED_UNIT; relaxing g_i ≤ ε lowers f* by λ_i ε.
+        e.multiplier_dv_deps += l * SPEED_UNIT;
+    }
+    out.sort_by_key(|e| e.family);
+    out
+}
