@@ -25,6 +25,14 @@ impl Real for f64 {
     }
 }
 
+/// First and second derivatives in one direction (the time of a peak row's maximum).
+impl Real for num_dual::Dual2_64 {
+    #[inline(always)]
+    fn re(self) -> f64 {
+        self.re
+    }
+}
+
 impl<const N: usize> Real for num_dual::DualSVec64<N> {
     #[inline(always)]
     fn re(self) -> f64 {

@@ -4,11 +4,12 @@
 use super::{emit, file_list, progress, robot, settings, start_params};
 use anyhow::{Context, Result};
 use gaitlab::gait::evaluation::{evaluate as evaluate_params, GaitModel};
-use gaitlab::gait::figures::{criterion_vs_speed, gait_figures};
+use gaitlab::gait::figures::{criterion_vs_speed, gait_figures, ts_vs_speed};
 use gaitlab::gait::file::{write_gait_dir, GaitFile};
 use gaitlab::gait::initial::initial_guess;
 use gaitlab::gait::report::constraint_report;
-use gaitlab::gait::ParamFile;
+use gaitlab::gait::{ConstraintSet, GaitSettings, ParamFile};
+use gaitlab::plan::speed_edge::edge_report;
 use gaitlab::io::write_atomic;
 use gaitlab::model::Robot;
 use gaitlab::plan::sweep::{parse_speeds, SweepPoint};
@@ -30,11 +31,16 @@ pub fn evaluate(
     path: &Option<PathBuf>,
     params: &Path,
     ts: f64,
+    constraints: &str,
     output: &Path,
     quiet: bool,
 ) -> Result<()> {
     let r = robot(path)?;
-    let s = settings(ts)?;
+    let s = GaitSettings {
+        constraints: ConstraintSet::parse(constraints)
+            .map_err(|e| anyhow::anyhow!("--constraints: {e}"))?,
+        ..settings(ts)?
+    };
     let p = ParamFile::load(params)?;
     let model = GaitModel::new(r.clone(), s.clone());
     let ev = evaluate_params(&model, &p).with_context(|| {
@@ -56,7 +62,7 @@ pub fn evaluate(
 /// `gaitlab optimize`: the optimal gait; the exit status tells the solver's outcome.
 pub fn optimize(
     path: &Option<PathBuf>,
-    ts: f64,
+    (settings, ts_bounds): (GaitSettings, Option<(f64, f64)>),
     speed: Option<f64>,
     from: Option<&Path>,
     output: &Path,
@@ -64,7 +70,8 @@ pub fn optimize(
 ) -> Result<ExitCode> {
     let r = robot(path)?;
     let req = PlanRequest {
-        settings: settings(ts)?,
+        settings,
+        ts_bounds,
         speed,
         start: from.map(start_params).transpose()?,
         ..PlanRequest::default()
@@ -81,9 +88,13 @@ pub fn plan_gait(
 ) -> Result<(Plan, ExitCode)> {
     if !quiet {
         eprintln!(
-            "planning {} gait, T_s = {} s{}",
+            "planning {} gait, {}, constraint set {}{}",
             r.name,
-            req.settings.ts,
+            match req.ts_bounds {
+                Some((a, b)) => format!("T_s free in [{a}, {b}] s from {}", req.settings.ts),
+                None => format!("T_s = {} s", req.settings.ts),
+            },
+            req.settings.constraints,
             req.speed
                 .map(|v| format!(", speed {v} m/s"))
                 .unwrap_or_default()
@@ -113,7 +124,7 @@ pub fn plan_gait(
 /// `gaitlab sweep`: optimal gaits at imposed speeds, the table, the figure and the top speed.
 pub fn sweep(
     path: &Option<PathBuf>,
-    ts: f64,
+    (settings, ts_bounds): (GaitSettings, Option<(f64, f64)>),
     speeds: &str,
     output: &Path,
     quiet: bool,
@@ -121,21 +132,27 @@ pub fn sweep(
     let r = robot(path)?;
     let speeds = parse_speeds(speeds)?;
     let req = PlanRequest {
-        settings: settings(ts)?,
+        settings,
+        ts_bounds,
         ..PlanRequest::default()
     };
     if !quiet {
         eprintln!(
-            "sweeping {} speeds on {} (T_s = {ts} s, two threads)",
+            "sweeping {} speeds on {} ({}, constraint set {}, two threads)",
             speeds.len(),
-            r.name
+            r.name,
+            match ts_bounds {
+                Some((a, b)) => format!("T_s free in [{a}, {b}] s"),
+                None => format!("T_s = {} s", req.settings.ts),
+            },
+            req.settings.constraints
         );
     }
     let result = gaitlab::plan::sweep::sweep(&r, &speeds, &req, &|p| {
         if !quiet {
             eprintln!(
-                "  v = {:.3} m/s: {} J = {:.4} ({} iterations, {:.2} s)",
-                p.speed, p.status, p.criterion, p.iterations, p.seconds
+                "  v = {:.3} m/s: {} J = {:.4} T_s = {:.3} s ({} iterations, {:.2} s)",
+                p.speed, p.status, p.criterion, p.ts, p.iterations, p.seconds
             );
         }
     });
@@ -151,27 +168,29 @@ pub fn sweep(
             .map(|p| (p.speed, p.criterion))
             .collect::<Vec<_>>()
     };
-    criterion_vs_speed(
+    let mut files = criterion_vs_speed(
         output,
         &r.name,
         &pts(&ok),
         &bad.iter().map(|p| p.speed).collect::<Vec<_>>(),
     )?;
+    if let Some((lo, hi)) = ts_bounds {
+        let ts: Vec<(f64, f64)> = ok.iter().map(|p| (p.speed, p.ts)).collect();
+        files.extend(ts_vs_speed(output, &r.name, &ts, (lo, hi))?);
+    }
     print!("{}", result.to_csv());
     match result.max_feasible_speed {
-        Some(v) => println!(
-            "highest feasible speed {v:.3} m/s, limited by {}",
-            result
-                .limiting_family
-                .map(|f| f.description())
-                .unwrap_or("no active family")
-        ),
-        None => println!("no speed was feasible"),
+        Some(v) => println!("highest feasible requested speed {v:.3} m/s"),
+        None => println!("no requested speed was feasible"),
+    }
+    if let Some(e) = &result.edge {
+        print!("{}", edge_report(e));
     }
     if !quiet {
         eprintln!(
-            "wrote {0}/sweep.csv, {0}/sweep.json, {0}/criterion_vs_speed.png/.svg ({1:.1} s)",
+            "wrote {0}/sweep.csv, {0}/sweep.json, {1} ({2:.1} s)",
             output.display(),
+            file_list(&files),
             result.seconds
         );
     }

@@ -10,7 +10,7 @@ mod validate;
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
-use gaitlab::gait::{GaitSettings, ParamFile, NP};
+use gaitlab::gait::{ConstraintSet, GaitSettings, ParamFile, NP};
 use gaitlab::io::write_atomic;
 use gaitlab::model::Robot;
 use std::path::{Path, PathBuf};
@@ -85,6 +85,9 @@ pub enum Command {
         params: PathBuf,
         #[arg(long, default_value_t = 0.58)]
         ts: f64,
+        /// Constraint set whose families the table and the dense check cover: full or paper.
+        #[arg(long, default_value = "full")]
+        constraints: String,
         #[arg(short, long, default_value = "gait")]
         output: PathBuf,
     },
@@ -92,8 +95,15 @@ pub enum Command {
     Optimize {
         #[arg(long)]
         robot: Option<PathBuf>,
-        #[arg(long, default_value_t = 0.58)]
-        ts: f64,
+        /// Half-step duration T_s (s), or `free` to optimise it with the parameters.
+        #[arg(long, default_value = "0.58")]
+        ts: String,
+        /// Bounds of T_s when it is free, LOWER:UPPER (s).
+        #[arg(long)]
+        ts_bounds: Option<String>,
+        /// Constraint set: full (every family) or paper (eq. 16–25 as the paper lists them).
+        #[arg(long, default_value = "full")]
+        constraints: String,
         /// Impose this average speed (m/s).
         #[arg(long)]
         speed: Option<f64>,
@@ -107,8 +117,15 @@ pub enum Command {
     Sweep {
         #[arg(long)]
         robot: Option<PathBuf>,
-        #[arg(long, default_value_t = 0.58)]
-        ts: f64,
+        /// Half-step duration T_s (s), or `free` to optimise it at every speed.
+        #[arg(long, default_value = "0.58")]
+        ts: String,
+        /// Bounds of T_s when it is free, LOWER:UPPER (s).
+        #[arg(long)]
+        ts_bounds: Option<String>,
+        /// Constraint set: full or paper.
+        #[arg(long, default_value = "full")]
+        constraints: String,
         /// Speeds as FROM:TO:STEP (inclusive) or a comma-separated list (m/s).
         #[arg(long, default_value = "0.30:0.75:0.05")]
         speeds: String,
@@ -169,21 +186,32 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             robot,
             params,
             ts,
+            constraints,
             output,
-        } => gait::evaluate(&robot, &params, ts, &output, quiet)?,
+        } => gait::evaluate(&robot, &params, ts, &constraints, &output, quiet)?,
         Command::Optimize {
             robot,
             ts,
+            ts_bounds,
+            constraints,
             speed,
             from,
             output,
-        } => return gait::optimize(&robot, ts, speed, from.as_deref(), &output, quiet),
+        } => {
+            let plan = plan_settings(&ts, ts_bounds.as_deref(), &constraints)?;
+            return gait::optimize(&robot, plan, speed, from.as_deref(), &output, quiet);
+        }
         Command::Sweep {
             robot,
             ts,
+            ts_bounds,
+            constraints,
             speeds,
             output,
-        } => gait::sweep(&robot, ts, &speeds, &output, quiet)?,
+        } => {
+            let plan = plan_settings(&ts, ts_bounds.as_deref(), &constraints)?;
+            gait::sweep(&robot, plan, &speeds, &output, quiet)?
+        }
         Command::Validate { scenarios, output } => {
             return validate::validate(&scenarios, &output, quiet)
         }
@@ -210,6 +238,50 @@ fn settings(ts: f64) -> Result<GaitSettings> {
     };
     s.validate()?;
     Ok(s)
+}
+
+/// Default bounds of a free T_s (s).
+const TS_BOUNDS: (f64, f64) = (0.3, 1.0);
+
+/// Gait settings and T_s bounds from `--ts` (a number, or `free`), `--ts-bounds` and
+/// `--constraints`.
+fn plan_settings(
+    ts: &str,
+    ts_bounds: Option<&str>,
+    constraints: &str,
+) -> Result<(GaitSettings, Option<(f64, f64)>)> {
+    let set = ConstraintSet::parse(constraints).map_err(|e| anyhow::anyhow!("--constraints: {e}"))?;
+    let bounds = match ts_bounds {
+        None => None,
+        Some(text) => {
+            let parts: Vec<&str> = text.split(':').collect();
+            let num = |s: &str| s.trim().parse::<f64>().ok().filter(|v| v.is_finite());
+            match (parts.as_slice(), parts.len()) {
+                ([a, b], 2) => match (num(a), num(b)) {
+                    (Some(a), Some(b)) if a > 0.0 && a < b => Some((a, b)),
+                    _ => anyhow::bail!(
+                        "--ts-bounds `{text}`: need LOWER:UPPER with 0 < LOWER < UPPER (s)"
+                    ),
+                },
+                _ => anyhow::bail!("--ts-bounds `{text}`: expected LOWER:UPPER (s)"),
+            }
+        }
+    };
+    let (value, bounds) = if ts == "free" {
+        let b = bounds.unwrap_or(TS_BOUNDS);
+        (GaitSettings::default().ts.clamp(b.0, b.1), Some(b))
+    } else {
+        let v: f64 = ts
+            .parse()
+            .map_err(|_| anyhow::anyhow!("--ts `{ts}`: a duration in seconds or `free`"))?;
+        if bounds.is_some() {
+            anyhow::bail!("--ts-bounds: only with --ts free");
+        }
+        (v, None)
+    };
+    let mut s = settings(value)?;
+    s.constraints = set;
+    Ok((s, bounds))
 }
 
 /// Writes `text` to `path`, or stdout when `None`.

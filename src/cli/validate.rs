@@ -92,7 +92,13 @@ pub fn main_job(quiet: bool) -> Result<ExitCode> {
     let (plan, code) = plan_gait(&r, &req, &root.join("gait"), quiet)?;
     let scn = Scenario::parse(NOMINAL, Path::new("scenarios/nominal.toml"))?;
     let mut plans = PlanCache::default();
-    plans.insert(&r, req.settings.ts, None, PlannedGait::from_plan(&r, &plan));
+    plans.insert(
+        &r,
+        req.settings.ts,
+        None,
+        req.settings.constraints,
+        PlannedGait::from_plan(&r, &plan),
+    );
     if !quiet {
         eprintln!("validating in rapier: scenario {}", scn.spec.name);
     }

@@ -16,6 +16,7 @@ use crate::kinematics::ik::leg_reach;
 use crate::kinematics::{forward_kinematics, jacobian_12_r0, swing_sole_corners, Frame};
 use crate::model::{Robot, NJ, NL};
 use crate::scalar::Real;
+use num_dual::Dual2_64;
 use nalgebra::Vector3;
 use serde::Serialize;
 
@@ -450,7 +451,17 @@ pub fn path_values_at<T: Real>(
     s: f64,
     mask: u64,
 ) -> [T; NPATH] {
-    let state = hs.spline.eval_at(s);
+    path_values_of_state(robot, settings, &hs.spline.eval_at(s), mask)
+}
+
+/// The path rows of the slots in `mask` at one joint state (the others are 0).
+pub fn path_values_of_state<T: Real>(
+    robot: &Robot,
+    settings: &GaitSettings,
+    state: &JointState<T>,
+    mask: u64,
+) -> [T; NPATH] {
+    let state = *state;
     let mut v = [T::zero(); NPATH];
     joint_rows(robot, &state, &mut v);
     if mask & DYNAMIC_SLOTS != 0 {
@@ -593,7 +604,7 @@ pub fn swing_corner_vertical_velocity<T: Real>(robot: &Robot, q: &[T; NJ], dq: &
 }
 
 /// Locates each peak row's maximum (the fraction s* of its bracket where its slot is largest),
-/// in `f64`, into `out` (at least `layout.peaks.len()` long).
+/// in `f64`, into `out` (at least `layout.peaks.len()` long): [`locate_max`].
 pub fn locate_peaks(
     robot: &Robot,
     settings: &GaitSettings,
@@ -602,21 +613,51 @@ pub fn locate_peaks(
     out: &mut [f64],
 ) {
     for (o, p) in out.iter_mut().zip(&layout.peaks) {
-        let mask = 1u64 << p.slot;
-        *o = golden_max(
-            |s| path_values_at(robot, settings, hs, s, mask)[p.slot],
-            p.lo,
-            p.hi,
-        )
-        .0;
+        *o = locate_max(robot, settings, hs, p.slot, p.lo, p.hi).0;
     }
 }
 
-/// Golden-section stopping width, as a fraction of T_s.
-const SEARCH_WIDTH: f64 = 1e-10;
+/// Golden-section stopping width before the Newton steps, as a fraction of T_s.
+const SEARCH_WIDTH: f64 = 1e-7;
+
+/// The maximum of path slot `k` over the fractions [lo, hi] of the half step: golden-section
+/// search to 1e-7 of T_s, then Newton steps on ∂g/∂s = 0 with the exact first and second
+/// derivatives along the motion (second-order dual numbers in time). Function values alone
+/// cannot place a smooth maximum closer than about √ε of its width (the function is flat
+/// there), and the peak row's derivative, taken at s*, would carry that error; the Newton steps
+/// place s* to round-off. Returns (s*, g(s*)).
+pub fn locate_max(
+    robot: &Robot,
+    settings: &GaitSettings,
+    hs: &HalfStep<f64>,
+    k: usize,
+    lo: f64,
+    hi: f64,
+) -> (f64, f64) {
+    let mask = 1u64 << k;
+    let (mut x, _) = golden_max(|s| path_values_at(robot, settings, hs, s, mask)[k], lo, hi);
+    let mut best = (x, f64::NEG_INFINITY);
+    for _ in 0..6 {
+        let sd = Dual2_64::from_re(x).derivative();
+        let v = path_values_of_state(robot, settings, &hs.spline.eval_at_scalar(sd), mask)[k];
+        if v.re > best.1 {
+            best = (x, v.re);
+        }
+        if !(v.v2 < 0.0) {
+            break;
+        }
+        let xn = (x - v.v1 / v.v2).clamp(lo, hi);
+        if (xn - x).abs() <= 1e-15 {
+            break;
+        }
+        x = xn;
+    }
+    best
+}
 
 /// Golden-section search for the maximum of `f` on [a, b] (a local maximum if `f` is not
-/// unimodal there); returns the best point seen, the ends included, and its value.
+/// unimodal there) to a width of 1e-7; returns the best point seen, the ends included, and
+/// its value.
 pub fn golden_max(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> (f64, f64) {
     const R: f64 = 0.618_033_988_749_894_9;
     let (fa, fb_) = (f(a), f(b));

@@ -12,7 +12,7 @@
 //! satisfied), in `f64`.
 
 use super::constraints::{
-    golden_max, path_mask, path_slot, path_values, path_values_at, EndRow, Family, Instant,
+    locate_max, path_mask, path_slot, path_values, EndRow, Family, Instant,
     PeakRow, NPATH, PATH_FAMILIES,
 };
 use super::half_step::HalfStep;
@@ -32,6 +32,10 @@ pub const DENSE_TOL: f64 = 1e-6;
 /// Local maxima of the samples above −CANDIDATE are located exactly (those below cannot hide a
 /// violation between samples 1 ms apart: the rows' curvature is far too small).
 const CANDIDATE: f64 = 1e-2;
+/// Half width of a refinement row's bracket (s): the basin of the violated maximum, but no more
+/// than this either side of it (a wide basin may grow a second maximum as the plan changes,
+/// and a row whose maximum jumps between two has a discontinuous derivative).
+pub const BRACKET_HALF_WIDTH: f64 = 0.012;
 
 /// The sampling the dense check used.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -83,6 +87,8 @@ impl Violation {
     pub fn refinement(&self) -> Refinement {
         let (family, index) = path_slot(self.slot);
         if family == Family::SwingClearance && (self.lo <= 0.0 || self.hi >= 1.0) {
+            // Reaches an end of the half step (the bracket is cut at its half width only when
+            // the maximum is farther than that from the end).
             Refinement::End(EndRow {
                 corner: index,
                 at_impact: self.hi >= 1.0,
@@ -150,13 +156,26 @@ pub fn sample_fractions(settings: &GaitSettings, ts: f64) -> Vec<f64> {
 
 /// Checks every path row of the settings' constraint set densely along the half step.
 pub fn dense_check(robot: &Robot, settings: &GaitSettings, hs: &HalfStep<f64>) -> DenseCheck {
+    dense_check_relaxed(robot, settings, hs, &[0.0; Family::COUNT])
+}
+
+/// The same against rows relaxed by `relax` (per family, [`Family::ordinal`]): g − ε.
+pub fn dense_check_relaxed(
+    robot: &Robot,
+    settings: &GaitSettings,
+    hs: &HalfStep<f64>,
+    relax: &[f64; Family::COUNT],
+) -> DenseCheck {
+    let off: [f64; NPATH] = std::array::from_fn(|k| relax[path_slot(k).0.ordinal()]);
     let ts = hs.spline.duration();
     let s = sample_fractions(settings, ts);
     let values: Vec<[f64; NPATH]> = s
         .iter()
-        .map(|&f| path_values(robot, settings, &Instant::at_fraction(robot, hs, f)))
+        .map(|&f| {
+            let v = path_values(robot, settings, &Instant::at_fraction(robot, hs, f));
+            std::array::from_fn(|k| v[k] - off[k])
+        })
         .collect();
-    let at = |f: f64, k: usize| path_values_at(robot, settings, hs, f, 1u64 << k)[k];
     let mask = path_mask(settings.constraints);
     let n = s.len();
     let mut best = [(f64::NEG_INFINITY, 0.0f64); NPATH];
@@ -170,7 +189,8 @@ pub fn dense_check(robot: &Robot, settings: &GaitSettings, hs: &HalfStep<f64>) -
             let (mut vmax, mut fmax) = (v, s[i]);
             if left && right && v > -CANDIDATE {
                 let (a, b) = (s[i.saturating_sub(1)], s[(i + 1).min(n - 1)]);
-                let (f, fv) = golden_max(|f| at(f, k), a, b);
+                let (f, fv) = locate_max(robot, settings, hs, k, a, b);
+                let fv = fv - off[k];
                 located += 1;
                 if fv > vmax {
                     (vmax, fmax) = (fv, f);
@@ -183,12 +203,13 @@ pub fn dense_check(robot: &Robot, settings: &GaitSettings, hs: &HalfStep<f64>) -
                     while hi + 1 < n && values[hi + 1][k] <= values[hi][k] {
                         hi += 1;
                     }
+                    let w = BRACKET_HALF_WIDTH / ts;
                     violations.push(Violation {
                         fraction: fmax,
                         slot: k,
                         value: vmax,
-                        lo: s[lo],
-                        hi: s[hi],
+                        lo: s[lo].max(fmax - w),
+                        hi: s[hi].min(fmax + w),
                     });
                 }
             }

@@ -5,7 +5,7 @@
 
 use super::constraints::{evaluate_rows, locate_peaks, Family, Layout, Row, MAX_PEAKS};
 use super::criterion::{criterion, nodes};
-use super::dense::{dense_check, DenseCheck};
+use super::dense::{dense_check_relaxed, DenseCheck};
 use super::report::FEASIBILITY_TOL;
 use super::half_step::{GaitError, HalfStep};
 use super::params::NP;
@@ -255,7 +255,7 @@ pub fn evaluate_at(model: &GaitModel, p: &[f64; NP], ts: f64) -> Result<Evaluati
         }
     }
     let max_violation = g.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-    let dense = dense_check(&model.robot, &model.settings, &hs);
+    let dense = dense_check_relaxed(&model.robot, &model.settings, &hs, &model.relax);
     let mut peaks = [0.0; MAX_PEAKS];
     locate_peaks(&model.robot, &model.settings, &model.layout, &hs, &mut peaks);
     let peak_times = peaks[..model.layout.peaks.len()]

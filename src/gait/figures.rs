@@ -160,3 +160,28 @@ pub fn criterion_vs_speed(
     }
     save(&fig, &dir.join("criterion_vs_speed"))
 }
+
+/// The optimal half-step duration against the imposed speed (T_s free), with its bounds.
+pub fn ts_vs_speed(
+    dir: &Path,
+    robot: &str,
+    points: &[(f64, f64)],
+    bounds: (f64, f64),
+) -> Result<Vec<PathBuf>, PlotError> {
+    let mut fig = Figure::new(
+        format!("{robot}: optimal half-step duration against speed (T_s free)"),
+        "v (m/s)",
+        "T_s (s)",
+    );
+    if !points.is_empty() {
+        fig = fig.line_points(
+            "optimal T_s",
+            points.iter().map(|p| p.0).collect::<Vec<_>>(),
+            points.iter().map(|p| p.1).collect::<Vec<_>>(),
+        );
+    }
+    fig = fig
+        .hline(bounds.0, format!("lower bound {} s", bounds.0))
+        .hline(bounds.1, format!("upper bound {} s", bounds.1));
+    save(&fig, &dir.join("ts_vs_speed"))
+}

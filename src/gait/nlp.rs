@@ -37,8 +37,25 @@ pub const NV: usize = NP + 1;
 pub enum Objective {
     /// The criterion J of eq. (27) (the planner).
     Criterion,
-    /// −v: the highest average speed the constraints allow (the speed edge).
+    /// −v + ρ J/J₀ (ρ = [`EDGE_REGULARIZATION`]): the highest average speed the constraints
+    /// allow (the speed edge). The small J term gives the quasi-Newton matrix the criterion's
+    /// Gauss–Newton curvature in the directions the active constraints leave free (without it
+    /// the solve crawled: 300 iterations from the free optimum) and picks, among gaits of the
+    /// same top speed, the cheapest.
     MaxSpeed,
+}
+
+/// Weight ρ of J/J₀ against −v/(0.1 m/s) in the max-speed objective.
+pub const EDGE_REGULARIZATION: f64 = 1e-3;
+
+impl Objective {
+    /// Weights (of J/J₀, of −v/0.1 m/s).
+    fn weights(self) -> (f64, f64) {
+        match self {
+            Objective::Criterion => (1.0, 0.0),
+            Objective::MaxSpeed => (std::env::var("RHO").map(|v| v.parse().unwrap()).unwrap_or(EDGE_REGULARIZATION), 1.0),
+        }
+    }
 }
 
 /// The gait NLP.
@@ -94,8 +111,8 @@ impl GaitProblem {
         x0[..NP].copy_from_slice(&start);
         x0[NP] = ts;
         let mut g = vec![0.0; model.rows()];
-        let f_scale = match (objective, model.values_at(&start, ts, &mut g)) {
-            (Objective::Criterion, Ok((j, _))) if j.is_finite() && j > 0.0 => j,
+        let f_scale = match model.values_at(&start, ts, &mut g) {
+            Ok((j, _)) if j.is_finite() && j > 0.0 => j,
             _ => 1.0,
         };
         let nres = model.nodes.len() * NJ;
@@ -128,7 +145,7 @@ impl GaitProblem {
     /// Uses `scale` as J₀ (a warm re-solve keeps the first solve's objective, so its
     /// tolerances mean the same).
     pub fn set_objective_scale(&mut self, scale: f64) {
-        if self.objective == Objective::Criterion && scale.is_finite() && scale > 0.0 {
+        if scale.is_finite() && scale > 0.0 {
             self.f_scale = scale;
         }
     }
@@ -166,9 +183,6 @@ impl GaitProblem {
             let hs = model.rows_chunk(&p, ts, &peaks, start, g, jac)?;
             self.d = hs.step_length.re;
             copy_derivatives(&hs.step_length, 1.0, &mut self.grad_d[start..start + width]);
-            if self.objective != Objective::Criterion {
-                continue;
-            }
             // Criterion residuals √(w T_s) Γ at the nodes (eq. 27 by Gauss–Legendre quadrature
             // over the fractions of the half step; T_s may carry a derivative).
             let mut r = 0;
@@ -303,13 +317,11 @@ impl Problem for GaitProblem {
         if let Some(target) = self.speed {
             h[0] = (v - target) / SPEED_UNIT;
         }
-        match self.objective {
-            Objective::Criterion if !j.is_finite() => {
-                Err(EvalError("criterion is not finite".into()))
-            }
-            Objective::Criterion => Ok(j / self.f_scale),
-            Objective::MaxSpeed => Ok(-v / SPEED_UNIT),
+        if !j.is_finite() {
+            return Err(EvalError("criterion is not finite".into()));
         }
+        let (wj, wv) = self.objective.weights();
+        Ok(wj * j / self.f_scale - wv * v / SPEED_UNIT)
     }
     fn eval_with_derivatives(
         &mut self,
@@ -336,33 +348,28 @@ impl Problem for GaitProblem {
         if nv > NP {
             grad_v[NP] = -self.d / (ts * ts);
         }
-        let f = match self.objective {
-            Objective::Criterion => {
-                // ∇J = (2 Rᵀr − J ∇d) / d.
-                let nres = self.resid.len();
-                for k in 0..nv {
-                    let mut a = 0.0;
-                    for r in 0..nres {
-                        a += self.resid[r] * self.resid_jac[r * nv + k];
-                    }
-                    grad[k] = (2.0 * a - j * self.grad_d[k]) / self.d;
-                }
-                self.have_gn = grad[..nv].iter().all(|v| v.is_finite());
-                if !j.is_finite() || !self.have_gn {
-                    return Err(EvalError("criterion or its gradient is not finite".into()));
-                }
-                j / self.f_scale
+        // ∇J = (2 Rᵀr − J ∇d) / d.
+        let nres = self.resid.len();
+        let (wj, wv) = self.objective.weights();
+        for k in 0..nv {
+            let mut a = 0.0;
+            for r in 0..nres {
+                a += self.resid[r] * self.resid_jac[r * nv + k];
             }
-            Objective::MaxSpeed => {
-                for k in 0..nv {
-                    grad[k] = -grad_v[k] / SPEED_UNIT;
-                }
-                -self.d / ts / SPEED_UNIT
-            }
-        };
+            grad[k] = (2.0 * a - j * self.grad_d[k]) / self.d;
+        }
+        self.have_gn = grad[..nv].iter().all(|v| v.is_finite());
+        if !j.is_finite() || !self.have_gn {
+            return Err(EvalError("criterion or its gradient is not finite".into()));
+        }
+        // f = w_J J/J₀ − w_v v/(0.1 m/s).
+        for k in 0..nv {
+            grad[k] = wj * grad[k] / self.f_scale - wv * grad_v[k] / SPEED_UNIT;
+        }
+        let f = wj * j / self.f_scale - wv * self.d / ts / SPEED_UNIT;
         // Chain rule for the variable units.
         for k in 0..nv {
-            grad[k] *= self.unit[k] / self.f_scale;
+            grad[k] *= self.unit[k];
         }
         for row in jc.chunks_mut(nv) {
             for k in 0..nv {
@@ -378,10 +385,11 @@ impl Problem for GaitProblem {
         Ok(f)
     }
 
-    /// Gauss–Newton matrix of f = J/J₀ = ‖r̃‖²/J₀ with r̃ = r/√d (the step length d depends on
+    /// Gauss–Newton matrix of w_J·J/J₀ = w_J‖r̃‖²/J₀ (the speed term is left to the
+    /// quasi-Newton correction) with r̃ = r/√d (the step length d depends on
     /// the parameters too): 2 J̃ᵀJ̃/J₀, J̃ = R/√d − r ∇dᵀ/(2 d^{3/2}), in scaled variables.
     fn objective_hessian(&mut self, h: &mut [f64]) -> bool {
-        if self.objective != Objective::Criterion || !self.have_gn || !(self.d > 0.0) {
+        if !self.have_gn || !(self.d > 0.0) {
             return false;
         }
         let nv = self.nv;
@@ -396,7 +404,7 @@ impl Problem for GaitProblem {
                     (self.resid_jac[r * nv + k] / sd - a * self.grad_d[k]) * self.unit[k];
             }
         }
-        let c = 2.0 / self.f_scale;
+        let c = 2.0 * self.objective.weights().0 / self.f_scale;
         for i in 0..nv {
             for k in i..nv {
                 let mut acc = 0.0;

@@ -119,27 +119,7 @@ impl<T: Real> Spline<T> {
     /// q, q̇, q̈ at the fraction `frac` of the duration, using piece k.
     pub fn eval_piece(&self, k: usize, frac: f64) -> JointState<T> {
         let hf = self.fractions[k + 1] - self.fractions[k];
-        let s = (frac - self.fractions[k]) / hf;
-        let (s2, s3) = (s * s, s * s * s);
-        // Hermite basis and derivatives with respect to s.
-        let (h00, h10, h01, h11) = (
-            2.0 * s3 - 3.0 * s2 + 1.0,
-            s3 - 2.0 * s2 + s,
-            -2.0 * s3 + 3.0 * s2,
-            s3 - s2,
-        );
-        let (d00, d10, d01, d11) = (
-            6.0 * s2 - 6.0 * s,
-            3.0 * s2 - 4.0 * s + 1.0,
-            -6.0 * s2 + 6.0 * s,
-            3.0 * s2 - 2.0 * s,
-        );
-        let (e00, e10, e01, e11) = (
-            12.0 * s - 6.0,
-            6.0 * s - 4.0,
-            -12.0 * s + 6.0,
-            6.0 * s - 2.0,
-        );
+        let [b, d, e] = hermite_basis((frac - self.fractions[k]) / hf);
         // The piece's duration h = (s_{k+1} − s_k)·T_s carries T_s's derivative.
         let hh = T::c(hf) * self.ts;
         let ih = T::one() / hh;
@@ -152,9 +132,66 @@ impl<T: Real> Spline<T> {
         for j in 0..NJ {
             let (y0, y1) = (self.y[k][j], self.y[k + 1][j]);
             let (m0, m1) = (self.m[k][j] * hh, self.m[k + 1][j] * hh);
-            out.q[j] = y0 * T::c(h00) + m0 * T::c(h10) + y1 * T::c(h01) + m1 * T::c(h11);
-            out.dq[j] = (y0 * T::c(d00) + m0 * T::c(d10) + y1 * T::c(d01) + m1 * T::c(d11)) * ih;
-            out.ddq[j] = (y0 * T::c(e00) + m0 * T::c(e10) + y1 * T::c(e01) + m1 * T::c(e11)) * ih2;
+            let comb = |w: [f64; 4]| {
+                y0 * T::c(w[0]) + m0 * T::c(w[1]) + y1 * T::c(w[2]) + m1 * T::c(w[3])
+            };
+            out.q[j] = comb(b);
+            out.dq[j] = comb(d) * ih;
+            out.ddq[j] = comb(e) * ih2;
+        }
+        out
+    }
+}
+
+/// The cubic Hermite basis h00, h10, h01, h11 at s ∈ [0, 1] and its first and second
+/// derivatives with respect to s.
+fn hermite_basis<S: Real>(s: S) -> [[S; 4]; 3] {
+    let c = S::c;
+    let (s2, s3) = (s * s, s * s * s);
+    [
+        [
+            c(2.0) * s3 - c(3.0) * s2 + S::one(),
+            s3 - c(2.0) * s2 + s,
+            c(-2.0) * s3 + c(3.0) * s2,
+            s3 - s2,
+        ],
+        [
+            c(6.0) * s2 - c(6.0) * s,
+            c(3.0) * s2 - c(4.0) * s + S::one(),
+            c(-6.0) * s2 + c(6.0) * s,
+            c(3.0) * s2 - c(2.0) * s,
+        ],
+        [
+            c(12.0) * s - c(6.0),
+            c(6.0) * s - c(4.0),
+            c(-12.0) * s + c(6.0),
+            c(6.0) * s - c(2.0),
+        ],
+    ]
+}
+
+impl Spline<f64> {
+    /// q, q̇, q̈ at a fraction of the duration that carries derivatives (e.g. a [`Dual2_64`]
+    /// for the first and second time derivatives of a constraint along the motion).
+    ///
+    /// [`Dual2_64`]: num_dual::Dual2_64
+    pub fn eval_at_scalar<S: Real>(&self, frac: S) -> JointState<S> {
+        let k = self.piece_at(frac.re());
+        let hf = self.fractions[k + 1] - self.fractions[k];
+        let [b, d, e] = hermite_basis((frac - S::c(self.fractions[k])) / S::c(hf));
+        let hh = hf * self.ts;
+        let (ih, ih2) = (S::c(1.0 / hh), S::c(1.0 / (hh * hh)));
+        let mut out = JointState {
+            q: [S::zero(); NJ],
+            dq: [S::zero(); NJ],
+            ddq: [S::zero(); NJ],
+        };
+        for j in 0..NJ {
+            let w = [self.y[k][j], self.m[k][j] * hh, self.y[k + 1][j], self.m[k + 1][j] * hh];
+            let comb = |v: [S; 4]| (0..4).fold(S::zero(), |a, i| a + v[i] * S::c(w[i]));
+            out.q[j] = comb(b);
+            out.dq[j] = comb(d) * ih;
+            out.ddq[j] = comb(e) * ih2;
         }
         out
     }

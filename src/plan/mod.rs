@@ -5,23 +5,22 @@
 //! * [`reference`] — a planned gait as the simulator's [`Reference`](crate::sim::Reference).
 
 pub mod reference;
+mod refine;
 pub mod speed_edge;
 pub mod sweep;
 
-use crate::gait::constraints::{EndRow, Family, Layout, PeakRow};
-use crate::gait::dense::Refinement;
-use crate::gait::evaluation::{evaluate, evaluate_at, Evaluation, GaitModel};
-use crate::gait::file::{GaitFile, SolverRecord};
+use crate::gait::constraints::{EndRow, Family, PeakRow};
+use crate::gait::evaluation::Evaluation;
+use crate::gait::file::GaitFile;
 use crate::gait::initial::initial_guess;
-use crate::gait::nlp::{GaitProblem, Objective};
+use crate::gait::nlp::Objective;
 use crate::gait::{GaitError, GaitSettings, NP};
 use crate::kinematics::ik::IkError;
 use crate::model::Robot;
-use crate::optim::{solve, IterationLog, SqpResult, SqpSettings, SqpStatus};
+use crate::optim::{IterationLog, SqpResult, SqpSettings, SqpStatus};
 
 /// Default cap on the dense-check refinement rounds.
 pub const REFINEMENT_ROUNDS: usize = 8;
-
 /// What to plan.
 #[derive(Debug, Clone)]
 pub struct PlanRequest {
@@ -38,7 +37,17 @@ pub struct PlanRequest {
     pub relax: [f64; Family::COUNT],
     /// Largest number of dense-check refinement rounds.
     pub refinement_rounds: usize,
+    /// Refinement rows to start with (e.g. those of the gait `start` came from), added to the
+    /// uniform grid from the first solve on.
+    pub refinement: Refinements,
     pub sqp: SqpSettings,
+}
+
+/// Refinement rows beyond the uniform grid.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Refinements {
+    pub peaks: Vec<PeakRow>,
+    pub ends: Vec<EndRow>,
 }
 
 impl Default for PlanRequest {
@@ -51,6 +60,7 @@ impl Default for PlanRequest {
             objective: Objective::Criterion,
             relax: [0.0; Family::COUNT],
             refinement_rounds: REFINEMENT_ROUNDS,
+            refinement: Refinements::default(),
             sqp: SqpSettings {
                 max_iter: 300,
                 time_limit: 120.0,
@@ -74,15 +84,22 @@ pub enum PlanStatus {
     /// Optimal on the rows, but the dense check still finds a path constraint violated
     /// between them after the last refinement round.
     InfeasibleBetweenGridPoints,
+    /// The solver stopped on a numerical failure (its line search or QP direction failing at
+    /// the noise floor) at a point feasible on the rows and on the dense check, with a KKT
+    /// error below [`NEAR_OPTIMAL_KKT`] but above its tolerance.
+    NearOptimal,
     /// The solver did not reach an optimum.
     Solver(SqpStatus),
 }
+
+/// Largest KKT error of a [`PlanStatus::NearOptimal`] plan (10 × the solver's tolerance).
+pub const NEAR_OPTIMAL_KKT: f64 = 1e-5;
 
 impl PlanStatus {
     /// Process exit code: 0 optimal, the solver's 3–6, 7 infeasible between the grid points.
     pub fn exit_code(&self) -> i32 {
         match self {
-            PlanStatus::Optimal => 0,
+            PlanStatus::Optimal | PlanStatus::NearOptimal => 0,
             PlanStatus::InfeasibleBetweenGridPoints => 7,
             PlanStatus::Solver(s) => s.exit_code(),
         }
@@ -90,6 +107,12 @@ impl PlanStatus {
 
     pub fn is_optimal(&self) -> bool {
         *self == PlanStatus::Optimal
+    }
+
+    /// A gait that may be written as feasible: optimal or near-optimal, feasible on the rows
+    /// and on the dense check.
+    pub fn is_feasible(&self) -> bool {
+        matches!(self, PlanStatus::Optimal | PlanStatus::NearOptimal)
     }
 }
 
@@ -100,6 +123,7 @@ impl std::fmt::Display for PlanStatus {
             PlanStatus::InfeasibleBetweenGridPoints => {
                 f.write_str("infeasible between the grid points")
             }
+            PlanStatus::NearOptimal => f.write_str("near-optimal"),
             PlanStatus::Solver(s) => s.fmt(f),
         }
     }
@@ -126,6 +150,14 @@ pub struct Plan {
 impl Plan {
     pub fn status(&self) -> PlanStatus {
         self.status
+    }
+
+    /// The refinement rows of the final layout (to warm-start a related solve with).
+    pub fn refinements(&self) -> Refinements {
+        Refinements {
+            peaks: self.evaluation.layout.peaks.clone(),
+            ends: self.evaluation.layout.ends.clone(),
+        }
     }
 }
 
@@ -158,115 +190,17 @@ fn duration_settings(req: &PlanRequest) -> Result<GaitSettings, PlanError> {
     Ok(settings)
 }
 
-/// Plans the optimal gait (eq. 28) and records it. The solve on the uniform grid is followed by
-/// dense-check refinement: while the dense check finds a path constraint violated between the
-/// rows' times, a row is added at each violated maximum and the problem re-solved from the
-/// last solution, up to `req.refinement_rounds` times.
+/// Plans the optimal gait (eq. 28) and records it: the solve on the uniform grid, then
+/// dense-check refinement ([`refine`]).
 pub fn optimize(
     robot: &Robot,
     req: &PlanRequest,
     progress: &mut dyn FnMut(&IterationLog),
 ) -> Result<Plan, PlanError> {
-    let mut settings = duration_settings(req)?;
-    let mut p = match req.start {
+    let settings = duration_settings(req)?;
+    let start = match req.start {
         Some(p) => p,
         None => initial_guess(robot, &settings).map_err(PlanError::InitialGuess)?,
     };
-    let mut peaks: Vec<PeakRow> = Vec::new();
-    let mut ends: Vec<EndRow> = Vec::new();
-    let mut scale = None;
-    let (mut iterations, mut evaluations, mut seconds) = (0, 0, 0.0);
-    let mut refinement_iterations = 0;
-    let mut rounds = 0;
-    let mut failures = 0;
-    loop {
-        let mut model =
-            GaitModel::with_layout(robot.clone(), settings.clone(), Layout::refined(&settings, &peaks, &ends));
-        model.ts_bounds = req.ts_bounds;
-        model.relax = req.relax;
-        if rounds == 0 {
-            evaluate(&model, &p).map_err(PlanError::Start)?;
-        }
-        let mut problem = GaitProblem::with_objective(model, req.speed, p, req.objective);
-        match scale {
-            Some(s) => problem.set_objective_scale(s),
-            None => scale = Some(problem.objective_scale()),
-        }
-        let result = solve(&mut problem, None, &req.sqp, progress);
-        iterations += result.iterations;
-        evaluations += result.evaluations + result.derivative_evaluations;
-        seconds += result.seconds;
-        if rounds > 0 {
-            refinement_iterations += result.iterations;
-        }
-        p = problem.params(&result.x);
-        let ts = problem.duration(&result.x);
-        let evaluation = evaluate_at(&problem.model, &p, ts).map_err(PlanError::Final)?;
-        settings.ts = ts;
-        if std::env::var("GAITLAB_DEBUG").is_ok() {
-            eprintln!(
-                "round {rounds}: {} {} iters {} kkt {:.2e} viol {:.2e} J {:.7} dense {:.3e} ({} violations) peaks {} ends {}",
-                result.status, result.message, result.iterations, result.kkt_error, result.max_violation,
-                evaluation.criterion, evaluation.dense.max_violation, evaluation.dense.violations.len(), peaks.len(), ends.len()
-            );
-        }
-        let optimal = result.status == SqpStatus::Optimal;
-        let dense_ok = evaluation.dense.is_feasible();
-        // A warm re-solve that stops on a numerical failure at a feasible point (the line
-        // search or the QP direction failing next to the optimum) is treated as a finished
-        // round (once): refined where the dense check asks, and solved again from that point.
-        let recoverable = rounds > 0
-            && failures < 1
-            && result.status == SqpStatus::NumericalFailure
-            && result.max_violation <= req.sqp.tol_feasibility;
-        if recoverable {
-            failures += 1;
-        }
-        if !(optimal || recoverable) || (optimal && dense_ok) || rounds >= req.refinement_rounds {
-            let status = match (optimal, dense_ok) {
-                (false, _) => PlanStatus::Solver(result.status),
-                (true, false) => PlanStatus::InfeasibleBetweenGridPoints,
-                (true, true) => PlanStatus::Optimal,
-            };
-            let record = GaitFile::new(
-                robot,
-                &settings,
-                &evaluation,
-                Some(SolverRecord {
-                    status: status.to_string(),
-                    iterations,
-                    evaluations,
-                    seconds,
-                    speed_target: req.speed,
-                    ts_bounds: req.ts_bounds.map(|(a, b)| [a, b]),
-                    refinement_rounds: rounds,
-                    refinement_iterations,
-                    log: result
-                        .log
-                        .iter()
-                        .filter_map(|l| serde_json::to_value(l).ok())
-                        .collect(),
-                }),
-            );
-            return Ok(Plan {
-                evaluation,
-                result,
-                record,
-                status,
-                settings,
-                refinement_rounds: rounds,
-                iterations,
-                refinement_iterations,
-                evaluations,
-                seconds,
-            });
-        }
-        for v in &evaluation.dense.violations {
-            match v.refinement() {
-                Refinement::Peak(p) => peaks.push(p),
-                Refinement::End(e) => ends.push(e),
-            }
-        }
-        rounds += 1;
-    }
+    refine::plan(robot, req, settings, start, progress)
 }

@@ -19,15 +19,18 @@ use crate::gait::constraints::Family;
 use crate::gait::nlp::Objective;
 use crate::gait::NP;
 use crate::model::Robot;
-use crate::plan::{optimize, Plan, PlanRequest, PlanStatus};
+use crate::plan::{optimize, Plan, PlanRequest, PlanStatus, Refinements};
 
 /// The relaxation ε of one family for the re-solve, in the rows' scaled units. On the
-/// two-sided band rows ((v − c)/h)² − 1 it widens a limit by √(1+ε) − 1 ≈ 0.5 % (torque,
-/// joint velocity, joint range); on the clearance rows it is 0.5 mm (lateral, leg) or 0.1 mm
-/// (swing sole); on the stance friction and unilateral rows 1 % of the weight; on the impact
-/// rows 1 % of the impulse that changes the robot's speed by 1 m/s; on the CoP rows about
-/// 0.5 % of the sole's half size; on lift-off and touchdown 1 mm/s.
-pub const RELAXATION: f64 = 0.01;
+/// two-sided band rows ((v − c)/h)² − 1 it widens a limit by √(1+ε) − 1 ≈ 1 % (torque,
+/// joint velocity, joint range); on the clearance rows it is 1 mm (lateral, leg) or 0.2 mm
+/// (swing sole); on the stance friction and unilateral rows 2 % of the weight; on the impact
+/// rows 2 % of the impulse that changes the robot's speed by 1 m/s; on the CoP rows about
+/// 1 % of the sole's half size; on lift-off and touchdown 2 mm/s.
+pub const RELAXATION: f64 = 0.02;
+/// Families whose multipliers at the edge sum to less than this (m/s per unit ε) are not
+/// re-solved: their measured shift is below 1e-8 m/s.
+const NEGLIGIBLE: f64 = 1e-8;
 /// Rows above −ACTIVE (or with a positive multiplier) count as active.
 const ACTIVE: f64 = 1e-6;
 /// Speed unit of the max-speed objective (m/s; see `gait::nlp`).
@@ -45,8 +48,9 @@ pub struct FamilyEffect {
     pub relaxed_speed: Option<f64>,
     /// Measured shift of the edge, relaxed − edge (m/s).
     pub measured_shift: Option<f64>,
-    /// The status of the relaxed solve.
-    pub relaxed_status: PlanStatus,
+    /// The status of the relaxed solve (`None`: not re-solved, the multipliers sum to less than
+    /// 1e-8 m/s per unit ε).
+    pub relaxed_status: Option<PlanStatus>,
 }
 
 /// The edge and its measurement.
@@ -71,11 +75,17 @@ pub struct SpeedEdge {
     pub params: Vec<f64>,
 }
 
-fn max_speed_request(base: &PlanRequest, start: [f64; NP], ts: f64) -> PlanRequest {
+fn max_speed_request(
+    base: &PlanRequest,
+    start: [f64; NP],
+    ts: f64,
+    refinement: Refinements,
+) -> PlanRequest {
     let mut req = PlanRequest {
         speed: None,
         start: Some(start),
         objective: Objective::MaxSpeed,
+        refinement,
         ..base.clone()
     };
     req.settings.ts = ts;
@@ -83,45 +93,68 @@ fn max_speed_request(base: &PlanRequest, start: [f64; NP], ts: f64) -> PlanReque
 }
 
 /// The speed edge from the gait `start` (at half-step duration `ts`), and each active family's
-/// effect on it (the relaxed re-solves run on two threads).
+/// effect on it: [`edge_plan`] then [`measure_edge`].
 pub fn speed_edge(robot: &Robot, base: &PlanRequest, start: [f64; NP], ts: f64) -> SpeedEdge {
     let t0 = std::time::Instant::now();
-    let req = max_speed_request(base, start, ts);
-    let plan = match optimize(robot, &req, &mut |_| {}) {
-        Ok(p) => p,
-        Err(_) => {
-            return SpeedEdge {
-                speed: None,
-                status: PlanStatus::Solver(crate::optim::SqpStatus::NumericalFailure),
-                step_length: f64::NAN,
-                ts,
-                relaxation: RELAXATION,
-                effects: Vec::new(),
-                binding: None,
-                iterations: 0,
-                seconds: t0.elapsed().as_secs_f64(),
-                params: Vec::new(),
-            }
-        }
-    };
-    let edge = plan.status.is_optimal().then_some(plan.evaluation.speed);
+    match edge_plan(robot, base, start, ts) {
+        Some(plan) => measure_edge(robot, base, &plan, t0),
+        None => SpeedEdge {
+            speed: None,
+            status: PlanStatus::Solver(crate::optim::SqpStatus::NumericalFailure),
+            step_length: f64::NAN,
+            ts,
+            relaxation: RELAXATION,
+            effects: Vec::new(),
+            binding: None,
+            iterations: 0,
+            seconds: t0.elapsed().as_secs_f64(),
+            params: Vec::new(),
+        },
+    }
+}
+
+/// The max-speed solve from the gait `start` (on the uniform grid, then refined: the
+/// refinement rows of a slower gait sit where that gait's maxima were, and starting from them
+/// made the solve fail). `None` if the planner could not start.
+pub fn edge_plan(robot: &Robot, base: &PlanRequest, start: [f64; NP], ts: f64) -> Option<Plan> {
+    let req = max_speed_request(base, start, ts, Refinements::default());
+    optimize(robot, &req, &mut |_| {}).ok()
+}
+
+/// Each active family's effect on the edge of `plan` (a max-speed plan): its multipliers, and
+/// the edge re-solved with the family relaxed by [`RELAXATION`] from the edge gait with its
+/// refinement rows, on two threads. `t0` is when the edge measurement started.
+pub fn measure_edge(
+    robot: &Robot,
+    base: &PlanRequest,
+    plan: &Plan,
+    t0: std::time::Instant,
+) -> SpeedEdge {
+    let edge = plan.status.is_feasible().then_some(plan.evaluation.speed);
     let mut effects = active_effects(&plan);
     let mut iterations = plan.iterations;
     if let Some(v0) = edge {
         let edge_start = plan.evaluation.params;
         let edge_ts = plan.evaluation.ts;
-        let families: Vec<Family> = effects.iter().map(|e| e.family).collect();
+        let edge_rows = plan.refinements();
+        let families: Vec<Family> = effects
+            .iter()
+            .filter(|e| e.multiplier_dv_deps > NEGLIGIBLE)
+            .map(|e| e.family)
+            .collect();
         let solved: Vec<(Family, Option<Plan>)> = std::thread::scope(|s| {
             let handles: Vec<_> = (0..2)
                 .map(|lane| {
                     let families = &families;
+                    let edge_rows = &edge_rows;
                     s.spawn(move || {
                         families
                             .iter()
                             .skip(lane)
                             .step_by(2)
                             .map(|&f| {
-                                let mut r = max_speed_request(base, edge_start, edge_ts);
+                                let mut r =
+                                    max_speed_request(base, edge_start, edge_ts, edge_rows.clone());
                                 r.relax[f.ordinal()] += RELAXATION;
                                 (f, optimize(robot, &r, &mut |_| {}).ok())
                             })
@@ -138,8 +171,8 @@ pub fn speed_edge(robot: &Robot, base: &PlanRequest, start: [f64; NP], ts: f64) 
             let e = effects.iter_mut().find(|e| e.family == f).expect("family");
             if let Some(p) = p {
                 iterations += p.iterations;
-                e.relaxed_status = p.status;
-                if p.status.is_optimal() {
+                e.relaxed_status = Some(p.status);
+                if p.status.is_feasible() {
                     e.relaxed_speed = Some(p.evaluation.speed);
                     e.measured_shift = Some(p.evaluation.speed - v0);
                 }
@@ -189,7 +222,7 @@ fn active_effects(plan: &Plan) -> Vec<FamilyEffect> {
                     multiplier_dv_deps: 0.0,
                     relaxed_speed: None,
                     measured_shift: None,
-                    relaxed_status: PlanStatus::Solver(crate::optim::SqpStatus::NumericalFailure),
+                    relaxed_status: None,
                 });
                 out.last_mut().expect("pushed")
             }
@@ -200,4 +233,55 @@ fn active_effects(plan: &Plan) -> Vec<FamilyEffect> {
     }
     out.sort_by_key(|e| e.family);
     out
+}
+
+/// The edge as a text table: each active family's multiplier prediction and measured shift.
+pub fn edge_report(e: &SpeedEdge) -> String {
+    use std::fmt::Write;
+    let mut s = String::new();
+    match e.speed {
+        Some(v) => {
+            let _ = writeln!(
+                s,
+                "speed edge {v:.5} m/s (d = {:.4} m, T_s = {:.4} s; {} iterations, {:.1} s)",
+                e.step_length, e.ts, e.iterations, e.seconds
+            );
+        }
+        None => {
+            let _ = writeln!(s, "speed edge not found: {}", e.status);
+            return s;
+        }
+    }
+    let _ = writeln!(
+        s,
+        "{:<20} {:>6} {:>14} {:>14} {:>12}",
+        "active family", "rows", "Σλ·ε (m/s)", "relaxed edge", "shift (m/s)"
+    );
+    for f in &e.effects {
+        let _ = writeln!(
+            s,
+            "{:<20} {:>6} {:>14.2e} {:>14} {:>12}",
+            f.family.key(),
+            f.active_rows,
+            f.multiplier_dv_deps * e.relaxation,
+            f.relaxed_speed
+                .map(|v| format!("{v:.5}"))
+                .unwrap_or_else(|| "—".into()),
+            f.measured_shift
+                .map(|v| format!("{v:+.2e}"))
+                .unwrap_or_else(|| match f.relaxed_status {
+                    None => "not solved".into(),
+                    Some(st) => st.to_string(),
+                })
+        );
+    }
+    let _ = writeln!(
+        s,
+        "each family relaxed by ε = {} (≈ 1 % on its limit) and the edge re-solved; binding: {}",
+        e.relaxation,
+        e.binding
+            .map(|f| format!("{} ({})", f.key(), f.description()))
+            .unwrap_or_else(|| "none measured".into())
+    );
+    s
 }

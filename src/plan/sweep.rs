@@ -1,11 +1,17 @@
 //! The speed sweep (paper Fig. 6): the optimal gait at each of a list of average speeds, by the
-//! speed-constrained planner, warm-started along the list.
+//! speed-constrained planner, warm-started along the list, and the measured speed edge.
 //!
 //! The root is the free optimum (no speed imposed) from the request's start (or the built-in
 //! initial guess); then two chains walk outward from its speed (upward and downward through the
-//! sorted list), each solve warm-started from the last optimal gait of its chain. The two chains run on two
-//! threads. Each chain is a fixed sequence of deterministic solves, so the result does not depend
-//! on thread timing (only the `seconds` fields do).
+//! sorted list), each solve warm-started from the last optimal gait of its chain, on two
+//! threads. The upward thread first solves for the speed edge from the free optimum
+//! ([`crate::plan::speed_edge`]: the highest speed the constraints allow), then walks up to
+//! it; requested speeds above the edge are reported as not reachable without a solve, and the
+//! chain stops at the first speed it cannot reach (the rest, below the edge, are solved from
+//! its last feasible gait). Then each active family's effect on the edge is measured. With
+//! T_s free (`base.ts_bounds`) every solve optimises T_s too. Each chain is a fixed sequence of
+//! deterministic solves, so the result does not depend on thread timing (only the `seconds`
+//! fields do).
 
 use std::collections::BTreeMap;
 
@@ -13,15 +19,13 @@ use serde::Serialize;
 
 use crate::gait::{Family, NP};
 use crate::model::Robot;
-use crate::optim::SqpStatus;
-use crate::plan::{optimize, Plan, PlanRequest};
+use crate::plan::speed_edge::{edge_plan, measure_edge, SpeedEdge};
+use crate::plan::{optimize, Plan, PlanRequest, PlanStatus};
 
 /// Row values above −ACTIVE_TOL, or with a multiplier, count as active.
 const ACTIVE_TOL: f64 = 1e-6;
 /// Iteration cap of each speed's solve.
 pub const SWEEP_MAX_ITER: usize = 100;
-/// Feasibility threshold for "feasible speed" (scaled rows, as the SQP's tolerance).
-const FEASIBLE_TOL: f64 = 1e-6;
 
 /// One speed of the sweep.
 #[derive(Debug, Clone, Serialize)]
@@ -30,27 +34,30 @@ pub struct SweepPoint {
     pub speed: f64,
     /// Average speed reached (m/s).
     pub achieved_speed: f64,
+    /// Half-step duration (s): the settings' T_s, or the optimal one when T_s is free.
+    pub ts: f64,
     /// J at the solver's final point (N²·m·s).
     pub criterion: f64,
-    pub status: SqpStatus,
+    /// `optimal` means optimal on the rows and feasible on the dense check.
+    pub status: PlanStatus,
     /// Worst scaled constraint value at the final point (≤ 0 satisfied), including the speed.
     pub max_violation: f64,
+    /// Worst path-constraint value of the dense check.
+    pub dense_max_violation: f64,
     /// Half-step length d (m).
     pub step_length: f64,
     pub iterations: usize,
     pub evaluations: usize,
-    pub derivative_evaluations: usize,
     /// Wall time of this solve (s) — the only field that depends on the machine.
     pub seconds: f64,
     /// Families with an active row at the final point (multiplier > 0 or value ≥ −1e-6),
     /// ordered by their total multiplier, largest first.
     pub active: Vec<Family>,
-    /// At an optimal point: the family with the largest total multiplier. Otherwise: the family
-    /// of the most violated row.
-    pub limiting: Option<Family>,
     /// Index of the speed whose solution this solve started from (`None`: the free optimum, or
     /// the request's start if that failed).
     pub warm_start_from: Option<usize>,
+    /// Whether this speed was solved (speeds above the measured speed edge are not).
+    pub solved: bool,
     /// The solver's message.
     pub message: String,
     /// Final parameters.
@@ -58,9 +65,9 @@ pub struct SweepPoint {
 }
 
 impl SweepPoint {
-    /// Optimal and feasible.
+    /// Optimal and feasible (on the rows and on the dense check).
     pub fn is_feasible(&self) -> bool {
-        self.status == SqpStatus::Optimal && self.max_violation <= FEASIBLE_TOL
+        self.status.is_feasible()
     }
 }
 
@@ -69,11 +76,14 @@ impl SweepPoint {
 pub struct SweepResult {
     /// In the order of the requested speeds.
     pub points: Vec<SweepPoint>,
-    /// Highest speed solved optimal and feasible.
+    /// Highest requested speed solved optimal and feasible.
     pub max_feasible_speed: Option<f64>,
-    /// The family limiting it: the most violated family at the next (infeasible) speed above it,
-    /// or, if every speed above was feasible or none was tried, the family with the largest
-    /// multiplier at the highest feasible speed.
+    /// Bounds of T_s when it was free (s).
+    pub ts_bounds: Option<[f64; 2]>,
+    /// The speed edge measured from the highest feasible speed: the top speed and what limits
+    /// it (see [`crate::plan::speed_edge`]).
+    pub edge: Option<SpeedEdge>,
+    /// The family whose relaxation moves the edge most.
     pub limiting_family: Option<Family>,
     /// Total wall time (s).
     pub seconds: f64,
@@ -83,24 +93,24 @@ impl SweepResult {
     /// CSV with one line per speed, in the requested order.
     pub fn to_csv(&self) -> String {
         let mut out = String::from(
-            "speed,achieved_speed,criterion,status,max_violation,step_length,iterations,\
-             evaluations,derivative_evaluations,seconds,limiting,active\n",
+            "speed,achieved_speed,ts,criterion,status,max_violation,dense_max_violation,\
+             step_length,iterations,evaluations,seconds,active\n",
         );
         for p in &self.points {
             let active: Vec<&str> = p.active.iter().map(|f| f.key()).collect();
             out.push_str(&format!(
-                "{},{},{},{},{:e},{},{},{},{},{:.4},{},{}\n",
+                "{},{},{},{},{},{:e},{:e},{},{},{},{:.4},{}\n",
                 p.speed,
                 p.achieved_speed,
+                p.ts,
                 p.criterion,
                 p.status,
                 p.max_violation,
+                p.dense_max_violation,
                 p.step_length,
                 p.iterations,
                 p.evaluations,
-                p.derivative_evaluations,
                 p.seconds,
-                p.limiting.map(|f| f.key()).unwrap_or(""),
                 active.join(";"),
             ));
         }
@@ -108,9 +118,13 @@ impl SweepResult {
     }
 }
 
-/// Solves the speed-constrained problem at each of `speeds` (see the module docs). Never
-/// panics on an impossible speed: that point is reported with its non-optimal status.
-/// `progress` is called once per finished speed (from the worker threads, in completion order).
+/// A gait to warm-start from: parameters and T_s.
+type Warm = Option<([f64; NP], f64)>;
+
+/// Solves the speed-constrained problem at each of `speeds` (see the module docs) and
+/// measures the speed edge. Never panics on an impossible speed: that point is reported with
+/// its non-optimal status. `progress` is called once per finished speed (from the worker
+/// threads, in completion order).
 pub fn sweep(
     robot: &Robot,
     speeds: &[f64],
@@ -121,6 +135,7 @@ pub fn sweep(
     let mut order: Vec<usize> = (0..speeds.len()).collect();
     order.sort_by(|&a, &b| speeds[a].total_cmp(&speeds[b]));
     let mut points: Vec<Option<SweepPoint>> = vec![None; speeds.len()];
+    let mut edge = None;
     if !order.is_empty() {
         // Root: the free optimum (no speed imposed); speeds above it walk up, the rest down.
         let free = optimize(
@@ -132,85 +147,152 @@ pub fn sweep(
             &mut |_| {},
         )
         .ok()
-        .filter(|p| p.result.status == SqpStatus::Optimal);
+        .filter(|p| p.status.is_feasible());
         let (warm, v_free) = match &free {
-            Some(p) => (Some(p.evaluation.params), p.evaluation.speed),
-            None => (base.start, speeds[order[order.len() / 2]]),
+            Some(p) => (
+                Some((p.evaluation.params, p.evaluation.ts)),
+                p.evaluation.speed,
+            ),
+            None => (
+                base.start.map(|p| (p, base.settings.ts)),
+                speeds[order[order.len() / 2]],
+            ),
         };
         let split = order.partition_point(|&i| speeds[i] < v_free);
         let up: Vec<usize> = order[split..].to_vec();
         let down: Vec<usize> = order[..split].iter().rev().copied().collect();
+        let root = free.as_ref().and(warm);
         let (a, b) = std::thread::scope(|s| {
-            let hu = s.spawn(|| chain(robot, base, speeds, &up, warm, progress));
+            // Upward: the edge from the free optimum first, then the speeds up to it.
+            let hu = s.spawn(|| {
+                let t0 = std::time::Instant::now();
+                let ep = root
+                    .and_then(|(p, ts)| edge_plan(robot, base, p, ts))
+                    .filter(|p| p.status.is_feasible());
+                let v_edge = ep.as_ref().map(|p| p.evaluation.speed);
+                let (reach, above): (Vec<usize>, Vec<usize>) = up
+                    .iter()
+                    .partition(|&&i| v_edge.is_none_or(|v| speeds[i] <= v));
+                let c = chain(robot, base, speeds, &reach, warm, progress);
+                (c, above, ep, t0)
+            });
             let hd = s.spawn(|| chain(robot, base, speeds, &down, warm, progress));
             (hu.join(), hd.join())
         });
-        for (i, p) in a.into_iter().flatten().chain(b.into_iter().flatten()) {
-            points[i] = Some(p);
+        let mut rest = (Vec::new(), None, None);
+        if let Ok((c, above, ep, t0)) = a {
+            let v_edge = ep.as_ref().map(|p| p.evaluation.speed);
+            for &i in &above {
+                let mut p = failed_point(
+                    speeds[i],
+                    &format!(
+                        "not solved: above the speed edge {:.5} m/s (max-speed solve)",
+                        v_edge.unwrap_or(f64::NAN)
+                    ),
+                );
+                p.status = PlanStatus::Solver(crate::optim::SqpStatus::LocallyInfeasible);
+                progress(&p);
+                points[i] = Some(p);
+            }
+            rest = (c.rest, c.warm, c.from);
+            for (i, p) in c.points {
+                points[i] = Some(p);
+            }
+            edge = ep.map(|p| (p, t0));
         }
-        // A chain thread that panicked leaves its points unsolved; report them as failures.
-        for (i, p) in points.iter_mut().enumerate() {
-            if p.is_none() {
-                *p = Some(failed_point(speeds[i], "solver thread panicked"));
+        if let Ok(c) = b {
+            for (i, p) in c.points {
+                points[i] = Some(p);
             }
         }
+        // Speeds below the edge the up chain could not reach in order: from its last gait.
+        for (i, p) in lanes(robot, base, speeds, &rest.0, rest.1, rest.2, progress) {
+            points[i] = Some(p);
+        }
     }
-    let points: Vec<SweepPoint> = points.into_iter().map(|p| p.expect("filled")).collect();
-    let best = order
+    let edge = edge.map(|(p, t0)| measure_edge(robot, base, &p, t0));
+    // A chain thread that panicked leaves its points unsolved; report them as failures.
+    let points: Vec<SweepPoint> = points
+        .into_iter()
+        .enumerate()
+        .map(|(i, p)| p.unwrap_or_else(|| failed_point(speeds[i], "solver thread panicked")))
+        .collect();
+    let max_feasible_speed = order
         .iter()
         .rev()
-        .position(|&i| points[i].is_feasible())
-        .map(|r| order.len() - 1 - r);
-    let max_feasible_speed = best.map(|k| points[order[k]].speed);
-    let limiting_family = best.and_then(|k| {
-        let above = order.get(k + 1).map(|&i| &points[i]);
-        match above {
-            Some(p) if !p.is_feasible() && p.limiting.is_some() => p.limiting,
-            _ => points[order[k]].limiting,
-        }
-    });
+        .find(|&&i| points[i].is_feasible())
+        .map(|&i| points[i].speed);
     SweepResult {
         points,
         max_feasible_speed,
-        limiting_family,
+        ts_bounds: base.ts_bounds.map(|(a, b)| [a, b]),
+        limiting_family: edge.as_ref().and_then(|e| e.binding),
+        edge,
         seconds: start.elapsed().as_secs_f64(),
     }
 }
 
+/// What a chain solved, the speeds it left and its last feasible gait.
+struct Chain {
+    points: Vec<(usize, SweepPoint)>,
+    rest: Vec<usize>,
+    warm: Warm,
+    from: Option<usize>,
+}
+
 /// Walks `indices` in order, warm-starting each solve from the last feasible one of the chain
-/// (the first from `warm`, the free optimum). After the first speed that cannot be reached, the
-/// remaining speeds of the chain all start from the last feasible solution, so they are
-/// independent and are solved on two threads (same warm starts whatever the timing).
+/// (the first from `warm`, the free optimum), and stops at the first speed that cannot be
+/// reached: the rest are left to [`sweep`].
 fn chain(
     robot: &Robot,
     base: &PlanRequest,
     speeds: &[f64],
     indices: &[usize],
-    mut warm: Option<[f64; NP]>,
+    mut warm: Warm,
     progress: &(dyn Fn(&SweepPoint) + Sync),
-) -> Vec<(usize, SweepPoint)> {
+) -> Chain {
     let mut from = None;
     let mut out = Vec::with_capacity(indices.len());
-    let mut rest = &indices[indices.len()..];
+    let mut last = None;
     for (n, &i) in indices.iter().enumerate() {
-        let p = solve_at(robot, base, speeds[i], warm.or(base.start), from);
+        let p = solve_at(robot, base, speeds[i], warm, from);
         progress(&p);
         let feasible = p.is_feasible();
+        let (params, ts) = (p.params.clone(), p.ts);
         out.push((i, p));
         if feasible {
-            warm = Some(to_params(&p_params(&out)));
+            warm = Some((std::array::from_fn(|k| params[k]), ts));
             from = Some(i);
         } else {
-            rest = &indices[n + 1..];
+            last = Some(n + 1);
             break;
         }
     }
-    let start = warm.or(base.start);
+    let rest = last.map(|n| indices[n..].to_vec()).unwrap_or_default();
+    Chain {
+        points: out,
+        rest,
+        warm: if from.is_some() { warm } else { None },
+        from,
+    }
+}
+
+/// Solves `indices` from the same start on two threads (same warm start whatever the timing).
+fn lanes(
+    robot: &Robot,
+    base: &PlanRequest,
+    speeds: &[f64],
+    indices: &[usize],
+    start: Warm,
+    from: Option<usize>,
+    progress: &(dyn Fn(&SweepPoint) + Sync),
+) -> Vec<(usize, SweepPoint)> {
     let results: Vec<Vec<(usize, SweepPoint)>> = std::thread::scope(|s| {
         let handles: Vec<_> = (0..2)
             .map(|lane| {
                 s.spawn(move || {
-                    rest.iter()
+                    indices
+                        .iter()
                         .skip(lane)
                         .step_by(2)
                         .map(|&i| {
@@ -224,35 +306,25 @@ fn chain(
             .collect();
         handles.into_iter().filter_map(|h| h.join().ok()).collect()
     });
-    out.extend(results.into_iter().flatten());
-    out
-}
-
-fn p_params(out: &[(usize, SweepPoint)]) -> Vec<f64> {
-    out.last()
-        .map(|(_, p)| p.params.clone())
-        .unwrap_or_default()
-}
-
-fn to_params(v: &[f64]) -> [f64; NP] {
-    std::array::from_fn(|k| v[k])
+    results.into_iter().flatten().collect()
 }
 
 fn failed_point(speed: f64, why: &str) -> SweepPoint {
     SweepPoint {
         speed,
         achieved_speed: f64::NAN,
+        ts: f64::NAN,
         criterion: f64::NAN,
-        status: SqpStatus::NumericalFailure,
+        status: PlanStatus::Solver(crate::optim::SqpStatus::NumericalFailure),
         max_violation: f64::INFINITY,
+        dense_max_violation: f64::INFINITY,
         step_length: f64::NAN,
         iterations: 0,
         evaluations: 0,
-        derivative_evaluations: 0,
         seconds: 0.0,
         active: Vec::new(),
-        limiting: None,
         warm_start_from: None,
+        solved: false,
         message: why.to_string(),
         params: Vec::new(),
     }
@@ -262,15 +334,18 @@ fn solve_at(
     robot: &Robot,
     base: &PlanRequest,
     speed: f64,
-    start: Option<[f64; NP]>,
+    start: Warm,
     from: Option<usize>,
 ) -> SweepPoint {
     let t = std::time::Instant::now();
     let mut req = PlanRequest {
         speed: Some(speed),
-        start,
+        start: start.map(|s| s.0).or(base.start),
         ..base.clone()
     };
+    if let Some((_, ts)) = start {
+        req.settings.ts = ts;
+    }
     // Warm-started feasible solves take 10–40 iterations; beyond the feasible range the solver
     // wanders in elastic mode, so cap it.
     req.sqp.max_iter = req.sqp.max_iter.min(SWEEP_MAX_ITER);
@@ -278,6 +353,7 @@ fn solve_at(
         Ok(plan) => summarize(&plan, speed, from, t.elapsed().as_secs_f64()),
         Err(_) => {
             let mut p = failed_point(speed, "planner error");
+            p.solved = true;
             p.warm_start_from = from;
             p.seconds = t.elapsed().as_secs_f64();
             p
@@ -285,8 +361,8 @@ fn solve_at(
     }
 }
 
-/// Active families (by total multiplier) and the limiting one of a solved plan.
-pub fn active_families(plan: &Plan) -> (Vec<Family>, Option<Family>) {
+/// Active families of a solved plan, by total multiplier.
+pub fn active_families(plan: &Plan) -> Vec<Family> {
     let ev = &plan.evaluation;
     let lam = &plan.result.lambda_ineq;
     let mut total: BTreeMap<Family, f64> = BTreeMap::new();
@@ -298,36 +374,27 @@ pub fn active_families(plan: &Plan) -> (Vec<Family>, Option<Family>) {
     }
     let mut fams: Vec<(Family, f64)> = total.into_iter().collect();
     fams.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
-    let limiting = if plan.result.status == SqpStatus::Optimal {
-        fams.first().map(|f| f.0)
-    } else {
-        ev.worst
-            .iter()
-            .filter(|w| w.value > FEASIBLE_TOL)
-            .max_by(|a, b| a.value.total_cmp(&b.value))
-            .map(|w| w.family)
-    };
-    (fams.into_iter().map(|f| f.0).collect(), limiting)
+    fams.into_iter().map(|f| f.0).collect()
 }
 
 fn summarize(plan: &Plan, speed: f64, from: Option<usize>, seconds: f64) -> SweepPoint {
     let ev = &plan.evaluation;
     let r = &plan.result;
-    let (active, limiting) = active_families(plan);
     SweepPoint {
         speed,
         achieved_speed: ev.speed,
+        ts: ev.ts,
         criterion: ev.criterion,
-        status: r.status,
+        status: plan.status,
         max_violation: r.max_violation,
+        dense_max_violation: ev.dense.max_violation,
         step_length: ev.step_length,
-        iterations: r.iterations,
-        evaluations: r.evaluations,
-        derivative_evaluations: r.derivative_evaluations,
+        iterations: plan.iterations,
+        evaluations: plan.evaluations,
         seconds,
-        active,
-        limiting,
+        active: active_families(plan),
         warm_start_from: from,
+        solved: true,
         message: r.message.clone(),
         params: ev.params.to_vec(),
     }

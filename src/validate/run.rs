@@ -5,6 +5,7 @@
 
 use super::{replay_and_compare, Validation};
 use crate::gait::half_step::HalfStep;
+use crate::gait::ConstraintSet;
 use crate::model::{Robot, NJ};
 use crate::plan::reference::PlannedGait;
 use crate::plan::{optimize, PlanRequest};
@@ -151,18 +152,17 @@ impl PlanCache {
     fn get(
         &mut self,
         robot: &Robot,
-        ts: f64,
-        speed: Option<f64>,
+        (ts, speed, constraints): (f64, Option<f64>, ConstraintSet),
         file: &str,
         quiet: bool,
     ) -> Result<PlannedGait, ValidateError> {
-        let key = Self::key(robot, ts, speed);
+        let key = Self::key(robot, ts, speed, constraints);
         if let Some(p) = self.plans.get(&key) {
             return Ok(p.clone());
         }
         if !quiet {
             eprintln!(
-                "  planning the {} gait (T_s = {ts} s{})",
+                "  planning the {} gait (T_s = {ts} s{}, constraint set {constraints})",
                 robot.name,
                 speed.map(|v| format!(", {v} m/s")).unwrap_or_default()
             );
@@ -172,15 +172,19 @@ impl PlanCache {
             ..PlanRequest::default()
         };
         req.settings.ts = ts;
+        req.settings.constraints = constraints;
         let plan = optimize(robot, &req, &mut |_| {}).map_err(|source| ValidateError::Plan {
             file: file.into(),
             source,
         })?;
-        if plan.evaluation.max_violation > crate::gait::report::FEASIBILITY_TOL {
+        if !plan.evaluation.is_feasible() {
             return Err(ValidateError::Infeasible {
                 file: file.into(),
-                status: plan.result.status.to_string(),
-                violation: plan.evaluation.max_violation,
+                status: plan.status.to_string(),
+                violation: plan
+                    .evaluation
+                    .max_violation
+                    .max(plan.evaluation.dense.max_violation),
             });
         }
         let planned = PlannedGait::from_plan(robot, &plan);
@@ -188,14 +192,22 @@ impl PlanCache {
         Ok(planned)
     }
 
-    /// The whole robot description, T_s and the speed identify a plan.
-    fn key(robot: &Robot, ts: f64, speed: Option<f64>) -> String {
-        format!("{}|{ts}|{speed:?}", robot.to_toml())
+    /// The whole robot description, T_s, the speed and the constraint set identify a plan.
+    fn key(robot: &Robot, ts: f64, speed: Option<f64>, constraints: ConstraintSet) -> String {
+        format!("{}|{ts}|{speed:?}|{constraints}", robot.to_toml())
     }
 
     /// Seeds the cache with an already planned gait (the main job plans once, with progress).
-    pub fn insert(&mut self, robot: &Robot, ts: f64, speed: Option<f64>, planned: PlannedGait) {
-        self.plans.insert(Self::key(robot, ts, speed), planned);
+    pub fn insert(
+        &mut self,
+        robot: &Robot,
+        ts: f64,
+        speed: Option<f64>,
+        constraints: ConstraintSet,
+        planned: PlannedGait,
+    ) {
+        self.plans
+            .insert(Self::key(robot, ts, speed, constraints), planned);
     }
 }
 
@@ -289,7 +301,12 @@ pub fn run_scenario(
                 })?
                 .0
         }
-        (None, Some(ts)) => plans.get(&robot, ts, spec.gait.speed, &file, quiet)?,
+        (None, Some(ts)) => plans.get(
+            &robot,
+            (ts, spec.gait.speed, spec.gait.constraints.unwrap_or_default()),
+            &file,
+            quiet,
+        )?,
         (None, None) => {
             return Err(ScenarioError::Invalid {
                 file,
@@ -302,12 +319,13 @@ pub fn run_scenario(
     let gait_desc = match &scn.gait_path {
         Some(p) => p.display().to_string(),
         None => format!(
-            "planned: T_s = {} s{}",
+            "planned: T_s = {} s{}, constraint set {}",
             planned.ts(),
             spec.gait
                 .speed
                 .map(|v| format!(", speed {v} m/s"))
-                .unwrap_or_default()
+                .unwrap_or_default(),
+            spec.gait.constraints.unwrap_or_default()
         ),
     };
     let ratio = plan_friction_ratio(&planned);

@@ -47,8 +47,10 @@ pub struct GaitSpec {
     pub file: Option<PathBuf>,
     /// Or plan it: half-step duration (s) …
     pub ts: Option<f64>,
-    /// … and optional average speed (m/s).
+    /// … and optional average speed (m/s) …
     pub speed: Option<f64>,
+    /// … and constraint set (`full`, the default, or `paper`).
+    pub constraints: Option<crate::gait::ConstraintSet>,
 }
 
 /// Simulator settings; absent keys take the harness defaults.
@@ -178,6 +180,12 @@ impl Scenario {
             (Some(_), None) if spec.gait.speed.is_some() => {
                 return Err(bad(
                     "gait.speed",
+                    "only meaningful when the gait is planned (`ts`)".into(),
+                ))
+            }
+            (Some(_), None) if spec.gait.constraints.is_some() => {
+                return Err(bad(
+                    "gait.constraints",
                     "only meaningful when the gait is planned (`ts`)".into(),
                 ))
             }
