@@ -290,3 +290,86 @@ fn params_then_evaluate_writes_the_gait_directory() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8(out.stderr).unwrap().contains("bogus"));
 }
+
+/// Cubic Hermite value, rate and acceleration of one joint between two knots, written out
+/// independently of the planner's spline code.
+fn hermite(t0: f64, t1: f64, y0: f64, y1: f64, m0: f64, m1: f64, t: f64) -> [f64; 3] {
+    let h = t1 - t0;
+    let s = (t - t0) / h;
+    // q = a + b s + c s² + d s³ with q(0)=y0, q(1)=y1, q'(0)=h m0, q'(1)=h m1.
+    let (a, b) = (y0, h * m0);
+    let c = 3.0 * (y1 - y0) - h * (2.0 * m0 + m1);
+    let d = 2.0 * (y0 - y1) + h * (m0 + m1);
+    [
+        a + b * s + c * s * s + d * s * s * s,
+        (b + 2.0 * c * s + 3.0 * d * s * s) / h,
+        (2.0 * c + 6.0 * d * s) / (h * h),
+    ]
+}
+
+#[test]
+fn optimize_with_the_paper_set_writes_a_dense_feasible_gait_that_rebuilds_exactly() {
+    let dir = scratch("paper");
+    let out = gaitlab()
+        .args(["optimize", "-q", "--constraints", "paper", "-o"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("feasible between the grid points"), "{text}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("gait.json")).unwrap()).unwrap();
+    assert_eq!(json["settings"]["constraints"], "paper");
+    assert_eq!(json["feasible"], true);
+    let dense = &json["dense_check"];
+    assert_eq!(dense["feasible"], true);
+    assert!(dense["step"].as_f64().unwrap() <= 1e-3);
+    assert!(dense["worst"].get("liftoff").is_none(), "not a paper family");
+    for fam in ["torque", "swing_clearance", "center_of_pressure"] {
+        let v = dense["worst"][fam]["value"].as_f64().unwrap();
+        assert!(v <= dense["tolerance"].as_f64().unwrap(), "{fam}: {v}");
+    }
+    // samples.csv is the spline of gait.json, sampled: rebuild q, q̇, q̈ from the knots.
+    let sp = &json["spline"];
+    let knots: Vec<f64> = serde_json::from_value(sp["knots"].clone()).unwrap();
+    let q: Vec<Vec<f64>> = serde_json::from_value(sp["q"].clone()).unwrap();
+    let dq: Vec<Vec<f64>> = serde_json::from_value(sp["dq"].clone()).unwrap();
+    assert_eq!((knots.len(), q.len(), dq.len()), (4, 4, 4));
+    let samples = std::fs::read_to_string(dir.join("samples.csv")).unwrap();
+    let mut worst = 0.0f64;
+    for line in samples.lines().skip(1) {
+        let v: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+        let t = v[0];
+        let k = (0..3).find(|&k| t <= knots[k + 1] || k == 2).unwrap();
+        for j in 0..12 {
+            let h = hermite(knots[k], knots[k + 1], q[k][j], q[k + 1][j], dq[k][j], dq[k + 1][j], t);
+            worst = worst
+                .max((h[0] - v[1 + j]).abs())
+                .max((h[1] - v[13 + j]).abs() * 1e-1)
+                .max((h[2] - v[25 + j]).abs() * 1e-2);
+        }
+    }
+    println!("spline from gait.json vs samples.csv: {worst:.2e}");
+    assert!(worst < 1e-11, "{worst}");
+}
+
+#[test]
+fn bad_planner_flags_exit_2_with_the_flag_named() {
+    for (args, needle) in [
+        (vec!["optimize", "--constraints", "everything"], "--constraints"),
+        (vec!["optimize", "--ts-bounds", "0.3:1.0"], "--ts-bounds"),
+        (vec!["optimize", "--ts", "free", "--ts-bounds", "1.0:0.3"], "--ts-bounds"),
+        (vec!["optimize", "--ts", "soon"], "--ts"),
+        (vec!["sweep", "--ts", "free", "--ts-bounds", "x"], "--ts-bounds"),
+    ] {
+        let out = gaitlab().args(&args).arg("-o").arg(scratch("badflag")).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8(out.stderr).unwrap();
+        assert!(err.contains(needle), "{args:?}: {err}");
+    }
+}

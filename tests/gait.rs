@@ -385,3 +385,22 @@ fn any_parameter_vector_gets_an_answer_or_a_reason() {
     println!("{ok} evaluated, {err} refused with a reason");
     assert!(ok > 50 && err > 10, "{ok} / {err}");
 }
+
+#[test]
+fn the_verdict_uses_the_stated_tolerance() {
+    // The report states that values up to 1e-6 count as satisfied; its verdict must say so for
+    // a worst row of 9.98e-10 (what the optimiser leaves on an active row) and must not for
+    // 2e-6.
+    use gaitlab::gait::report::constraint_report;
+    let (robot, settings, p) = setup();
+    let model = GaitModel::new(robot.clone(), settings);
+    let mut ev = evaluate(&model, &p).unwrap();
+    ev.max_violation = 9.983e-10;
+    let text = constraint_report(&robot, &ev);
+    let line = text.lines().find(|l| l.starts_with("max violation")).unwrap();
+    assert!(line.ends_with(": feasible"), "{line}");
+    ev.max_violation = 2e-6;
+    let text = constraint_report(&robot, &ev);
+    let line = text.lines().find(|l| l.starts_with("max violation")).unwrap();
+    assert!(line.ends_with(": INFEASIBLE"), "{line}");
+}

@@ -167,3 +167,51 @@ fn the_gait_nlp_evaluation_does_not_allocate() {
     assert_eq!(values, 0, "values allocate");
     assert_eq!(derivatives, 0, "derivatives allocate");
 }
+
+#[test]
+fn the_refined_free_duration_nlp_does_not_allocate() {
+    // Refinement rows (maxima located by golden section and Newton steps, corner velocities at
+    // the ends) and T_s as the 44th variable keep the evaluation off the heap.
+    use gaitlab::gait::constraints::{EndRow, PeakRow};
+    use gaitlab::gait::evaluation::GaitModel;
+    use gaitlab::gait::initial::initial_guess;
+    use gaitlab::gait::nlp::GaitProblem;
+    use gaitlab::gait::{GaitSettings, Layout};
+    use gaitlab::optim::Problem;
+    let robot = Robot::spejbl();
+    let settings = GaitSettings::default();
+    let p0 = initial_guess(&robot, &settings).unwrap();
+    let peaks = [(26, 0.2, 0.6), (5, 0.0, 0.2), (47, 0.1, 0.4)]
+        .map(|(slot, lo, hi)| PeakRow { slot, lo, hi });
+    let ends = [EndRow {
+        corner: 1,
+        at_impact: true,
+    }];
+    let layout = Layout::refined(&settings, &peaks, &ends);
+    let mut model = GaitModel::with_layout(robot, settings, layout);
+    model.ts_bounds = Some((0.3, 1.0));
+    let mut problem = GaitProblem::new(model, Some(0.3), p0);
+    let (n, m) = (problem.num_vars(), problem.num_ineq());
+    assert_eq!(n, 44);
+    let mut x = vec![0.0; n];
+    problem.initial_point(&mut x);
+    let (mut c, mut h) = (vec![0.0; m], vec![0.0; 1]);
+    let (mut grad, mut jc, mut jh) = (vec![0.0; n], vec![0.0; m * n], vec![0.0; n]);
+    let mut hess = vec![0.0; n * n];
+    problem
+        .eval_with_derivatives(&x, &mut c, &mut h, &mut grad, &mut jc, &mut jh)
+        .unwrap();
+    let values = allocations(|| {
+        black_box(problem.eval(&x, &mut c, &mut h).unwrap());
+    });
+    let derivatives = allocations(|| {
+        black_box(
+            problem
+                .eval_with_derivatives(&x, &mut c, &mut h, &mut grad, &mut jc, &mut jh)
+                .unwrap(),
+        );
+        black_box(problem.objective_hessian(&mut hess));
+    });
+    assert_eq!(values, 0, "values allocate");
+    assert_eq!(derivatives, 0, "derivatives allocate");
+}

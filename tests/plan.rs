@@ -1,6 +1,7 @@
 //! Planner acceptance tests: the default plan is optimal and feasible, obeys the vertical
-//! momentum balance of a periodic half step, a speed-constrained solve hits its speed, and an
-//! impossible speed is reported as not optimal (never a panic).
+//! momentum balance of a periodic half step, a speed-constrained solve hits its speed, an
+//! impossible speed is reported as not optimal (never a panic), and the sweep's speed edge is
+//! the highest speed and its measured family effects are consistent.
 
 use gaitlab::gait::file::stance_statistics;
 use gaitlab::model::Robot;
@@ -17,6 +18,9 @@ fn default_plan_is_optimal_and_feasible() {
     assert_eq!(p.status(), PlanStatus::Optimal, "{}", p.result.message);
     assert!(p.result.max_violation <= 1e-6, "{}", p.result.max_violation);
     assert!(p.evaluation.max_violation <= 1e-6);
+    // Feasible between the grid points too (the dense check), and written as such.
+    assert!(p.evaluation.dense.is_feasible(), "{}", p.evaluation.dense.max_violation);
+    assert!(p.record.feasible);
     // Momentum balance over the periodic half step (vertical axis x0): the stance reaction and
     // the impact impulse carry the weight, mean R_x + I_x / T_s = m g. Exact for the model
     // (the relabelled post-impact state equals the initial one); what remains is the
@@ -62,4 +66,43 @@ fn impossible_speed_is_not_optimal() {
         assert_ne!(p.status(), PlanStatus::Optimal);
         assert!(p.result.max_violation > 1e-6);
     }
+}
+
+#[test]
+fn the_sweep_measures_the_speed_edge() {
+    use gaitlab::plan::sweep::sweep;
+    let robot = Robot::spejbl();
+    let r = sweep(&robot, &[0.50, 0.60], &PlanRequest::default(), &|_| {});
+    let edge = r.edge.as_ref().expect("edge measured");
+    let v_edge = edge.speed.expect("edge solved");
+    println!(
+        "edge {v_edge:.6} m/s, binding {:?}: {:?}",
+        edge.binding,
+        edge.effects
+            .iter()
+            .map(|e| (e.family.key(), e.measured_shift))
+            .collect::<Vec<_>>()
+    );
+    // The edge is the highest speed: above every feasible requested speed; 0.60 lies above it
+    // and is reported as not reachable, without a solve.
+    assert!(r.points[0].is_feasible() && r.points[0].achieved_speed <= v_edge + 1e-9);
+    assert!(!r.points[1].is_feasible() && !r.points[1].solved && 0.60 > v_edge);
+    assert_eq!(r.max_feasible_speed, Some(0.50));
+    // Relaxing a family cannot lower the highest speed (beyond the J term's 1e-3 weight).
+    let mut measured = 0;
+    for e in &edge.effects {
+        if let Some(d) = e.measured_shift {
+            assert!(d >= -1e-5, "{}: {d}", e.family.key());
+            measured += 1;
+        }
+    }
+    assert!(measured >= 3, "{measured}");
+    // The binding family is the one whose relaxation moves the edge most.
+    let top = edge
+        .effects
+        .iter()
+        .filter_map(|e| e.measured_shift.map(|d| (d, e.family)))
+        .max_by(|a, b| a.0.total_cmp(&b.0))
+        .unwrap();
+    assert_eq!(r.limiting_family, Some(top.1));
 }

@@ -33,6 +33,17 @@ fn nominal_passes() {
 }
 
 #[test]
+fn the_paper_set_optimum_passes_when_dense_feasible() {
+    // The shipped scenario's verdict is a measurement (see its file): the paper-set optimum,
+    // planned feasible between the grid points, replays within the nominal tolerances.
+    let o = run("paper_constraints");
+    assert_eq!(o.expect, Expect::Pass);
+    assert!(o.passed && o.as_expected, "{:?}", o.verdicts);
+    assert!(o.gait.contains("constraint set paper"), "{}", o.gait);
+    assert_eq!(o.half_steps_completed, 10);
+}
+
+#[test]
 fn torso_mass_error_is_detected() {
     let o = run("torso_mass_plus_10pct");
     assert_eq!(o.expect, Expect::Fail);

@@ -62,19 +62,15 @@ pub fn evaluate(
 /// `gaitlab optimize`: the optimal gait; the exit status tells the solver's outcome.
 pub fn optimize(
     path: &Option<PathBuf>,
-    (settings, ts_bounds): (GaitSettings, Option<(f64, f64)>),
-    speed: Option<f64>,
+    req: PlanRequest,
     from: Option<&Path>,
     output: &Path,
     quiet: bool,
 ) -> Result<ExitCode> {
     let r = robot(path)?;
     let req = PlanRequest {
-        settings,
-        ts_bounds,
-        speed,
         start: from.map(start_params).transpose()?,
-        ..PlanRequest::default()
+        ..req
     };
     Ok(plan_gait(&r, &req, output, quiet)?.1)
 }

@@ -104,6 +104,9 @@ pub enum Command {
         /// Constraint set: full (every family) or paper (eq. 16–25 as the paper lists them).
         #[arg(long, default_value = "full")]
         constraints: String,
+        /// Largest number of dense-check refinement rounds (0: the uniform grid only).
+        #[arg(long, default_value_t = gaitlab::plan::REFINEMENT_ROUNDS)]
+        refinement_rounds: usize,
         /// Impose this average speed (m/s).
         #[arg(long)]
         speed: Option<f64>,
@@ -194,12 +197,20 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             ts,
             ts_bounds,
             constraints,
+            refinement_rounds,
             speed,
             from,
             output,
         } => {
-            let plan = plan_settings(&ts, ts_bounds.as_deref(), &constraints)?;
-            return gait::optimize(&robot, plan, speed, from.as_deref(), &output, quiet);
+            let (settings, ts_bounds) = plan_settings(&ts, ts_bounds.as_deref(), &constraints)?;
+            let req = gaitlab::plan::PlanRequest {
+                settings,
+                ts_bounds,
+                speed,
+                refinement_rounds,
+                ..Default::default()
+            };
+            return gait::optimize(&robot, req, from.as_deref(), &output, quiet);
         }
         Command::Sweep {
             robot,

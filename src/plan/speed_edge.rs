@@ -28,6 +28,8 @@ use crate::plan::{optimize, Plan, PlanRequest, PlanStatus, Refinements};
 /// rows 2 % of the impulse that changes the robot's speed by 1 m/s; on the CoP rows about
 /// 1 % of the sole's half size; on lift-off and touchdown 2 mm/s.
 pub const RELAXATION: f64 = 0.02;
+/// Relative relaxation of T_s's lower bound when the edge sits on it (T_s free).
+pub const TS_RELAXATION: f64 = 0.01;
 /// Families whose multipliers at the edge sum to less than this (m/s per unit ε) are not
 /// re-solved: their measured shift is below 1e-8 m/s.
 const NEGLIGIBLE: f64 = 1e-8;
@@ -53,6 +55,44 @@ pub struct FamilyEffect {
     pub relaxed_status: Option<PlanStatus>,
 }
 
+/// The effect of T_s's lower bound on the edge.
+#[derive(Debug, Clone, Serialize)]
+pub struct BoundEffect {
+    /// The bound (s) and the relaxed one.
+    pub bound: f64,
+    pub relaxed_bound: f64,
+    pub relaxed_speed: Option<f64>,
+    pub measured_shift: Option<f64>,
+    pub relaxed_status: PlanStatus,
+}
+
+/// What binds the edge.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Binding {
+    /// A constraint family (its rows relaxed by [`RELAXATION`]).
+    Family(Family),
+    /// T_s's lower bound (relaxed by [`TS_RELAXATION`]).
+    TsLowerBound,
+}
+
+impl Binding {
+    pub fn describe(&self) -> String {
+        match self {
+            Binding::Family(f) => format!("{} ({})", f.key(), f.description()),
+            Binding::TsLowerBound => "the lower bound of T_s".to_string(),
+        }
+    }
+
+    /// The family, if a family binds.
+    pub fn family(&self) -> Option<Family> {
+        match self {
+            Binding::Family(f) => Some(*f),
+            Binding::TsLowerBound => None,
+        }
+    }
+}
+
 /// The edge and its measurement.
 #[derive(Debug, Clone, Serialize)]
 pub struct SpeedEdge {
@@ -66,8 +106,11 @@ pub struct SpeedEdge {
     pub relaxation: f64,
     /// Per active family, largest measured shift first.
     pub effects: Vec<FamilyEffect>,
-    /// The family whose relaxation moves the edge most.
-    pub binding: Option<Family>,
+    /// With T_s free and the edge on T_s's lower bound: the edge with that bound lowered by
+    /// [`TS_RELAXATION`] (a variable bound, so it has no row multiplier).
+    pub ts_bound: Option<BoundEffect>,
+    /// What moves the edge most when relaxed.
+    pub binding: Option<Binding>,
     pub iterations: usize,
     /// Wall time of the edge and its relaxations (s).
     pub seconds: f64,
@@ -105,6 +148,7 @@ pub fn speed_edge(robot: &Robot, base: &PlanRequest, start: [f64; NP], ts: f64) 
             ts,
             relaxation: RELAXATION,
             effects: Vec::new(),
+            ts_bound: None,
             binding: None,
             iterations: 0,
             seconds: t0.elapsed().as_secs_f64(),
@@ -131,31 +175,44 @@ pub fn measure_edge(
     t0: std::time::Instant,
 ) -> SpeedEdge {
     let edge = plan.status.is_feasible().then_some(plan.evaluation.speed);
-    let mut effects = active_effects(&plan);
+    let mut effects = active_effects(plan);
     let mut iterations = plan.iterations;
+    let mut ts_bound = None;
     if let Some(v0) = edge {
         let edge_start = plan.evaluation.params;
         let edge_ts = plan.evaluation.ts;
         let edge_rows = plan.refinements();
-        let families: Vec<Family> = effects
+        let mut jobs: Vec<Option<Family>> = effects
             .iter()
             .filter(|e| e.multiplier_dv_deps > NEGLIGIBLE)
-            .map(|e| e.family)
+            .map(|e| Some(e.family))
             .collect();
-        let solved: Vec<(Family, Option<Plan>)> = std::thread::scope(|s| {
+        let on_bound = base
+            .ts_bounds
+            .filter(|(lo, _)| edge_ts <= lo * (1.0 + 1e-9));
+        if on_bound.is_some() {
+            jobs.push(None);
+        }
+        let solved: Vec<(Option<Family>, Option<Plan>)> = std::thread::scope(|s| {
             let handles: Vec<_> = (0..2)
                 .map(|lane| {
-                    let families = &families;
+                    let jobs = &jobs;
                     let edge_rows = &edge_rows;
                     s.spawn(move || {
-                        families
-                            .iter()
+                        jobs.iter()
                             .skip(lane)
                             .step_by(2)
                             .map(|&f| {
                                 let mut r =
                                     max_speed_request(base, edge_start, edge_ts, edge_rows.clone());
-                                r.relax[f.ordinal()] += RELAXATION;
+                                match f {
+                                    Some(f) => r.relax[f.ordinal()] += RELAXATION,
+                                    None => {
+                                        r.ts_bounds = r
+                                            .ts_bounds
+                                            .map(|(lo, hi)| (lo * (1.0 - TS_RELAXATION), hi))
+                                    }
+                                }
                                 (f, optimize(robot, &r, &mut |_| {}).ok())
                             })
                             .collect::<Vec<_>>()
@@ -168,9 +225,29 @@ pub fn measure_edge(
                 .collect()
         });
         for (f, p) in solved {
+            iterations += p.as_ref().map_or(0, |p| p.iterations);
+            let Some(f) = f else {
+                let (lo, _) = on_bound.expect("bound job");
+                ts_bound = Some(BoundEffect {
+                    bound: lo,
+                    relaxed_bound: lo * (1.0 - TS_RELAXATION),
+                    relaxed_speed: p
+                        .as_ref()
+                        .filter(|p| p.status.is_feasible())
+                        .map(|p| p.evaluation.speed),
+                    measured_shift: p
+                        .as_ref()
+                        .filter(|p| p.status.is_feasible())
+                        .map(|p| p.evaluation.speed - v0),
+                    relaxed_status: p.map_or(
+                        PlanStatus::Solver(crate::optim::SqpStatus::NumericalFailure),
+                        |p| p.status,
+                    ),
+                });
+                continue;
+            };
             let e = effects.iter_mut().find(|e| e.family == f).expect("family");
             if let Some(p) = p {
-                iterations += p.iterations;
                 e.relaxed_status = Some(p.status);
                 if p.status.is_feasible() {
                     e.relaxed_speed = Some(p.evaluation.speed);
@@ -185,10 +262,16 @@ pub fn measure_edge(
             .total_cmp(&a.measured_shift.unwrap_or(f64::NEG_INFINITY))
             .then(a.family.cmp(&b.family))
     });
-    let binding = effects
+    let best_family = effects
         .first()
-        .filter(|e| e.measured_shift.is_some())
-        .map(|e| e.family);
+        .and_then(|e| e.measured_shift.map(|d| (d, Binding::Family(e.family))));
+    let bound = ts_bound
+        .as_ref()
+        .and_then(|b| b.measured_shift.map(|d| (d, Binding::TsLowerBound)));
+    let binding = match (best_family, bound) {
+        (Some(a), Some(b)) => Some(if b.0 > a.0 { b.1 } else { a.1 }),
+        (a, b) => a.or(b).map(|x| x.1),
+    };
     SpeedEdge {
         speed: edge,
         status: plan.status,
@@ -196,6 +279,7 @@ pub fn measure_edge(
         ts: plan.evaluation.ts,
         relaxation: RELAXATION,
         effects,
+        ts_bound,
         binding,
         iterations,
         seconds: t0.elapsed().as_secs_f64(),
@@ -275,12 +359,32 @@ pub fn edge_report(e: &SpeedEdge) -> String {
                 })
         );
     }
+    if let Some(b) = &e.ts_bound {
+        let _ = writeln!(
+            s,
+            "{:<20} {:>6} {:>14} {:>14} {:>12}",
+            format!("T_s ≥ {} s", b.bound),
+            "bound",
+            "—",
+            b.relaxed_speed
+                .map(|v| format!("{v:.5}"))
+                .unwrap_or_else(|| "—".into()),
+            b.measured_shift
+                .map(|v| format!("{v:+.2e}"))
+                .unwrap_or_else(|| b.relaxed_status.to_string())
+        );
+    }
     let _ = writeln!(
         s,
-        "each family relaxed by ε = {} (≈ 1 % on its limit) and the edge re-solved; binding: {}",
+        "each family relaxed by ε = {} (≈ 1 % on its limit{}) and the edge re-solved; binding: {}",
         e.relaxation,
+        if e.ts_bound.is_some() {
+            ", the T_s bound by 1 %"
+        } else {
+            ""
+        },
         e.binding
-            .map(|f| format!("{} ({})", f.key(), f.description()))
+            .map(|b| b.describe())
             .unwrap_or_else(|| "none measured".into())
     );
     s

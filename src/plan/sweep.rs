@@ -83,7 +83,8 @@ pub struct SweepResult {
     /// The speed edge measured from the highest feasible speed: the top speed and what limits
     /// it (see [`crate::plan::speed_edge`]).
     pub edge: Option<SpeedEdge>,
-    /// The family whose relaxation moves the edge most.
+    /// The constraint family whose relaxation moves the edge most (`None` also when T_s's
+    /// lower bound moves it more: see `edge.binding`).
     pub limiting_family: Option<Family>,
     /// Total wall time (s).
     pub seconds: f64,
@@ -226,7 +227,10 @@ pub fn sweep(
         points,
         max_feasible_speed,
         ts_bounds: base.ts_bounds.map(|(a, b)| [a, b]),
-        limiting_family: edge.as_ref().and_then(|e| e.binding),
+        limiting_family: edge
+            .as_ref()
+            .and_then(|e| e.binding)
+            .and_then(|b| b.family()),
         edge,
         seconds: start.elapsed().as_secs_f64(),
     }
