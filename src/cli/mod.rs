@@ -107,6 +107,9 @@ pub enum Command {
         /// Largest number of dense-check refinement rounds (0: the uniform grid only).
         #[arg(long, default_value_t = gaitlab::plan::REFINEMENT_ROUNDS)]
         refinement_rounds: usize,
+        /// Eq. (19): hip–ankle distance in double support at most this fraction of the reach.
+        #[arg(long)]
+        hip_reach: Option<f64>,
         /// Impose this average speed (m/s).
         #[arg(long)]
         speed: Option<f64>,
@@ -198,11 +201,17 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             ts_bounds,
             constraints,
             refinement_rounds,
+            hip_reach,
             speed,
             from,
             output,
         } => {
-            let (settings, ts_bounds) = plan_settings(&ts, ts_bounds.as_deref(), &constraints)?;
+            let (mut settings, ts_bounds) =
+                plan_settings(&ts, ts_bounds.as_deref(), &constraints)?;
+            if let Some(r) = hip_reach {
+                settings.hip_reach = r;
+                settings.validate()?;
+            }
             let req = gaitlab::plan::PlanRequest {
                 settings,
                 ts_bounds,

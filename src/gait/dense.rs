@@ -78,28 +78,41 @@ pub struct Violation {
 }
 
 impl Violation {
-    /// The refinement row for this violation: the slot's maximum over the basin, or, for a
-    /// swing sole corner below the ground in a basin that reaches an end of the half step, the
-    /// corner's vertical velocity at that end ([`EndRow`]): the sole is on the ground at both
-    /// ends by construction, so the maximum there would be a row that is 0 whatever the
-    /// parameters, while the corner is below the ground next to the end exactly when its
-    /// velocity at the end has the wrong sign.
-    pub fn refinement(&self) -> Refinement {
+    /// The refinement row for this violation: the slot's maximum over the basin; but for a
+    /// swing sole corner below the ground in a basin that reaches an end of the half step, with
+    /// its deepest point within [`FINE_WINDOW`] of that end, the corner's vertical velocity at
+    /// that end ([`EndRow`]). The sole is on the ground at both ends by construction, so a
+    /// maximum there would be a row that is 0 whatever the parameters; the corner is below the
+    /// ground right next to the end exactly when its velocity at the end has the wrong sign.
+    /// A deeper point farther in gets a maximum row whose bracket stops one fine step short of
+    /// the end.
+    pub fn refinement(&self, ts: f64) -> Refinement {
         let (family, index) = path_slot(self.slot);
         if family == Family::SwingClearance && (self.lo <= 0.0 || self.hi >= 1.0) {
-            // Reaches an end of the half step (the bracket is cut at its half width only when
-            // the maximum is farther than that from the end).
-            Refinement::End(EndRow {
-                corner: index,
-                at_impact: self.hi >= 1.0,
-            })
-        } else {
-            Refinement::Peak(PeakRow {
+            let at_impact = self.hi >= 1.0 && (self.lo > 0.0 || self.fraction > 0.5);
+            let from_end = if at_impact {
+                (1.0 - self.fraction) * ts
+            } else {
+                self.fraction * ts
+            };
+            if from_end <= FINE_WINDOW {
+                return Refinement::End(EndRow {
+                    corner: index,
+                    at_impact,
+                });
+            }
+            let d = FINE_STEP / ts;
+            return Refinement::Peak(PeakRow {
                 slot: self.slot,
-                lo: self.lo,
-                hi: self.hi,
-            })
+                lo: self.lo.max(d),
+                hi: self.hi.min(1.0 - d),
+            });
         }
+        Refinement::Peak(PeakRow {
+            slot: self.slot,
+            lo: self.lo,
+            hi: self.hi,
+        })
     }
 }
 

@@ -53,7 +53,7 @@ impl Objective {
     fn weights(self) -> (f64, f64) {
         match self {
             Objective::Criterion => (1.0, 0.0),
-            Objective::MaxSpeed => (std::env::var("RHO").map(|v| v.parse().unwrap()).unwrap_or(EDGE_REGULARIZATION), 1.0),
+            Objective::MaxSpeed => (EDGE_REGULARIZATION, 1.0),
         }
     }
 }

@@ -3,15 +3,18 @@
 //! sole corner's velocity at an end of the half step), re-solve from the last solution, until
 //! the dense check passes or the rounds run out.
 //!
-//! * The first solve stops at [`FIRST_SOLVE_TOL`]: its point is only the start of the
-//!   refinement, and a last solve at the full tolerance always follows it.
+//! * The first solve on the bare uniform grid stops at [`FIRST_SOLVE_TOL`]: its point is only
+//!   the start of the refinement, and a last solve at the full tolerance always follows it. (A
+//!   request that brings refinement rows of its own is solved at the full tolerance at once.)
 //! * Every re-solve keeps the first solve's objective scale and is held to the first solve's
 //!   absolute KKT tolerance (the solver's tolerance is relative to max(1, ‖∇f(x₀)‖∞) at its own
 //!   start; a warm start next to the optimum has a small gradient and would be held to a
 //!   tighter absolute tolerance than the solve it continues).
-//! * A re-solve that stops on a numerical failure at a feasible point is refined and re-solved
-//!   once more if the dense check still finds violations; if it does not, and the KKT error is
-//!   below [`NEAR_OPTIMAL_KKT`], the plan is [`PlanStatus::NearOptimal`].
+//! * A re-solve that stops on a numerical failure at a feasible point: if the dense check passes
+//!   and the KKT error is below [`NEAR_OPTIMAL_KKT`], the plan is [`PlanStatus::NearOptimal`];
+//!   otherwise it is refined (if the dense check asks) and solved once more from that point.
+//! * Refinement stops when the dense check passes, when the rounds run out, or when it asks
+//!   for no row the layout does not already have.
 
 use super::{Plan, PlanError, PlanRequest, PlanStatus, NEAR_OPTIMAL_KKT};
 use crate::gait::constraints::Layout;
@@ -63,7 +66,10 @@ pub(super) fn plan(
             evaluate(&model, &p).map_err(PlanError::Start)?;
         }
         let mut problem = GaitProblem::with_objective(model, req.speed, p, req.objective);
-        let loose = round == 0 && req.refinement_rounds > 0;
+        let loose = round == 0
+            && req.refinement_rounds > 0
+            && req.refinement.peaks.is_empty()
+            && req.refinement.ends.is_empty();
         let mut sqp = req.sqp.clone();
         match scale {
             None => {
@@ -93,11 +99,23 @@ pub(super) fn plan(
         let evaluation = evaluate_at(&problem.model, &p, ts).map_err(PlanError::Final)?;
         settings.ts = ts;
         let dense_ok = evaluation.dense.is_feasible() && !loose;
-        if std::env::var("GAITLAB_DEBUG").is_ok() { // DEBUG-REMOVE
-            eprintln!("round {round}: {} {} iters {} kkt {:.2e} J {:.7} v {:.7} dense {:.3e} ({}) peaks {} ends {}", result.status, result.message, result.iterations, result.kkt_error, evaluation.criterion, evaluation.speed, evaluation.dense.max_violation, evaluation.dense.violations.len(), peaks.len(), ends.len()); // DEBUG-REMOVE
-        } // DEBUG-REMOVE
         let feasible = result.max_violation <= req.sqp.tol_feasibility;
-        let last = round >= req.refinement_rounds;
+        // The rows the dense check asks for that the layout does not have yet.
+        let (mut new_peaks, mut new_ends) = (Vec::new(), Vec::new());
+        for v in &evaluation.dense.violations {
+            match v.refinement(ts) {
+                Refinement::Peak(p) if !peaks.contains(&p) && !new_peaks.contains(&p) => {
+                    new_peaks.push(p)
+                }
+                Refinement::End(e) if !ends.contains(&e) && !new_ends.contains(&e) => {
+                    new_ends.push(e)
+                }
+                _ => {}
+            }
+        }
+        // Out of rounds, or nothing left to add (the same problem would be solved again).
+        let stuck = !loose && new_peaks.is_empty() && new_ends.is_empty();
+        let last = round >= req.refinement_rounds || stuck;
         let status = match result.status {
             SqpStatus::Optimal if dense_ok => Some(PlanStatus::Optimal),
             SqpStatus::Optimal if last => Some(PlanStatus::InfeasibleBetweenGridPoints),
@@ -105,7 +123,7 @@ pub(super) fn plan(
             SqpStatus::NumericalFailure if round > 0 && feasible => {
                 if dense_ok && result.kkt_error <= NEAR_OPTIMAL_KKT {
                     Some(PlanStatus::NearOptimal)
-                } else if !dense_ok && !last && failures == 0 {
+                } else if failures == 0 && round < req.refinement_rounds {
                     failures += 1;
                     None
                 } else {
@@ -128,12 +146,8 @@ pub(super) fn plan(
             };
             return Ok(draft.finish(robot, req));
         }
-        for v in &evaluation.dense.violations {
-            match v.refinement() {
-                Refinement::Peak(p) => peaks.push(p),
-                Refinement::End(e) => ends.push(e),
-            }
-        }
+        peaks.extend(new_peaks);
+        ends.extend(new_ends);
     }
     unreachable!("the refinement loop returns")
 }

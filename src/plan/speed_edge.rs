@@ -7,9 +7,12 @@
 //! * **Multipliers.** For rows g_i ≤ ε the edge moves by dv/dε = Σ λ_i (in m/s per unit of ε,
 //!   the rows' scaled units) to first order, λ the multipliers of the max-speed solve; summed
 //!   over a family that is the effect of relaxing the whole family by ε.
-//! * **Relaxation.** Every family with an active row is relaxed by [`RELAXATION`] (rows
-//!   g − ε ≤ 0, and the parameter bounds that duplicate a joint-position or joint-velocity row
-//!   widened the same way) and the edge re-solved from the edge gait: the measured shift Δv.
+//! * **Relaxation.** The [`RESOLVED`] active families with the largest multiplier sums are
+//!   relaxed by [`RELAXATION`] one at a time (rows g − ε ≤ 0, and the parameter bounds that
+//!   duplicate a joint-position or joint-velocity row widened the same way) and the edge
+//!   re-solved from the edge gait: the measured shift Δv. (Multipliers of linearly dependent
+//!   rows are not unique — the four lift-off rows of one rigid sole are — so a large sum can
+//!   be spurious; the re-solve is the measurement.)
 //!
 //! The binding family is the one whose relaxation moves the edge most.
 
@@ -30,6 +33,9 @@ use crate::plan::{optimize, Plan, PlanRequest, PlanStatus, Refinements};
 pub const RELAXATION: f64 = 0.02;
 /// Relative relaxation of T_s's lower bound when the edge sits on it (T_s free).
 pub const TS_RELAXATION: f64 = 0.01;
+/// At most this many families (those with the largest multiplier sums) are re-solved
+/// relaxed; the others are reported with their multiplier prediction only.
+pub const RESOLVED: usize = 6;
 /// Families whose multipliers at the edge sum to less than this (m/s per unit ε) are not
 /// re-solved: their measured shift is below 1e-8 m/s.
 const NEGLIGIBLE: f64 = 1e-8;
@@ -50,8 +56,8 @@ pub struct FamilyEffect {
     pub relaxed_speed: Option<f64>,
     /// Measured shift of the edge, relaxed − edge (m/s).
     pub measured_shift: Option<f64>,
-    /// The status of the relaxed solve (`None`: not re-solved, the multipliers sum to less than
-    /// 1e-8 m/s per unit ε).
+    /// The status of the relaxed solve (`None`: not re-solved: the multipliers sum to less than
+    /// 1e-8 m/s per unit ε, or less than those of the [`RESOLVED`] families re-solved).
     pub relaxed_status: Option<PlanStatus>,
 }
 
@@ -98,6 +104,9 @@ impl Binding {
 pub struct SpeedEdge {
     /// Highest average speed (m/s), when the max-speed solve was optimal and dense-feasible.
     pub speed: Option<f64>,
+    /// The max-speed solve's final speed when that gait is feasible (rows and dense check) but
+    /// the solve did not certify it optimal: a speed that can be reached, not the edge.
+    pub feasible_speed: Option<f64>,
     pub status: PlanStatus,
     pub step_length: f64,
     /// Half-step duration at the edge (s).
@@ -143,6 +152,7 @@ pub fn speed_edge(robot: &Robot, base: &PlanRequest, start: [f64; NP], ts: f64) 
         Some(plan) => measure_edge(robot, base, &plan, t0),
         None => SpeedEdge {
             speed: None,
+            feasible_speed: None,
             status: PlanStatus::Solver(crate::optim::SqpStatus::NumericalFailure),
             step_length: f64::NAN,
             ts,
@@ -182,9 +192,14 @@ pub fn measure_edge(
         let edge_start = plan.evaluation.params;
         let edge_ts = plan.evaluation.ts;
         let edge_rows = plan.refinements();
-        let mut jobs: Vec<Option<Family>> = effects
+        let mut ranked: Vec<&FamilyEffect> = effects
             .iter()
             .filter(|e| e.multiplier_dv_deps > NEGLIGIBLE)
+            .collect();
+        ranked.sort_by(|a, b| b.multiplier_dv_deps.total_cmp(&a.multiplier_dv_deps));
+        let mut jobs: Vec<Option<Family>> = ranked
+            .iter()
+            .take(RESOLVED)
             .map(|e| Some(e.family))
             .collect();
         let on_bound = base
@@ -260,6 +275,7 @@ pub fn measure_edge(
         b.measured_shift
             .unwrap_or(f64::NEG_INFINITY)
             .total_cmp(&a.measured_shift.unwrap_or(f64::NEG_INFINITY))
+            .then(b.multiplier_dv_deps.total_cmp(&a.multiplier_dv_deps))
             .then(a.family.cmp(&b.family))
     });
     let best_family = effects
@@ -274,6 +290,10 @@ pub fn measure_edge(
     };
     SpeedEdge {
         speed: edge,
+        feasible_speed: plan
+            .evaluation
+            .is_feasible()
+            .then_some(plan.evaluation.speed),
         status: plan.status,
         step_length: plan.evaluation.step_length,
         ts: plan.evaluation.ts,
@@ -332,7 +352,14 @@ pub fn edge_report(e: &SpeedEdge) -> String {
             );
         }
         None => {
-            let _ = writeln!(s, "speed edge not found: {}", e.status);
+            let _ = writeln!(
+                s,
+                "speed edge not found: the max-speed solve ended {}{}",
+                e.status,
+                e.feasible_speed
+                    .map(|v| format!(" at a feasible gait of {v:.5} m/s (not certified optimal)"))
+                    .unwrap_or_default()
+            );
             return s;
         }
     }

@@ -167,14 +167,25 @@ pub fn sweep(
             // Upward: the edge from the free optimum first, then the speeds up to it.
             let hu = s.spawn(|| {
                 let t0 = std::time::Instant::now();
-                let ep = root
-                    .and_then(|(p, ts)| edge_plan(robot, base, p, ts))
-                    .filter(|p| p.status.is_feasible());
-                let v_edge = ep.as_ref().map(|p| p.evaluation.speed);
+                let ep = root.and_then(|(p, ts)| edge_plan(robot, base, p, ts));
+                let v_edge = ep
+                    .as_ref()
+                    .filter(|p| p.status.is_feasible())
+                    .map(|p| p.evaluation.speed);
                 let (reach, above): (Vec<usize>, Vec<usize>) = up
                     .iter()
                     .partition(|&&i| v_edge.is_none_or(|v| speeds[i] <= v));
                 let c = chain(robot, base, speeds, &reach, warm, progress);
+                // If the edge could not be solved from the free optimum, from the fastest
+                // feasible gait of the chain.
+                let ep = match ep {
+                    Some(p) if !p.status.is_feasible() && c.from.is_some() => c
+                        .warm
+                        .and_then(|(p, ts)| edge_plan(robot, base, p, ts))
+                        .filter(|e| e.status.is_feasible())
+                        .or(Some(p)),
+                    ep => ep,
+                };
                 (c, above, ep, t0)
             });
             let hd = s.spawn(|| chain(robot, base, speeds, &down, warm, progress));
@@ -182,7 +193,10 @@ pub fn sweep(
         });
         let mut rest = (Vec::new(), None, None);
         if let Ok((c, above, ep, t0)) = a {
-            let v_edge = ep.as_ref().map(|p| p.evaluation.speed);
+            let v_edge = ep
+                .as_ref()
+                .filter(|p| p.status.is_feasible())
+                .map(|p| p.evaluation.speed);
             for &i in &above {
                 let mut p = failed_point(
                     speeds[i],
