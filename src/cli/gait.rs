@@ -1,7 +1,11 @@
 //! `gaitlab params`, `evaluate`, `optimize` and `sweep`: gaits from parameters and from the
 //! planner.
 
-use super::{emit, file_list, progress, robot, settings, start_params};
+use super::{
+    check_file_output, committed, emit, file_list, inputs_outside, plan_settings, robot,
+    robot_label, settings, start_params, PlannerArgs,
+};
+use super::progress::Progress;
 use anyhow::{Context, Result};
 use gaitlab::gait::evaluation::{evaluate as evaluate_params, GaitModel};
 use gaitlab::gait::figures::{criterion_vs_speed, gait_figures, ts_vs_speed};
@@ -10,7 +14,7 @@ use gaitlab::gait::initial::initial_guess;
 use gaitlab::gait::report::constraint_report;
 use gaitlab::gait::{ConstraintSet, GaitSettings, ParamFile};
 use gaitlab::plan::speed_edge::edge_report;
-use gaitlab::io::write_atomic;
+use gaitlab::io::{write_atomic, OutputDir};
 use gaitlab::model::Robot;
 use gaitlab::plan::sweep::{parse_speeds, SweepPoint};
 use gaitlab::plan::{optimize as plan, Plan, PlanRequest};
@@ -19,9 +23,14 @@ use std::process::ExitCode;
 
 /// `gaitlab params --initial`: the built-in initial guess as a parameter file.
 pub fn params(path: &Option<PathBuf>, ts: f64, output: &Option<PathBuf>) -> Result<()> {
+    check_file_output(output)?;
     let r = robot(path)?;
-    let p = initial_guess(&r, &settings(ts)?)
-        .context("the built-in initial guess does not fit this robot")?;
+    let p = initial_guess(&r, &settings(&r, ts)?).with_context(|| {
+        format!(
+            "{}the built-in initial guess does not fit this robot",
+            robot_label(path)
+        )
+    })?;
     emit(output, &ParamFile::from_vector(&p).to_toml())
 }
 
@@ -39,9 +48,13 @@ pub fn evaluate(
     let s = GaitSettings {
         constraints: ConstraintSet::parse(constraints)
             .map_err(|e| anyhow::anyhow!("--constraints: {e}"))?,
-        ..settings(ts)?
+        ..settings(&r, ts)?
     };
     let p = ParamFile::load(params)?;
+    let mut inputs = vec![params];
+    inputs.extend(path.as_deref());
+    inputs_outside(output, &inputs)?;
+    let out = OutputDir::begin(output)?;
     let model = GaitModel::new(r.clone(), s.clone());
     let ev = evaluate_params(&model, &p).with_context(|| {
         format!(
@@ -49,10 +62,12 @@ pub fn evaluate(
             params.display()
         )
     })?;
-    print!("{}", constraint_report(&r, &ev));
     let record = GaitFile::new(&r, &s, &ev, None);
-    let mut files = write_gait_dir(output, &r, &record, &ev)?;
-    files.extend(gait_figures(output, &r, &ev)?);
+    let mut files = write_gait_dir(out.path(), &r, &record, &ev)
+        .with_context(|| format!("{}: cannot write the gait", params.display()))?;
+    files.extend(gait_figures(out.path(), &r, &ev)?);
+    print!("{}", constraint_report(&r, &ev));
+    let files = committed(out, files)?;
     if !quiet {
         eprintln!("wrote {}", file_list(&files));
     }
@@ -62,41 +77,64 @@ pub fn evaluate(
 /// `gaitlab optimize`: the optimal gait; the exit status tells the solver's outcome.
 pub fn optimize(
     path: &Option<PathBuf>,
-    req: PlanRequest,
+    planner: &PlannerArgs,
+    (speed, refinement_rounds): (Option<f64>, usize),
     from: Option<&Path>,
     output: &Path,
     quiet: bool,
 ) -> Result<ExitCode> {
     let r = robot(path)?;
+    let (settings, ts_bounds) = plan_settings(&r, planner)?;
     let req = PlanRequest {
+        settings,
+        ts_bounds,
+        speed,
+        refinement_rounds,
         start: from.map(start_params).transpose()?,
-        ..req
+        ..PlanRequest::for_robot(&r)
     };
-    Ok(plan_gait(&r, &req, output, quiet)?.1)
+    let mut inputs: Vec<&Path> = path.iter().map(|p| p.as_path()).collect();
+    // `--from DIR -o DIR` re-plans a gait in place: it is read before the directory is replaced.
+    let own = [output.to_path_buf(), output.join("gait.json")];
+    inputs.extend(from.filter(|f| !own.iter().any(|o| o == f)));
+    inputs_outside(output, &inputs)?;
+    let out = OutputDir::begin(output)?;
+    let label = match from {
+        Some(f) => format!("{}(from {}) ", robot_label(path), f.display()),
+        None => robot_label(path),
+    };
+    let mut progress = Progress::new(quiet);
+    let (_, code, files) = plan_gait(&r, &req, out.path(), &mut progress)
+        .with_context(|| format!("{label}planning failed"))?;
+    let files = committed(out, files)?;
+    progress.line(&format!("wrote {}", file_list(&files)));
+    Ok(code)
 }
 
-/// Plans, writes the gait directory and its figures, prints the report.
+/// Plans, writes the gait directory and its figures into `output` (a temporary directory the
+/// caller commits), prints the report; returns the plan, the exit status and the files.
 pub fn plan_gait(
     r: &Robot,
     req: &PlanRequest,
     output: &Path,
-    quiet: bool,
-) -> Result<(Plan, ExitCode)> {
-    if !quiet {
-        eprintln!(
-            "planning {} gait, {}, constraint set {}{}",
-            r.name,
-            match req.ts_bounds {
-                Some((a, b)) => format!("T_s free in [{a}, {b}] s from {}", req.settings.ts),
-                None => format!("T_s = {} s", req.settings.ts),
-            },
-            req.settings.constraints,
-            req.speed
-                .map(|v| format!(", speed {v} m/s"))
-                .unwrap_or_default()
-        );
-    }
-    let plan = plan(r, req, &mut progress::iterations(quiet))?;
+    progress: &mut Progress,
+) -> Result<(Plan, ExitCode, Vec<PathBuf>)> {
+    let label = format!(
+        "planning the {} gait, {}, constraint set {}{}",
+        r.name,
+        match req.ts_bounds {
+            Some((a, b)) => format!("T_s free in [{a}, {b}] s from {}", req.settings.ts),
+            None => format!("T_s = {} s", req.settings.ts),
+        },
+        req.settings.constraints,
+        req.speed
+            .map(|v| format!(", speed {v} m/s"))
+            .unwrap_or_default()
+    );
+    progress.plan_start(&label, req.sqp.max_iter);
+    let plan = plan(r, req, &mut progress.iterations());
+    progress.finish();
+    let plan = plan?;
     let mut files = write_gait_dir(output, r, &plan.record, &plan.evaluation)?;
     files.extend(gait_figures(output, r, &plan.evaluation)?);
     print!("{}", constraint_report(r, &plan.evaluation));
@@ -110,51 +148,53 @@ pub fn plan_gait(
         plan.evaluations,
         plan.seconds
     );
-    if !quiet {
-        eprintln!("wrote {}", file_list(&files));
-    }
     let code = ExitCode::from(plan.status.exit_code() as u8);
-    Ok((plan, code))
+    Ok((plan, code, files))
 }
 
 /// `gaitlab sweep`: optimal gaits at imposed speeds, the table, the figure and the top speed.
 pub fn sweep(
     path: &Option<PathBuf>,
-    (settings, ts_bounds): (GaitSettings, Option<(f64, f64)>),
+    planner: &PlannerArgs,
     speeds: &str,
     output: &Path,
     quiet: bool,
 ) -> Result<()> {
     let r = robot(path)?;
     let speeds = parse_speeds(speeds)?;
+    let (settings, ts_bounds) = plan_settings(&r, planner)?;
     let req = PlanRequest {
         settings,
         ts_bounds,
-        ..PlanRequest::default()
+        ..PlanRequest::for_robot(&r)
     };
-    if !quiet {
-        eprintln!(
-            "sweeping {} speeds on {} ({}, constraint set {}, two threads)",
-            speeds.len(),
-            r.name,
-            match ts_bounds {
-                Some((a, b)) => format!("T_s free in [{a}, {b}] s"),
-                None => format!("T_s = {} s", req.settings.ts),
-            },
-            req.settings.constraints
+    let inputs: Vec<&Path> = path.iter().map(|p| p.as_path()).collect();
+    inputs_outside(output, &inputs)?;
+    let out = OutputDir::begin(output)?;
+    let mut progress = Progress::new(quiet);
+    progress.line(&format!(
+        "sweeping {} speeds on {} ({}, constraint set {}, two threads)",
+        speeds.len(),
+        r.name,
+        match ts_bounds {
+            Some((a, b)) => format!("T_s free in [{a}, {b}] s"),
+            None => format!("T_s = {} s", req.settings.ts),
+        },
+        req.settings.constraints
+    ));
+    let bar = progress.sweep(speeds.len());
+    let result = gaitlab::plan::sweep::sweep(&r, &speeds, &req, &|p| bar.point(p));
+    drop(bar);
+    let csv = result.to_csv();
+    if let Err((line, column)) = gaitlab::io::check_csv_finite(&csv) {
+        anyhow::bail!(
+            "{}: sweep.csv line {line}, column {column}: refusing to write a non-finite value",
+            output.display()
         );
     }
-    let result = gaitlab::plan::sweep::sweep(&r, &speeds, &req, &|p| {
-        if !quiet {
-            eprintln!(
-                "  v = {:.3} m/s: {} J = {:.4} T_s = {:.3} s ({} iterations, {:.2} s)",
-                p.speed, p.status, p.criterion, p.ts, p.iterations, p.seconds
-            );
-        }
-    });
-    write_atomic(&output.join("sweep.csv"), result.to_csv().as_bytes())?;
+    write_atomic(&out.path().join("sweep.csv"), csv.as_bytes())?;
     write_atomic(
-        &output.join("sweep.json"),
+        &out.path().join("sweep.json"),
         serde_json::to_string_pretty(&result)?.as_bytes(),
     )?;
     let (ok, bad): (Vec<_>, Vec<_>) = result.points.iter().partition(|p| p.is_feasible());
@@ -164,16 +204,22 @@ pub fn sweep(
             .map(|p| (p.speed, p.criterion))
             .collect::<Vec<_>>()
     };
-    let mut files = criterion_vs_speed(
-        output,
-        &r.name,
-        &pts(&ok),
-        &bad.iter().map(|p| p.speed).collect::<Vec<_>>(),
-    )?;
-    if let Some((lo, hi)) = ts_bounds {
-        let ts: Vec<(f64, f64)> = ok.iter().map(|p| (p.speed, p.ts)).collect();
-        files.extend(ts_vs_speed(output, &r.name, &ts, (lo, hi))?);
+    // With no feasible speed there is no curve to draw: the table says what happened.
+    let feasible = pts(&ok);
+    let mut files = Vec::new();
+    if !feasible.is_empty() {
+        files = criterion_vs_speed(
+            out.path(),
+            &r.name,
+            &feasible,
+            &bad.iter().map(|p| p.speed).collect::<Vec<_>>(),
+        )?;
+        if let Some((lo, hi)) = ts_bounds {
+            let ts: Vec<(f64, f64)> = ok.iter().map(|p| (p.speed, p.ts)).collect();
+            files.extend(ts_vs_speed(out.path(), &r.name, &ts, (lo, hi))?);
+        }
     }
+    let files = committed(out, files)?;
     print!("{}", result.to_csv());
     match result.max_feasible_speed {
         Some(v) => println!("highest feasible requested speed {v:.3} m/s"),
@@ -184,10 +230,14 @@ pub fn sweep(
     }
     if !quiet {
         eprintln!(
-            "wrote {0}/sweep.csv, {0}/sweep.json, {1} ({2:.1} s)",
+            "wrote {0}/sweep.csv, {0}/sweep.json{2} ({1:.1} s)",
             output.display(),
-            file_list(&files),
-            result.seconds
+            result.seconds,
+            if feasible.is_empty() {
+                String::from(" (no figure: no feasible speed)")
+            } else {
+                format!(", {}", file_list(&files))
+            }
         );
     }
     Ok(())

@@ -4,6 +4,7 @@
 //! 5 time limit, 6 numerical failure).
 
 mod gait;
+mod import;
 mod model;
 mod progress;
 mod validate;
@@ -13,6 +14,7 @@ use clap::{Parser, Subcommand};
 use gaitlab::gait::{ConstraintSet, GaitSettings, ParamFile, NP};
 use gaitlab::io::write_atomic;
 use gaitlab::model::Robot;
+use gaitlab::sim::SimSettings;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -47,6 +49,48 @@ pub enum Command {
         #[arg(short, long)]
         output: Option<PathBuf>,
     },
+    /// Import a biped from its URDF: writes a gaitlab robot file.
+    Import {
+        /// The URDF file.
+        urdf: PathBuf,
+        /// The right foot's link (gaitlab's link 0, the stance foot).
+        #[arg(long)]
+        right_foot: String,
+        /// The left foot's link (link 12).
+        #[arg(long)]
+        left_foot: String,
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        /// Lock a joint at a value (rad or m): NAME=VALUE; off-path joints default to 0.
+        #[arg(long = "lock", value_name = "NAME=VALUE")]
+        locks: Vec<String>,
+        /// The sole rectangle (m): WIDTH,LENGTH[,OFFSET_Y,OFFSET_Z[,DEPTH]], centred OFFSET_Y
+        /// outward and OFFSET_Z forward of the foot link's origin, DEPTH below it (default 0).
+        #[arg(long)]
+        sole: Option<String>,
+        /// Joint limits overriding the URDF's: TOML, one [JOINT] table with q_min, q_max,
+        /// dq_max, tau_max.
+        #[arg(long = "limits", value_name = "FILE")]
+        limits_file: Option<PathBuf>,
+        /// One limit overriding the URDF's: JOINT.FIELD=VALUE (q_min, q_max, dq_max, tau_max).
+        #[arg(long = "limit", value_name = "JOINT.FIELD=VALUE")]
+        limit: Vec<String>,
+        /// Average each link and joint with its mirror image (an asymmetric robot is rejected
+        /// otherwise).
+        #[arg(long)]
+        symmetrize: bool,
+    },
+    /// Time Newton–Euler, the CRBA, the mass matrix by unit accelerations and the impact map.
+    Bench {
+        #[arg(long)]
+        robot: Option<PathBuf>,
+        /// Timed batches per computation (after a warm-up batch).
+        #[arg(long, default_value_t = 15)]
+        repeats: usize,
+        /// Approximate duration of one batch (s).
+        #[arg(long, default_value_t = 0.05)]
+        batch: f64,
+    },
     /// Newton–Euler on states from CSV (q1..q12,dq1..dq12,ddq1..ddq12).
     Dynamics {
         #[arg(long)]
@@ -72,7 +116,7 @@ pub enum Command {
         initial: bool,
         #[arg(long)]
         robot: Option<PathBuf>,
-        #[arg(long, default_value_t = 0.58)]
+        #[arg(long, default_value_t = 0.58, allow_hyphen_values = true, value_parser = parse_ts)]
         ts: f64,
         #[arg(short, long)]
         output: Option<PathBuf>,
@@ -83,7 +127,7 @@ pub enum Command {
         robot: Option<PathBuf>,
         #[arg(long)]
         params: PathBuf,
-        #[arg(long, default_value_t = 0.58)]
+        #[arg(long, default_value_t = 0.58, allow_hyphen_values = true, value_parser = parse_ts)]
         ts: f64,
         /// Constraint set whose families the table and the dense check cover: full or paper.
         #[arg(long, default_value = "full")]
@@ -96,7 +140,7 @@ pub enum Command {
         #[arg(long)]
         robot: Option<PathBuf>,
         /// Half-step duration T_s (s), or `free` to optimise it with the parameters.
-        #[arg(long, default_value = "0.58")]
+        #[arg(long, default_value = "0.58", allow_hyphen_values = true, value_parser = parse_ts_or_free)]
         ts: String,
         /// Bounds of T_s when it is free, LOWER:UPPER (s).
         #[arg(long)]
@@ -111,8 +155,12 @@ pub enum Command {
         #[arg(long)]
         hip_reach: Option<f64>,
         /// Impose this average speed (m/s).
-        #[arg(long)]
+        #[arg(long, allow_hyphen_values = true, value_parser = parse_speed)]
         speed: Option<f64>,
+        /// Least height of the swing sole in single support (m; default 0 for SPEJBL, 15 mm per
+        /// metre of leg beyond SPEJBL's for larger robots).
+        #[arg(long)]
+        swing_clearance: Option<f64>,
         /// Start from a parameter file (TOML) or a gait directory / gait.json.
         #[arg(long)]
         from: Option<PathBuf>,
@@ -124,7 +172,7 @@ pub enum Command {
         #[arg(long)]
         robot: Option<PathBuf>,
         /// Half-step duration T_s (s), or `free` to optimise it at every speed.
-        #[arg(long, default_value = "0.58")]
+        #[arg(long, default_value = "0.58", allow_hyphen_values = true, value_parser = parse_ts_or_free)]
         ts: String,
         /// Bounds of T_s when it is free, LOWER:UPPER (s).
         #[arg(long)]
@@ -133,7 +181,7 @@ pub enum Command {
         #[arg(long, default_value = "full")]
         constraints: String,
         /// Speeds as FROM:TO:STEP (inclusive) or a comma-separated list (m/s).
-        #[arg(long, default_value = "0.30:0.75:0.05")]
+        #[arg(long, default_value = "0.30:0.75:0.05", allow_hyphen_values = true)]
         speeds: String,
         #[arg(short, long, default_value = "sweep")]
         output: PathBuf,
@@ -153,18 +201,135 @@ pub enum Command {
         #[arg(long)]
         gait: PathBuf,
         /// Half steps to walk.
-        #[arg(long, default_value_t = 10)]
+        #[arg(long, default_value_t = 10, allow_hyphen_values = true, value_parser = parse_steps)]
         steps: usize,
         /// Simulator time step (s).
-        #[arg(long)]
+        #[arg(long, allow_hyphen_values = true, value_parser = parse_dt)]
         dt: Option<f64>,
         #[arg(short, long, default_value = "replay")]
         output: PathBuf,
     },
 }
 
+/// A number option: finite (`nan`, `inf` are bad input).
+fn number(s: &str) -> Result<f64, String> {
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{s}` is not a number"))?;
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(format!("must be a finite number, got {v}"))
+    }
+}
+
+/// `--ts`: a half-step duration within the planner's bounds.
+fn parse_ts(s: &str) -> Result<f64, String> {
+    let ts = number(s)?;
+    GaitSettings {
+        ts,
+        ..GaitSettings::default()
+    }
+    .validate()
+    .map_err(|e| e.problem)?;
+    Ok(ts)
+}
+
+/// `--speed`: an average speed within the planner's bounds.
+fn parse_speed(s: &str) -> Result<f64, String> {
+    let v = number(s)?;
+    gaitlab::plan::check_speed(v)?;
+    Ok(v)
+}
+
+/// `--dt`: a simulator time step the replay accepts.
+fn parse_dt(s: &str) -> Result<f64, String> {
+    let dt = number(s)?;
+    let max = gaitlab::sim::settings::MAX_CONTACT_DT;
+    if !(dt > 0.0 && dt <= max) {
+        return Err(format!(
+            "the time step must be positive and at most {max} s (coarser steps let the feet bounce), got {dt}"
+        ));
+    }
+    SimSettings::default()
+        .with_dt(dt)
+        .validate()
+        .map_err(|e| match e {
+            gaitlab::sim::SimError::Settings { problem, .. } => problem,
+            other => other.to_string(),
+        })?;
+    Ok(dt)
+}
+
+/// `--steps`: 1 to the replay's largest number of half steps.
+fn parse_steps(s: &str) -> Result<usize, String> {
+    let max = gaitlab::sim::settings::MAX_HALF_STEPS;
+    match s.trim().parse::<i64>() {
+        Ok(n) if n >= 1 && n as u64 <= max as u64 => Ok(n as usize),
+        Ok(n) => Err(format!(
+            "the number of half steps must be in 1..={max}, got {n}"
+        )),
+        Err(_) => Err(format!("`{s}` is not a whole number")),
+    }
+}
+
+/// Prints an error and its causes on one line, each cause once: a cause whose text the message
+/// already holds is left out (error types that show their source in their own message would
+/// otherwise repeat it).
+pub fn report_error(e: &anyhow::Error) {
+    let mut msg = String::new();
+    let mut last = String::new();
+    for cause in e.chain() {
+        let c = cause.to_string();
+        if msg.contains(&c) {
+            continue;
+        }
+        if !last.is_empty() && c.contains(&last) {
+            // The cause repeats the message before it and adds to it: keep the fuller text.
+            let keep = msg.len() - last.len();
+            msg.truncate(keep);
+            msg.push_str(&c);
+        } else {
+            if !msg.is_empty() {
+                msg.push_str(": ");
+            }
+            msg.push_str(&c);
+        }
+        last = c;
+    }
+    eprintln!("error: {}", shorten_numbers(&msg));
+}
+
+/// Rewrites numbers of more than 15 digits (`1e300` printed in full) in scientific notation.
+fn shorten_numbers(msg: &str) -> String {
+    let mut out = String::with_capacity(msg.len());
+    let mut rest = msg;
+    while let Some(start) = rest.find(|c: char| c.is_ascii_digit()) {
+        out.push_str(&rest[..start]);
+        let tail = &rest[start..];
+        let len = tail
+            .find(|c: char| !(c.is_ascii_digit() || c == '.'))
+            .unwrap_or(tail.len());
+        let (num, after) = tail.split_at(len);
+        let digits = num.bytes().filter(u8::is_ascii_digit).count();
+        // A number standing alone, not part of a name or a path.
+        let word = |c: Option<char>| c.is_some_and(|c| c.is_alphanumeric() || "/_.\\".contains(c));
+        let alone = !word(out.chars().next_back()) && !word(after.chars().next());
+        match num.parse::<f64>() {
+            Ok(v) if digits > 15 && alone && !num.ends_with('.') => out.push_str(&format!("{v:e}")),
+            _ => out.push_str(num),
+        }
+        rest = after;
+    }
+    out.push_str(rest);
+    out
+}
+
 /// Runs the parsed command line.
 pub fn run(cli: Cli) -> Result<ExitCode> {
+    // An interrupted run removes its temporary outputs (exit status `io::INTERRUPTED`).
+    let _ = gaitlab::io::remove_on_interrupt();
     let quiet = cli.quiet;
     let Some(command) = cli.command else {
         return validate::main_job(quiet);
@@ -172,6 +337,33 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
     match command {
         Command::Model { robot, write } => model::model(&robot, write.as_deref(), quiet)?,
         Command::Urdf { robot, output } => model::urdf(&robot, &output)?,
+        Command::Import {
+            urdf,
+            right_foot,
+            left_foot,
+            output,
+            locks,
+            sole,
+            limits_file,
+            limit,
+            symmetrize,
+        } => import::import(&import::Args {
+            urdf: &urdf,
+            right_foot: &right_foot,
+            left_foot: &left_foot,
+            output: &output,
+            locks: &locks,
+            sole: sole.as_deref(),
+            limits_file: limits_file.as_deref(),
+            limits: &limit,
+            symmetrize,
+            quiet,
+        })?,
+        Command::Bench {
+            robot,
+            repeats,
+            batch,
+        } => model::bench(&robot, repeats, batch)?,
         Command::Dynamics {
             robot,
             input,
@@ -203,23 +395,25 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             refinement_rounds,
             hip_reach,
             speed,
+            swing_clearance,
             from,
             output,
         } => {
-            let (mut settings, ts_bounds) =
-                plan_settings(&ts, ts_bounds.as_deref(), &constraints)?;
-            if let Some(r) = hip_reach {
-                settings.hip_reach = r;
-                settings.validate()?;
-            }
-            let req = gaitlab::plan::PlanRequest {
-                settings,
-                ts_bounds,
-                speed,
-                refinement_rounds,
-                ..Default::default()
+            let planner = PlannerArgs {
+                ts: &ts,
+                ts_bounds: ts_bounds.as_deref(),
+                constraints: &constraints,
+                hip_reach,
+                swing_clearance,
             };
-            return gait::optimize(&robot, req, from.as_deref(), &output, quiet);
+            return gait::optimize(
+                &robot,
+                &planner,
+                (speed, refinement_rounds),
+                from.as_deref(),
+                &output,
+                quiet,
+            );
         }
         Command::Sweep {
             robot,
@@ -229,8 +423,14 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             speeds,
             output,
         } => {
-            let plan = plan_settings(&ts, ts_bounds.as_deref(), &constraints)?;
-            gait::sweep(&robot, plan, &speeds, &output, quiet)?
+            let planner = PlannerArgs {
+                ts: &ts,
+                ts_bounds: ts_bounds.as_deref(),
+                constraints: &constraints,
+                hip_reach: None,
+                swing_clearance: None,
+            };
+            gait::sweep(&robot, &planner, &speeds, &output, quiet)?
         }
         Command::Validate { scenarios, output } => {
             return validate::validate(&scenarios, &output, quiet)
@@ -250,11 +450,11 @@ fn robot(path: &Option<PathBuf>) -> Result<Robot> {
     Ok(Robot::load_or_default(path.as_deref())?)
 }
 
-/// The default gait settings at half-step duration `ts`, validated.
-fn settings(ts: f64) -> Result<GaitSettings> {
+/// The default gait settings for `robot` at half-step duration `ts`, validated.
+fn settings(robot: &Robot, ts: f64) -> Result<GaitSettings> {
     let s = GaitSettings {
         ts,
-        ..GaitSettings::default()
+        ..GaitSettings::for_robot(robot)
     };
     s.validate()?;
     Ok(s)
@@ -266,10 +466,15 @@ const TS_BOUNDS: (f64, f64) = (0.3, 1.0);
 /// Gait settings and T_s bounds from `--ts` (a number, or `free`), `--ts-bounds` and
 /// `--constraints`.
 fn plan_settings(
-    ts: &str,
-    ts_bounds: Option<&str>,
-    constraints: &str,
+    robot: &Robot,
+    args: &PlannerArgs,
 ) -> Result<(GaitSettings, Option<(f64, f64)>)> {
+    let PlannerArgs {
+        ts,
+        ts_bounds,
+        constraints,
+        ..
+    } = *args;
     let set = ConstraintSet::parse(constraints).map_err(|e| anyhow::anyhow!("--constraints: {e}"))?;
     let bounds = match ts_bounds {
         None => None,
@@ -291,17 +496,70 @@ fn plan_settings(
         let b = bounds.unwrap_or(TS_BOUNDS);
         (GaitSettings::default().ts.clamp(b.0, b.1), Some(b))
     } else {
-        let v: f64 = ts
-            .parse()
-            .map_err(|_| anyhow::anyhow!("--ts `{ts}`: a duration in seconds or `free`"))?;
+        let v = parse_ts(ts).map_err(|e| anyhow::anyhow!("--ts `{ts}`: {e}"))?;
         if bounds.is_some() {
             anyhow::bail!("--ts-bounds: only with --ts free");
         }
         (v, None)
     };
-    let mut s = settings(value)?;
+    let mut s = settings(robot, value)?;
     s.constraints = set;
+    if let Some(r) = args.hip_reach {
+        s.hip_reach = r;
+    }
+    if let Some(c) = args.swing_clearance {
+        s.swing_clearance = c;
+    }
+    s.validate()?;
     Ok((s, bounds))
+}
+
+/// The planner's command-line options (`optimize`, `sweep`).
+pub(crate) struct PlannerArgs<'a> {
+    /// `--ts`: a duration (s) or `free`.
+    pub ts: &'a str,
+    pub ts_bounds: Option<&'a str>,
+    pub constraints: &'a str,
+    pub hip_reach: Option<f64>,
+    pub swing_clearance: Option<f64>,
+}
+
+/// `--ts` of the planner: a duration the planner accepts, or `free`.
+fn parse_ts_or_free(s: &str) -> Result<String, String> {
+    if s == "free" {
+        return Ok(s.into());
+    }
+    parse_ts(s).map(|_| s.into()).map_err(|e| format!("{e} (or `free`)"))
+}
+
+/// Checks a single-file output location before the work.
+fn check_file_output(path: &Option<PathBuf>) -> Result<()> {
+    if let Some(p) = path {
+        gaitlab::io::check_output_file(p)?;
+    }
+    Ok(())
+}
+
+/// Refuses an output directory that holds (or is) one of the command's inputs: replacing it
+/// would destroy the input.
+fn inputs_outside(output: &Path, inputs: &[&Path]) -> Result<()> {
+    for i in inputs {
+        if gaitlab::io::is_within(i, output) {
+            anyhow::bail!(
+                "{}: the output directory would replace the input {} (it is inside it); choose another -o",
+                output.display(),
+                i.display()
+            );
+        }
+    }
+    Ok(())
+}
+
+/// "ROBOT: " for error messages about what a robot file leads to (empty for SPEJBL).
+fn robot_label(path: &Option<PathBuf>) -> String {
+    path.as_ref()
+        .map(|p| format!("{}: ", p.display()))
+        .unwrap_or_else(|| "<embedded SPEJBL>: ".into())
 }
 
 /// Writes `text` to `path`, or stdout when `None`.
@@ -326,6 +584,20 @@ fn start_params(path: &Path) -> Result<[f64; NP]> {
     } else {
         Ok(ParamFile::load(path)?)
     }
+}
+
+/// Commits an output directory; returns `files` (written under its temporary path) under their
+/// final names.
+fn committed(out: gaitlab::io::OutputDir, files: Vec<PathBuf>) -> Result<Vec<PathBuf>> {
+    let tmp = out.path().to_path_buf();
+    let target = out.commit()?;
+    Ok(files
+        .into_iter()
+        .map(|f| match f.strip_prefix(&tmp) {
+            Ok(rel) => target.join(rel),
+            Err(_) => f,
+        })
+        .collect())
 }
 
 /// "a, b, c" of the files a command wrote.

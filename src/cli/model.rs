@@ -1,6 +1,6 @@
-//! `gaitlab model`, `urdf`, `dynamics` and `impact`: the robot and its dynamics on CSV states.
+//! `gaitlab model`, `urdf`, `bench`, `dynamics` and `impact`: the robot and its dynamics.
 
-use super::{emit, read, robot};
+use super::{check_file_output, emit, read, robot};
 use anyhow::Result;
 use gaitlab::batch::CsvError;
 use gaitlab::io::write_atomic;
@@ -9,6 +9,9 @@ use std::path::{Path, PathBuf};
 
 /// `gaitlab model`: the robot summary, or the robot file written for editing.
 pub fn model(path: &Option<PathBuf>, write: Option<&Path>, quiet: bool) -> Result<()> {
+    if let Some(out) = write {
+        gaitlab::io::check_output_file(out)?;
+    }
     let r = robot(path)?;
     if let Some(out) = write {
         write_atomic(out, r.to_toml().as_bytes())?;
@@ -23,8 +26,20 @@ pub fn model(path: &Option<PathBuf>, write: Option<&Path>, quiet: bool) -> Resul
 
 /// `gaitlab urdf`: the robot as URDF.
 pub fn urdf(path: &Option<PathBuf>, output: &Option<PathBuf>) -> Result<()> {
+    check_file_output(output)?;
     let r = robot(path)?;
     emit(output, &gaitlab::robot_file::urdf::to_urdf(&r))
+}
+
+/// `gaitlab bench`: the dynamics timed on the robot.
+pub fn bench(path: &Option<PathBuf>, repeats: usize, batch: f64) -> Result<()> {
+    let r = robot(path)?;
+    if !(batch.is_finite() && batch > 0.0 && batch <= 10.0) || repeats == 0 {
+        anyhow::bail!("--batch must be in (0, 10] s and --repeats at least 1");
+    }
+    let rows = gaitlab::bench::bench_dynamics(&r, repeats, batch);
+    print!("{}", gaitlab::bench::bench_table(&r, &rows, repeats));
+    Ok(())
 }
 
 /// `gaitlab dynamics` and `gaitlab impact`: robot, CSV in, CSV out (or stdout).
@@ -34,6 +49,7 @@ pub fn batch(
     output: &Option<PathBuf>,
     run: fn(&Robot, &str, &str) -> Result<String, CsvError>,
 ) -> Result<()> {
+    check_file_output(output)?;
     let r = robot(path)?;
     let text = read(input)?;
     emit(output, &run(&r, &text, &input.display().to_string())?)

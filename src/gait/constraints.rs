@@ -515,7 +515,28 @@ fn dynamic_rows<T: Real>(
     v[k + 3] = cop_band(m.y, f.x, cz, hz, w);
 }
 
-/// Lateral (20), leg and swing-sole clearance rows.
+/// Row scales tuned on SPEJBL (5 cm lateral, 1 cm height, 0.1 m/s corner speed), scaled to the
+/// robot's size ([`crate::kinematics::size::Size`]; exactly those values for SPEJBL).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RowScales {
+    pub lateral: f64,
+    pub height: f64,
+    pub speed: f64,
+}
+
+impl RowScales {
+    pub fn of(robot: &Robot) -> RowScales {
+        let size = crate::kinematics::size::Size::of(robot);
+        RowScales {
+            lateral: 0.05 * size.width,
+            height: 0.01 * size.length,
+            speed: 0.1 * size.speed(),
+        }
+    }
+}
+
+/// Lateral (20), leg and swing-sole clearance rows (the swing rows with the settings' swing
+/// clearance margin, which the grid enforces on its interior points).
 fn geometric_rows<T: Real>(
     robot: &Robot,
     settings: &GaitSettings,
@@ -523,22 +544,23 @@ fn geometric_rows<T: Real>(
     v: &mut [T; NPATH],
 ) {
     let foot = &robot.foot;
+    let scale = RowScales::of(robot);
     // The swing sole's corners must stay at y ≤ cy − hy − gap (the stance sole's inner edge).
     let y_edge = foot.center[0] - 0.5 * foot.width - settings.foot_gap;
     let mut k = 3 * NJ + 4;
     let corners = swing_sole_corners(robot, frames);
     for (c, p) in corners.iter().enumerate() {
-        v[k + c] = (p.y - T::c(y_edge)) / T::c(0.05);
+        v[k + c] = (p.y - T::c(y_edge)) / T::c(scale.lateral);
     }
     k += 4;
     // Knee (frame 10 vs frame 3) and ankle (frame 11 vs frame 1) origins.
     for (i, (swing, stance)) in [(10usize, 3usize), (11, 1)].iter().enumerate() {
         let gap = frames[*swing].pos.y - frames[*stance].pos.y + T::c(settings.leg_gap);
-        v[k + i] = gap / T::c(0.05);
+        v[k + i] = gap / T::c(scale.lateral);
     }
     k += 2;
     for (c, p) in corners.iter().enumerate() {
-        v[k + c] = -p.x / T::c(0.01);
+        v[k + c] = (T::c(settings.swing_clearance) - p.x) / T::c(scale.height);
     }
     debug_assert_eq!(k + 4, NPATH);
 }
@@ -547,6 +569,7 @@ fn geometric_rows<T: Real>(
 /// ([`once_slot`]).
 pub fn once_values<T: Real>(robot: &Robot, settings: &GaitSettings, hs: &HalfStep<T>) -> [T; NONCE] {
     let mut v = [T::zero(); NONCE];
+    let speed = RowScales::of(robot).speed;
     let mu = T::c(settings.friction);
     let foot = &robot.foot;
     let (hy, hz) = (0.5 * foot.width, 0.5 * foot.length);
@@ -576,12 +599,12 @@ pub fn once_values<T: Real>(robot: &Robot, settings: &GaitSettings, hs: &HalfSte
     for (c, yz) in foot.corners().iter().enumerate() {
         let p = Vector3::new(T::zero(), T::c(yz[0]), T::c(yz[1]));
         let vel = imp.v0 + imp.w0.cross(&p);
-        v[6 + c] = -vel.x / T::c(0.1);
+        v[6 + c] = -vel.x / T::c(speed);
     }
     // The landing sole's corners must approach the ground just before the impact.
     let down = swing_corner_vertical_velocity(robot, &hs.q_f, &hs.dq_minus);
     for c in 0..4 {
-        v[10 + c] = down[c] / T::c(0.1);
+        v[10 + c] = down[c] / T::c(speed);
     }
     v
 }
@@ -720,13 +743,14 @@ pub fn evaluate_rows<T: Real>(
         sink(PATH_SLOT_FAMILY[p.slot], v[p.slot]);
     }
     if !layout.ends.is_empty() {
+        let speed = RowScales::of(robot).speed;
         let start = swing_corner_vertical_velocity(robot, &hs.q_i, &hs.dq_i);
         let end = swing_corner_vertical_velocity(robot, &hs.q_f, &hs.dq_minus);
         for e in &layout.ends {
             let v = if e.at_impact {
-                end[e.corner - 1] / T::c(0.1)
+                end[e.corner - 1] / T::c(speed)
             } else {
-                -start[e.corner - 1] / T::c(0.1)
+                -start[e.corner - 1] / T::c(speed)
             };
             sink(Family::SwingClearance, v);
         }

@@ -12,7 +12,7 @@
 //! satisfied), in `f64`.
 
 use super::constraints::{
-    locate_max, path_mask, path_slot, path_values, EndRow, Family, Instant,
+    locate_max, path_mask, RowScales, path_slot, path_values, EndRow, Family, Instant,
     PeakRow, NPATH, PATH_FAMILIES,
 };
 use super::half_step::HalfStep;
@@ -179,7 +179,14 @@ pub fn dense_check_relaxed(
     hs: &HalfStep<f64>,
     relax: &[f64; Family::COUNT],
 ) -> DenseCheck {
-    let off: [f64; NPATH] = std::array::from_fn(|k| relax[path_slot(k).0.ordinal()]);
+    // The swing rows carry the settings' clearance margin, which the grid enforces on its
+    // interior points only (the sole is on the ground at both ends): densely, a swing corner
+    // is checked against the ground itself.
+    let margin = settings.swing_clearance / RowScales::of(robot).height;
+    let off: [f64; NPATH] = std::array::from_fn(|k| {
+        let family = path_slot(k).0;
+        relax[family.ordinal()] + if family == Family::SwingClearance { margin } else { 0.0 }
+    });
     let ts = hs.spline.duration();
     let s = sample_fractions(settings, ts);
     let values: Vec<[f64; NPATH]> = s

@@ -23,7 +23,19 @@ pub use params::{ParamFile, NP};
 
 use serde::{Deserialize, Serialize};
 
-/// Planner inputs other than the robot and the parameters.
+/// Accepted half-step durations T_s (s): a walking half step lasts a fraction of a second to a
+/// few seconds (the paper: 0.58 s); outside this range the splines' rates are absurd.
+pub const TS_RANGE: (f64, f64) = (0.05, 5.0);
+/// Most constraint-grid intervals (the NLP has ≈ 50 rows per interval).
+pub const MAX_GRID: usize = 1000;
+/// Largest ground friction coefficient the planner accepts.
+pub const MAX_FRICTION: f64 = 10.0;
+/// Shortest spline piece, as a fraction of T_s (shorter pieces make the rates explode).
+pub const MIN_KNOT_GAP: f64 = 0.05;
+/// Largest lateral gap between the feet or the legs (m).
+pub const MAX_GAP: f64 = 1.0;
+
+/// Planner inputs other than the robot and the parameters (bounds: [`GaitSettings::validate`]).
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct GaitSettings {
@@ -47,6 +59,19 @@ pub struct GaitSettings {
     pub hip_reach: f64,
     /// Which constraint families the plan is subject to (`full` or `paper`).
     pub constraints: ConstraintSet,
+    /// Least height of the swing sole's corners in single support (m). 0 by default (the
+    /// paper's constraint, SPEJBL's); [`GaitSettings::for_robot`] adds a margin for larger
+    /// robots. Written to gait files only when not 0.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub swing_clearance: f64,
+}
+
+/// Default swing clearance per metre of leg reach beyond SPEJBL's (see
+/// [`GaitSettings::for_robot`]).
+pub const SWING_CLEARANCE_PER_METRE: f64 = 0.015;
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 impl Default for GaitSettings {
@@ -61,6 +86,7 @@ impl Default for GaitSettings {
             leg_gap: 0.04,
             hip_reach: 0.98,
             constraints: ConstraintSet::Full,
+            swing_clearance: 0.0,
         }
     }
 }
@@ -74,18 +100,40 @@ pub struct SettingsError {
 }
 
 impl GaitSettings {
+    /// The defaults for `robot`: the lateral gaps (`foot_gap`, `leg_gap`, tuned on SPEJBL)
+    /// scaled by its hip width relative to SPEJBL's, and a swing clearance of 15 mm per metre of
+    /// leg reach beyond SPEJBL's (SPEJBL's 0 cannot scale by a ratio; measured in rapier, a
+    /// full-size robot at zero clearance grazes the ground with its swing foot and may fall:
+    /// Talos at T_s = 0.6 and 1.0 s). Exactly the defaults for SPEJBL.
+    pub fn for_robot(robot: &crate::model::Robot) -> Self {
+        use crate::kinematics::size::{Size, SPEJBL_REACH};
+        let w = Size::of(robot).width;
+        let longer = crate::kinematics::ik::leg_reach(robot) - SPEJBL_REACH;
+        let d = Self::default();
+        GaitSettings {
+            foot_gap: d.foot_gap * w,
+            leg_gap: d.leg_gap * w,
+            swing_clearance: SWING_CLEARANCE_PER_METRE * longer.max(0.0),
+            ..d
+        }
+    }
+
     pub fn validate(&self) -> Result<(), SettingsError> {
         let bad = |field, problem: String| Err(SettingsError { field, problem });
-        if !(self.ts.is_finite() && self.ts > 0.0) {
+        let (t0, t1) = TS_RANGE;
+        if !(self.ts.is_finite() && self.ts >= t0 && self.ts <= t1) {
             return bad(
                 "ts",
-                format!("half-step duration must be positive, got {}", self.ts),
+                format!(
+                    "half-step duration must be in [{t0}, {t1}] s, got {}",
+                    self.ts
+                ),
             );
         }
-        if self.grid < 3 {
+        if !(3..=MAX_GRID).contains(&self.grid) {
             return bad(
                 "grid",
-                format!("need at least 3 grid intervals, got {}", self.grid),
+                format!("need 3 to {MAX_GRID} grid intervals, got {}", self.grid),
             );
         }
         if !(1..=12).contains(&self.quadrature) {
@@ -95,18 +143,27 @@ impl GaitSettings {
             );
         }
         let [a, b] = self.knots;
-        if !(a > 0.0 && a < b && b < 1.0) {
-            return bad("knots", format!("need 0 < k1 < k2 < 1, got [{a}, {b}]"));
-        }
-        if !(self.friction.is_finite() && self.friction > 0.0) {
+        if !(a >= MIN_KNOT_GAP && b - a >= MIN_KNOT_GAP && 1.0 - b >= MIN_KNOT_GAP) {
             return bad(
-                "friction",
-                format!("must be positive, got {}", self.friction),
+                "knots",
+                format!(
+                    "need 0 < k1 < k2 < 1 with the pieces at least {MIN_KNOT_GAP} of T_s long, got [{a}, {b}]"
+                ),
             );
         }
-        for (field, v) in [("foot_gap", self.foot_gap), ("leg_gap", self.leg_gap)] {
-            if !(v.is_finite() && v >= 0.0) {
-                return bad(field, format!("must be ≥ 0, got {v}"));
+        if !(self.friction.is_finite() && self.friction > 0.0 && self.friction <= MAX_FRICTION) {
+            return bad(
+                "friction",
+                format!("must be in (0, {MAX_FRICTION}], got {}", self.friction),
+            );
+        }
+        for (field, v) in [
+            ("foot_gap", self.foot_gap),
+            ("leg_gap", self.leg_gap),
+            ("swing_clearance", self.swing_clearance),
+        ] {
+            if !(v.is_finite() && (0.0..=MAX_GAP).contains(&v)) {
+                return bad(field, format!("must be in [0, {MAX_GAP}] m, got {v}"));
             }
         }
         if !(self.hip_reach > 0.0 && self.hip_reach <= 1.0) {

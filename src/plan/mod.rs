@@ -2,7 +2,7 @@
 //! the gait NLP (paper §4.4), from the built-in initial guess or a given start.
 //!
 //! * [`sweep`] — optimal gaits at imposed speeds (paper Fig. 6) and the top speed.
-//! * [`reference`] — a planned gait as the simulator's [`Reference`](crate::sim::Reference).
+//! * [`reference`](mod@reference) — a planned gait as the simulator's [`Reference`](crate::sim::Reference).
 
 pub mod reference;
 mod refine;
@@ -21,6 +21,21 @@ use crate::optim::{IterationLog, SqpResult, SqpSettings, SqpStatus};
 
 /// Default cap on the dense-check refinement rounds.
 pub const REFINEMENT_ROUNDS: usize = 8;
+
+/// Largest average speed that can be imposed (m/s): a walking biped's speed is a few m/s.
+pub const MAX_SPEED: f64 = 10.0;
+
+/// An imposed average speed must be a number in (0, [`MAX_SPEED`]] m/s.
+pub fn check_speed(v: f64) -> Result<(), String> {
+    if v.is_finite() && v > 0.0 && v <= MAX_SPEED {
+        Ok(())
+    } else {
+        Err(format!(
+            "the average speed must be in (0, {MAX_SPEED}] m/s, got {v}"
+        ))
+    }
+}
+
 /// What to plan.
 #[derive(Debug, Clone)]
 pub struct PlanRequest {
@@ -71,6 +86,17 @@ impl Default for PlanRequest {
                 screen_margin: 0.1,
                 ..SqpSettings::default()
             },
+        }
+    }
+}
+
+impl PlanRequest {
+    /// The default request with the gait settings' defaults for `robot`
+    /// ([`GaitSettings::for_robot`]).
+    pub fn for_robot(robot: &Robot) -> Self {
+        PlanRequest {
+            settings: GaitSettings::for_robot(robot),
+            ..PlanRequest::default()
         }
     }
 }
@@ -171,6 +197,8 @@ pub enum PlanError {
     Final(GaitError),
     #[error("{0}")]
     Settings(#[from] crate::gait::SettingsError),
+    #[error("speed: {0}")]
+    Speed(String),
 }
 
 /// Checks the T_s bounds of a request and puts the starting T_s inside them.
@@ -198,6 +226,9 @@ pub fn optimize(
     progress: &mut dyn FnMut(&IterationLog),
 ) -> Result<Plan, PlanError> {
     let settings = duration_settings(req)?;
+    if let Some(v) = req.speed {
+        check_speed(v).map_err(PlanError::Speed)?;
+    }
     let start = match req.start {
         Some(p) => p,
         None => initial_guess(robot, &settings).map_err(PlanError::InitialGuess)?,

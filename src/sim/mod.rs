@@ -6,15 +6,19 @@
 //!   a left-foot stance: written once.
 //! * [`world`] — the rapier world built from a [`Robot`](crate::model::Robot).
 //! * [`contact`] — a foot's ground wrench from the contact impulses.
+//! * [`impact_window`] — the steps an impact spans, found the same way online and offline.
 //! * [`measure`] — what is recorded per step and its view in the model convention.
-//! * [`reference`] — the [`Reference`] trait the planner implements, and simple references.
-//! * [`replay`] — the walking loop: touchdown detection, leg exchange, falls.
+//! * [`reference`](mod@reference) — the [`Reference`] trait the planner implements, and simple references.
+//! * [`replay`](mod@replay) — the walking loop: touchdown detection, leg exchange, falls.
+//! * [`drop`](mod@drop) — a drop test: the robot in flight landing on one foot, passive.
 //!
 //! The simulator knows nothing of the analytic model: [`replay()`] returns the records and the
 //! touchdowns, and [`crate::validate`] compares them with the model.
 
 pub mod contact;
+pub mod drop;
 pub mod frame;
+pub mod impact_window;
 pub mod measure;
 pub mod reference;
 pub mod replay;

@@ -5,6 +5,21 @@ use super::frame::Side;
 use super::SimError;
 use crate::model::NJ;
 
+/// Most half steps one replay walks (a bound on run time and memory: ≈ 30 ms and 2 MB each).
+pub const MAX_HALF_STEPS: usize = 1000;
+/// Smallest time step accepted (s): 58 000 steps per SPEJBL half step already.
+pub const MIN_DT: f64 = 1e-5;
+/// Largest time step a contact replay is run at (s): coarser steps let the feet bounce.
+pub const MAX_CONTACT_DT: f64 = 0.01;
+/// Most simulator steps one replay may take (bounds run time and memory).
+pub const MAX_STEPS: usize = 2_000_000;
+/// Largest ground friction coefficient accepted (real contacts stay far below 10).
+pub const MAX_FRICTION: f64 = 10.0;
+/// Largest PD gains accepted (N·m/rad, N·m·s/rad): far above what keeps the implicit PD step of
+/// a 1 ms replay meaningful, small enough that the torques stay finite.
+pub const MAX_KP: f64 = 1e6;
+pub const MAX_KD: f64 = 1e4;
+
 /// Settings of a replay. `Default` gives the values the harness was tuned with.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SimSettings {
@@ -44,9 +59,9 @@ pub struct SimSettings {
     /// If the swing foot has not landed by `T_s + touchdown_timeout` the run stops with
     /// `fell = true` and a reason (s).
     pub touchdown_timeout: f64,
-    /// Number of steps after the first contact step over which the impact is measured (the
-    /// state before the first step with impulse is compared with the state this many steps
-    /// after it; the impulse is summed over the same steps).
+    /// The most steps an impact window may span (see [`super::impact_window`]): it opens at the
+    /// first step with a normal impulse on the landing foot and closes when the force is back
+    /// below `impact_settle_frac` × the weight after exceeding it, or after this many steps.
     pub impact_window_steps: usize,
     /// Number of steps on each side of the impact window over which the joint rates (before) and
     /// the joint rates and the landing foot's cumulative impulse (after) are fitted with straight
@@ -54,12 +69,35 @@ pub struct SimSettings {
     /// feed-forward, the new stance foot's weight support) acting during the compliant impact
     /// are removed from the jump and the impulse. 0 disables the fit (raw window values).
     pub impact_fit_steps: usize,
-    /// Factor on the PD gains over the impact window (the `impact_window_steps` steps after a
-    /// touchdown is detected; the feed-forward is kept). 1 keeps the gains.
-    pub impact_gain_scale: f64,
+    /// The landing foot's normal force, as a multiple of the weight, that separates the impact's
+    /// force pulse from the finite force the foot carries afterwards.
+    pub impact_settle_frac: f64,
+    /// Impacts with a passive controller: from shortly before each touchdown (see
+    /// `passive_lead`) until `impact_record_steps()` steps after it (the longest impact window
+    /// and the post-impact fit), the PD is off and the joints get only open-loop feed-forward:
+    /// the ending half step's until the landing foot takes the impact's force pulse, then the
+    /// next half step's. No feedback acts over an impact, so the measured jump is the
+    /// simulator's own — the PD targets, where the model's predicted post-impact rates live,
+    /// are not used (tested: a reference with a 1.3× wrong impact map leaves the first measured
+    /// jump bit-identical). Then tracking resumes from the simulated post-impact state (see
+    /// `resume_blend`). `false` tracks the next half step's reference straight through the
+    /// impact: a PD pulling towards the planned post-impact rates, which biases the measured
+    /// jump towards the impact map under test (with the 1.3× wrong map the first jump moves by
+    /// 129 %; measured on SPEJBL, a dropped parallel-axis term in D then matched the buggy map
+    /// better than the correct one).
+    pub passive_impacts: bool,
+    /// The controller goes passive once the swing sole's lowest corner would reach the ground
+    /// within this time at its current approach speed (s).
+    pub passive_lead: f64,
+    /// After the passive window the targets start at the simulated state and blend into the
+    /// reference over about this long (s): the difference (value and rate) decays like a
+    /// critically damped pair with time constant `resume_blend / 4`.
+    pub resume_blend: f64,
     /// Continuous-phase metrics leave out this long before each touchdown (s).
     pub exclude_before_impact: f64,
-    /// … and this long after each touchdown (s).
+    /// … and this long after each touchdown (s). 60 ms: the passive impact window and the
+    /// return to tracking that follows it (measured on SPEJBL: the rigid-foot normal-force error
+    /// is back to its continuous-phase level about 60 ms after a passive touchdown).
     pub exclude_after_impact: f64,
     /// … and this long at the start of the run (contact settling) (s).
     pub exclude_start: f64,
@@ -90,11 +128,14 @@ impl Default for SimSettings {
             touchdown_early: 0.05,
             touchdown_late: 0.15,
             touchdown_timeout: 1.0,
-            impact_window_steps: 3,
+            impact_window_steps: 6,
             impact_fit_steps: 10,
-            impact_gain_scale: 1.0,
+            impact_settle_frac: 2.0,
+            passive_impacts: true,
+            passive_lead: 0.002,
+            resume_blend: 0.02,
             exclude_before_impact: 0.005,
-            exclude_after_impact: 0.03,
+            exclude_after_impact: 0.06,
             exclude_start: 0.02,
             cop_min_normal_frac: 0.05,
             max_time: None,
@@ -116,8 +157,11 @@ impl SimSettings {
         };
         let pos = |x: f64| x.is_finite() && x > 0.0;
         let nonneg = |x: f64| x.is_finite() && x >= 0.0;
-        if !pos(self.dt) || self.dt > 0.05 {
-            return bad("dt", format!("must be in (0, 0.05] s, got {}", self.dt));
+        if !(self.dt.is_finite() && self.dt >= MIN_DT && self.dt <= 0.05) {
+            return bad(
+                "dt",
+                format!("must be in [{MIN_DT:e}, 0.05] s, got {}", self.dt),
+            );
         }
         if self.solver_iterations == 0 || self.solver_iterations > 64 {
             return bad(
@@ -125,8 +169,17 @@ impl SimSettings {
                 format!("must be in 1..=64, got {}", self.solver_iterations),
             );
         }
-        if !nonneg(self.friction) {
-            return bad("friction", format!("must be ≥ 0, got {}", self.friction));
+        if !nonneg(self.friction) || self.friction > MAX_FRICTION {
+            return bad(
+                "friction",
+                format!("must be in [0, {MAX_FRICTION}], got {}", self.friction),
+            );
+        }
+        if self.half_steps == 0 || self.half_steps > MAX_HALF_STEPS {
+            return bad(
+                "half_steps",
+                format!("must be in 1..={MAX_HALF_STEPS}, got {}", self.half_steps),
+            );
         }
         if let Some((f, z)) = self.contact_softness {
             if !pos(f) || !pos(z) {
@@ -137,16 +190,24 @@ impl SimSettings {
             }
         }
         for j in 0..NJ {
-            if !pos(self.kp[j]) {
+            if !pos(self.kp[j]) || self.kp[j] > MAX_KP {
                 return bad(
                     "kp",
-                    format!("joint {}: must be > 0, got {}", j + 1, self.kp[j]),
+                    format!(
+                        "joint {}: must be in (0, {MAX_KP:e}] N·m/rad, got {}",
+                        j + 1,
+                        self.kp[j]
+                    ),
                 );
             }
-            if !nonneg(self.kd[j]) {
+            if !nonneg(self.kd[j]) || self.kd[j] > MAX_KD {
                 return bad(
                     "kd",
-                    format!("joint {}: must be ≥ 0, got {}", j + 1, self.kd[j]),
+                    format!(
+                        "joint {}: must be in [0, {MAX_KD:e}] N·m·s/rad, got {}",
+                        j + 1,
+                        self.kd[j]
+                    ),
                 );
             }
         }
@@ -159,7 +220,9 @@ impl SimSettings {
             ("exclude_start", self.exclude_start),
             ("cop_min_normal_frac", self.cop_min_normal_frac),
             ("fall_clearance", self.fall_clearance),
-            ("impact_gain_scale", self.impact_gain_scale),
+            ("passive_lead", self.passive_lead),
+            ("impact_settle_frac", self.impact_settle_frac),
+            ("resume_blend", self.resume_blend),
         ] {
             if !nonneg(v) {
                 return bad(name, format!("must be finite and ≥ 0, got {v}"));
@@ -191,7 +254,7 @@ impl SimSettings {
     /// Steps the impact measurement needs after a touchdown (the replay runs this long after the
     /// last one).
     pub fn impact_record_steps(&self) -> usize {
-        self.impact_window_steps + self.impact_fit_steps
+        self.impact_window_steps + self.impact_fit_steps + 1
     }
 
     /// Sets the same gains on every joint.
@@ -205,6 +268,20 @@ impl SimSettings {
             self.impact_fit_steps = rescale(self.impact_fit_steps, 2);
         }
         self.dt = dt;
+        self
+    }
+
+    /// The defaults (tuned on SPEJBL) for a robot of another size: PD gains scaled by the torque
+    /// of gravity on the legs (k_p ∝ m·l, k_d ∝ m·l·√l: the same stiffness relative to the
+    /// load and the same damping relative to the gait's time scale), the fall clearance by the
+    /// leg length. `Size` ratios are exactly 1 for SPEJBL.
+    pub fn scaled(mut self, size: &crate::kinematics::size::Size) -> Self {
+        let (kp, kd) = (size.torque(), size.torque() * size.time());
+        self.kp = self.kp.map(|k| k * kp);
+        self.kd = self.kd.map(|k| k * kd);
+        self.fall_clearance *= size.length;
+        // The return to tracking after a passive impact takes the robot's own time scale.
+        self.resume_blend *= size.time();
         self
     }
 

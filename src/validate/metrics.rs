@@ -3,7 +3,7 @@
 //!
 //! Unprefixed force/moment/CoP/torque metrics compare the simulation with the model evaluated on
 //! the simulated motion; `plan_` ones compare it with the reference's planned reaction. Both
-//! cover the continuous phase only (see [`super::compare`] for the excluded windows). Impact
+//! cover the continuous phase only (see [`super::compare`](mod@super::compare) for the excluded windows). Impact
 //! metrics are the worst over the touchdowns.
 
 use serde::Serialize;
@@ -19,9 +19,14 @@ pub struct Metrics {
     pub tangential_force_rms_frac_weight: Option<f64>,
     /// RMS of |ΔM| about R0's origin (N·m).
     pub moment_rms_nm: Option<f64>,
-    /// RMS and largest CoP distance (mm), over steps where both carry load.
+    /// RMS and largest CoP distance (mm), over steps where both carry load: the simulated CoP
+    /// from rapier's contact points against the model's CoP of its predicted wrench.
     pub cop_rms_mm: Option<f64>,
     pub cop_max_mm: Option<f64>,
+    /// RMS distance (mm) between the simulated CoP from the contact points and the CoP of the
+    /// simulated wrench by the model's formula (y, z) = (−M_z/F_x, M_y/F_x): a check of the
+    /// measurement's reduction and of that formula, independent of the dynamics.
+    pub cop_points_vs_wrench_rms_mm: Option<f64>,
     /// RMS and largest (applied − predicted) joint torque (N·m).
     pub torque_rms_nm: Option<f64>,
     pub torque_max_nm: Option<f64>,
@@ -38,8 +43,16 @@ pub struct Metrics {
     pub plan_cop_max_mm: Option<f64>,
     /// |Δq̇_sim − Δq̇_pred| / |Δq̇_pred| with `impact_map` on the simulated pre-impact state.
     pub impact_velocity_jump_rel_err: Option<f64>,
-    /// |I_sim − I_pred| / |I_pred| on the impulse force (N·s), summed over the impact window.
+    /// |I_sim − I_pred| / |I_pred| on the impulse force (N·s), over the impact window.
     pub impact_impulse_rel_err: Option<f64>,
+    /// |M_sim − M_pred| / |I_pred| of the impulse's moment about the landing sole origin O13
+    /// (mm): how far from the map's line of action the measured impulse acts.
+    pub impact_impulse_moment_err_mm: Option<f64>,
+    /// The old stance foot's jump in velocity (of R0's origin) against the map's, and its jump
+    /// in angular velocity times the sole length, as fractions of the landing foot's approach
+    /// speed.
+    pub impact_base_velocity_jump_err_frac: Option<f64>,
+    pub impact_base_angular_jump_err_frac: Option<f64>,
     /// The same two from the raw window (rates `impact_window_steps` after the last contact-free
     /// step, impulse summed over the window, no extrapolation to the impact instant).
     pub impact_velocity_jump_rel_err_raw: Option<f64>,
@@ -53,6 +66,9 @@ pub struct Metrics {
     pub plan_impact_impulse_rel_err: Option<f64>,
     /// RMS of q_ref − q over joints and steps (rad).
     pub tracking_rms_rad: Option<f64>,
+    /// The same over the last half step only: whether the tracking is back to normal at the end
+    /// of the run (push recovery).
+    pub last_half_step_tracking_rms_rad: Option<f64>,
     /// ‖τ − τ_ff‖ / ‖τ‖ over the continuous phase.
     pub pd_torque_share: Option<f64>,
     /// Largest tangential displacement of the stance sole origin within a half step (mm).
@@ -89,6 +105,15 @@ impl Metrics {
     }
 }
 
+/// The names of every metric (the JSON keys of [`Metrics`], taken from the type itself so a new
+/// field is known at once), sorted.
+pub fn metric_names() -> Vec<String> {
+    match serde_json::to_value(Metrics::default()) {
+        Ok(serde_json::Value::Object(map)) => map.keys().cloned().collect(),
+        _ => FIELDS.iter().map(|s| s.to_string()).collect(),
+    }
+}
+
 /// Metric names in declaration order.
 pub const FIELDS: &[&str] = &[
     "normal_force_rms_frac_weight",
@@ -97,6 +122,7 @@ pub const FIELDS: &[&str] = &[
     "moment_rms_nm",
     "cop_rms_mm",
     "cop_max_mm",
+    "cop_points_vs_wrench_rms_mm",
     "torque_rms_nm",
     "torque_max_nm",
     "mb_normal_force_rms_frac_weight",
@@ -110,12 +136,16 @@ pub const FIELDS: &[&str] = &[
     "plan_cop_max_mm",
     "impact_velocity_jump_rel_err",
     "impact_impulse_rel_err",
+    "impact_impulse_moment_err_mm",
+    "impact_base_velocity_jump_err_frac",
+    "impact_base_angular_jump_err_frac",
     "impact_velocity_jump_rel_err_raw",
     "impact_impulse_rel_err_raw",
     "impact_old_stance_normal_frac",
     "plan_impact_velocity_jump_rel_err",
     "plan_impact_impulse_rel_err",
     "tracking_rms_rad",
+    "last_half_step_tracking_rms_rad",
     "pd_torque_share",
     "stance_slip_max_mm",
     "stance_tilt_max_deg",

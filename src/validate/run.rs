@@ -7,6 +7,7 @@ use super::{replay_and_compare, Validation};
 use crate::gait::half_step::HalfStep;
 use crate::gait::ConstraintSet;
 use crate::model::{Robot, NJ};
+use crate::optim::IterationLog;
 use crate::plan::reference::PlannedGait;
 use crate::plan::{optimize, PlanRequest};
 use crate::sim::reference::{PlannedImpact, RefSample, Reference};
@@ -45,8 +46,20 @@ pub struct Convergence {
     pub observed_order: Option<f64>,
     /// Whether the error shrinks at every halving of the step.
     pub monotone: bool,
+    /// Whether the impact errors ([`IMPACT_METRICS`]) converge: at the finest step each is at
+    /// most half its value at the scenario's own time step, and no finer step exceeds that.
+    pub impacts_converge: bool,
     pub note: String,
+    /// What the impact errors do as the step shrinks.
+    pub impact_note: String,
 }
+
+/// The impact errors the convergence study watches.
+pub const IMPACT_METRICS: [&str; 3] = [
+    "impact_velocity_jump_rel_err",
+    "impact_impulse_rel_err",
+    "impact_impulse_moment_err_mm",
+];
 
 #[derive(Debug, Clone, Serialize)]
 pub struct DetectionRow {
@@ -142,7 +155,18 @@ pub enum ValidateError {
     },
 }
 
-/// Plans are reused across the scenarios of one run (keyed by robot, T_s and speed).
+/// What a scenario's `[gait]` asks to plan (beside the robot).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlanSpec {
+    pub ts: f64,
+    pub speed: Option<f64>,
+    /// Swing clearance (m); `None`: the robot's default.
+    pub clearance: Option<f64>,
+    pub constraints: ConstraintSet,
+}
+
+/// Plans are reused across the scenarios of one run (keyed by robot, T_s, speed, swing
+/// clearance and constraint set).
 #[derive(Default)]
 pub struct PlanCache {
     plans: BTreeMap<String, PlannedGait>,
@@ -152,28 +176,39 @@ impl PlanCache {
     fn get(
         &mut self,
         robot: &Robot,
-        (ts, speed, constraints): (f64, Option<f64>, ConstraintSet),
+        spec: PlanSpec,
         file: &str,
-        quiet: bool,
+        progress: &mut dyn FnMut(ScenarioProgress),
     ) -> Result<PlannedGait, ValidateError> {
-        let key = Self::key(robot, ts, speed, constraints);
+        let PlanSpec {
+            ts,
+            speed,
+            clearance,
+            constraints,
+        } = spec;
+        let key = Self::key(robot, &spec);
         if let Some(p) = self.plans.get(&key) {
             return Ok(p.clone());
         }
-        if !quiet {
-            eprintln!(
-                "  planning the {} gait (T_s = {ts} s{}, constraint set {constraints})",
-                robot.name,
-                speed.map(|v| format!(", {v} m/s")).unwrap_or_default()
-            );
-        }
+        progress(ScenarioProgress::Planning {
+            robot: &robot.name,
+            ts,
+            speed,
+        });
         let mut req = PlanRequest {
             speed,
-            ..PlanRequest::default()
+            ..PlanRequest::for_robot(robot)
         };
         req.settings.ts = ts;
         req.settings.constraints = constraints;
-        let plan = optimize(robot, &req, &mut |_| {}).map_err(|source| ValidateError::Plan {
+        if let Some(c) = clearance {
+            req.settings.swing_clearance = c;
+        }
+        let limit = req.sqp.max_iter;
+        let plan = optimize(robot, &req, &mut |log| {
+            progress(ScenarioProgress::Iteration { log, limit })
+        })
+        .map_err(|source| ValidateError::Plan {
             file: file.into(),
             source,
         })?;
@@ -192,22 +227,21 @@ impl PlanCache {
         Ok(planned)
     }
 
-    /// The whole robot description, T_s, the speed and the constraint set identify a plan.
-    fn key(robot: &Robot, ts: f64, speed: Option<f64>, constraints: ConstraintSet) -> String {
-        format!("{}|{ts}|{speed:?}|{constraints}", robot.to_toml())
+    /// The whole robot description and the plan's spec identify a plan.
+    fn key(robot: &Robot, spec: &PlanSpec) -> String {
+        format!(
+            "{}|{}|{:?}|{:?}|{}",
+            robot.to_toml(),
+            spec.ts,
+            spec.speed,
+            spec.clearance,
+            spec.constraints
+        )
     }
 
     /// Seeds the cache with an already planned gait (the main job plans once, with progress).
-    pub fn insert(
-        &mut self,
-        robot: &Robot,
-        ts: f64,
-        speed: Option<f64>,
-        constraints: ConstraintSet,
-        planned: PlannedGait,
-    ) {
-        self.plans
-            .insert(Self::key(robot, ts, speed, constraints), planned);
+    pub fn insert(&mut self, robot: &Robot, spec: PlanSpec, planned: PlannedGait) {
+        self.plans.insert(Self::key(robot, &spec), planned);
     }
 }
 
@@ -283,206 +317,89 @@ fn perturbed(
     robot.scaled(link, mass, m.inertia, m.com)
 }
 
-/// Runs one scenario. `plans` caches planned gaits across scenarios.
+/// Checks a scenario's inputs without running it: its robot file, its gait directory (read and
+/// checked whole) and its mismatch link. `gaitlab validate` calls it for every scenario before
+/// the first simulation.
+pub fn check_inputs(scn: &Scenario) -> Result<(), ValidateError> {
+    let robot = Robot::load_or_default(scn.robot_path.as_deref())?;
+    if let Some(p) = &scn.gait_path {
+        PlannedGait::load(p).map_err(|source| ValidateError::Gait {
+            file: scn.path.display().to_string(),
+            source,
+        })?;
+    }
+    scn.mismatch_link(&robot)?;
+    Ok(())
+}
+
+/// What [`run_scenario`] reports while it works; the caller renders it (the library prints
+/// nothing).
+#[derive(Debug, Clone, Copy)]
+pub enum ScenarioProgress<'a> {
+    /// A gait is being planned (it was not in the cache).
+    Planning {
+        robot: &'a str,
+        ts: f64,
+        speed: Option<f64>,
+    },
+    /// One SQP iteration of that plan, against the iteration limit.
+    Iteration { log: &'a IterationLog, limit: usize },
+    /// A replay starts: what it is for (`scenario run`, `convergence study`, `detection, mass
+    /// ×1.05`, `the run without the push`), its half steps of duration `ts`, at time step `dt`.
+    Replay {
+        what: &'a str,
+        half_steps: usize,
+        ts: f64,
+        dt: f64,
+    },
+    /// One simulated step of that replay: the half step (0-based) and the time within it.
+    Step { half_step: usize, t_half: f64 },
+    /// That replay ended.
+    ReplayDone {
+        half_steps_completed: usize,
+        fell: bool,
+    },
+}
+
+/// Everything a scenario replays: the gait, the simulated robot and the analytic model's view
+/// of the gait, the settings, the push.
+struct Setup {
+    file: String,
+    robot: Robot,
+    planned: PlannedGait,
+    gait_desc: String,
+    plan_friction_ratio: f64,
+    settings: SimSettings,
+    /// Link index of the scenario's model mismatch.
+    link: Option<usize>,
+    sim_robot: Robot,
+    model_gait: PlannedGait,
+    perturbation: Option<[f64; NJ]>,
+}
+
+/// Runs one scenario: its gait, its replay and verdicts, and the studies it asks for.
+/// `plans` caches planned gaits across scenarios.
 pub fn run_scenario(
     scn: &Scenario,
     plans: &mut PlanCache,
-    quiet: bool,
+    progress: &mut dyn FnMut(ScenarioProgress),
 ) -> Result<ScenarioOutcome, ValidateError> {
-    let file = scn.path.display().to_string();
+    let setup = Setup::new(scn, plans, progress)?;
     let spec = &scn.spec;
-    let robot = Robot::load_or_default(scn.robot_path.as_deref())?;
-    let planned = match (&scn.gait_path, spec.gait.ts) {
-        (Some(p), _) => {
-            PlannedGait::load(p)
-                .map_err(|source| ValidateError::Gait {
-                    file: file.clone(),
-                    source,
-                })?
-                .0
-        }
-        (None, Some(ts)) => plans.get(
-            &robot,
-            (ts, spec.gait.speed, spec.gait.constraints.unwrap_or_default()),
-            &file,
-            quiet,
-        )?,
-        (None, None) => {
-            return Err(ScenarioError::Invalid {
-                file,
-                key: "gait".into(),
-                problem: "give `file` (a gait directory) or `ts` (plan it)".into(),
-            }
-            .into())
-        }
-    };
-    let gait_desc = match &scn.gait_path {
-        Some(p) => p.display().to_string(),
-        None => format!(
-            "planned: T_s = {} s{}, constraint set {}",
-            planned.ts(),
-            spec.gait
-                .speed
-                .map(|v| format!(", speed {v} m/s"))
-                .unwrap_or_default(),
-            spec.gait.constraints.unwrap_or_default()
-        ),
-    };
-    let ratio = plan_friction_ratio(&planned);
-
-    // Simulator settings.
-    let mut settings = SimSettings::default();
-    let s = &spec.sim;
-    if let Some(v) = s.dt {
-        settings = settings.with_dt(v);
-    }
-    if let Some(v) = s.solver_iterations {
-        settings.solver_iterations = v;
-    }
-    if let Some(v) = s.half_steps {
-        settings.half_steps = v;
-    }
-    settings.friction = match (s.friction, s.friction_fraction_of_plan) {
-        (Some(mu), _) => mu,
-        (None, Some(f)) => f * ratio,
-        (None, None) => settings.friction,
-    };
-    if s.kp.is_some() || s.kd.is_some() {
-        settings = settings.clone().with_gains(
-            s.kp.unwrap_or(settings.kp[0]),
-            s.kd.unwrap_or(settings.kd[0]),
-        );
-    }
-
-    // The simulated robot and the analytic model.
-    let link = scn.mismatch_link(&robot)?;
-    let (sim_robot, model_robot) = match (&spec.mismatch, link) {
-        (Some(m), Some(l)) => match m.side {
-            MismatchSide::Model => (robot.clone(), perturbed(&robot, l, m, m.mass)),
-            MismatchSide::Simulator => (perturbed(&robot, l, m, m.mass), robot.clone()),
-        },
-        _ => (robot.clone(), robot.clone()),
-    };
-    let model_gait = model_view(&model_robot, &planned, &file)?;
-
-    let perturbation = spec
-        .perturbation
-        .as_ref()
-        .map(|p| std::array::from_fn(|j| p.joint_velocity[j]));
-    let run = |settings: &SimSettings, model: &PlannedGait| -> Result<Validation, ValidateError> {
-        let mut last = usize::MAX;
-        let mut progress = |k: usize, _t: f64| {
-            if !quiet && k < settings.half_steps && k != last {
-                last = k;
-                eprint!(
-                    "\r  {}: dt {} s, half step {}/{}   ",
-                    spec.name,
-                    settings.dt,
-                    k + 1,
-                    settings.half_steps
-                );
-            }
-        };
-        // Predictions come from the analytic model, not from the simulated robot.
-        let result = match perturbation {
-            Some(dq) => replay_and_compare(
-                &sim_robot,
-                &model.robot,
-                &Perturbed { inner: model, dq },
-                settings,
-                &mut progress,
-            ),
-            None => replay_and_compare(&sim_robot, &model.robot, model, settings, &mut progress),
-        };
-        if !quiet {
-            eprint!("\r{:60}\r", "");
-        }
-        result.map_err(|source| ValidateError::Sim {
-            file: file.clone(),
-            source,
-        })
-    };
-    let result = run(&settings, &model_gait)?;
+    let result = setup.run(&setup.settings, &setup.model_gait, "scenario run", progress)?;
     let metrics = metric_map(&result);
     let verdicts = judge(&spec.tolerances, &metrics);
     let passed = !result.replay.fell
-        && result.replay.half_steps_completed >= settings.half_steps
+        && result.replay.half_steps_completed >= setup.settings.half_steps
         && verdicts.iter().all(|v| v.pass);
-
-    let convergence = if spec.convergence.is_empty() {
-        None
-    } else {
-        let mut rows = Vec::new();
-        for &dt in &spec.convergence {
-            let st = settings.clone().with_dt(dt);
-            let r = run(&st, &model_gait)?;
-            rows.push(ConvergenceRow {
-                dt,
-                metrics: metric_map(&r),
-                half_steps_completed: r.replay.half_steps_completed,
-            });
-        }
-        Some(convergence_summary(rows))
-    };
-
-    let detection = match (&spec.mismatch, link) {
-        (Some(m), Some(l)) if !m.detect.is_empty() => {
-            let mut rows = Vec::new();
-            for &factor in &m.detect {
-                let (sim_r, model_r) = match m.side {
-                    MismatchSide::Model => (robot.clone(), perturbed(&robot, l, m, factor)),
-                    MismatchSide::Simulator => (perturbed(&robot, l, m, factor), robot.clone()),
-                };
-                // The model drives the feed-forward as well as the predictions, so each factor
-                // is simulated anew.
-                let g = model_view(&model_r, &planned, &file)?;
-                let r = replay_and_compare(&sim_r, &g.robot, &g, &settings, &mut |_, _| {})
-                    .map_err(|source| ValidateError::Sim {
-                        file: file.clone(),
-                        source,
-                    })?;
-                let v = judge(&spec.tolerances, &metric_map(&r));
-                let failing: Vec<String> = v
-                    .iter()
-                    .filter(|x| !x.pass)
-                    .map(|x| x.metric.clone())
-                    .collect();
-                rows.push(DetectionRow {
-                    factor,
-                    detected: !failing.is_empty() || r.replay.fell,
-                    failing,
-                });
-            }
-            let smallest = rows
-                .iter()
-                .filter(|r| r.detected)
-                .map(|r| (r.factor - 1.0).abs())
-                .fold(None, |a: Option<f64>, b| Some(a.map_or(b, |a| a.min(b))));
-            Some(Detection {
-                link: robot.links[l].name.clone(),
-                rows,
-                smallest_detected: smallest,
-            })
-        }
-        _ => None,
-    };
-
+    let convergence = convergence_study(scn, &setup, progress)?;
+    let passed = passed
+        && convergence
+            .as_ref()
+            .is_none_or(|c| c.monotone && c.impacts_converge);
+    let detection = detection_study(scn, &setup, progress)?;
     let recovery = match &spec.perturbation {
-        Some(_) => {
-            // The same run without the push sets the level the tracking must come back to.
-            let unperturbed = replay_and_compare(
-                &sim_robot,
-                &model_gait.robot,
-                &model_gait,
-                &settings,
-                &mut |_, _| {},
-            )
-            .map_err(|source| ValidateError::Sim {
-                file: file.clone(),
-                source,
-            })?;
-            Some(recovery_summary(&result, &unperturbed))
-        }
+        Some(_) => Some(recovery_study(&setup, &result, progress)?),
         None => None,
     };
     let as_expected = match spec.expect {
@@ -494,12 +411,12 @@ pub fn run_scenario(
         name: spec.name.clone(),
         description: spec.description.clone(),
         expect: spec.expect,
-        robot: robot.name.clone(),
-        gait: gait_desc,
-        friction: settings.friction,
-        plan_friction_ratio: ratio,
-        dt: settings.dt,
-        half_steps: settings.half_steps,
+        robot: setup.robot.name.clone(),
+        gait: setup.gait_desc,
+        friction: setup.settings.friction,
+        plan_friction_ratio: setup.plan_friction_ratio,
+        dt: setup.settings.dt,
+        half_steps: setup.settings.half_steps,
         half_steps_completed: result.replay.half_steps_completed,
         fell: result.replay.fell,
         fall_reason: result.replay.fall_reason.clone(),
@@ -511,8 +428,265 @@ pub fn run_scenario(
         detection,
         recovery,
         replay: Some(result),
-        planned: Some(model_gait),
+        planned: Some(setup.model_gait),
     })
+}
+
+impl Setup {
+    fn new(
+        scn: &Scenario,
+        plans: &mut PlanCache,
+        progress: &mut dyn FnMut(ScenarioProgress),
+    ) -> Result<Setup, ValidateError> {
+        let file = scn.path.display().to_string();
+        let spec = &scn.spec;
+        let robot = Robot::load_or_default(scn.robot_path.as_deref())?;
+        let planned = scenario_gait(scn, &robot, plans, progress)?;
+        let gait_desc = match &scn.gait_path {
+            Some(p) => p.display().to_string(),
+            None => format!(
+                "planned: T_s = {} s{}{}, constraint set {}",
+                planned.ts(),
+                spec.gait
+                    .speed
+                    .map(|v| format!(", speed {v} m/s"))
+                    .unwrap_or_default(),
+                spec.gait
+                    .swing_clearance
+                    .map(|c| format!(", swing clearance {c} m"))
+                    .unwrap_or_default(),
+                spec.gait.constraints.unwrap_or_default()
+            ),
+        };
+        let ratio = plan_friction_ratio(&planned);
+        let settings = scn.sim_settings(ratio, &crate::kinematics::size::Size::of(&robot));
+        // The simulated robot and the analytic model.
+        let link = scn.mismatch_link(&robot)?;
+        let (sim_robot, model_robot) = match (&spec.mismatch, link) {
+            (Some(m), Some(l)) => mismatched(&robot, l, m, m.mass),
+            _ => (robot.clone(), robot.clone()),
+        };
+        let model_gait = model_view(&model_robot, &planned, &file)?;
+        let perturbation = spec
+            .perturbation
+            .as_ref()
+            .map(|p| std::array::from_fn(|j| p.joint_velocity[j]));
+        Ok(Setup {
+            file,
+            robot,
+            planned,
+            gait_desc,
+            plan_friction_ratio: ratio,
+            settings,
+            link,
+            sim_robot,
+            model_gait,
+            perturbation,
+        })
+    }
+
+    /// Replays the scenario's gait (pushed if the scenario says so) at `settings` on the
+    /// simulated robot, with predictions from the analytic model (not from the simulated robot).
+    fn run(
+        &self,
+        settings: &SimSettings,
+        model: &PlannedGait,
+        what: &str,
+        progress: &mut dyn FnMut(ScenarioProgress),
+    ) -> Result<Validation, ValidateError> {
+        let result = match self.perturbation {
+            Some(dq) => replay_with_progress(
+                &self.sim_robot,
+                &model.robot,
+                &Perturbed { inner: model, dq },
+                settings,
+                what,
+                progress,
+            ),
+            None => replay_with_progress(
+                &self.sim_robot,
+                &model.robot,
+                model,
+                settings,
+                what,
+                progress,
+            ),
+        };
+        result.map_err(|source| ValidateError::Sim {
+            file: self.file.clone(),
+            source,
+        })
+    }
+}
+
+/// One replay, its start, steps and end reported to `progress`.
+fn replay_with_progress(
+    sim_robot: &Robot,
+    model: &Robot,
+    reference: &dyn Reference,
+    settings: &SimSettings,
+    what: &str,
+    progress: &mut dyn FnMut(ScenarioProgress),
+) -> Result<Validation, crate::sim::SimError> {
+    progress(ScenarioProgress::Replay {
+        what,
+        half_steps: settings.half_steps,
+        ts: reference.ts(),
+        dt: settings.dt,
+    });
+    let result = replay_and_compare(sim_robot, model, reference, settings, &mut |k, t| {
+        progress(ScenarioProgress::Step {
+            half_step: k,
+            t_half: t,
+        })
+    });
+    if let Ok(v) = &result {
+        progress(ScenarioProgress::ReplayDone {
+            half_steps_completed: v.replay.half_steps_completed,
+            fell: v.replay.fell,
+        });
+    }
+    result
+}
+
+/// The scenario's gait: a gait directory, or planned (through the cache).
+fn scenario_gait(
+    scn: &Scenario,
+    robot: &Robot,
+    plans: &mut PlanCache,
+    progress: &mut dyn FnMut(ScenarioProgress),
+) -> Result<PlannedGait, ValidateError> {
+    let file = scn.path.display().to_string();
+    match (&scn.gait_path, scn.spec.gait.ts) {
+        (Some(p), _) => Ok(PlannedGait::load(p)
+            .map_err(|source| ValidateError::Gait { file, source })?
+            .0),
+        (None, Some(ts)) => plans.get(
+            robot,
+            PlanSpec {
+                ts,
+                speed: scn.spec.gait.speed,
+                clearance: scn.spec.gait.swing_clearance,
+                constraints: scn.spec.gait.constraints.unwrap_or_default(),
+            },
+            &file,
+            progress,
+        ),
+        (None, None) => Err(ScenarioError::Invalid {
+            file,
+            key: "gait".into(),
+            problem: "give `file` (a gait directory) or `ts` (plan it)".into(),
+        }
+        .into()),
+    }
+}
+
+/// (simulated robot, analytic model) with the mismatch applied at mass factor `mass` on the
+/// side the scenario names.
+fn mismatched(
+    robot: &Robot,
+    link: usize,
+    m: &crate::validate::scenario::Mismatch,
+    mass: f64,
+) -> (Robot, Robot) {
+    match m.side {
+        MismatchSide::Model => (robot.clone(), perturbed(robot, link, m, mass)),
+        MismatchSide::Simulator => (perturbed(robot, link, m, mass), robot.clone()),
+    }
+}
+
+/// The convergence study: the scenario rerun at each of its `convergence` time steps.
+fn convergence_study(
+    scn: &Scenario,
+    setup: &Setup,
+    progress: &mut dyn FnMut(ScenarioProgress),
+) -> Result<Option<Convergence>, ValidateError> {
+    if scn.spec.convergence.is_empty() {
+        return Ok(None);
+    }
+    let mut rows = Vec::new();
+    for &dt in &scn.spec.convergence {
+        let st = setup.settings.clone().with_dt(dt);
+        let r = setup.run(&st, &setup.model_gait, "convergence study", progress)?;
+        rows.push(ConvergenceRow {
+            dt,
+            metrics: metric_map(&r),
+            half_steps_completed: r.replay.half_steps_completed,
+        });
+    }
+    Ok(Some(convergence_summary(rows, setup.settings.dt)))
+}
+
+/// The detection study: the mismatch at each `detect` factor; the smallest one that fails a
+/// tolerance.
+fn detection_study(
+    scn: &Scenario,
+    setup: &Setup,
+    progress: &mut dyn FnMut(ScenarioProgress),
+) -> Result<Option<Detection>, ValidateError> {
+    let (Some(m), Some(l)) = (&scn.spec.mismatch, setup.link) else {
+        return Ok(None);
+    };
+    if m.detect.is_empty() {
+        return Ok(None);
+    }
+    let mut rows = Vec::new();
+    for &factor in &m.detect {
+        let (sim_r, model_r) = mismatched(&setup.robot, l, m, factor);
+        // The model drives the feed-forward as well as the predictions, so each factor is
+        // simulated anew.
+        let g = model_view(&model_r, &setup.planned, &setup.file)?;
+        let what = format!("detection, mass ×{factor}");
+        let r = replay_with_progress(&sim_r, &g.robot, &g, &setup.settings, &what, progress)
+            .map_err(|source| ValidateError::Sim {
+                file: setup.file.clone(),
+                source,
+            })?;
+        let v = judge(&scn.spec.tolerances, &metric_map(&r));
+        let failing: Vec<String> = v
+            .iter()
+            .filter(|x| !x.pass)
+            .map(|x| x.metric.clone())
+            .collect();
+        rows.push(DetectionRow {
+            factor,
+            detected: !failing.is_empty() || r.replay.fell,
+            failing,
+        });
+    }
+    let smallest = rows
+        .iter()
+        .filter(|r| r.detected)
+        .map(|r| (r.factor - 1.0).abs())
+        .fold(None, |a: Option<f64>, b| Some(a.map_or(b, |a| a.min(b))));
+    Ok(Some(Detection {
+        link: setup.robot.links[l].name.clone(),
+        rows,
+        smallest_detected: smallest,
+    }))
+}
+
+/// Push recovery: the pushed run against the same run without the push.
+fn recovery_study(
+    setup: &Setup,
+    result: &Validation,
+    progress: &mut dyn FnMut(ScenarioProgress),
+) -> Result<Recovery, ValidateError> {
+    // The same run without the push sets the level the tracking must come back to.
+    let g = &setup.model_gait;
+    let unperturbed = replay_with_progress(
+        &setup.sim_robot,
+        &g.robot,
+        g,
+        &setup.settings,
+        "the run without the push",
+        progress,
+    )
+    .map_err(|source| ValidateError::Sim {
+        file: setup.file.clone(),
+        source,
+    })?;
+    Ok(recovery_summary(result, &unperturbed))
 }
 
 /// The planned parameters seen by another model of the robot: same postures and intermediate
@@ -527,7 +701,7 @@ fn model_view(
     }
     let settings = crate::gait::GaitSettings {
         ts: planned.ts(),
-        ..crate::gait::GaitSettings::default()
+        ..crate::gait::GaitSettings::for_robot(model)
     };
     let half_step = HalfStep::build(model, &settings, &planned.params).map_err(|source| {
         ValidateError::Mismatch {
@@ -542,7 +716,7 @@ fn model_view(
     })
 }
 
-fn convergence_summary(rows: Vec<ConvergenceRow>) -> Convergence {
+fn convergence_summary(rows: Vec<ConvergenceRow>, nominal_dt: f64) -> Convergence {
     let pts: Vec<(f64, f64)> = rows
         .iter()
         .filter_map(|r| {
@@ -597,12 +771,49 @@ fn convergence_summary(rows: Vec<ConvergenceRow>) -> Convergence {
             100.0 * last_gain
         )
     };
+    let (impacts_converge, impact_note) = impact_convergence(&sorted, nominal_dt);
     Convergence {
-        rows,
         observed_order: order,
         monotone,
+        impacts_converge,
         note,
+        impact_note,
+        rows,
     }
+}
+
+/// The impact errors across the time steps (`sorted` coarsest first): at the finest step at
+/// most half their value at the scenario's own step `nominal_dt`, and at no finer step above
+/// it; and where they stop improving.
+fn impact_convergence(sorted: &[&ConvergenceRow], nominal_dt: f64) -> (bool, String) {
+    let mut ok = sorted.len() >= 2;
+    let mut parts = Vec::new();
+    for key in IMPACT_METRICS {
+        let vals: Vec<(f64, f64)> = sorted
+            .iter()
+            .filter_map(|r| r.metrics.get(key).copied().flatten().map(|v| (r.dt, v)))
+            .collect();
+        let reference = vals.iter().copied().min_by(|a, b| {
+            (a.0 - nominal_dt)
+                .abs()
+                .total_cmp(&(b.0 - nominal_dt).abs())
+        });
+        let (Some(r), Some(last)) = (reference, vals.last()) else {
+            ok = false;
+            continue;
+        };
+        let finer: Vec<&(f64, f64)> = vals.iter().filter(|v| v.0 < r.0).collect();
+        let best = vals
+            .iter()
+            .copied()
+            .fold(r, |a, b| if b.1 < a.1 { b } else { a });
+        ok &= !finer.is_empty() && last.1 <= 0.5 * r.1 && finer.iter().all(|v| v.1 <= r.1);
+        parts.push(format!(
+            "`{key}` {:.3} at {} s → {:.3} at {} s (smallest {:.3} at {} s)",
+            r.1, r.0, last.1, last.0, best.1, best.0
+        ));
+    }
+    (ok, parts.join("; "))
 }
 
 /// RMS joint tracking error of each half step (rad).

@@ -3,6 +3,7 @@
 //! initial perturbation, and the tolerance of each metric. Unknown keys and bad values are
 //! rejected with the file, the key and the reason.
 
+use crate::sim::SimSettings;
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -37,6 +38,32 @@ pub struct ScenarioFile {
     /// Time-step convergence study: the same run at each of these steps (s).
     #[serde(default)]
     pub convergence: Vec<f64>,
+    /// A drop test of the impact map alone instead of a walk (see [`DropSpec`]).
+    pub drop: Option<DropSpec>,
+}
+
+/// The drop test: `states` seeded landings from touchdown postures near the gait's (its seven
+/// posture parameters moved by up to `posture_spread` of the leg reach, and by up to
+/// `posture_spread` rad for the angles), joint rates uniform in ±`joint_rate`, the landing sole
+/// flat, moving down at a speed in `approach_speed` and sideways at up to `tangential_speed`,
+/// without rotating; the base twist follows, and the old stance foot must rise. The robot is
+/// passive (no joint torque) and flies `flight` seconds before the landing.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DropSpec {
+    pub states: usize,
+    pub seed: u64,
+    /// [lowest, highest] approach speed of the landing sole (m/s).
+    pub approach_speed: [f64; 2],
+    #[serde(default)]
+    pub tangential_speed: f64,
+    /// Largest |q̇_k| (rad/s).
+    #[serde(default)]
+    pub joint_rate: f64,
+    #[serde(default)]
+    pub posture_spread: f64,
+    /// Time in flight before the landing (s); at least the post-impact fit's duration.
+    pub flight: f64,
 }
 
 /// The gait to replay.
@@ -49,6 +76,8 @@ pub struct GaitSpec {
     pub ts: Option<f64>,
     /// … and optional average speed (m/s) …
     pub speed: Option<f64>,
+    /// … and swing-foot clearance (m; default `GaitSettings::for_robot`'s) …
+    pub swing_clearance: Option<f64>,
     /// … and constraint set (`full`, the default, or `paper`).
     pub constraints: Option<crate::gait::ConstraintSet>,
 }
@@ -66,6 +95,8 @@ pub struct SimSpec {
     pub kp: Option<f64>,
     pub kd: Option<f64>,
     pub half_steps: Option<usize>,
+    /// Measure impacts with the passive controller (the default) or track through them.
+    pub passive_impacts: Option<bool>,
 }
 
 /// Which side of the comparison is perturbed.
@@ -112,6 +143,77 @@ pub struct Perturbation {
     /// Added to the initial joint rates (rad/s), joints 1..12, model labelling. The stance
     /// foot stays at rest; the targets are not perturbed, so PD tracking must absorb it.
     pub joint_velocity: Vec<f64>,
+}
+
+/// Bounds of a drop test: (field, problem) of the first value out of them.
+fn check_drop(d: &DropSpec) -> Result<(), (&'static str, String)> {
+    if !(1..=1000).contains(&d.states) {
+        return Err(("states", format!("must be in 1..=1000, got {}", d.states)));
+    }
+    let [lo, hi] = d.approach_speed;
+    if !(lo.is_finite() && hi.is_finite() && 0.0 < lo && lo <= hi && hi <= 10.0) {
+        return Err((
+            "approach_speed",
+            format!("need 0 < lowest ≤ highest ≤ 10 m/s, got [{lo}, {hi}]"),
+        ));
+    }
+    for (key, v, max) in [
+        ("tangential_speed", d.tangential_speed, 10.0),
+        ("joint_rate", d.joint_rate, 100.0),
+        ("posture_spread", d.posture_spread, 0.2),
+    ] {
+        if !(v.is_finite() && (0.0..=max).contains(&v)) {
+            return Err((key, format!("must be in [0, {max}], got {v}")));
+        }
+    }
+    if !(d.flight.is_finite() && d.flight > 0.0 && d.flight <= 1.0) {
+        return Err(("flight", format!("must be in (0, 1] s, got {}", d.flight)));
+    }
+    Ok(())
+}
+
+/// Accepted model-mismatch scale factors (mass, inertia, centre of mass, `detect`).
+pub const MISMATCH_FACTOR_RANGE: (f64, f64) = (0.01, 100.0);
+/// Largest |initial joint-rate perturbation| (rad/s).
+pub const MAX_PUSH: f64 = 100.0;
+
+/// A scenario name is its report directory's name: letters, digits, `_` and `-`, not empty, at
+/// most 100 characters (so a report can never be written outside the report root).
+pub fn check_name(name: &str) -> Result<(), String> {
+    if name.is_empty() {
+        return Err("must not be empty (it names the report directory)".into());
+    }
+    if name.len() > 100 {
+        return Err(format!("{} characters, at most 100", name.len()));
+    }
+    if let Some(c) = name
+        .chars()
+        .find(|c| !(c.is_ascii_alphanumeric() || *c == '_' || *c == '-'))
+    {
+        return Err(format!(
+            "`{name}` contains `{}`: a name is letters, digits, `_` and `-` (it names the report directory)",
+            c.escape_default()
+        ));
+    }
+    Ok(())
+}
+
+/// Scenarios of one run must have different names (each writes `<root>/<name>/`).
+pub fn check_unique_names(scenarios: &[Scenario]) -> Result<(), ScenarioError> {
+    for (i, a) in scenarios.iter().enumerate() {
+        if let Some(b) = scenarios[..i].iter().find(|b| b.spec.name == a.spec.name) {
+            return Err(ScenarioError::Invalid {
+                file: a.path.display().to_string(),
+                key: "name".into(),
+                problem: format!(
+                    "`{}` is also the name of {}: each scenario writes the report directory of its name",
+                    a.spec.name,
+                    b.path.display()
+                ),
+            });
+        }
+    }
+    Ok(())
 }
 
 /// A scenario file that cannot be used.
@@ -163,6 +265,9 @@ impl Scenario {
             key: key.to_string(),
             problem,
         };
+        if let Err(problem) = check_name(&spec.name) {
+            return Err(bad("name", problem));
+        }
         let base = path.parent().unwrap_or(Path::new("."));
         match (&spec.gait.file, spec.gait.ts) {
             (Some(_), Some(_)) => {
@@ -177,15 +282,21 @@ impl Scenario {
                     "give `file` (a gait directory) or `ts` (plan it)".into(),
                 ))
             }
-            (Some(_), None) if spec.gait.speed.is_some() => {
+            (Some(_), None) if spec.gait.swing_clearance.is_some() => {
                 return Err(bad(
-                    "gait.speed",
+                    "gait.swing_clearance",
                     "only meaningful when the gait is planned (`ts`)".into(),
                 ))
             }
             (Some(_), None) if spec.gait.constraints.is_some() => {
                 return Err(bad(
                     "gait.constraints",
+                    "only meaningful when the gait is planned (`ts`)".into(),
+                ))
+            }
+            (Some(_), None) if spec.gait.speed.is_some() => {
+                return Err(bad(
+                    "gait.speed",
                     "only meaningful when the gait is planned (`ts`)".into(),
                 ))
             }
@@ -201,6 +312,24 @@ impl Scenario {
         };
         positive("gait.ts", spec.gait.ts)?;
         positive("gait.speed", spec.gait.speed)?;
+        if let Some(ts) = spec.gait.ts {
+            let settings = crate::gait::GaitSettings {
+                ts,
+                ..Default::default()
+            };
+            settings.validate().map_err(|e| bad("gait.ts", e.problem))?;
+        }
+        if let Some(v) = spec.gait.speed {
+            crate::plan::check_speed(v).map_err(|e| bad("gait.speed", e))?;
+        }
+        if let Some(c) = spec.gait.swing_clearance {
+            if !(c.is_finite() && c >= 0.0) {
+                return Err(bad(
+                    "gait.swing_clearance",
+                    format!("must be ≥ 0 (m), got {c}"),
+                ));
+            }
+        }
         let s = &spec.sim;
         positive("sim.dt", s.dt)?;
         positive("sim.friction", s.friction)?;
@@ -223,40 +352,49 @@ impl Scenario {
         if s.half_steps == Some(0) {
             return Err(bad("sim.half_steps", "must be at least 1".into()));
         }
+        use crate::sim::settings::{MAX_CONTACT_DT, MIN_DT};
         if let Some(dt) = s.dt {
-            if dt > 0.01 {
+            if dt > MAX_CONTACT_DT {
                 return Err(bad(
                     "sim.dt",
-                    format!("{dt} s is too coarse for contact (at most 0.01 s)"),
+                    format!("{dt} s is too coarse for contact (at most {MAX_CONTACT_DT} s)"),
                 ));
             }
         }
         for (k, dt) in spec.convergence.iter().enumerate() {
-            if !(dt.is_finite() && *dt > 0.0 && *dt <= 0.01) {
+            if !(dt.is_finite() && *dt >= MIN_DT && *dt <= MAX_CONTACT_DT) {
                 return Err(bad(
                     &format!("convergence[{k}]"),
-                    format!("time step must be in (0, 0.01] s, got {dt}"),
+                    format!("time step must be in [{MIN_DT:e}, {MAX_CONTACT_DT}] s, got {dt}"),
                 ));
             }
         }
         if let Some(m) = &spec.mismatch {
+            let (lo, hi) = MISMATCH_FACTOR_RANGE;
+            let factor_ok = |v: f64| v.is_finite() && (lo..=hi).contains(&v);
             for (key, v) in [
                 ("mismatch.mass", m.mass),
                 ("mismatch.inertia", m.inertia),
                 ("mismatch.com", m.com),
             ] {
-                if !(v.is_finite() && v > 0.0) {
-                    return Err(bad(key, format!("scale factor must be positive, got {v}")));
-                }
-            }
-            for (k, v) in m.detect.iter().enumerate() {
-                if !(v.is_finite() && *v > 0.0) {
+                if !factor_ok(v) {
                     return Err(bad(
-                        &format!("mismatch.detect[{k}]"),
-                        format!("scale factor must be positive, got {v}"),
+                        key,
+                        format!("scale factor must be in [{lo}, {hi}], got {v}"),
                     ));
                 }
             }
+            for (k, v) in m.detect.iter().enumerate() {
+                if !factor_ok(*v) {
+                    return Err(bad(
+                        &format!("mismatch.detect[{k}]"),
+                        format!("scale factor must be in [{lo}, {hi}], got {v}"),
+                    ));
+                }
+            }
+        }
+        if let Some(d) = &spec.drop {
+            check_drop(d).map_err(|(key, problem)| bad(&format!("drop.{key}"), problem))?;
         }
         if let Some(p) = &spec.perturbation {
             let v = &p.joint_velocity;
@@ -266,14 +404,25 @@ impl Scenario {
                     format!("need 12 values, got {}", v.len()),
                 ));
             }
-            if let Some(x) = v.iter().find(|x| !x.is_finite()) {
+            if let Some((k, x)) = v
+                .iter()
+                .enumerate()
+                .find(|(_, x)| !(x.is_finite() && x.abs() <= MAX_PUSH))
+            {
                 return Err(bad(
-                    "perturbation.joint_velocity",
-                    format!("{x} is not finite"),
+                    &format!("perturbation.joint_velocity[{k}]"),
+                    format!("{x} is not a finite rate within ±{MAX_PUSH} rad/s"),
                 ));
             }
         }
+        let known = crate::validate::metrics::metric_names();
         for (k, v) in &spec.tolerances {
+            if !known.iter().any(|m| m == k) {
+                return Err(bad(
+                    &format!("tolerances.{k}"),
+                    format!("unknown metric; the metrics are: {}", known.join(", ")),
+                ));
+            }
             if !(v.is_finite() && *v >= 0.0) {
                 return Err(bad(
                     &format!("tolerances.{k}"),
@@ -281,12 +430,68 @@ impl Scenario {
                 ));
             }
         }
-        Ok(Scenario {
+        let scn = Scenario {
             path: path.to_path_buf(),
             robot_path: spec.robot.as_ref().map(|r| base.join(r)),
             gait_path: spec.gait.file.as_ref().map(|g| base.join(g)),
             spec,
-        })
+        };
+        // Every simulator bound (friction, gains, half steps, …) as the replay will check it,
+        // with the largest friction ratio a plan can need standing in for the plan's.
+        // Gains at SPEJBL's size: the robot is not loaded yet; scaled defaults stay far inside the
+        // bounds for any biped (k_p ≤ 1e6 N·m/rad is a 7-tonne robot with 3 m legs).
+        let unit = crate::kinematics::size::Size {
+            length: 1.0,
+            width: 1.0,
+            mass: 1.0,
+        };
+        scn.sim_settings(1.0, &unit)
+            .validate()
+            .map_err(|e| match e {
+                crate::sim::SimError::Settings { field, problem } => {
+                    bad(&format!("sim.{field}"), problem)
+                }
+                other => bad("sim", other.to_string()),
+            })?;
+        Ok(scn)
+    }
+
+    /// The simulator settings of the scenario: the harness defaults with the `[sim]` keys
+    /// applied; `plan_friction_ratio` (the largest |F_t|/F_n the plan needs) scales
+    /// `friction_fraction_of_plan`.
+    /// The defaults are scaled to the robot's `size` ([`SimSettings::scaled`]); `[sim]` keys
+    /// are absolute.
+    pub fn sim_settings(
+        &self,
+        plan_friction_ratio: f64,
+        size: &crate::kinematics::size::Size,
+    ) -> SimSettings {
+        let mut settings = SimSettings::default().scaled(size);
+        let s = &self.spec.sim;
+        if let Some(v) = s.dt {
+            settings = settings.with_dt(v);
+        }
+        if let Some(v) = s.solver_iterations {
+            settings.solver_iterations = v;
+        }
+        if let Some(v) = s.half_steps {
+            settings.half_steps = v;
+        }
+        if let Some(v) = s.passive_impacts {
+            settings.passive_impacts = v;
+        }
+        settings.friction = match (s.friction, s.friction_fraction_of_plan) {
+            (Some(mu), _) => mu,
+            (None, Some(f)) => f * plan_friction_ratio,
+            (None, None) => settings.friction,
+        };
+        if s.kp.is_some() || s.kd.is_some() {
+            settings = settings.clone().with_gains(
+                s.kp.unwrap_or(settings.kp[0]),
+                s.kd.unwrap_or(settings.kd[0]),
+            );
+        }
+        settings
     }
 
     /// Resolves the mismatch link to an index, checking it exists on `robot`.
