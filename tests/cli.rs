@@ -1,6 +1,6 @@
 //! The command line's contract: names, columns, exit statuses and error messages.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
 fn gaitlab() -> Command {
@@ -470,6 +470,102 @@ fn optimize_with_the_paper_set_writes_a_dense_feasible_gait_that_rebuilds_exactl
     }
     println!("spline from gait.json vs samples.csv: {worst:.2e}");
     assert!(worst < 1e-11, "{worst}");
+    independent_dense_check(&dir);
+}
+
+/// The written gait checked densely without the planner's constraint code: the spline rebuilt
+/// from gait.json (`hermite`), sampled every 0.5 ms and every 10 µs in the last 2 ms before
+/// the impact, the impact instant included; torques and the stance reaction from `gaitlab
+/// dynamics` on those states; limits, sole and μ read from the gait directory's robot.toml and
+/// gait.json. Checks the joint-position, joint-velocity, torque, unilateral, friction and CoP
+/// families to the planner's stated tolerance (1e-6 of each row's scale).
+fn independent_dense_check(dir: &Path) {
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("gait.json")).unwrap()).unwrap();
+    let robot: toml::Table =
+        toml::from_str(&std::fs::read_to_string(dir.join("robot.toml")).unwrap()).unwrap();
+    let joints = robot["joint"].as_array().unwrap();
+    let lim = |j: usize, k: &str| joints[j][k].as_float().unwrap();
+    let foot = &robot["foot"];
+    let (w, l) = (foot["width"].as_float().unwrap(), foot["length"].as_float().unwrap());
+    let c: Vec<f64> = foot["center"].as_array().unwrap().iter().map(|v| v.as_float().unwrap()).collect();
+    let mu = json["settings"]["friction"].as_f64().unwrap();
+    let sp = &json["spline"];
+    let knots: Vec<f64> = serde_json::from_value(sp["knots"].clone()).unwrap();
+    let q: Vec<Vec<f64>> = serde_json::from_value(sp["q"].clone()).unwrap();
+    let dq: Vec<Vec<f64>> = serde_json::from_value(sp["dq"].clone()).unwrap();
+    let ts = knots[3];
+    let mut times: Vec<f64> = (0..=(ts / 5e-4).ceil() as usize).map(|k| (k as f64 * 5e-4).min(ts)).collect();
+    times.extend((1..200).map(|k| ts - k as f64 * 1e-5));
+    let tol = 1e-6;
+    let mut csv = String::new();
+    let head: Vec<String> = ["q", "dq", "ddq"]
+        .iter()
+        .flat_map(|p| (1..=12).map(move |j| format!("{p}{j}")))
+        .collect();
+    csv.push_str(&head.join(","));
+    csv.push('\n');
+    for &t in &times {
+        let k = (0..3).find(|&k| t <= knots[k + 1] || k == 2).unwrap();
+        let mut row = [0.0f64; 36];
+        for j in 0..12 {
+            let h = hermite(knots[k], knots[k + 1], q[k][j], q[k + 1][j], dq[k][j], dq[k + 1][j], t);
+            (row[j], row[12 + j], row[24 + j]) = (h[0], h[1], h[2]);
+            let half = 0.5 * (lim(j, "q_max") - lim(j, "q_min"));
+            let mid = 0.5 * (lim(j, "q_max") + lim(j, "q_min"));
+            assert!((h[0] - mid).abs() <= half * (1.0 + tol), "q{} = {} at t = {t}", j + 1, h[0]);
+            let dqm = lim(j, "dq_max");
+            assert!(h[1].abs() <= dqm * (1.0 + tol), "dq{} = {} at t = {t}", j + 1, h[1]);
+        }
+        let cells: Vec<String> = row.iter().map(|v| format!("{v:e}")).collect();
+        csv.push_str(&cells.join(","));
+        csv.push('\n');
+    }
+    let states = dir.join("dense_states.csv");
+    std::fs::write(&states, csv).unwrap();
+    let out = gaitlab()
+        .args(["dynamics", "-q", "--robot"])
+        .arg(dir.join("robot.toml"))
+        .arg("--input")
+        .arg(&states)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8(out.stdout).unwrap();
+    let cols = header(&text);
+    let col = |name: &str| cols.iter().position(|c| c == name).unwrap();
+    let weight = 2.1385 * 9.81;
+    let mut n = 0;
+    for (line, &t) in text.lines().skip(1).zip(&times) {
+        let v: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+        for j in 0..12 {
+            let tau = v[col(&format!("tau{}", j + 1))];
+            assert!(tau.abs() <= lim(j, "tau_max") * (1.0 + tol), "tau{} = {tau} at t = {t}", j + 1);
+        }
+        let (fx, fy, fz) = (v[col("fx")], v[col("fy")], v[col("fz")]);
+        assert!(fx > 0.0, "unilateral: fx = {fx} at t = {t}");
+        assert!((fy * fy + fz * fz).sqrt() - mu * fx <= tol * weight, "friction at t = {t}");
+        let (cy, cz) = (v[col("cop_y")], v[col("cop_z")]);
+        assert!((cy - c[0]).abs() <= 0.5 * w * (1.0 + tol), "CoP y = {cy} at t = {t}");
+        assert!((cz - c[1]).abs() <= 0.5 * l * (1.0 + tol), "CoP z = {cz} at t = {t}");
+        n += 1;
+    }
+    assert_eq!(n, times.len());
+}
+
+#[test]
+fn the_default_and_a_faster_optimum_pass_an_independent_dense_check() {
+    for (name, args) in [("dense-default", vec![]), ("dense-fast", vec!["--speed", "0.5"])] {
+        let dir = scratch(name);
+        let out = gaitlab()
+            .args(["optimize", "-q", "-o"])
+            .arg(&dir)
+            .args(&args)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{name}: {}", String::from_utf8_lossy(&out.stderr));
+        independent_dense_check(&dir);
+    }
 }
 
 #[test]
