@@ -56,6 +56,9 @@ edge() { # label args...
     shift
     out=$("$G" sweep -q --speeds 0.45 -o "$W/sweep" "$@" 2>/dev/null || true)
     v=$(echo "$out" | sed -n 's/^speed edge \([0-9.]*\) m\/s.*/\1/p')
+    # A max-speed solve that stopped short of certifying the edge reports the feasible speed it
+    # reached: a lower bound of the edge.
+    [ -n "$v" ] || v=$(echo "$out" | sed -n 's/.*at a feasible gait of \([0-9.]*\) m\/s.*/≥ \1 (not certified)/p')
     b=$(echo "$out" | sed -n 's/.*; binding: \(.*\)$/\1/p' | sed 's/ (.*//')
     echo "| $label | ${v:-none} | ${b:-—} |"
 }
