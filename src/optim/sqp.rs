@@ -261,6 +261,10 @@ pub struct SqpResult {
     pub qp_solves: usize,
     pub seconds: f64,
     pub log: Vec<IterationLog>,
+    /// The final quasi-Newton matrix B (row-major n×n), to warm-start a related solve
+    /// ([`solve_warm`]).
+    #[serde(skip)]
+    pub hessian: Vec<f64>,
 }
 
 impl SqpResult {
@@ -298,8 +302,22 @@ pub fn solve<P: Problem + ?Sized>(
     settings: &SqpSettings,
     progress: &mut dyn FnMut(&IterationLog),
 ) -> SqpResult {
+    solve_warm(p, x0, None, settings, progress)
+}
+
+/// [`solve`] with the quasi-Newton matrix started at `b0` (row-major n×n, e.g. the
+/// [`SqpResult::hessian`] of a solve of the same variables with fewer rows) instead of the
+/// initial approximation; ignored unless it is n×n, finite and positive definite.
+pub fn solve_warm<P: Problem + ?Sized>(
+    p: &mut P,
+    x0: Option<&[f64]>,
+    b0: Option<&[f64]>,
+    settings: &SqpSettings,
+    progress: &mut dyn FnMut(&IterationLog),
+) -> SqpResult {
     let start = Instant::now();
     let mut s = Sqp::new(p, settings, start);
+    s.warm_hessian = b0.filter(|b| b.len() == p.num_vars() * p.num_vars()).map(|b| b.to_vec());
     let outcome = match settings.validate() {
         Ok(()) => s.run(p, x0, progress),
         Err(e) => outcome(SqpStatus::NumericalFailure, e.to_string()),
@@ -782,6 +800,8 @@ struct Sqp<'s> {
     hess: Hessian,
     work: Workspace,
     info: Info,
+    /// A starting quasi-Newton matrix ([`solve_warm`]).
+    warm_hessian: Option<Vec<f64>>,
 }
 
 impl<'s> Sqp<'s> {
@@ -832,6 +852,7 @@ impl<'s> Sqp<'s> {
                 started: false,
                 log: Vec::new(),
             },
+            warm_hessian: None,
         }
     }
 
@@ -902,6 +923,12 @@ impl<'s> Sqp<'s> {
         }
         self.info.started = true;
         self.hess.init(p);
+        if let Some(b) = self.warm_hessian.take() {
+            self.hess.bfgs.set(&b);
+            if !self.hess.bfgs.is_positive_definite() {
+                self.hess.reset();
+            }
+        }
         self.data.scale = self.pts.cur.g.iter().fold(1.0f64, |a, v| a.max(v.abs()));
         self.merit.elastic = self.set.elastic_penalty_init * self.data.scale;
         self.update_kkt();
@@ -1575,6 +1602,7 @@ impl<'s> Sqp<'s> {
             qp_solves: self.info.qp_solves,
             seconds: self.info.start.elapsed().as_secs_f64(),
             log: self.info.log,
+            hessian: self.hess.bfgs.matrix().to_vec(),
         }
     }
 }

@@ -23,7 +23,7 @@ use crate::gait::evaluation::{evaluate, evaluate_at, GaitModel};
 use crate::gait::nlp::GaitProblem;
 use crate::gait::{GaitSettings, NP};
 use crate::model::Robot;
-use crate::optim::{solve, IterationLog, Problem, SqpStatus};
+use crate::optim::{solve_warm, IterationLog, Problem, SqpStatus};
 
 /// KKT tolerance (stationarity, complementarity) of the first solve on the uniform grid when
 /// refinement follows. Measured on the default plan: a tight first solve spends iterations
@@ -57,6 +57,9 @@ pub(super) fn plan(
     let (mut scale, mut kkt0) = (None, 1.0);
     let (mut iterations, mut evaluations, mut seconds) = (0, 0, 0.0);
     let (mut refinement_iterations, mut failures) = (0, 0);
+    // Each re-solve starts from the last solve's quasi-Newton matrix (same variables, same
+    // scaling; the added rows are few), except the retry after a numerical failure.
+    let mut warm: Option<Vec<f64>> = None;
     for round in 0.. {
         let layout = Layout::refined(&settings, &peaks, &ends);
         let mut model = GaitModel::with_layout(robot.clone(), settings.clone(), layout);
@@ -87,7 +90,7 @@ pub(super) fn plan(
             sqp.tol_stationarity = sqp.tol_stationarity.max(FIRST_SOLVE_TOL);
             sqp.tol_complementarity = sqp.tol_complementarity.max(FIRST_SOLVE_TOL);
         }
-        let result = solve(&mut problem, None, &sqp, progress);
+        let result = solve_warm(&mut problem, None, warm.as_deref(), &sqp, progress);
         iterations += result.iterations;
         evaluations += result.evaluations + result.derivative_evaluations;
         seconds += result.seconds;
@@ -125,6 +128,7 @@ pub(super) fn plan(
                     Some(PlanStatus::NearOptimal)
                 } else if failures == 0 && round < req.refinement_rounds {
                     failures += 1;
+                    warm = None;
                     None
                 } else {
                     Some(PlanStatus::Solver(result.status))
@@ -145,6 +149,9 @@ pub(super) fn plan(
                 seconds,
             };
             return Ok(draft.finish(robot, req));
+        }
+        if failures == 0 || result.status != SqpStatus::NumericalFailure {
+            warm = Some(result.hessian.clone());
         }
         peaks.extend(new_peaks);
         ends.extend(new_ends);
