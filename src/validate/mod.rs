@@ -11,6 +11,7 @@
 //! * [`report`] — the report directory of a scenario.
 //! * [`scenario`] — scenario files.
 
+pub mod baseline;
 pub mod compare;
 pub mod drop;
 pub mod figures;
@@ -20,6 +21,7 @@ pub mod output;
 pub mod report;
 pub mod run;
 pub mod scenario;
+pub mod sensitivity;
 
 pub use compare::{compare, ComparedStep, Comparison};
 pub use impact::ImpactComparison;

@@ -12,7 +12,9 @@ use crate::plan::reference::PlannedGait;
 use crate::plan::{optimize, PlanRequest};
 use crate::sim::reference::{PlannedImpact, RefSample, Reference};
 use crate::sim::settings::SimSettings;
-use crate::validate::scenario::{Expect, MismatchSide, Scenario, ScenarioError};
+use super::drop::{drop_test, DropError, DropTest};
+use super::sensitivity::{Quantity, Sensitivity, SensitivityRow};
+use crate::validate::scenario::{DropSpec, Expect, MismatchSide, Scenario, ScenarioError};
 use serde::Serialize;
 use std::collections::BTreeMap;
 
@@ -111,6 +113,10 @@ pub struct ScenarioOutcome {
     pub convergence: Option<Convergence>,
     pub detection: Option<Detection>,
     pub recovery: Option<Recovery>,
+    /// The detection table (a `[sensitivity]` scenario).
+    pub sensitivity: Option<Sensitivity>,
+    /// The drop test's states and errors (a `[drop]` scenario).
+    pub drop_test: Option<DropTest>,
     #[serde(skip)]
     pub replay: Option<Validation>,
     #[serde(skip)]
@@ -146,6 +152,12 @@ pub enum ValidateError {
         file: String,
         #[source]
         source: crate::gait::GaitError,
+    },
+    #[error("{file}: drop test: {source}")]
+    Drop {
+        file: String,
+        #[source]
+        source: DropError,
     },
     #[error("{file}: simulation: {source}")]
     Sim {
@@ -359,6 +371,8 @@ pub enum ScenarioProgress<'a> {
         half_steps_completed: usize,
         fell: bool,
     },
+    /// Drop test: `done` of its `states` dropped, at time step `dt`.
+    Drops { done: usize, states: usize, dt: f64 },
 }
 
 /// Everything a scenario replays: the gait, the simulated robot and the analytic model's view
@@ -386,6 +400,9 @@ pub fn run_scenario(
 ) -> Result<ScenarioOutcome, ValidateError> {
     let setup = Setup::new(scn, plans, progress)?;
     let spec = &scn.spec;
+    if let Some(d) = &spec.drop {
+        return drop_scenario(scn, setup, d, progress);
+    }
     let result = setup.run(&setup.settings, &setup.model_gait, "scenario run", progress)?;
     let metrics = metric_map(&result);
     let verdicts = judge(&spec.tolerances, &metrics);
@@ -398,15 +415,12 @@ pub fn run_scenario(
             .as_ref()
             .is_none_or(|c| c.monotone && c.impacts_converge);
     let detection = detection_study(scn, &setup, progress)?;
+    let sensitivity = sensitivity_study(scn, &setup, progress)?;
     let recovery = match &spec.perturbation {
         Some(_) => Some(recovery_study(&setup, &result, progress)?),
         None => None,
     };
-    let as_expected = match spec.expect {
-        Expect::Pass => passed,
-        Expect::Fail => !passed,
-        Expect::Report => true,
-    };
+    let as_expected = spec.expect.holds(passed);
     Ok(ScenarioOutcome {
         name: spec.name.clone(),
         description: spec.description.clone(),
@@ -427,7 +441,59 @@ pub fn run_scenario(
         convergence,
         detection,
         recovery,
+        sensitivity,
+        drop_test: None,
         replay: Some(result),
+        planned: Some(setup.model_gait),
+    })
+}
+
+/// A `[drop]` scenario: the drop test instead of a walk; its verdicts on the drop metrics, and
+/// every state must land and be measured.
+fn drop_scenario(
+    scn: &Scenario,
+    setup: Setup,
+    spec: &DropSpec,
+    progress: &mut dyn FnMut(ScenarioProgress),
+) -> Result<ScenarioOutcome, ValidateError> {
+    let dt = setup.settings.dt;
+    let test = drop_test(
+        &setup.sim_robot,
+        &setup.model_gait,
+        spec,
+        &setup.settings,
+        &mut |done, states| progress(ScenarioProgress::Drops { done, states, dt }),
+    )
+    .map_err(|source| ValidateError::Drop {
+        file: setup.file.clone(),
+        source,
+    })?;
+    let metrics: BTreeMap<_, _> = test.metrics().pairs().into_iter().collect();
+    let verdicts = judge(&scn.spec.tolerances, &metrics);
+    let passed = test.all_measured() && verdicts.iter().all(|v| v.pass);
+    Ok(ScenarioOutcome {
+        name: scn.spec.name.clone(),
+        description: scn.spec.description.clone(),
+        expect: scn.spec.expect,
+        robot: setup.robot.name.clone(),
+        gait: setup.gait_desc,
+        friction: setup.settings.friction,
+        plan_friction_ratio: setup.plan_friction_ratio,
+        dt,
+        half_steps: 0,
+        half_steps_completed: 0,
+        fell: false,
+        fall_reason: None,
+        metrics,
+        verdicts,
+        passed,
+        as_expected: scn.spec.expect.holds(passed),
+        convergence: None,
+        detection: None,
+        recovery: None,
+        sensitivity: None,
+        drop_test: Some(test),
+        replay: None,
         planned: Some(setup.model_gait),
     })
 }
@@ -664,6 +730,57 @@ fn detection_study(
         rows,
         smallest_detected: smallest,
     }))
+}
+
+/// The detection table: each link's mass, inertia and centre-of-mass error in the model, tried
+/// smallest first until a verdict fails (see [`super::sensitivity`]).
+fn sensitivity_study(
+    scn: &Scenario,
+    setup: &Setup,
+    progress: &mut dyn FnMut(ScenarioProgress),
+) -> Result<Option<Sensitivity>, ValidateError> {
+    let Some(spec) = &scn.spec.sensitivity else {
+        return Ok(None);
+    };
+    let mut rows = Vec::new();
+    for (l, link) in setup.robot.links.iter().enumerate() {
+        for q in Quantity::ALL {
+            let errors = q.errors(spec);
+            if errors.is_empty() {
+                continue;
+            }
+            let mut row = SensitivityRow {
+                link: link.name.clone(),
+                quantity: q,
+                smallest_detected: None,
+                failing: Vec::new(),
+                tried: 0,
+            };
+            for &e in errors {
+                let model_r = q.apply(&setup.robot, l, e);
+                let g = model_view(&model_r, &setup.planned, &setup.file)?;
+                let what = format!("detection table, {} {} {}", link.name, q.name(), q.format(e));
+                let r = replay_with_progress(&setup.sim_robot, &g.robot, &g, &setup.settings, &what, progress)
+                    .map_err(|source| ValidateError::Sim {
+                        file: setup.file.clone(),
+                        source,
+                    })?;
+                row.tried += 1;
+                let failing: Vec<String> = judge(&scn.spec.tolerances, &metric_map(&r))
+                    .into_iter()
+                    .filter(|v| !v.pass)
+                    .map(|v| v.metric)
+                    .collect();
+                if !failing.is_empty() || r.replay.fell {
+                    row.smallest_detected = Some(e);
+                    row.failing = failing;
+                    break;
+                }
+            }
+            rows.push(row);
+        }
+    }
+    Ok(Some(Sensitivity { rows }))
 }
 
 /// Push recovery: the pushed run against the same run without the push.
