@@ -91,6 +91,7 @@ pub(super) fn plan(
             sqp.tol_complementarity = sqp.tol_complementarity.max(FIRST_SOLVE_TOL);
         }
         let result = solve_warm(&mut problem, None, warm.as_deref(), &sqp, progress);
+        let warmed = warm.is_some();
         iterations += result.iterations;
         evaluations += result.evaluations + result.derivative_evaluations;
         seconds += result.seconds;
@@ -123,6 +124,13 @@ pub(super) fn plan(
             SqpStatus::Optimal if dense_ok => Some(PlanStatus::Optimal),
             SqpStatus::Optimal if last => Some(PlanStatus::InfeasibleBetweenGridPoints),
             SqpStatus::Optimal => None,
+            // A warm-started re-solve that fails is retried once from a fresh quasi-Newton
+            // matrix, feasible or not (the old matrix may not fit the new rows).
+            SqpStatus::NumericalFailure if warmed && failures == 0 && !(dense_ok && feasible) => {
+                failures += 1;
+                warm = None;
+                None
+            }
             SqpStatus::NumericalFailure if round > 0 && feasible => {
                 if dense_ok && result.kkt_error <= NEAR_OPTIMAL_KKT {
                     Some(PlanStatus::NearOptimal)
