@@ -2,17 +2,18 @@
 //! planner.
 
 use super::{
-    check_file_output, committed, emit, file_list, inputs_outside, robot, robot_label, settings,
-    start_params,
+    check_file_output, committed, emit, file_list, inputs_outside, plan_settings, robot,
+    robot_label, settings, start_params, PlannerArgs,
 };
 use super::progress::Progress;
 use anyhow::{Context, Result};
 use gaitlab::gait::evaluation::{evaluate as evaluate_params, GaitModel};
-use gaitlab::gait::figures::{criterion_vs_speed, gait_figures};
+use gaitlab::gait::figures::{criterion_vs_speed, gait_figures, ts_vs_speed};
 use gaitlab::gait::file::{write_gait_dir, GaitFile};
 use gaitlab::gait::initial::initial_guess;
 use gaitlab::gait::report::constraint_report;
-use gaitlab::gait::ParamFile;
+use gaitlab::gait::{ConstraintSet, GaitSettings, ParamFile};
+use gaitlab::plan::speed_edge::edge_report;
 use gaitlab::io::{write_atomic, OutputDir};
 use gaitlab::model::Robot;
 use gaitlab::plan::sweep::{parse_speeds, SweepPoint};
@@ -39,11 +40,16 @@ pub fn evaluate(
     path: &Option<PathBuf>,
     params: &Path,
     ts: f64,
+    constraints: &str,
     output: &Path,
     quiet: bool,
 ) -> Result<()> {
     let r = robot(path)?;
-    let s = settings(&r, ts)?;
+    let s = GaitSettings {
+        constraints: ConstraintSet::parse(constraints)
+            .map_err(|e| anyhow::anyhow!("--constraints: {e}"))?,
+        ..settings(&r, ts)?
+    };
     let p = ParamFile::load(params)?;
     let mut inputs = vec![params];
     inputs.extend(path.as_deref());
@@ -71,21 +77,19 @@ pub fn evaluate(
 /// `gaitlab optimize`: the optimal gait; the exit status tells the solver's outcome.
 pub fn optimize(
     path: &Option<PathBuf>,
-    (ts, swing_clearance): (f64, Option<f64>),
-    speed: Option<f64>,
+    planner: &PlannerArgs,
+    (speed, refinement_rounds): (Option<f64>, usize),
     from: Option<&Path>,
     output: &Path,
     quiet: bool,
 ) -> Result<ExitCode> {
     let r = robot(path)?;
-    let mut s = settings(&r, ts)?;
-    if let Some(c) = swing_clearance {
-        s.swing_clearance = c;
-        s.validate()?;
-    }
+    let (settings, ts_bounds) = plan_settings(&r, planner)?;
     let req = PlanRequest {
-        settings: s,
+        settings,
+        ts_bounds,
         speed,
+        refinement_rounds,
         start: from.map(start_params).transpose()?,
         ..PlanRequest::for_robot(&r)
     };
@@ -116,9 +120,13 @@ pub fn plan_gait(
     progress: &mut Progress,
 ) -> Result<(Plan, ExitCode, Vec<PathBuf>)> {
     let label = format!(
-        "planning the {} gait, T_s = {} s{}",
+        "planning the {} gait, {}, constraint set {}{}",
         r.name,
-        req.settings.ts,
+        match req.ts_bounds {
+            Some((a, b)) => format!("T_s free in [{a}, {b}] s from {}", req.settings.ts),
+            None => format!("T_s = {} s", req.settings.ts),
+        },
+        req.settings.constraints,
         req.speed
             .map(|v| format!(", speed {v} m/s"))
             .unwrap_or_default()
@@ -131,29 +139,33 @@ pub fn plan_gait(
     files.extend(gait_figures(output, r, &plan.evaluation)?);
     print!("{}", constraint_report(r, &plan.evaluation));
     println!(
-        "solver: {} ({}) after {} iterations, {} evaluations, {:.2} s",
-        plan.result.status,
+        "solver: {} ({}) after {} iterations ({} in {} dense-refinement rounds), {} evaluations, {:.2} s",
+        plan.status,
         plan.result.message,
-        plan.result.iterations,
-        plan.result.evaluations + plan.result.derivative_evaluations,
-        plan.result.seconds
+        plan.iterations,
+        plan.refinement_iterations,
+        plan.refinement_rounds,
+        plan.evaluations,
+        plan.seconds
     );
-    let code = ExitCode::from(plan.result.status.exit_code() as u8);
+    let code = ExitCode::from(plan.status.exit_code() as u8);
     Ok((plan, code, files))
 }
 
 /// `gaitlab sweep`: optimal gaits at imposed speeds, the table, the figure and the top speed.
 pub fn sweep(
     path: &Option<PathBuf>,
-    ts: f64,
+    planner: &PlannerArgs,
     speeds: &str,
     output: &Path,
     quiet: bool,
 ) -> Result<()> {
     let r = robot(path)?;
     let speeds = parse_speeds(speeds)?;
+    let (settings, ts_bounds) = plan_settings(&r, planner)?;
     let req = PlanRequest {
-        settings: settings(&r, ts)?,
+        settings,
+        ts_bounds,
         ..PlanRequest::for_robot(&r)
     };
     let inputs: Vec<&Path> = path.iter().map(|p| p.as_path()).collect();
@@ -161,9 +173,14 @@ pub fn sweep(
     let out = OutputDir::begin(output)?;
     let mut progress = Progress::new(quiet);
     progress.line(&format!(
-        "sweeping {} speeds on {} (T_s = {ts} s, two threads)",
+        "sweeping {} speeds on {} ({}, constraint set {}, two threads)",
         speeds.len(),
-        r.name
+        r.name,
+        match ts_bounds {
+            Some((a, b)) => format!("T_s free in [{a}, {b}] s"),
+            None => format!("T_s = {} s", req.settings.ts),
+        },
+        req.settings.constraints
     ));
     let bar = progress.sweep(speeds.len());
     let result = gaitlab::plan::sweep::sweep(&r, &speeds, &req, &|p| bar.point(p));
@@ -189,25 +206,27 @@ pub fn sweep(
     };
     // With no feasible speed there is no curve to draw: the table says what happened.
     let feasible = pts(&ok);
+    let mut files = Vec::new();
     if !feasible.is_empty() {
-        criterion_vs_speed(
+        files = criterion_vs_speed(
             out.path(),
             &r.name,
             &feasible,
             &bad.iter().map(|p| p.speed).collect::<Vec<_>>(),
         )?;
+        if let Some((lo, hi)) = ts_bounds {
+            let ts: Vec<(f64, f64)> = ok.iter().map(|p| (p.speed, p.ts)).collect();
+            files.extend(ts_vs_speed(out.path(), &r.name, &ts, (lo, hi))?);
+        }
     }
-    out.commit()?;
+    let files = committed(out, files)?;
     print!("{}", result.to_csv());
     match result.max_feasible_speed {
-        Some(v) => println!(
-            "highest feasible speed {v:.3} m/s, limited by {}",
-            result
-                .limiting_family
-                .map(|f| f.description())
-                .unwrap_or("no active family")
-        ),
-        None => println!("no speed was feasible"),
+        Some(v) => println!("highest feasible requested speed {v:.3} m/s"),
+        None => println!("no requested speed was feasible"),
+    }
+    if let Some(e) = &result.edge {
+        print!("{}", edge_report(e));
     }
     if !quiet {
         eprintln!(
@@ -217,7 +236,7 @@ pub fn sweep(
             if feasible.is_empty() {
                 String::from(" (no figure: no feasible speed)")
             } else {
-                format!(", {}/criterion_vs_speed.png/.svg", output.display())
+                format!(", {}", file_list(&files))
             }
         );
     }

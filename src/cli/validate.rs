@@ -14,7 +14,7 @@ use gaitlab::sim::SimSettings;
 use gaitlab::validate::baseline::{change_table, Baseline};
 use gaitlab::validate::replay_and_compare;
 use gaitlab::validate::report::{verdict_table, write_report};
-use gaitlab::validate::run::{check_inputs, run_scenario, PlanCache};
+use gaitlab::validate::run::{check_inputs, run_scenario, PlanCache, PlanSpec};
 use gaitlab::validate::scenario::{check_unique_names, Scenario};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -218,7 +218,16 @@ pub fn main_job(quiet: bool) -> Result<ExitCode> {
     let (plan, code, gait_files) = plan_gait(&r, &req, &gait_dir, &mut progress)?;
     let scn = Scenario::parse(NOMINAL, Path::new("scenarios/nominal.toml"))?;
     let mut plans = PlanCache::default();
-    plans.insert(&r, req.settings.ts, None, PlannedGait::from_plan(&r, &plan));
+    plans.insert(
+        &r,
+        PlanSpec {
+            ts: req.settings.ts,
+            speed: None,
+            clearance: None,
+            constraints: req.settings.constraints,
+        },
+        PlannedGait::from_plan(&r, &plan),
+    );
     progress.line(&format!("validating in rapier: scenario {}", scn.spec.name));
     let outcome = run_scenario(&scn, &mut plans, &mut progress.scenario(&scn.spec.name))?;
     progress.finish();

@@ -5,6 +5,7 @@
 
 use super::{replay_and_compare, Validation};
 use crate::gait::half_step::HalfStep;
+use crate::gait::ConstraintSet;
 use crate::model::{Robot, NJ};
 use crate::optim::IterationLog;
 use crate::plan::reference::PlannedGait;
@@ -170,7 +171,18 @@ pub enum ValidateError {
     },
 }
 
-/// Plans are reused across the scenarios of one run (keyed by robot, T_s and speed).
+/// What a scenario's `[gait]` asks to plan (beside the robot).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlanSpec {
+    pub ts: f64,
+    pub speed: Option<f64>,
+    /// Swing clearance (m); `None`: the robot's default.
+    pub clearance: Option<f64>,
+    pub constraints: ConstraintSet,
+}
+
+/// Plans are reused across the scenarios of one run (keyed by robot, T_s, speed, swing
+/// clearance and constraint set).
 #[derive(Default)]
 pub struct PlanCache {
     plans: BTreeMap<String, PlannedGait>,
@@ -180,13 +192,17 @@ impl PlanCache {
     fn get(
         &mut self,
         robot: &Robot,
-        ts: f64,
-        speed: Option<f64>,
-        clearance: Option<f64>,
+        spec: PlanSpec,
         file: &str,
         progress: &mut dyn FnMut(ScenarioProgress),
     ) -> Result<PlannedGait, ValidateError> {
-        let key = Self::key(robot, ts, speed) + &format!("|{clearance:?}");
+        let PlanSpec {
+            ts,
+            speed,
+            clearance,
+            constraints,
+        } = spec;
+        let key = Self::key(robot, &spec);
         if let Some(p) = self.plans.get(&key) {
             return Ok(p.clone());
         }
@@ -200,6 +216,7 @@ impl PlanCache {
             ..PlanRequest::for_robot(robot)
         };
         req.settings.ts = ts;
+        req.settings.constraints = constraints;
         if let Some(c) = clearance {
             req.settings.swing_clearance = c;
         }
@@ -211,11 +228,14 @@ impl PlanCache {
             file: file.into(),
             source,
         })?;
-        if plan.evaluation.max_violation > crate::gait::report::FEASIBILITY_TOL {
+        if !plan.evaluation.is_feasible() {
             return Err(ValidateError::Infeasible {
                 file: file.into(),
-                status: plan.result.status.to_string(),
-                violation: plan.evaluation.max_violation,
+                status: plan.status.to_string(),
+                violation: plan
+                    .evaluation
+                    .max_violation
+                    .max(plan.evaluation.dense.max_violation),
             });
         }
         let planned = PlannedGait::from_plan(robot, &plan);
@@ -223,15 +243,21 @@ impl PlanCache {
         Ok(planned)
     }
 
-    /// The whole robot description, T_s and the speed identify a plan.
-    fn key(robot: &Robot, ts: f64, speed: Option<f64>) -> String {
-        format!("{}|{ts}|{speed:?}", robot.to_toml())
+    /// The whole robot description and the plan's spec identify a plan.
+    fn key(robot: &Robot, spec: &PlanSpec) -> String {
+        format!(
+            "{}|{}|{:?}|{:?}|{}",
+            robot.to_toml(),
+            spec.ts,
+            spec.speed,
+            spec.clearance,
+            spec.constraints
+        )
     }
 
     /// Seeds the cache with an already planned gait (the main job plans once, with progress).
-    pub fn insert(&mut self, robot: &Robot, ts: f64, speed: Option<f64>, planned: PlannedGait) {
-        self.plans
-            .insert(Self::key(robot, ts, speed) + "|None", planned);
+    pub fn insert(&mut self, robot: &Robot, spec: PlanSpec, planned: PlannedGait) {
+        self.plans.insert(Self::key(robot, &spec), planned);
     }
 }
 
@@ -489,7 +515,7 @@ impl Setup {
         let gait_desc = match &scn.gait_path {
             Some(p) => p.display().to_string(),
             None => format!(
-                "planned: T_s = {} s{}{}",
+                "planned: T_s = {} s{}{}, constraint set {}",
                 planned.ts(),
                 spec.gait
                     .speed
@@ -498,7 +524,8 @@ impl Setup {
                 spec.gait
                     .swing_clearance
                     .map(|c| format!(", swing clearance {c} m"))
-                    .unwrap_or_default()
+                    .unwrap_or_default(),
+                spec.gait.constraints.unwrap_or_default()
             ),
         };
         let ratio = plan_friction_ratio(&planned);
@@ -614,9 +641,12 @@ fn scenario_gait(
             .0),
         (None, Some(ts)) => plans.get(
             robot,
-            ts,
-            scn.spec.gait.speed,
-            scn.spec.gait.swing_clearance,
+            PlanSpec {
+                ts,
+                speed: scn.spec.gait.speed,
+                clearance: scn.spec.gait.swing_clearance,
+                constraints: scn.spec.gait.constraints.unwrap_or_default(),
+            },
             &file,
             progress,
         ),

@@ -92,8 +92,10 @@ pub struct GaitSpec {
     pub ts: Option<f64>,
     /// … and optional average speed (m/s) …
     pub speed: Option<f64>,
-    /// … and swing-foot clearance (m; default `GaitSettings::for_robot`'s).
+    /// … and swing-foot clearance (m; default `GaitSettings::for_robot`'s) …
     pub swing_clearance: Option<f64>,
+    /// … and constraint set (`full`, the default, or `paper`).
+    pub constraints: Option<crate::gait::ConstraintSet>,
 }
 
 /// Simulator settings; absent keys take the harness defaults.
@@ -383,6 +385,12 @@ impl Scenario {
             (Some(_), None) if spec.gait.swing_clearance.is_some() => {
                 return Err(bad(
                     "gait.swing_clearance",
+                    "only meaningful when the gait is planned (`ts`)".into(),
+                ))
+            }
+            (Some(_), None) if spec.gait.constraints.is_some() => {
+                return Err(bad(
+                    "gait.constraints",
                     "only meaningful when the gait is planned (`ts`)".into(),
                 ))
             }
