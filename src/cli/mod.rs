@@ -12,7 +12,7 @@ mod validate;
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
-use gaitlab::gait::{GaitSettings, ParamFile, NP};
+use gaitlab::gait::{ConstraintSet, GaitSettings, ParamFile, NP};
 use gaitlab::io::write_atomic;
 use gaitlab::model::Robot;
 use gaitlab::sim::SimSettings;
@@ -89,7 +89,7 @@ pub enum Command {
         #[arg(long, default_value_t = 15)]
         repeats: usize,
         /// Approximate duration of one batch (s).
-        #[arg(long, default_value_t = 0.05)]
+        #[arg(long, default_value_t = 0.05, allow_hyphen_values = true)]
         batch: f64,
     },
     /// Newton–Euler on states from CSV (q1..q12,dq1..dq12,ddq1..ddq12).
@@ -130,6 +130,9 @@ pub enum Command {
         params: PathBuf,
         #[arg(long, default_value_t = 0.58, allow_hyphen_values = true, value_parser = parse_ts)]
         ts: f64,
+        /// Constraint set whose families the table and the dense check cover: full or paper.
+        #[arg(long, default_value = "full")]
+        constraints: String,
         #[arg(short, long, default_value = "gait")]
         output: PathBuf,
     },
@@ -137,14 +140,27 @@ pub enum Command {
     Optimize {
         #[arg(long)]
         robot: Option<PathBuf>,
-        #[arg(long, default_value_t = 0.58, allow_hyphen_values = true, value_parser = parse_ts)]
-        ts: f64,
+        /// Half-step duration T_s (s), or `free` to optimise it with the parameters.
+        #[arg(long, default_value = "0.58", allow_hyphen_values = true, value_parser = parse_ts_or_free)]
+        ts: String,
+        /// Bounds of T_s when it is free, LOWER:UPPER (s).
+        #[arg(long)]
+        ts_bounds: Option<String>,
+        /// Constraint set: full (every family) or paper (eq. 16–25 as the paper lists them).
+        #[arg(long, default_value = "full")]
+        constraints: String,
+        /// Largest number of dense-check refinement rounds (0: the uniform grid only).
+        #[arg(long, default_value_t = gaitlab::plan::REFINEMENT_ROUNDS)]
+        refinement_rounds: usize,
+        /// Eq. (19): hip–ankle distance in double support at most this fraction of the reach.
+        #[arg(long)]
+        hip_reach: Option<f64>,
         /// Impose this average speed (m/s).
         #[arg(long, allow_hyphen_values = true, value_parser = parse_speed)]
         speed: Option<f64>,
         /// Least height of the swing sole in single support (m; default 0 for SPEJBL, 15 mm per
         /// metre of leg beyond SPEJBL's for larger robots).
-        #[arg(long)]
+        #[arg(long, allow_hyphen_values = true)]
         swing_clearance: Option<f64>,
         /// Start from a parameter file (TOML) or a gait directory / gait.json.
         #[arg(long)]
@@ -156,8 +172,15 @@ pub enum Command {
     Sweep {
         #[arg(long)]
         robot: Option<PathBuf>,
-        #[arg(long, default_value_t = 0.58, allow_hyphen_values = true, value_parser = parse_ts)]
-        ts: f64,
+        /// Half-step duration T_s (s), or `free` to optimise it at every speed.
+        #[arg(long, default_value = "0.58", allow_hyphen_values = true, value_parser = parse_ts_or_free)]
+        ts: String,
+        /// Bounds of T_s when it is free, LOWER:UPPER (s).
+        #[arg(long)]
+        ts_bounds: Option<String>,
+        /// Constraint set: full or paper.
+        #[arg(long, default_value = "full")]
+        constraints: String,
         /// Speeds as FROM:TO:STEP (inclusive) or a comma-separated list (m/s).
         #[arg(long, default_value = "0.30:0.75:0.05", allow_hyphen_values = true)]
         speeds: String,
@@ -180,7 +203,7 @@ pub enum Command {
         #[arg(long, value_name = "DIR")]
         baseline: Option<PathBuf>,
         /// Relative amount by which a metric may get worse against --baseline (0.1 = 10 %).
-        #[arg(long, default_value_t = gaitlab::validate::baseline::DEFAULT_WORSE_BY, value_parser = parse_fraction)]
+        #[arg(long, default_value_t = gaitlab::validate::baseline::DEFAULT_WORSE_BY, allow_hyphen_values = true, value_parser = parse_fraction)]
         worse_by: f64,
     },
     /// Run a study (plans and replays over a grid, one value at a time, or seeded samples);
@@ -291,10 +314,13 @@ fn parse_fraction(s: &str) -> Result<f64, String> {
 /// `--dt`: a simulator time step the replay accepts.
 fn parse_dt(s: &str) -> Result<f64, String> {
     let dt = number(s)?;
-    let max = gaitlab::sim::settings::MAX_CONTACT_DT;
-    if !(dt > 0.0 && dt <= max) {
+    let (min, max) = (
+        gaitlab::sim::settings::MIN_DT,
+        gaitlab::sim::settings::MAX_CONTACT_DT,
+    );
+    if !(dt >= min && dt <= max) {
         return Err(format!(
-            "the time step must be positive and at most {max} s (coarser steps let the feet bounce), got {dt}"
+            "the time step must be in [{min:e}, {max}] s (coarser steps let the feet bounce), got {dt}"
         ));
     }
     SimSettings::default()
@@ -429,31 +455,54 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             robot,
             params,
             ts,
+            constraints,
             output,
-        } => gait::evaluate(&robot, &params, ts, &output, quiet)?,
+        } => gait::evaluate(&robot, &params, ts, &constraints, &output, quiet)?,
         Command::Optimize {
             robot,
             ts,
+            ts_bounds,
+            constraints,
+            refinement_rounds,
+            hip_reach,
             speed,
             swing_clearance,
             from,
             output,
         } => {
+            let planner = PlannerArgs {
+                ts: &ts,
+                ts_bounds: ts_bounds.as_deref(),
+                constraints: &constraints,
+                hip_reach,
+                swing_clearance,
+            };
             return gait::optimize(
                 &robot,
-                (ts, swing_clearance),
-                speed,
+                &planner,
+                (speed, refinement_rounds),
                 from.as_deref(),
                 &output,
                 quiet,
-            )
+            );
         }
         Command::Sweep {
             robot,
             ts,
+            ts_bounds,
+            constraints,
             speeds,
             output,
-        } => gait::sweep(&robot, ts, &speeds, &output, quiet)?,
+        } => {
+            let planner = PlannerArgs {
+                ts: &ts,
+                ts_bounds: ts_bounds.as_deref(),
+                constraints: &constraints,
+                hip_reach: None,
+                swing_clearance: None,
+            };
+            gait::sweep(&robot, &planner, &speeds, &output, quiet)?
+        }
         Command::Validate {
             scenarios,
             output,
@@ -500,10 +549,91 @@ fn settings(robot: &Robot, ts: f64) -> Result<GaitSettings> {
     Ok(s)
 }
 
+/// Default bounds of a free T_s (s).
+const TS_BOUNDS: (f64, f64) = (0.3, 1.0);
+
+/// Gait settings and T_s bounds from `--ts` (a number, or `free`), `--ts-bounds` and
+/// `--constraints`.
+fn plan_settings(
+    robot: &Robot,
+    args: &PlannerArgs,
+) -> Result<(GaitSettings, Option<(f64, f64)>)> {
+    let PlannerArgs {
+        ts,
+        ts_bounds,
+        constraints,
+        ..
+    } = *args;
+    let set = ConstraintSet::parse(constraints).map_err(|e| anyhow::anyhow!("--constraints: {e}"))?;
+    let bounds = match ts_bounds {
+        None => None,
+        Some(text) => {
+            let parts: Vec<&str> = text.split(':').collect();
+            let num = |s: &str| s.trim().parse::<f64>().ok().filter(|v| v.is_finite());
+            match (parts.as_slice(), parts.len()) {
+                ([a, b], 2) => match (num(a), num(b)) {
+                    (Some(a), Some(b)) if a > 0.0 && a < b => Some((a, b)),
+                    _ => anyhow::bail!(
+                        "--ts-bounds `{text}`: need LOWER:UPPER with 0 < LOWER < UPPER (s)"
+                    ),
+                },
+                _ => anyhow::bail!("--ts-bounds `{text}`: expected LOWER:UPPER (s)"),
+            }
+        }
+    };
+    let (value, bounds) = if ts == "free" {
+        let b = bounds.unwrap_or(TS_BOUNDS);
+        (GaitSettings::default().ts.clamp(b.0, b.1), Some(b))
+    } else {
+        let v = parse_ts(ts).map_err(|e| anyhow::anyhow!("--ts `{ts}`: {e}"))?;
+        if bounds.is_some() {
+            anyhow::bail!("--ts-bounds: only with --ts free");
+        }
+        (v, None)
+    };
+    let mut s = settings(robot, value)?;
+    s.constraints = set;
+    if let Some(r) = args.hip_reach {
+        s.hip_reach = r;
+    }
+    if let Some(c) = args.swing_clearance {
+        s.swing_clearance = c;
+    }
+    s.validate()?;
+    Ok((s, bounds))
+}
+
+/// The planner's command-line options (`optimize`, `sweep`).
+pub(crate) struct PlannerArgs<'a> {
+    /// `--ts`: a duration (s) or `free`.
+    pub ts: &'a str,
+    pub ts_bounds: Option<&'a str>,
+    pub constraints: &'a str,
+    pub hip_reach: Option<f64>,
+    pub swing_clearance: Option<f64>,
+}
+
+/// `--ts` of the planner: a duration the planner accepts, or `free`.
+fn parse_ts_or_free(s: &str) -> Result<String, String> {
+    if s == "free" {
+        return Ok(s.into());
+    }
+    parse_ts(s).map(|_| s.into()).map_err(|e| format!("{e} (or `free`)"))
+}
+
 /// Checks a single-file output location before the work.
-fn check_file_output(path: &Option<PathBuf>) -> Result<()> {
+fn check_file_output(path: &Option<PathBuf>, inputs: &[Option<&Path>]) -> Result<()> {
     if let Some(p) = path {
         gaitlab::io::check_output_file(p)?;
+        for i in inputs.iter().flatten() {
+            if gaitlab::io::is_within(i, p) {
+                anyhow::bail!(
+                    "{}: the output would replace the input {}; choose another -o",
+                    p.display(),
+                    i.display()
+                );
+            }
+        }
     }
     Ok(())
 }

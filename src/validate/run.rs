@@ -5,6 +5,7 @@
 
 use super::{replay_and_compare, Validation};
 use crate::gait::half_step::HalfStep;
+use crate::gait::ConstraintSet;
 use crate::model::{Robot, NJ};
 use crate::optim::IterationLog;
 use crate::plan::reference::PlannedGait;
@@ -126,8 +127,12 @@ pub struct ScenarioOutcome {
 pub enum ValidateError {
     #[error(transparent)]
     Scenario(#[from] ScenarioError),
-    #[error(transparent)]
-    Robot(#[from] crate::robot_file::ModelError),
+    #[error("{file}: robot: {source}")]
+    Robot {
+        file: String,
+        #[source]
+        source: crate::robot_file::ModelError,
+    },
     #[error("{file}: gait: {source}")]
     Gait {
         file: String,
@@ -166,7 +171,18 @@ pub enum ValidateError {
     },
 }
 
-/// Plans are reused across the scenarios of one run (keyed by robot, T_s and speed).
+/// What a scenario's `[gait]` asks to plan (beside the robot).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlanSpec {
+    pub ts: f64,
+    pub speed: Option<f64>,
+    /// Swing clearance (m); `None`: the robot's default.
+    pub clearance: Option<f64>,
+    pub constraints: ConstraintSet,
+}
+
+/// Plans are reused across the scenarios of one run (keyed by robot, T_s, speed, swing
+/// clearance and constraint set).
 #[derive(Default)]
 pub struct PlanCache {
     plans: BTreeMap<String, PlannedGait>,
@@ -176,13 +192,17 @@ impl PlanCache {
     fn get(
         &mut self,
         robot: &Robot,
-        ts: f64,
-        speed: Option<f64>,
-        clearance: Option<f64>,
+        spec: PlanSpec,
         file: &str,
         progress: &mut dyn FnMut(ScenarioProgress),
     ) -> Result<PlannedGait, ValidateError> {
-        let key = Self::key(robot, ts, speed) + &format!("|{clearance:?}");
+        let PlanSpec {
+            ts,
+            speed,
+            clearance,
+            constraints,
+        } = spec;
+        let key = Self::key(robot, &spec);
         if let Some(p) = self.plans.get(&key) {
             return Ok(p.clone());
         }
@@ -196,6 +216,7 @@ impl PlanCache {
             ..PlanRequest::for_robot(robot)
         };
         req.settings.ts = ts;
+        req.settings.constraints = constraints;
         if let Some(c) = clearance {
             req.settings.swing_clearance = c;
         }
@@ -207,11 +228,14 @@ impl PlanCache {
             file: file.into(),
             source,
         })?;
-        if plan.evaluation.max_violation > crate::gait::report::FEASIBILITY_TOL {
+        if !plan.evaluation.is_feasible() {
             return Err(ValidateError::Infeasible {
                 file: file.into(),
-                status: plan.result.status.to_string(),
-                violation: plan.evaluation.max_violation,
+                status: plan.status.to_string(),
+                violation: plan
+                    .evaluation
+                    .max_violation
+                    .max(plan.evaluation.dense.max_violation),
             });
         }
         let planned = PlannedGait::from_plan(robot, &plan);
@@ -219,15 +243,21 @@ impl PlanCache {
         Ok(planned)
     }
 
-    /// The whole robot description, T_s and the speed identify a plan.
-    fn key(robot: &Robot, ts: f64, speed: Option<f64>) -> String {
-        format!("{}|{ts}|{speed:?}", robot.to_toml())
+    /// The whole robot description and the plan's spec identify a plan.
+    fn key(robot: &Robot, spec: &PlanSpec) -> String {
+        format!(
+            "{}|{}|{:?}|{:?}|{}",
+            robot.to_toml(),
+            spec.ts,
+            spec.speed,
+            spec.clearance,
+            spec.constraints
+        )
     }
 
     /// Seeds the cache with an already planned gait (the main job plans once, with progress).
-    pub fn insert(&mut self, robot: &Robot, ts: f64, speed: Option<f64>, planned: PlannedGait) {
-        self.plans
-            .insert(Self::key(robot, ts, speed) + "|None", planned);
+    pub fn insert(&mut self, robot: &Robot, spec: PlanSpec, planned: PlannedGait) {
+        self.plans.insert(Self::key(robot, &spec), planned);
     }
 }
 
@@ -310,7 +340,7 @@ fn perturbed(
 /// checked whole) and its mismatch link. `gaitlab validate` calls it for every scenario before
 /// the first simulation.
 pub fn check_inputs(scn: &Scenario) -> Result<(), ValidateError> {
-    let robot = Robot::load_or_default(scn.robot_path.as_deref())?;
+    let robot = scenario_robot(scn)?;
     if let Some(p) = &scn.gait_path {
         PlannedGait::load(p).map_err(|source| ValidateError::Gait {
             file: scn.path.display().to_string(),
@@ -483,12 +513,12 @@ impl Setup {
     ) -> Result<Setup, ValidateError> {
         let file = scn.path.display().to_string();
         let spec = &scn.spec;
-        let robot = Robot::load_or_default(scn.robot_path.as_deref())?;
+        let robot = scenario_robot(scn)?;
         let planned = scenario_gait(scn, &robot, plans, progress)?;
         let gait_desc = match &scn.gait_path {
             Some(p) => p.display().to_string(),
             None => format!(
-                "planned: T_s = {} s{}{}",
+                "planned: T_s = {} s{}{}, constraint set {}",
                 planned.ts(),
                 spec.gait
                     .speed
@@ -497,7 +527,8 @@ impl Setup {
                 spec.gait
                     .swing_clearance
                     .map(|c| format!(", swing clearance {c} m"))
-                    .unwrap_or_default()
+                    .unwrap_or_default(),
+                spec.gait.constraints.unwrap_or_default()
             ),
         };
         let ratio = plan_friction_ratio(&planned);
@@ -591,6 +622,14 @@ fn replay_with_progress(
     result
 }
 
+/// The scenario's robot (its `robot` file, or SPEJBL).
+fn scenario_robot(scn: &Scenario) -> Result<Robot, ValidateError> {
+    Robot::load_or_default(scn.robot_path.as_deref()).map_err(|source| ValidateError::Robot {
+        file: scn.path.display().to_string(),
+        source,
+    })
+}
+
 /// The scenario's gait: a gait directory, or planned (through the cache).
 fn scenario_gait(
     scn: &Scenario,
@@ -605,9 +644,12 @@ fn scenario_gait(
             .0),
         (None, Some(ts)) => plans.get(
             robot,
-            ts,
-            scn.spec.gait.speed,
-            scn.spec.gait.swing_clearance,
+            PlanSpec {
+                ts,
+                speed: scn.spec.gait.speed,
+                clearance: scn.spec.gait.swing_clearance,
+                constraints: scn.spec.gait.constraints.unwrap_or_default(),
+            },
             &file,
             progress,
         ),
