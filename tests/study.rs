@@ -309,7 +309,11 @@ scale = [0.9, 0.9]
     // From the built-in initial guess the same problem takes many iterations.
     let (cold, _) = plan_point(&s, &s.build(&pts[1]).unwrap(), None).unwrap();
     assert_eq!(cold.warm_start, WarmStart::InitialGuess);
-    assert!(p1.iterations <= 2 && cold.iterations >= 10, "warm {} cold {}", p1.iterations, cold.iterations);
+    // The first solve (before the dense check's refinement rounds, which each point runs anew).
+    let first = |o: &gaitlab::study::run_point::PlanOutcome| o.iterations - o.refinement_iterations;
+    // The start is the optimum of the refined layout, so the plain grid's first solve moves a
+    // little; still well under a third of the cold solve's iterations.
+    assert!(3 * first(p1) <= first(&cold) && first(&cold) >= 10, "warm {} cold {}", first(p1), first(&cold));
     assert!((p1.criterion.unwrap() - p0.criterion.unwrap()).abs() <= 1e-6 * p0.criterion.unwrap());
 }
 

@@ -8,10 +8,9 @@ use super::file::{Action, Study};
 use super::points::Point;
 use super::rng::{Rng, Stream};
 use crate::gait::report::FEASIBILITY_TOL;
-use crate::gait::{GaitSettings, NP};
+use crate::gait::{Family, GaitSettings, NP};
 use crate::kinematics::size::Size;
 use crate::model::{Robot, NJ};
-use crate::optim::SqpStatus;
 use crate::plan::reference::PlannedGait;
 use crate::plan::sweep::active_families;
 use crate::plan::{optimize, Plan, PlanError, PlanRequest};
@@ -56,7 +55,13 @@ pub struct PlanOutcome {
     pub step_length: Option<f64>,
     pub speed: Option<f64>,
     pub max_violation: Option<f64>,
+    /// The worst path-constraint value of the dense check between the grid points.
+    pub dense_max_violation: Option<f64>,
+    /// SQP iterations, over all refinement rounds, and those of the rounds after the first
+    /// solve (the warm start carries the parameters, not the refinement rows: each point finds
+    /// its own).
     pub iterations: usize,
+    pub refinement_iterations: usize,
     pub warm_start: WarmStart,
     /// The warm-started solve failed and the plan was solved again from the initial guess.
     pub retried_cold: bool,
@@ -269,8 +274,8 @@ pub fn plan_point(
         (Some(_), r) => r,
     };
     let warm_status = Some(match &warm {
-        Ok(w) if w.result.status == SqpStatus::Optimal => format!("optimal, max violation {:.1e}", w.evaluation.max_violation),
-        Ok(w) => format!("{} ({})", w.result.status, w.result.message),
+        Ok(w) if w.status.is_feasible() => format!("{}, max violation {:.1e}", w.status, w.evaluation.max_violation),
+        Ok(w) => format!("{} ({})", w.status, w.result.message),
         Err(e) => e.to_string(),
     });
     req.start = None;
@@ -283,22 +288,42 @@ pub fn plan_point(
     }
 }
 
+/// Optimal (or near-optimal at the solver's noise floor) and feasible on the rows and on the
+/// dense check between them ([`crate::plan::PlanStatus`]).
 fn is_feasible(plan: &Plan) -> bool {
-    plan.result.status == SqpStatus::Optimal && plan.evaluation.max_violation <= FEASIBILITY_TOL
+    plan.status.is_feasible() && plan.evaluation.max_violation <= FEASIBILITY_TOL
+}
+
+/// At a feasible plan, the family with the largest multiplier (the first of `active`);
+/// otherwise the most violated family, on the rows or on the dense check.
+fn limiting_family(plan: &Plan, active: &[Family]) -> Option<Family> {
+    if is_feasible(plan) {
+        return active.first().copied();
+    }
+    let ev = &plan.evaluation;
+    let rows = ev.worst.iter().map(|w| (w.family, w.value));
+    let dense = ev.dense.worst.iter().map(|w| (w.family, w.value - ev.dense.tolerance));
+    rows.chain(dense)
+        .filter(|(_, v)| *v > 0.0)
+        .max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(&a.0)))
+        .map(|(f, _)| f)
 }
 
 fn outcome(plan: &Plan, from: WarmStart, warm_status: Option<String>, t: std::time::Instant) -> PlanOutcome {
     let ev = &plan.evaluation;
     let finite = |x: f64| x.is_finite().then_some(x);
-    let (active, limiting) = active_families(plan);
+    let active = active_families(plan);
+    let limiting = limiting_family(plan, &active);
     PlanOutcome {
-        status: plan.result.status.to_string(),
+        status: plan.status.to_string(),
         feasible: is_feasible(plan),
         criterion: finite(ev.criterion),
         step_length: finite(ev.step_length),
         speed: finite(ev.speed),
         max_violation: finite(ev.max_violation),
-        iterations: plan.result.iterations,
+        dense_max_violation: finite(ev.dense.max_violation),
+        iterations: plan.iterations,
+        refinement_iterations: plan.refinement_iterations,
         warm_start: from,
         retried_cold: warm_status.is_some(),
         warm_status,

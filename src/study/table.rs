@@ -124,7 +124,7 @@ impl StudyOutput {
         let mut header: Vec<String> = vec!["point".into(), "block".into()];
         header.extend(self.variables.iter().map(|v| v.name.clone()));
         for h in [
-            "status", "feasible", "criterion", "step_length", "speed", "max_violation", "iterations",
+            "status", "feasible", "criterion", "step_length", "speed", "max_violation", "dense_max_violation", "iterations",
             "warm_start", "retried_cold", "limiting", "active",
         ] {
             header.push(h.into());
@@ -151,6 +151,7 @@ impl StudyOutput {
                     num(o.step_length),
                     num(o.speed),
                     o.max_violation.map_or(String::new(), |v| format!("{v:e}")),
+                    o.dense_max_violation.map_or(String::new(), |v| format!("{v:e}")),
                     o.iterations.to_string(),
                     o.warm_start.to_string(),
                     o.retried_cold.to_string(),
@@ -161,7 +162,7 @@ impl StudyOutput {
                     let status = if p.error.is_some() { "error" } else if self.action.plans() { "not planned" } else { "given" };
                     row.push(status.into());
                     row.push(p.feasible().to_string());
-                    row.extend(std::iter::repeat_n(String::new(), 9));
+                    row.extend(std::iter::repeat_n(String::new(), 10));
                 }
             }
             if replays {
