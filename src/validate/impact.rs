@@ -201,6 +201,11 @@ pub fn measure_impact(
         .map(|r| r.feet[landing].force.dot(&up))
         .collect();
     let w = window_steps(&forces, settings, robot.weight())?;
+    // The records end (a fall, the last half step) before the window and the post-impact fit:
+    // no measurement.
+    if p + w + f.max(1) > records.len() {
+        return None;
+    }
     let view = |i: usize| records[i].view(robot, side, min_normal);
     // Cumulative impulses from c on: landing foot about O13, old stance foot about R0's origin.
     let o13 = pre.soles[landing].pos;
