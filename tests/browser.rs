@@ -110,6 +110,29 @@ fn read_png(path: &Path) -> (Vec<[u8; 3]>, usize, usize) {
     (px, info.width as usize, info.height as usize)
 }
 
+/// Opens `page` at `url`, checks that no script error was raised and that the player drew its
+/// first frame; returns the DOM.
+fn loads_without_errors(exe: &Path, profile: &Path, page: &Path, url: &str) -> String {
+    let dom = chromium(exe, profile, url, &["--dump-dom".to_string()]);
+    // window.onerror writes every script error into this element.
+    let errors = dom
+        .find("id=\"js-errors\"")
+        .and_then(|i| {
+            let rest = &dom[i..];
+            let open = rest.find('>')? + 1;
+            Some(rest[open..open + rest[open..].find("</div>")?].to_string())
+        })
+        .unwrap_or_else(|| panic!("{}: no error box in the DOM", page.display()));
+    assert_eq!(errors.trim(), "", "{}: script errors", page.display());
+    assert_eq!(
+        body_attr(&dom, "data-player").as_deref(),
+        Some("ready"),
+        "{}: the player did not draw its first frame",
+        page.display()
+    );
+    dom
+}
+
 #[test]
 fn report_pages_render_in_headless_chromium() {
     let Some(exe) = find_browser() else {
@@ -136,23 +159,7 @@ fn report_pages_render_in_headless_chromium() {
     for page in &pages {
         assert!(page.exists(), "{} was not written", page.display());
         let url = format!("file://{}?t=2.45&full=1", page.display());
-        let dom = chromium(&exe, &profile, &url, &["--dump-dom".to_string()]);
-        // window.onerror writes every script error into this element.
-        let errors = dom
-            .find("id=\"js-errors\"")
-            .and_then(|i| {
-                let rest = &dom[i..];
-                let open = rest.find('>')? + 1;
-                Some(rest[open..open + rest[open..].find("</div>")?].to_string())
-            })
-            .unwrap_or_else(|| panic!("{}: no error box in the DOM", page.display()));
-        assert_eq!(errors.trim(), "", "{}: script errors", page.display());
-        assert_eq!(
-            body_attr(&dom, "data-player").as_deref(),
-            Some("ready"),
-            "{}: the player did not draw its first frame",
-            page.display()
-        );
+        let dom = loads_without_errors(&exe, &profile, page, &url);
         // Both motions drawn: the robot is 7 segments, 8 joints, 3 boxes and the reaction
         // arrow, some 30 primitives at least (a box shows 3 faces, a wireframe 12 edges).
         let drawn = body_attr(&dom, "data-primitives").unwrap();
@@ -203,5 +210,38 @@ fn report_pages_render_in_headless_chromium() {
         assert!(sd > 15.0, "{}: the view is nearly uniform (sd {sd:.1})", page.display());
         assert!(blue > n / 200, "{}: no simulated robot ({blue} blue px of {n})", page.display());
         assert!(orange > n / 1000, "{}: no plan ({orange} orange px of {n})", page.display());
+    }
+}
+
+/// Every page `gaitlab validate` writes loads and draws, the drop test's (plan only) and another
+/// robot's included.
+#[test]
+fn every_validate_page_loads_in_headless_chromium() {
+    let Some(exe) = find_browser() else {
+        assert!(std::env::var_os("CI").is_none(), "CI is set and no browser was found");
+        eprintln!("skipped: no headless browser");
+        return;
+    };
+    let dir = scratch("validate");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let out = Command::new(env!("CARGO_BIN_EXE_gaitlab"))
+        .arg("-q")
+        .arg("validate")
+        .arg(root.join("impact_drop.toml"))
+        .arg(root.join("longleg.toml"))
+        .arg("-o")
+        .arg(dir.join("report"))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stdout));
+    let profile = dir.join("profile");
+    let mut pages = vec![dir.join("report/index.html")];
+    for name in ["impact_drop", "longleg"] {
+        pages.push(dir.join("report").join(name).join("index.html"));
+    }
+    for page in &pages {
+        assert!(page.exists(), "{} was not written", page.display());
+        let url = format!("file://{}", page.display());
+        loads_without_errors(&exe, &profile, page, &url);
     }
 }
