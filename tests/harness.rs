@@ -6,7 +6,8 @@
 //!   leaves the measured jump unchanged, and the comparison against the wrong map fails;
 //!   with a controller that tracks through the impact (the old harness), the measured jump
 //!   follows the wrong map — the test would see it;
-//! * `gaitlab validate` exits 0 when every verdict is the expected one and 1 otherwise.
+//! * `gaitlab validate` exits 0 when every verdict is the expected one and 1 otherwise; a
+//!   scenario whose gait cannot be planned fails (it is not bad input) and the others still run.
 
 use gaitlab::model::{exchange, Robot, NJ};
 use gaitlab::plan::reference::PlannedGait;
@@ -219,5 +220,41 @@ fn validate_exits_zero_when_every_verdict_is_the_expected_one() {
     let bad = run(&[&loose, &tight_pass]);
     assert_eq!(bad.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&bad.stdout).contains("NOT as expected: tight"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_scenario_whose_gait_cannot_be_planned_fails_and_the_others_still_run() {
+    let dir = std::env::temp_dir().join(format!("gaitlab-harness-plan-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let write = |name: &str, speed: &str| {
+        let p = dir.join(format!("{name}.toml"));
+        std::fs::write(
+            &p,
+            format!(
+                "name = \"{name}\"\nexpect = \"pass\"\n[gait]\nts = 0.58\n{speed}[sim]\nhalf_steps = 1\n\
+                 [tolerances]\ntracking_rms_rad = 1.0\n"
+            ),
+        )
+        .unwrap();
+        p
+    };
+    // 0.9 m/s is far beyond the speed edge at T_s = 0.58 s: no feasible gait.
+    let fast = write("fast", "speed = 0.9\n");
+    let ok = write("ok", "");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_gaitlab"))
+        .args(["-q", "validate"])
+        .arg(&fast)
+        .arg(&ok)
+        .arg("-o")
+        .arg(dir.join("out"))
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(1), "{text}");
+    assert!(text.contains("scenario fast: FAIL") && text.contains("feasible gait"), "{text}");
+    assert!(text.contains("scenario ok: PASS"), "{text}");
+    assert!(text.contains("NOT as expected: fast"), "{text}");
+    assert!(dir.join("out/fast/summary.md").exists() && dir.join("out/ok/index.html").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -60,13 +60,35 @@ pub fn validate(
     let mut unexpected = Vec::new();
     let mut progress = Progress::new(quiet);
     let mut done = Vec::with_capacity(loaded.len());
-    for (scn, out) in loaded.iter().zip(&dirs) {
+    for (k, (scn, out)) in loaded.iter().zip(&dirs).enumerate() {
         progress.line(&format!(
             "scenario {} ({})",
             scn.spec.name,
             scn.path.display()
         ));
-        let outcome = run_scenario(scn, &mut plans, &mut progress.scenario(&scn.spec.name))?;
+        let result = run_scenario(scn, &mut plans, &mut progress.scenario(&scn.spec.name));
+        let outcome = match result {
+            Ok(o) => o,
+            // A scenario that cannot run (its gait cannot be planned, the simulation fails)
+            // fails; the others still run.
+            Err(e) if e.is_scenario_failure() => {
+                progress.finish();
+                let as_expected = scn.spec.expect.holds(false);
+                println!(
+                    "scenario {}: FAIL (expected {:?}: {}): {e}\n",
+                    scn.spec.name,
+                    scn.spec.expect,
+                    if as_expected { "as expected" } else { "NOT AS EXPECTED" }
+                );
+                let text = format!("# Scenario `{}`: FAIL\n\nThe scenario could not run: {e}\n", scn.spec.name);
+                gaitlab::io::write_atomic(&out.path().join("summary.md"), text.as_bytes())?;
+                if !as_expected {
+                    unexpected.push(scn.spec.name.clone());
+                }
+                continue;
+            }
+            Err(e) => return Err(e.into()),
+        };
         progress.finish();
         let files = write_report(out.path(), &outcome)?;
         print!("{}", verdict_table(&outcome));
@@ -77,7 +99,7 @@ pub fn validate(
         if !outcome.as_expected {
             unexpected.push(outcome.name.clone());
         }
-        done.push((outcome, files));
+        done.push((outcome, files, k));
     }
     // The scenario pages go into the directories before they are committed; the index, which
     // links them, after.
@@ -89,10 +111,9 @@ pub fn validate(
         gait: None,
         scenarios: done
             .iter()
-            .zip(&dirs)
-            .map(|((outcome, files), out)| ScenarioRun {
+            .map(|(outcome, files, k)| ScenarioRun {
                 outcome,
-                dir: out.path().to_path_buf(),
+                dir: dirs[*k].path().to_path_buf(),
                 href: PathBuf::from(&outcome.name),
                 files: files.clone(),
             })
@@ -107,7 +128,7 @@ pub fn validate(
         "report index: {0}/index.html, {0}/summary.md",
         output.display()
     );
-    let now = Baseline::of(&done.iter().map(|(o, _)| o).collect::<Vec<_>>());
+    let now = Baseline::of(&done.iter().map(|(o, _, _)| o).collect::<Vec<_>>());
     if let Some(dir) = &baselines.save {
         let path = now.save(dir)?;
         println!("baseline saved: {}", path.display());

@@ -181,6 +181,22 @@ pub struct PlanSpec {
     pub constraints: ConstraintSet,
 }
 
+impl ValidateError {
+    /// The scenario ran and failed (its plan, its model-mismatched half step or its simulation),
+    /// as against bad input (the scenario, robot or gait file): a dynamics regression shows
+    /// this way when the planner can no longer plan the gait.
+    pub fn is_scenario_failure(&self) -> bool {
+        matches!(
+            self,
+            ValidateError::Plan { .. }
+                | ValidateError::Infeasible { .. }
+                | ValidateError::Mismatch { .. }
+                | ValidateError::Sim { .. }
+                | ValidateError::Drop { .. }
+        )
+    }
+}
+
 /// Plans are reused across the scenarios of one run (keyed by robot, T_s, speed, swing
 /// clearance and constraint set).
 #[derive(Default)]
