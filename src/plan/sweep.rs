@@ -120,7 +120,13 @@ impl SweepResult {
                 num(p.achieved_speed),
                 num(p.ts),
                 num(p.criterion),
-                p.status,
+                // A speed above the measured edge is not solved: saying "locally infeasible"
+                // would claim a solve that did not happen.
+                if p.solved {
+                    p.status.to_string()
+                } else {
+                    "not solved".to_string()
+                },
                 exp(p.max_violation),
                 exp(p.dense_max_violation),
                 num(p.step_length),
