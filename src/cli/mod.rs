@@ -144,7 +144,7 @@ pub enum Command {
         #[arg(long, default_value = "0.58", allow_hyphen_values = true, value_parser = parse_ts_or_free)]
         ts: String,
         /// Bounds of T_s when it is free, LOWER:UPPER (s).
-        #[arg(long)]
+        #[arg(long, allow_hyphen_values = true)]
         ts_bounds: Option<String>,
         /// Constraint set: full (every family) or paper (eq. 16–25 as the paper lists them).
         #[arg(long, default_value = "full")]
@@ -153,7 +153,7 @@ pub enum Command {
         #[arg(long, default_value_t = gaitlab::plan::REFINEMENT_ROUNDS)]
         refinement_rounds: usize,
         /// Eq. (19): hip–ankle distance in double support at most this fraction of the reach.
-        #[arg(long)]
+        #[arg(long, allow_hyphen_values = true)]
         hip_reach: Option<f64>,
         /// Impose this average speed (m/s).
         #[arg(long, allow_hyphen_values = true, value_parser = parse_speed)]
@@ -176,7 +176,7 @@ pub enum Command {
         #[arg(long, default_value = "0.58", allow_hyphen_values = true, value_parser = parse_ts_or_free)]
         ts: String,
         /// Bounds of T_s when it is free, LOWER:UPPER (s).
-        #[arg(long)]
+        #[arg(long, allow_hyphen_values = true)]
         ts_bounds: Option<String>,
         /// Constraint set: full or paper.
         #[arg(long, default_value = "full")]

@@ -6,7 +6,7 @@
 //! and last [`FINE_WINDOW`] of the half step (just after and just before the impact, where the
 //! swing sole's corners graze the ground), the spline knots and the constraint grid, T_s itself
 //! (the impact instant). Each row's local maxima over the samples that come within
-//! [`CANDIDATE`] of its limit are then located by golden-section search between the
+//! `CANDIDATE` of its limit are then located by golden-section search between the
 //! neighbouring samples, so the reported worst value is the continuous maximum (to 1e-10 of
 //! T_s in time), not the best sample. Values are in the rows' own scaled units (g ≤ 0
 //! satisfied), in `f64`.

@@ -219,7 +219,7 @@ fn duration_settings(req: &PlanRequest) -> Result<GaitSettings, PlanError> {
 }
 
 /// Plans the optimal gait (eq. 28) and records it: the solve on the uniform grid, then
-/// dense-check refinement ([`refine`]).
+/// dense-check refinement (`refine`).
 pub fn optimize(
     robot: &Robot,
     req: &PlanRequest,

@@ -1,7 +1,7 @@
 //! Design and robustness studies: many plans or replays over a set of points, on the machine's
 //! cores and, through shards, on many machines.
 //!
-//! * [`file`] — study files (`studies/*.toml`): the base, what varies, what each point does;
+//! * [`file`](mod@file) — study files (`studies/*.toml`): the base, what varies, what each point does;
 //!   checked whole (every point) before any work.
 //! * [`apply`] — the paths a study varies (robot-file values, planner and replay settings,
 //!   mismatch, push) and how a value or a factor changes them (the robot stays symmetric).
