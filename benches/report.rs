@@ -23,7 +23,13 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("report");
     g.sample_size(10);
     g.bench_function("player_data", |b| {
-        b.iter(|| black_box(PlayerData::new(gait, Some((&gait.robot, replay))).to_json().len()))
+        b.iter(|| {
+            black_box(
+                PlayerData::new(gait, Some((&gait.robot, replay)))
+                    .to_json()
+                    .len(),
+            )
+        })
     });
     g.bench_function("write_site", |b| {
         b.iter(|| {

@@ -37,7 +37,13 @@ fn bench(c: &mut Criterion) {
         b.iter(|| black_box(plan_point(&study, &base, warm).unwrap().0.iterations))
     });
     g.bench_function("point_replay", |b| {
-        b.iter(|| black_box(replay_point(&study, &base, &gait, 0).unwrap().half_steps_completed))
+        b.iter(|| {
+            black_box(
+                replay_point(&study, &base, &gait, 0)
+                    .unwrap()
+                    .half_steps_completed,
+            )
+        })
     });
     g.finish();
 }

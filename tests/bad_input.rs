@@ -487,12 +487,20 @@ fn a_single_file_output_never_replaces_its_input() {
     let dir = scratch("same-file");
     let csv = "q1,q2,q3,q4,q5,q6,q7,q8,q9,q10,q11,q12,dq1,dq2,dq3,dq4,dq5,dq6,dq7,dq8,dq9,dq10,dq11,dq12\n";
     std::fs::write(dir.join("pre.csv"), csv).unwrap();
-    bad(&dir, &["impact", "--input", "pre.csv", "-o", "./pre.csv"], &["pre.csv", "would replace the input"]);
+    bad(
+        &dir,
+        &["impact", "--input", "pre.csv", "-o", "./pre.csv"],
+        &["pre.csv", "would replace the input"],
+    );
     assert_eq!(std::fs::read_to_string(dir.join("pre.csv")).unwrap(), csv);
     let robot = run(&dir, &["model", "--write", "r.toml"]);
     assert_eq!(robot.status.code(), Some(0));
     let before = std::fs::read(dir.join("r.toml")).unwrap();
-    bad(&dir, &["urdf", "--robot", "r.toml", "-o", "r.toml"], &["r.toml", "would replace the input"]);
+    bad(
+        &dir,
+        &["urdf", "--robot", "r.toml", "-o", "r.toml"],
+        &["r.toml", "would replace the input"],
+    );
     assert_eq!(std::fs::read(dir.join("r.toml")).unwrap(), before);
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -500,9 +508,21 @@ fn a_single_file_output_never_replaces_its_input() {
 #[test]
 fn option_values_out_of_range_name_the_option() {
     let dir = scratch("options");
-    bad(&dir, &["bench", "--repeats", "100000000000"], &["--repeats", "1..=1000"]);
+    bad(
+        &dir,
+        &["bench", "--repeats", "100000000000"],
+        &["--repeats", "1..=1000"],
+    );
     bad(&dir, &["bench", "--batch", "-1"], &["--batch"]);
-    bad(&dir, &["validate", "x.toml", "--worse-by", "-1"], &["--worse-by"]);
-    bad(&dir, &["replay", "--gait", "g", "--dt", "1e-6"], &["--dt", "[1e-5, 0.01]"]);
+    bad(
+        &dir,
+        &["validate", "x.toml", "--worse-by", "-1"],
+        &["--worse-by"],
+    );
+    bad(
+        &dir,
+        &["replay", "--gait", "g", "--dt", "1e-6"],
+        &["--dt", "[1e-5, 0.01]"],
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

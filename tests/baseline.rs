@@ -50,7 +50,10 @@ fn a_baseline_shows_every_change_and_flags_the_worse_ones() {
     let mut edited = json.clone();
     edited["scenarios"]["one"]["normal_force_rms_frac_weight"] = (normal / 2.0).into();
     std::fs::write(&file, serde_json::to_string(&edited).unwrap()).unwrap();
-    let worse = validate(&dir, &["--baseline", base.to_str().unwrap(), "--worse-by", "0.5"]);
+    let worse = validate(
+        &dir,
+        &["--baseline", base.to_str().unwrap(), "--worse-by", "0.5"],
+    );
     let text = String::from_utf8_lossy(&worse.stdout);
     assert_eq!(worse.status.code(), Some(1), "{text}");
     let flagged: Vec<&str> = text.lines().filter(|l| l.contains("WORSE")).collect();

@@ -17,7 +17,12 @@ fn find_browser() -> Option<PathBuf> {
         return Some(PathBuf::from(p));
     }
     let path = std::env::var_os("PATH")?;
-    for name in ["chromium", "chromium-browser", "google-chrome", "google-chrome-stable"] {
+    for name in [
+        "chromium",
+        "chromium-browser",
+        "google-chrome",
+        "google-chrome-stable",
+    ] {
         for dir in std::env::split_paths(&path) {
             let p = dir.join(name);
             if p.is_file() {
@@ -29,8 +34,7 @@ fn find_browser() -> Option<PathBuf> {
 }
 
 fn scratch(name: &str) -> PathBuf {
-    let dir =
-        std::env::temp_dir().join(format!("gaitlab-browser-{}-{name}", std::process::id()));
+    let dir = std::env::temp_dir().join(format!("gaitlab-browser-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     dir
@@ -153,8 +157,15 @@ fn report_pages_render_in_headless_chromium() {
         .current_dir(&dir)
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let pages = [dir.join("report/index.html"), dir.join("report/nominal/index.html")];
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let pages = [
+        dir.join("report/index.html"),
+        dir.join("report/nominal/index.html"),
+    ];
     let profile = dir.join("profile");
     for page in &pages {
         assert!(page.exists(), "{} was not written", page.display());
@@ -206,10 +217,25 @@ fn report_pages_render_in_headless_chromium() {
         }
         let mean = lum.0 / n as f64;
         let sd = (lum.1 / n as f64 - mean * mean).max(0.0).sqrt();
-        eprintln!("{}: {drawn}; {blue} blue, {orange} orange px of {n}, sd {sd:.1}", page.display());
-        assert!(sd > 15.0, "{}: the view is nearly uniform (sd {sd:.1})", page.display());
-        assert!(blue > n / 200, "{}: no simulated robot ({blue} blue px of {n})", page.display());
-        assert!(orange > n / 1000, "{}: no plan ({orange} orange px of {n})", page.display());
+        eprintln!(
+            "{}: {drawn}; {blue} blue, {orange} orange px of {n}, sd {sd:.1}",
+            page.display()
+        );
+        assert!(
+            sd > 15.0,
+            "{}: the view is nearly uniform (sd {sd:.1})",
+            page.display()
+        );
+        assert!(
+            blue > n / 200,
+            "{}: no simulated robot ({blue} blue px of {n})",
+            page.display()
+        );
+        assert!(
+            orange > n / 1000,
+            "{}: no plan ({orange} orange px of {n})",
+            page.display()
+        );
     }
 }
 
@@ -218,7 +244,10 @@ fn report_pages_render_in_headless_chromium() {
 #[test]
 fn every_validate_page_loads_in_headless_chromium() {
     let Some(exe) = find_browser() else {
-        assert!(std::env::var_os("CI").is_none(), "CI is set and no browser was found");
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "CI is set and no browser was found"
+        );
         eprintln!("skipped: no headless browser");
         return;
     };
@@ -233,7 +262,11 @@ fn every_validate_page_loads_in_headless_chromium() {
         .arg(dir.join("report"))
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stdout));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
     let profile = dir.join("profile");
     let mut pages = vec![dir.join("report/index.html")];
     for name in ["impact_drop", "longleg"] {

@@ -443,7 +443,10 @@ fn optimize_with_the_paper_set_writes_a_dense_feasible_gait_that_rebuilds_exactl
     let dense = &json["dense_check"];
     assert_eq!(dense["feasible"], true);
     assert!(dense["step"].as_f64().unwrap() <= 1e-3);
-    assert!(dense["worst"].get("liftoff").is_none(), "not a paper family");
+    assert!(
+        dense["worst"].get("liftoff").is_none(),
+        "not a paper family"
+    );
     for fam in ["torque", "swing_clearance", "center_of_pressure"] {
         let v = dense["worst"][fam]["value"].as_f64().unwrap();
         assert!(v <= dense["tolerance"].as_f64().unwrap(), "{fam}: {v}");
@@ -461,7 +464,15 @@ fn optimize_with_the_paper_set_writes_a_dense_feasible_gait_that_rebuilds_exactl
         let t = v[0];
         let k = (0..3).find(|&k| t <= knots[k + 1] || k == 2).unwrap();
         for j in 0..12 {
-            let h = hermite(knots[k], knots[k + 1], q[k][j], q[k + 1][j], dq[k][j], dq[k + 1][j], t);
+            let h = hermite(
+                knots[k],
+                knots[k + 1],
+                q[k][j],
+                q[k + 1][j],
+                dq[k][j],
+                dq[k + 1][j],
+                t,
+            );
             worst = worst
                 .max((h[0] - v[1 + j]).abs())
                 .max((h[1] - v[13 + j]).abs() * 1e-1)
@@ -487,15 +498,25 @@ fn independent_dense_check(dir: &Path) {
     let joints = robot["joint"].as_array().unwrap();
     let lim = |j: usize, k: &str| joints[j][k].as_float().unwrap();
     let foot = &robot["foot"];
-    let (w, l) = (foot["width"].as_float().unwrap(), foot["length"].as_float().unwrap());
-    let c: Vec<f64> = foot["center"].as_array().unwrap().iter().map(|v| v.as_float().unwrap()).collect();
+    let (w, l) = (
+        foot["width"].as_float().unwrap(),
+        foot["length"].as_float().unwrap(),
+    );
+    let c: Vec<f64> = foot["center"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_float().unwrap())
+        .collect();
     let mu = json["settings"]["friction"].as_f64().unwrap();
     let sp = &json["spline"];
     let knots: Vec<f64> = serde_json::from_value(sp["knots"].clone()).unwrap();
     let q: Vec<Vec<f64>> = serde_json::from_value(sp["q"].clone()).unwrap();
     let dq: Vec<Vec<f64>> = serde_json::from_value(sp["dq"].clone()).unwrap();
     let ts = knots[3];
-    let mut times: Vec<f64> = (0..=(ts / 5e-4).ceil() as usize).map(|k| (k as f64 * 5e-4).min(ts)).collect();
+    let mut times: Vec<f64> = (0..=(ts / 5e-4).ceil() as usize)
+        .map(|k| (k as f64 * 5e-4).min(ts))
+        .collect();
     times.extend((1..200).map(|k| ts - k as f64 * 1e-5));
     let tol = 1e-6;
     let mut csv = String::new();
@@ -509,13 +530,31 @@ fn independent_dense_check(dir: &Path) {
         let k = (0..3).find(|&k| t <= knots[k + 1] || k == 2).unwrap();
         let mut row = [0.0f64; 36];
         for j in 0..12 {
-            let h = hermite(knots[k], knots[k + 1], q[k][j], q[k + 1][j], dq[k][j], dq[k + 1][j], t);
+            let h = hermite(
+                knots[k],
+                knots[k + 1],
+                q[k][j],
+                q[k + 1][j],
+                dq[k][j],
+                dq[k + 1][j],
+                t,
+            );
             (row[j], row[12 + j], row[24 + j]) = (h[0], h[1], h[2]);
             let half = 0.5 * (lim(j, "q_max") - lim(j, "q_min"));
             let mid = 0.5 * (lim(j, "q_max") + lim(j, "q_min"));
-            assert!((h[0] - mid).abs() <= half * (1.0 + tol), "q{} = {} at t = {t}", j + 1, h[0]);
+            assert!(
+                (h[0] - mid).abs() <= half * (1.0 + tol),
+                "q{} = {} at t = {t}",
+                j + 1,
+                h[0]
+            );
             let dqm = lim(j, "dq_max");
-            assert!(h[1].abs() <= dqm * (1.0 + tol), "dq{} = {} at t = {t}", j + 1, h[1]);
+            assert!(
+                h[1].abs() <= dqm * (1.0 + tol),
+                "dq{} = {} at t = {t}",
+                j + 1,
+                h[1]
+            );
         }
         let cells: Vec<String> = row.iter().map(|v| format!("{v:e}")).collect();
         csv.push_str(&cells.join(","));
@@ -530,7 +569,11 @@ fn independent_dense_check(dir: &Path) {
         .arg(&states)
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let text = String::from_utf8(out.stdout).unwrap();
     let cols = header(&text);
     let col = |name: &str| cols.iter().position(|c| c == name).unwrap();
@@ -540,14 +583,27 @@ fn independent_dense_check(dir: &Path) {
         let v: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
         for j in 0..12 {
             let tau = v[col(&format!("tau{}", j + 1))];
-            assert!(tau.abs() <= lim(j, "tau_max") * (1.0 + tol), "tau{} = {tau} at t = {t}", j + 1);
+            assert!(
+                tau.abs() <= lim(j, "tau_max") * (1.0 + tol),
+                "tau{} = {tau} at t = {t}",
+                j + 1
+            );
         }
         let (fx, fy, fz) = (v[col("fx")], v[col("fy")], v[col("fz")]);
         assert!(fx > 0.0, "unilateral: fx = {fx} at t = {t}");
-        assert!((fy * fy + fz * fz).sqrt() - mu * fx <= tol * weight, "friction at t = {t}");
+        assert!(
+            (fy * fy + fz * fz).sqrt() - mu * fx <= tol * weight,
+            "friction at t = {t}"
+        );
         let (cy, cz) = (v[col("cop_y")], v[col("cop_z")]);
-        assert!((cy - c[0]).abs() <= 0.5 * w * (1.0 + tol), "CoP y = {cy} at t = {t}");
-        assert!((cz - c[1]).abs() <= 0.5 * l * (1.0 + tol), "CoP z = {cz} at t = {t}");
+        assert!(
+            (cy - c[0]).abs() <= 0.5 * w * (1.0 + tol),
+            "CoP y = {cy} at t = {t}"
+        );
+        assert!(
+            (cz - c[1]).abs() <= 0.5 * l * (1.0 + tol),
+            "CoP z = {cz} at t = {t}"
+        );
         n += 1;
     }
     assert_eq!(n, times.len());
@@ -555,7 +611,10 @@ fn independent_dense_check(dir: &Path) {
 
 #[test]
 fn the_default_and_a_faster_optimum_pass_an_independent_dense_check() {
-    for (name, args) in [("dense-default", vec![]), ("dense-fast", vec!["--speed", "0.5"])] {
+    for (name, args) in [
+        ("dense-default", vec![]),
+        ("dense-fast", vec!["--speed", "0.5"]),
+    ] {
         let dir = scratch(name);
         let out = gaitlab()
             .args(["optimize", "-q", "-o"])
@@ -563,7 +622,11 @@ fn the_default_and_a_faster_optimum_pass_an_independent_dense_check() {
             .args(&args)
             .output()
             .unwrap();
-        assert!(out.status.success(), "{name}: {}", String::from_utf8_lossy(&out.stderr));
+        assert!(
+            out.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
         independent_dense_check(&dir);
     }
 }
@@ -571,13 +634,27 @@ fn the_default_and_a_faster_optimum_pass_an_independent_dense_check() {
 #[test]
 fn bad_planner_flags_exit_2_with_the_flag_named() {
     for (args, needle) in [
-        (vec!["optimize", "--constraints", "everything"], "--constraints"),
+        (
+            vec!["optimize", "--constraints", "everything"],
+            "--constraints",
+        ),
         (vec!["optimize", "--ts-bounds", "0.3:1.0"], "--ts-bounds"),
-        (vec!["optimize", "--ts", "free", "--ts-bounds", "1.0:0.3"], "--ts-bounds"),
+        (
+            vec!["optimize", "--ts", "free", "--ts-bounds", "1.0:0.3"],
+            "--ts-bounds",
+        ),
         (vec!["optimize", "--ts", "soon"], "--ts"),
-        (vec!["sweep", "--ts", "free", "--ts-bounds", "x"], "--ts-bounds"),
+        (
+            vec!["sweep", "--ts", "free", "--ts-bounds", "x"],
+            "--ts-bounds",
+        ),
     ] {
-        let out = gaitlab().args(&args).arg("-o").arg(scratch("badflag")).output().unwrap();
+        let out = gaitlab()
+            .args(&args)
+            .arg("-o")
+            .arg(scratch("badflag"))
+            .output()
+            .unwrap();
         assert_eq!(out.status.code(), Some(2), "{args:?}");
         let err = String::from_utf8(out.stderr).unwrap();
         assert!(err.contains(needle), "{args:?}: {err}");

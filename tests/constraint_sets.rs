@@ -69,8 +69,12 @@ fn a_scenario_chooses_the_set() {
     assert_eq!(s.spec.gait.constraints, Some(ConstraintSet::Paper));
     let bad = "name = \"x\"\nexpect = \"report\"\n[gait]\nts = 0.58\nconstraints = \"all\"\n";
     let err = Scenario::parse(bad, path).unwrap_err().to_string();
-    assert!(err.contains("scenarios/x.toml") && err.contains("all"), "{err}");
-    let with_file = "name = \"x\"\nexpect = \"report\"\n[gait]\nfile = \"g\"\nconstraints = \"paper\"\n";
+    assert!(
+        err.contains("scenarios/x.toml") && err.contains("all"),
+        "{err}"
+    );
+    let with_file =
+        "name = \"x\"\nexpect = \"report\"\n[gait]\nfile = \"g\"\nconstraints = \"paper\"\n";
     let err = Scenario::parse(with_file, path).unwrap_err().to_string();
     assert!(err.contains("gait.constraints"), "{err}");
 }

@@ -114,7 +114,11 @@ fn dense_check_finds_the_continuous_maximum_of_every_family() {
 
 /// Compares the dense check of `p` with the direct recomputation; returns how many families
 /// were within 0.01 of their limit (checked exactly).
-fn check_against_direct(robot: &Robot, settings: &GaitSettings, p: &[f64; gaitlab::gait::NP]) -> usize {
+fn check_against_direct(
+    robot: &Robot,
+    settings: &GaitSettings,
+    p: &[f64; gaitlab::gait::NP],
+) -> usize {
     let hs = HalfStep::build(robot, settings, p).unwrap();
     let d = dense_check(robot, settings, &hs);
     let reference = direct_max(robot, settings, &hs, &fine_times(&hs));
@@ -135,8 +139,16 @@ fn check_against_direct(robot: &Robot, settings: &GaitSettings, p: &[f64; gaitla
             // Within 0.01 of its limit the dense check's maximum is the continuous one: no
             // sample exceeds it, and sampling every 20 µs comes within the rows' curvature
             // times (10 µs)² of it.
-            assert!(*v <= w.value + 1e-9, "{}: a sample exceeds the dense maximum", w.family.key());
-            assert!(w.value <= v + 2e-6, "{}: dense maximum not reached", w.family.key());
+            assert!(
+                *v <= w.value + 1e-9,
+                "{}: a sample exceeds the dense maximum",
+                w.family.key()
+            );
+            assert!(
+                w.value <= v + 2e-6,
+                "{}: dense maximum not reached",
+                w.family.key()
+            );
         } else {
             // Farther from the limit it is the best of the samples (at most 1 ms apart).
             assert!((w.value - v).abs() <= 1e-3, "{}", w.family.key());
@@ -179,9 +191,17 @@ fn refinement_removes_the_landing_corner_below_the_ground() {
             .map(|c| -c.x)
             .fold(f64::NEG_INFINITY, f64::max)
     };
-    let last: Vec<f64> = (0..=24000).map(|k| 0.556 + 0.024 * k as f64 / 24000.0).collect();
-    let worst = last.iter().map(|&t| depth(hs, t)).fold(f64::NEG_INFINITY, f64::max);
-    println!("grid-only plan: deepest landing corner {:.3} mm below the ground", worst * 1e3);
+    let last: Vec<f64> = (0..=24000)
+        .map(|k| 0.556 + 0.024 * k as f64 / 24000.0)
+        .collect();
+    let worst = last
+        .iter()
+        .map(|&t| depth(hs, t))
+        .fold(f64::NEG_INFINITY, f64::max);
+    println!(
+        "grid-only plan: deepest landing corner {:.3} mm below the ground",
+        worst * 1e3
+    );
     assert!(worst > 1e-4, "{worst}");
 
     let refined = optimize(
@@ -199,11 +219,21 @@ fn refinement_removes_the_landing_corner_below_the_ground() {
     let hs = &refined.evaluation.half_step;
     // Every 1 µs over the last 24 ms (and every 20 µs elsewhere): no corner deeper than the
     // dense tolerance (1e-6 of the row's 0.01 m scale, i.e. 10 nm).
-    let worst = last.iter().map(|&t| depth(hs, t)).fold(f64::NEG_INFINITY, f64::max);
-    println!("refined plan: deepest corner near the impact {:.2e} m", worst);
+    let worst = last
+        .iter()
+        .map(|&t| depth(hs, t))
+        .fold(f64::NEG_INFINITY, f64::max);
+    println!(
+        "refined plan: deepest corner near the impact {:.2e} m",
+        worst
+    );
     assert!(worst <= 1e-8, "{worst}");
     let reference = direct_max(&robot, &refined.settings, hs, &fine_times(hs));
-    for fam in ConstraintSet::Paper.families().iter().filter(|f| f.is_path()) {
+    for fam in ConstraintSet::Paper
+        .families()
+        .iter()
+        .filter(|f| f.is_path())
+    {
         let v = reference.iter().find(|r| r.0 == *fam).unwrap().1;
         assert!(v <= 1e-6, "{}: {v}", fam.key());
     }

@@ -39,7 +39,14 @@ fn the_drop_test_agrees_with_the_impact_map_and_a_wrong_map_fails() {
             r.state
         );
     }
-    let tol = |k: &str| clean.verdicts.iter().find(|v| v.metric == k).unwrap().tolerance;
+    let tol = |k: &str| {
+        clean
+            .verdicts
+            .iter()
+            .find(|v| v.metric == k)
+            .unwrap()
+            .tolerance
+    };
     let wrong = run(
         &format!("{text}\n[mismatch]\nside = \"model\"\nlink = 12\nmass = 1.2\n"),
         &mut plans,
@@ -59,6 +66,11 @@ fn a_rise_speed_that_free_fall_cancels_is_bad_input() {
     let text = std::fs::read_to_string(FILE)
         .unwrap()
         .replace("rise_speed = [0.2, 0.5]", "rise_speed = [0.1, 0.5]");
-    let e = Scenario::parse(&text, Path::new(FILE)).unwrap_err().to_string();
-    assert!(e.contains("impact_drop.toml") && e.contains("drop.rise_speed"), "{e}");
+    let e = Scenario::parse(&text, Path::new(FILE))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("impact_drop.toml") && e.contains("drop.rise_speed"),
+        "{e}"
+    );
 }

@@ -20,10 +20,15 @@ fn problem(objective: Objective, speed: Option<f64>, refined: bool) -> GaitProbl
     let p = initial_guess(&robot, &settings).unwrap();
     // Refinement rows of both kinds: maxima over brackets, and corner velocities at the ends.
     let peaks: Vec<PeakRow> = if refined {
-        [(2, 0.05, 0.3), (30, 0.2, 0.5), (46, 0.3, 0.7), (40, 0.1, 0.4)]
-            .iter()
-            .map(|&(slot, lo, hi)| PeakRow { slot, lo, hi })
-            .collect()
+        [
+            (2, 0.05, 0.3),
+            (30, 0.2, 0.5),
+            (46, 0.3, 0.7),
+            (40, 0.1, 0.4),
+        ]
+        .iter()
+        .map(|&(slot, lo, hi)| PeakRow { slot, lo, hi })
+        .collect()
     } else {
         Vec::new()
     };
@@ -83,7 +88,10 @@ fn freeing_ts_lowers_the_criterion() {
     .unwrap();
     println!(
         "fixed T_s 0.58 s: J {:.5}; free: T_s {:.4} s, J {:.5}, v {:.4} m/s",
-        fixed.evaluation.criterion, free.evaluation.ts, free.evaluation.criterion, free.evaluation.speed
+        fixed.evaluation.criterion,
+        free.evaluation.ts,
+        free.evaluation.criterion,
+        free.evaluation.speed
     );
     assert!(free.status.is_feasible(), "{}", free.status);
     // A superset of the fixed problem, started from its optimum.
@@ -92,5 +100,8 @@ fn freeing_ts_lowers_the_criterion() {
     // The gait file records the optimal T_s, and its settings replay it.
     assert_eq!(free.record.ts, free.evaluation.ts);
     assert_eq!(free.record.settings.ts, free.evaluation.ts);
-    assert_eq!(free.record.solver.as_ref().unwrap().ts_bounds, Some([0.3, 1.0]));
+    assert_eq!(
+        free.record.solver.as_ref().unwrap().ts_bounds,
+        Some([0.3, 1.0])
+    );
 }

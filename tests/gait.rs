@@ -397,11 +397,17 @@ fn the_verdict_uses_the_stated_tolerance() {
     let mut ev = evaluate(&model, &p).unwrap();
     ev.max_violation = 9.983e-10;
     let text = constraint_report(&robot, &ev);
-    let line = text.lines().find(|l| l.starts_with("max violation")).unwrap();
+    let line = text
+        .lines()
+        .find(|l| l.starts_with("max violation"))
+        .unwrap();
     assert!(line.ends_with(": feasible"), "{line}");
     ev.max_violation = 2e-6;
     let text = constraint_report(&robot, &ev);
-    let line = text.lines().find(|l| l.starts_with("max violation")).unwrap();
+    let line = text
+        .lines()
+        .find(|l| l.starts_with("max violation"))
+        .unwrap();
     assert!(line.ends_with(": INFEASIBLE"), "{line}");
 }
 

@@ -252,7 +252,10 @@ fn a_scenario_whose_gait_cannot_be_planned_fails_and_the_others_still_run() {
         .unwrap();
     let text = String::from_utf8_lossy(&out.stdout);
     assert_eq!(out.status.code(), Some(1), "{text}");
-    assert!(text.contains("scenario fast: FAIL") && text.contains("feasible gait"), "{text}");
+    assert!(
+        text.contains("scenario fast: FAIL") && text.contains("feasible gait"),
+        "{text}"
+    );
     assert!(text.contains("scenario ok: PASS"), "{text}");
     assert!(text.contains("NOT as expected: fast"), "{text}");
     assert!(dir.join("out/fast/summary.md").exists() && dir.join("out/ok/index.html").exists());

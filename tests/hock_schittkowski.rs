@@ -838,10 +838,16 @@ fn warm_hessian_reaches_the_same_optimum_and_a_bad_one_is_ignored() {
     // optimum again (f* = 17.0140173).
     let warm = solve_warm(&mut hs071(), None, Some(&cold.hessian), &s, &mut |_| {});
     assert_eq!(warm.status, SqpStatus::Optimal);
-    assert!((warm.f - 17.0140173).abs() <= 1e-6 * 17.0140173, "{}", warm.f);
+    assert!(
+        (warm.f - 17.0140173).abs() <= 1e-6 * 17.0140173,
+        "{}",
+        warm.f
+    );
     // A matrix that is not positive definite, or of the wrong size, is not used: the solve is
     // the cold one, bit for bit.
-    let minus_identity: Vec<f64> = (0..16).map(|k| if k % 5 == 0 { -1.0 } else { 0.0 }).collect();
+    let minus_identity: Vec<f64> = (0..16)
+        .map(|k| if k % 5 == 0 { -1.0 } else { 0.0 })
+        .collect();
     for b in [minus_identity, vec![1.0; 9]] {
         let r = solve_warm(&mut hs071(), None, Some(&b), &s, &mut |_| {});
         assert_eq!(r.log, cold.log);

@@ -181,8 +181,11 @@ fn the_refined_free_duration_nlp_does_not_allocate() {
     let robot = Robot::spejbl();
     let settings = GaitSettings::default();
     let p0 = initial_guess(&robot, &settings).unwrap();
-    let peaks = [(26, 0.2, 0.6), (5, 0.0, 0.2), (47, 0.1, 0.4)]
-        .map(|(slot, lo, hi)| PeakRow { slot, lo, hi });
+    let peaks = [(26, 0.2, 0.6), (5, 0.0, 0.2), (47, 0.1, 0.4)].map(|(slot, lo, hi)| PeakRow {
+        slot,
+        lo,
+        hi,
+    });
     let ends = [EndRow {
         corner: 1,
         at_impact: true,

@@ -19,7 +19,11 @@ fn default_plan_is_optimal_and_feasible() {
     assert!(p.result.max_violation <= 1e-6, "{}", p.result.max_violation);
     assert!(p.evaluation.max_violation <= 1e-6);
     // Feasible between the grid points too (the dense check), and written as such.
-    assert!(p.evaluation.dense.is_feasible(), "{}", p.evaluation.dense.max_violation);
+    assert!(
+        p.evaluation.dense.is_feasible(),
+        "{}",
+        p.evaluation.dense.max_violation
+    );
     assert!(p.record.feasible);
     // Momentum balance over the periodic half step (vertical axis x0): the stance reaction and
     // the impact impulse carry the weight, mean R_x + I_x / T_s = m g. Exact for the model

@@ -8,7 +8,7 @@ use gaitlab::model::{Robot, NL};
 use gaitlab::plan::reference::PlannedGait;
 use gaitlab::plan::{optimize, PlanRequest};
 use gaitlab::report::body::Body;
-use gaitlab::report::player_data::{plan_placements, PlayerData, Placement, RATE};
+use gaitlab::report::player_data::{plan_placements, Placement, PlayerData, RATE};
 use gaitlab::report::stick;
 use gaitlab::sim::frame::{relabel, Side};
 use gaitlab::sim::SimSettings;
@@ -63,7 +63,10 @@ fn the_plan_chained_by_the_leg_exchange_is_continuous_and_stands_on_the_ground()
         for (i, c) in r.foot.corners().iter().enumerate() {
             let model = places[k].point(&Vector3::new(0.0, c[0], c[1]));
             assert!((p.feet[foot][i] - model).norm() < 1e-9);
-            assert!(model.dot(&up()).abs() < 1e-9, "stance sole off the ground: {model:?}");
+            assert!(
+                model.dot(&up()).abs() < 1e-9,
+                "stance sole off the ground: {model:?}"
+            );
         }
     }
     // Two half steps (one stride) turn the stance frame back to itself: the chain walks
@@ -124,10 +127,13 @@ fn the_simulated_cop_is_the_one_the_harness_measures() {
             continue;
         }
         let view = rec.view(&g.robot, rec.stance, min_normal);
-        let (Some((y, z)), Some(load)) = (view.cop[0], loads[match rec.stance {
-            Side::Right => 0,
-            Side::Left => 1,
-        }]) else {
+        let (Some((y, z)), Some(load)) = (
+            view.cop[0],
+            loads[match rec.stance {
+                Side::Right => 0,
+                Side::Left => 1,
+            }],
+        ) else {
             continue;
         };
         let mf = rec.model_frame();
@@ -184,12 +190,17 @@ fn stick_diagrams_sit_in_the_half_steps_model_frame() {
         // The swing sole lands a half-step length ahead.
         let last = poses.snapshots.last().unwrap();
         let centre: Vector3<f64> = (0..4).map(|i| last.feet[1][i]).sum::<Vector3<f64>>() / 4.0;
-        assert!((centre.z - g.half_step.step_length).abs() < 3e-3, "{centre:?}");
+        assert!(
+            (centre.z - g.half_step.step_length).abs() < 3e-3,
+            "{centre:?}"
+        );
     }
     let dir = scratch("stick");
     let files = stick::stick_figure(&dir.join("stick_plan"), "plan", &body, &plan).unwrap();
     assert_eq!(files.len(), 2);
-    assert!(files.iter().all(|f| std::fs::metadata(f).unwrap().len() > 1000));
+    assert!(files
+        .iter()
+        .all(|f| std::fs::metadata(f).unwrap().len() > 1000));
 }
 
 fn scratch(name: &str) -> PathBuf {
@@ -233,7 +244,10 @@ fn short_scenario(dir: &Path, name: &str) -> PathBuf {
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("scenarios/{name}.toml"));
     let text = std::fs::read_to_string(src).unwrap();
     let text = text.replace("half_steps = 10", "half_steps = 2");
-    assert!(text.contains("half_steps = 2"), "{name}: no half_steps key to shorten");
+    assert!(
+        text.contains("half_steps = 2"),
+        "{name}: no half_steps key to shorten"
+    );
     let p = dir.join(format!("{name}.toml"));
     std::fs::write(&p, text).unwrap();
     p
@@ -252,13 +266,24 @@ fn validate_writes_a_linked_site_with_plain_progress() {
         .output()
         .unwrap();
     // low_friction fails by design, as it expects: exit status 0.
-    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let err = String::from_utf8(out.stderr).unwrap();
     // Standard error is not a terminal here: plain lines, one per stage, no carriage return.
     assert!(!err.contains('\r'), "{err:?}");
-    assert!(err.lines().any(|l| l.contains("planning the SPEJBL gait") && l.contains("SQP iterations")), "{err}");
+    assert!(
+        err.lines()
+            .any(|l| l.contains("planning the SPEJBL gait") && l.contains("SQP iterations")),
+        "{err}"
+    );
     assert_eq!(
-        err.lines().filter(|l| l.contains("half steps simulated")).count(),
+        err.lines()
+            .filter(|l| l.contains("half steps simulated"))
+            .count(),
         2,
         "{err}"
     );
@@ -268,28 +293,53 @@ fn validate_writes_a_linked_site_with_plain_progress() {
         .iter()
         .map(|p| p.strip_prefix(&root).unwrap().display().to_string())
         .collect();
-    assert_eq!(names, ["index.html", "low_friction/index.html", "nominal/index.html"]);
+    assert_eq!(
+        names,
+        [
+            "index.html",
+            "low_friction/index.html",
+            "nominal/index.html"
+        ]
+    );
     for page in &pages {
         let html = std::fs::read_to_string(page).unwrap();
         assert!(html.len() < 3_000_000);
-        assert!(!html.contains("http://") && !html.contains("https://"), "{}", page.display());
+        assert!(
+            !html.contains("http://") && !html.contains("https://"),
+            "{}",
+            page.display()
+        );
         for l in links(&html) {
             let target = page.parent().unwrap().join(&l);
             assert!(target.exists(), "{}: broken link {l}", page.display());
         }
     }
     let index = std::fs::read_to_string(root.join("index.html")).unwrap();
-    for want in ["nominal/index.html", "low_friction/index.html", "stick_plan.png", "stick_simulation.png", "cop_paths.png", "id=\"player-data\""] {
+    for want in [
+        "nominal/index.html",
+        "low_friction/index.html",
+        "stick_plan.png",
+        "stick_simulation.png",
+        "cop_paths.png",
+        "id=\"player-data\"",
+    ] {
         assert!(index.contains(want), "index.html lacks {want}");
     }
     let md = std::fs::read_to_string(root.join("summary.md")).unwrap();
-    assert!(md.contains("| `nominal` | PASS |") && md.contains("| `low_friction` | **FAIL** |"), "{md}");
+    assert!(
+        md.contains("| `nominal` | PASS |") && md.contains("| `low_friction` | **FAIL** |"),
+        "{md}"
+    );
     // Every file summary.md names exists.
     let mut rest = md.as_str();
     while let Some(i) = rest.find("](") {
         rest = &rest[i + 2..];
         let end = rest.find(')').unwrap();
-        assert!(root.join(&rest[..end]).exists(), "summary.md: {}", &rest[..end]);
+        assert!(
+            root.join(&rest[..end]).exists(),
+            "summary.md: {}",
+            &rest[..end]
+        );
         rest = &rest[end..];
     }
     // Quiet means quiet.

@@ -25,7 +25,10 @@ fn the_sensitivity_scenario_catches_what_the_nominal_one_misses() {
     let clean = run("sensitivity", "", &mut plans);
     assert!(clean.passed, "{:?}", clean.verdicts);
     let caught = run("sensitivity", torso, &mut plans);
-    assert!(!caught.passed, "a 1 % torso mass error passed the sensitivity scenario");
+    assert!(
+        !caught.passed,
+        "a 1 % torso mass error passed the sensitivity scenario"
+    );
     let nominal = run("nominal", torso, &mut plans);
     assert!(
         nominal.passed,

@@ -38,13 +38,21 @@ path = "gait.friction"
 values = [0.5, 0.7]
 "#,
     );
-    let Spec::List(l) = &s.variables[0].spec else { panic!() };
+    let Spec::List(l) = &s.variables[0].spec else {
+        panic!()
+    };
     // Rounded to the decimals written: exactly the literals, not 0.6000000000000001.
-    assert_eq!(l.iter().map(num).collect::<Vec<_>>(), vec![1.0, 0.8, 0.6, 0.4]);
+    assert_eq!(
+        l.iter().map(num).collect::<Vec<_>>(),
+        vec![1.0, 0.8, 0.6, 0.4]
+    );
     let pts = s.points().unwrap();
     assert_eq!(pts.len(), 8);
     // Row-major: the last variable varies fastest.
-    let pairs: Vec<(f64, f64)> = pts.iter().map(|p| (num(&p.values[0]), num(&p.values[1]))).collect();
+    let pairs: Vec<(f64, f64)> = pts
+        .iter()
+        .map(|p| (num(&p.values[0]), num(&p.values[1])))
+        .collect();
     assert_eq!(pairs[0], (1.0, 0.5));
     assert_eq!(pairs[1], (1.0, 0.7));
     assert_eq!(pairs[2], (0.8, 0.5));
@@ -72,7 +80,10 @@ values = [0.9, 0.98, 1.0]
     // The base, then each variable's values other than its base value (1.0 and 0.98 skipped).
     assert_eq!(pts.len(), 1 + 2 + 2);
     assert_eq!(pts[0].varied, None);
-    assert_eq!((num(&pts[0].values[0]), num(&pts[0].values[1])), (1.0, 0.98));
+    assert_eq!(
+        (num(&pts[0].values[0]), num(&pts[0].values[1])),
+        (1.0, 0.98)
+    );
     for p in &pts[1..] {
         let i = p.varied.unwrap();
         let other = 1 - i;
@@ -117,7 +128,9 @@ values = [0.9, 0.95]
         assert!([0.9, 0.95].contains(&num(&p.values[2])));
     }
     // The list is a uniform choice: both values appear in 20 draws (probability 1 − 2⁻¹⁹).
-    assert!(a.iter().any(|p| num(&p.values[2]) == 0.9) && a.iter().any(|p| num(&p.values[2]) == 0.95));
+    assert!(
+        a.iter().any(|p| num(&p.values[2]) == 0.9) && a.iter().any(|p| num(&p.values[2]) == 0.95)
+    );
     // 20 planning points in blocks of 8: 3 blocks; shards take them round-robin, every point
     // in exactly one of 3 shards.
     assert_eq!(a.last().unwrap().block, 2);
@@ -125,7 +138,10 @@ values = [0.9, 0.95]
     for p in &a {
         assert_eq!(shards.iter().filter(|s| s.owns(p.block)).count(), 1);
     }
-    assert_eq!(point_set(Design::Random, &s_vars(&text(7, 20)), 20, 7, 8).unwrap(), a);
+    assert_eq!(
+        point_set(Design::Random, &s_vars(&text(7, 20)), 20, 7, 8).unwrap(),
+        a
+    );
 }
 
 fn s_vars(text: &str) -> Vec<gaitlab::study::points::Variable> {
@@ -164,12 +180,19 @@ fn a_robot_path_changes_that_value_and_its_mirror() {
     // (x12 points down from the ankle, 42 mm above the sole) is 42 − 15 = 27 mm below the ankle.
     let r = built(&one_value("link[0].com[0]", "values", "0.015")).robot;
     assert!((r.links[0].com.x - 0.015).abs() < 1e-15);
-    assert!((r.links[12].com.x - 0.027).abs() < 1e-12, "{}", r.links[12].com);
+    assert!(
+        (r.links[12].com.x - 0.027).abs() < 1e-12,
+        "{}",
+        r.links[12].com
+    );
     assert!(r.links[12].com.y.abs() < 1e-15 && r.links[12].com.z.abs() < 1e-15);
     // Joint limits mirror through the exchange sign of a pitch joint (−): the right knee's
     // q_min = −2.0 is the left knee's q_max = 2.0.
     let r = built(&one_value("joint.right_knee.q_min", "values", "-2.0")).robot;
-    assert_eq!((r.joints[2].limits.q_min, r.joints[9].limits.q_max), (-2.0, 2.0));
+    assert_eq!(
+        (r.joints[2].limits.q_min, r.joints[9].limits.q_max),
+        (-2.0, 2.0)
+    );
     assert_eq!(r.joints[9].limits.q_min, base.joints[9].limits.q_min);
     // A shin length: d3 and its mirror d11.
     let r = built(&one_value("joint[2].d", "values", "0.13")).robot;
@@ -186,15 +209,34 @@ fn a_robot_path_changes_that_value_and_its_mirror() {
     // The torso (its own mirror partner) stays midway between the hips, now 0.14 m from hip 6
     // along x6, still 4 cm above them, with the same box inertia (diagonal in R6).
     let t = &wide.robot.links[6];
-    assert!((t.com.x - 0.14).abs() < 1e-12 && t.com.y.abs() < 1e-15 && (t.com.z - 0.04).abs() < 1e-15, "{}", t.com);
+    assert!(
+        (t.com.x - 0.14).abs() < 1e-12 && t.com.y.abs() < 1e-15 && (t.com.z - 0.04).abs() < 1e-15,
+        "{}",
+        t.com
+    );
     assert_eq!(t.inertia, base.links[6].inertia);
-    assert!((wide.settings.foot_gap - 0.02).abs() < 1e-15, "{}", wide.settings.foot_gap);
+    assert!(
+        (wide.settings.foot_gap - 0.02).abs() < 1e-15,
+        "{}",
+        wide.settings.foot_gap
+    );
     let pinned = study("name = \"p\"\naction = \"plan\"\n[gait]\nfoot_gap = 0.01\n[[vary]]\npath = \"joint[6].d\"\nvalues = [0.28]\n");
     assert_eq!(built(&pinned).settings.foot_gap, 0.01);
     // Planner and replay settings.
-    assert_eq!(built(&one_value("gait.hip_reach", "values", "0.9")).settings.hip_reach, 0.9);
-    assert_eq!(built(&one_value("sim.kp", "values", "50")).sim.kp, Some(50.0));
-    assert_eq!(built(&one_value("gait.speed", "values", "0.4")).speed, Some(0.4));
+    assert_eq!(
+        built(&one_value("gait.hip_reach", "values", "0.9"))
+            .settings
+            .hip_reach,
+        0.9
+    );
+    assert_eq!(
+        built(&one_value("sim.kp", "values", "50")).sim.kp,
+        Some(50.0)
+    );
+    assert_eq!(
+        built(&one_value("gait.speed", "values", "0.4")).speed,
+        Some(0.4)
+    );
 }
 
 /// A tiny plan-and-replay study: four points in two blocks of two, one half step replayed.
@@ -260,7 +302,11 @@ fn threads_and_shards_give_the_same_files() {
         let o = p.plan.as_ref().unwrap();
         assert!(o.feasible, "point {}: {}", p.index, o.status);
         if let WarmStart::Point(j) = o.warm_start {
-            assert!(j < p.index && one.points[j].block == p.block, "point {} from {j}", p.index);
+            assert!(
+                j < p.index && one.points[j].block == p.block,
+                "point {} from {j}",
+                p.index
+            );
             from_points += 1;
         }
     }
@@ -280,7 +326,11 @@ fn threads_and_shards_give_the_same_files() {
             let y = std::fs::read(dir.join(other).join(f)).unwrap();
             assert!(x == y, "{other}/{f} differs from the single-thread run's");
         }
-        assert_eq!(without_seconds(&dir.join("one")), without_seconds(&dir.join(other)), "{other}/study.json");
+        assert_eq!(
+            without_seconds(&dir.join("one")),
+            without_seconds(&dir.join(other)),
+            "{other}/study.json"
+        );
     }
     assert_eq!(two.points.len(), 4);
     let _ = std::fs::remove_dir_all(&dir);
@@ -302,7 +352,10 @@ scale = [0.9, 0.9]
     );
     let pts = s.points().unwrap();
     let r = run(&s, &pts, None, 1, &|_| {}).unwrap();
-    let (p0, p1) = (r.results[0].plan.as_ref().unwrap(), r.results[1].plan.as_ref().unwrap());
+    let (p0, p1) = (
+        r.results[0].plan.as_ref().unwrap(),
+        r.results[1].plan.as_ref().unwrap(),
+    );
     assert_eq!(p0.warm_start, WarmStart::Base);
     assert_eq!(p1.warm_start, WarmStart::Point(0));
     assert!(p0.feasible && p1.feasible);
@@ -313,7 +366,12 @@ scale = [0.9, 0.9]
     let first = |o: &gaitlab::study::run_point::PlanOutcome| o.iterations - o.refinement_iterations;
     // The start is the optimum of the refined layout, so the plain grid's first solve moves a
     // little; still well under a third of the cold solve's iterations.
-    assert!(3 * first(p1) <= first(&cold) && first(&cold) >= 10, "warm {} cold {}", first(p1), first(&cold));
+    assert!(
+        3 * first(p1) <= first(&cold) && first(&cold) >= 10,
+        "warm {} cold {}",
+        first(p1),
+        first(&cold)
+    );
     assert!((p1.criterion.unwrap() - p0.criterion.unwrap()).abs() <= 1e-6 * p0.criterion.unwrap());
 }
 
@@ -371,11 +429,27 @@ fn bad_study_files_name_the_file_and_the_field() {
         n.extend_from_slice(needles);
         bad(&dir, &["study", &f], &n);
     }
-    std::fs::write(dir.join("ok.toml"), format!("{HEAD}[[vary]]\npath = \"foot.width\"\nscale = [1]\n")).unwrap();
-    bad(&dir, &["study", "ok.toml", "--shard", "3/2"], &["--shard", "3/2"]);
+    std::fs::write(
+        dir.join("ok.toml"),
+        format!("{HEAD}[[vary]]\npath = \"foot.width\"\nscale = [1]\n"),
+    )
+    .unwrap();
+    bad(
+        &dir,
+        &["study", "ok.toml", "--shard", "3/2"],
+        &["--shard", "3/2"],
+    );
     bad(&dir, &["study", "ok.toml", "--shard", "0/2"], &["--shard"]);
-    bad(&dir, &["study", "ok.toml", "--shard", "1"], &["--shard", "K/N"]);
-    bad(&dir, &["study", "ok.toml", "--threads", "0"], &["--threads"]);
+    bad(
+        &dir,
+        &["study", "ok.toml", "--shard", "1"],
+        &["--shard", "K/N"],
+    );
+    bad(
+        &dir,
+        &["study", "ok.toml", "--threads", "0"],
+        &["--threads"],
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -388,27 +462,56 @@ fn merging_refuses_shards_of_different_studies() {
     };
     std::fs::write(dir.join("a.toml"), text("a")).unwrap();
     std::fs::write(dir.join("b.toml"), text("b")).unwrap();
-    for (f, k, out) in [("a.toml", "1/2", "a1"), ("a.toml", "2/2", "a2"), ("b.toml", "2/2", "b2")] {
+    for (f, k, out) in [
+        ("a.toml", "1/2", "a1"),
+        ("a.toml", "2/2", "a2"),
+        ("b.toml", "2/2", "b2"),
+    ] {
         let o = gaitlab(&dir, &["study", f, "--shard", k, "-o", out]);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     }
-    bad(&dir, &["study", "merge", "a1", "b2"], &["b2/study.json", "study_hash", "different studies"]);
-    bad(&dir, &["study", "merge", "a1"], &["a1/study.json", "shard", "2/2 is missing"]);
-    bad(&dir, &["study", "merge", "a1", "a1", "a2"], &["a1/study.json", "shard", "1/2 is also"]);
-    bad(&dir, &["study", "merge", "nowhere"], &["nowhere/study.json", "cannot read"]);
+    bad(
+        &dir,
+        &["study", "merge", "a1", "b2"],
+        &["b2/study.json", "study_hash", "different studies"],
+    );
+    bad(
+        &dir,
+        &["study", "merge", "a1"],
+        &["a1/study.json", "shard", "2/2 is missing"],
+    );
+    bad(
+        &dir,
+        &["study", "merge", "a1", "a1", "a2"],
+        &["a1/study.json", "shard", "1/2 is also"],
+    );
+    bad(
+        &dir,
+        &["study", "merge", "nowhere"],
+        &["nowhere/study.json", "cannot read"],
+    );
     let o = gaitlab(&dir, &["study", "merge", "a1", "a2", "-o", "whole"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     // The command's merge writes the files of the command's unsharded run.
     let o = gaitlab(&dir, &["study", "a.toml", "-o", "full"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let names = files(&dir.join("full"));
-    assert!(names.contains(&"study.csv".to_string()) && names.contains(&"study.png".to_string()), "{names:?}");
+    assert!(
+        names.contains(&"study.csv".to_string()) && names.contains(&"study.png".to_string()),
+        "{names:?}"
+    );
     assert_eq!(names, files(&dir.join("whole")));
     for f in names.iter().filter(|f| *f != "study.json") {
-        let (x, y) = (std::fs::read(dir.join("full").join(f)).unwrap(), std::fs::read(dir.join("whole").join(f)).unwrap());
+        let (x, y) = (
+            std::fs::read(dir.join("full").join(f)).unwrap(),
+            std::fs::read(dir.join("whole").join(f)).unwrap(),
+        );
         assert!(x == y, "whole/{f} differs from the unsharded run's");
     }
-    assert_eq!(without_seconds(&dir.join("full")), without_seconds(&dir.join("whole")));
+    assert_eq!(
+        without_seconds(&dir.join("full")),
+        without_seconds(&dir.join("whole"))
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -418,31 +521,58 @@ fn a_validate_study_replays_the_given_gait_with_each_points_settings() {
     let o = gaitlab(&dir, &["optimize", "-o", "gait"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let body = "[sim]\nhalf_steps = 1\n[[vary]]\npath = \"sim.friction\"\nvalues = [0.7, 0.02]\n";
-    std::fs::write(dir.join("given.toml"), format!("name = \"given\"\naction = \"validate\"\n[gait]\nfile = \"gait\"\n{body}")).unwrap();
+    std::fs::write(
+        dir.join("given.toml"),
+        format!("name = \"given\"\naction = \"validate\"\n[gait]\nfile = \"gait\"\n{body}"),
+    )
+    .unwrap();
     // The same study replaying the base plan (planned in memory with the same defaults).
-    std::fs::write(dir.join("planned.toml"), format!("name = \"planned\"\naction = \"validate\"\n{body}")).unwrap();
+    std::fs::write(
+        dir.join("planned.toml"),
+        format!("name = \"planned\"\naction = \"validate\"\n{body}"),
+    )
+    .unwrap();
     for (f, out) in [("given.toml", "g"), ("planned.toml", "p")] {
         let o = gaitlab(&dir, &["study", f, "-o", out]);
-        assert!(o.status.success(), "{f}: {}", String::from_utf8_lossy(&o.stderr));
+        assert!(
+            o.status.success(),
+            "{f}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
     }
     let read = |d: &str| -> StudyOutput {
-        serde_json::from_str(&std::fs::read_to_string(dir.join(d).join("study.json")).unwrap()).unwrap()
+        serde_json::from_str(&std::fs::read_to_string(dir.join(d).join("study.json")).unwrap())
+            .unwrap()
     };
     let (g, p) = (read("g"), read("p"));
     assert_eq!(g.gait.as_deref(), Some("gait"));
-    assert!(g.base.is_none() && p.base.is_some(), "a given gait is not planned");
+    assert!(
+        g.base.is_none() && p.base.is_some(),
+        "a given gait is not planned"
+    );
     for (a, b) in g.points.iter().zip(&p.points) {
         assert!(a.plan.is_none(), "point {} planned", a.index);
         let (ra, rb) = (a.replay.as_ref().unwrap(), b.replay.as_ref().unwrap());
         assert_eq!(ra.friction, b.values[0].num().unwrap());
         // The file holds the plan the study makes itself: the same replay, to rounding.
         for (k, x) in &ra.metrics {
-            let (Some(x), Some(y)) = (x, rb.metrics[k]) else { continue };
-            assert!((x - y).abs() <= 1e-9 * (1.0 + y.abs()), "{k}: given {x}, planned {y}");
+            let (Some(x), Some(y)) = (x, rb.metrics[k]) else {
+                continue;
+            };
+            assert!(
+                (x - y).abs() <= 1e-9 * (1.0 + y.abs()),
+                "{k}: given {x}, planned {y}"
+            );
         }
     }
     // μ = 0.02, a twenty-sixth of the friction ratio the gait needs: the stance foot slides.
-    let slip = |i: usize| g.points[i].replay.as_ref().unwrap().metrics["stance_slip_max_mm"].unwrap();
-    assert!(slip(1) > 10.0 * slip(0) && slip(1) > 10.0, "slip {} mm at 0.02, {} mm at 0.7", slip(1), slip(0));
+    let slip =
+        |i: usize| g.points[i].replay.as_ref().unwrap().metrics["stance_slip_max_mm"].unwrap();
+    assert!(
+        slip(1) > 10.0 * slip(0) && slip(1) > 10.0,
+        "slip {} mm at 0.02, {} mm at 0.7",
+        slip(1),
+        slip(0)
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -1,11 +1,11 @@
 //! `gaitlab params`, `evaluate`, `optimize` and `sweep`: gaits from parameters and from the
 //! planner.
 
+use super::progress::Progress;
 use super::{
     check_file_output, committed, emit, file_list, inputs_outside, plan_settings, robot,
     robot_label, settings, start_params, PlannerArgs,
 };
-use super::progress::Progress;
 use anyhow::{Context, Result};
 use gaitlab::gait::evaluation::{evaluate as evaluate_params, GaitModel};
 use gaitlab::gait::figures::{criterion_vs_speed, gait_figures, ts_vs_speed};
@@ -13,9 +13,9 @@ use gaitlab::gait::file::{write_gait_dir, GaitFile};
 use gaitlab::gait::initial::initial_guess;
 use gaitlab::gait::report::constraint_report;
 use gaitlab::gait::{ConstraintSet, GaitSettings, ParamFile};
-use gaitlab::plan::speed_edge::edge_report;
 use gaitlab::io::{write_atomic, OutputDir};
 use gaitlab::model::Robot;
+use gaitlab::plan::speed_edge::edge_report;
 use gaitlab::plan::sweep::{parse_speeds, SweepPoint};
 use gaitlab::plan::{optimize as plan, Plan, PlanRequest};
 use std::path::{Path, PathBuf};

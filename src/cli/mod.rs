@@ -265,7 +265,9 @@ fn parse_shard(s: &str) -> Result<gaitlab::study::Shard, String> {
 fn parse_threads(s: &str) -> Result<usize, String> {
     match s.trim().parse::<i64>() {
         Ok(n) if (1..=1024).contains(&n) => Ok(n as usize),
-        Ok(n) => Err(format!("the number of threads must be in 1..=1024, got {n}")),
+        Ok(n) => Err(format!(
+            "the number of threads must be in 1..=1024, got {n}"
+        )),
         Err(_) => Err(format!("`{s}` is not a whole number")),
     }
 }
@@ -306,7 +308,9 @@ fn parse_speed(s: &str) -> Result<f64, String> {
 fn parse_fraction(s: &str) -> Result<f64, String> {
     let x = number(s)?;
     if !(0.0..=10.0).contains(&x) {
-        return Err(format!("need a relative amount in [0, 10] (0.1 = 10 %), got {x}"));
+        return Err(format!(
+            "need a relative amount in [0, 10] (0.1 = 10 %), got {x}"
+        ));
     }
     Ok(x)
 }
@@ -518,7 +522,9 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             return validate::validate(&scenarios, &output, &baselines, quiet);
         }
         Command::Study(a) => match a.merge {
-            Some(StudyCommand::Merge { dirs, output }) => study::merge_shards(&dirs, output.as_deref(), quiet)?,
+            Some(StudyCommand::Merge { dirs, output }) => {
+                study::merge_shards(&dirs, output.as_deref(), quiet)?
+            }
             None => {
                 let file = a.file.expect("clap requires the study file");
                 study::study(&file, a.output.as_deref(), a.shard, a.threads, quiet)?
@@ -554,17 +560,15 @@ const TS_BOUNDS: (f64, f64) = (0.3, 1.0);
 
 /// Gait settings and T_s bounds from `--ts` (a number, or `free`), `--ts-bounds` and
 /// `--constraints`.
-fn plan_settings(
-    robot: &Robot,
-    args: &PlannerArgs,
-) -> Result<(GaitSettings, Option<(f64, f64)>)> {
+fn plan_settings(robot: &Robot, args: &PlannerArgs) -> Result<(GaitSettings, Option<(f64, f64)>)> {
     let PlannerArgs {
         ts,
         ts_bounds,
         constraints,
         ..
     } = *args;
-    let set = ConstraintSet::parse(constraints).map_err(|e| anyhow::anyhow!("--constraints: {e}"))?;
+    let set =
+        ConstraintSet::parse(constraints).map_err(|e| anyhow::anyhow!("--constraints: {e}"))?;
     let bounds = match ts_bounds {
         None => None,
         Some(text) => {
@@ -618,7 +622,9 @@ fn parse_ts_or_free(s: &str) -> Result<String, String> {
     if s == "free" {
         return Ok(s.into());
     }
-    parse_ts(s).map(|_| s.into()).map_err(|e| format!("{e} (or `free`)"))
+    parse_ts(s)
+        .map(|_| s.into())
+        .map_err(|e| format!("{e} (or `free`)"))
 }
 
 /// Checks a single-file output location before the work.

@@ -352,12 +352,18 @@ impl StudyView {
             (
                 Mode::Bars,
                 StudyProgress::Point {
-                    done, failed, total, ..
+                    done,
+                    failed,
+                    total,
+                    ..
                 },
             ) => {
                 let bar = self.bar.get_or_init(|| {
                     let t = "  points [{bar:28}] {pos}/{len} done · {msg} · {rate} · {eta} left";
-                    let bar = ProgressBar::with_draw_target(Some(total as u64), ProgressDrawTarget::stderr());
+                    let bar = ProgressBar::with_draw_target(
+                        Some(total as u64),
+                        ProgressDrawTarget::stderr(),
+                    );
                     bar.set_style(style(t, "points", None));
                     bar
                 });
@@ -378,7 +384,9 @@ impl StudyView {
                 let what = match (&result.plan, &result.replay, &result.error) {
                     (_, _, Some(e)) => format!("error: {e}"),
                     (_, Some(r), _) if r.fell => "fell".to_string(),
-                    (_, Some(r), _) => format!("walked {}/{}", r.half_steps_completed, r.half_steps),
+                    (_, Some(r), _) => {
+                        format!("walked {}/{}", r.half_steps_completed, r.half_steps)
+                    }
                     (Some(o), None, _) => format!(
                         "{} J = {}",
                         o.status,
@@ -406,7 +414,11 @@ impl Drop for StudyView {
 
 /// Seconds as m:ss (h:mm:ss beyond an hour).
 fn clock(s: f64) -> String {
-    let s = if s.is_finite() { s.round().max(0.0) as u64 } else { 0 };
+    let s = if s.is_finite() {
+        s.round().max(0.0) as u64
+    } else {
+        0
+    };
     if s >= 3600 {
         format!("{}:{:02}:{:02}", s / 3600, s / 60 % 60, s % 60)
     } else {

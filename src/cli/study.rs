@@ -26,21 +26,32 @@ pub fn study(
     let study = Study::load(file)?;
     let points = study.points()?;
     let output = output.map_or_else(|| default_output(&study.name, shard), Path::to_path_buf);
-    let robot_file = study.robot_label.ne("SPEJBL").then(|| file.parent().unwrap_or(Path::new(".")).join(&study.robot_label));
+    let robot_file = study.robot_label.ne("SPEJBL").then(|| {
+        file.parent()
+            .unwrap_or(Path::new("."))
+            .join(&study.robot_label)
+    });
     let mut inputs = vec![file];
     inputs.extend(robot_file.as_deref());
     inputs_outside(&output, &inputs)?;
     let out = OutputDir::begin(&output)?;
-    let threads = threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let threads =
+        threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let blocks = gaitlab::study::points::block_count(&points);
-    let mine = points.iter().filter(|p| shard.is_none_or(|s| s.owns(p.block))).count();
+    let mine = points
+        .iter()
+        .filter(|p| shard.is_none_or(|s| s.owns(p.block)))
+        .count();
     if !quiet {
         eprintln!(
             "study {} ({}): {} points in {blocks} blocks{}, {threads} thread(s)",
             study.name,
             file.display(),
             points.len(),
-            shard.map_or(String::new(), |s| format!(", shard {}/{}: {mine} points", s.index, s.count)),
+            shard.map_or(String::new(), |s| format!(
+                ", shard {}/{}: {mine} points",
+                s.index, s.count
+            )),
         );
         if shard.is_some_and(|s| s.count > blocks) {
             eprintln!("  note: more shards than blocks; some shards hold no point");

@@ -42,7 +42,11 @@ pub fn validate(
         .map(|p| Scenario::load(p))
         .collect::<Result<Vec<_>, _>>()?;
     // A baseline to compare with is read before anything runs.
-    let old = baselines.compare.as_deref().map(Baseline::load).transpose()?;
+    let old = baselines
+        .compare
+        .as_deref()
+        .map(Baseline::load)
+        .transpose()?;
     check_unique_names(&loaded)?;
     // Every input and every report location is checked before the first simulation; the
     // reports are committed together once every scenario has run.
@@ -78,9 +82,16 @@ pub fn validate(
                     "scenario {}: FAIL (expected {:?}: {}): {e}\n",
                     scn.spec.name,
                     scn.spec.expect,
-                    if as_expected { "as expected" } else { "NOT AS EXPECTED" }
+                    if as_expected {
+                        "as expected"
+                    } else {
+                        "NOT AS EXPECTED"
+                    }
                 );
-                let text = format!("# Scenario `{}`: FAIL\n\nThe scenario could not run: {e}\n", scn.spec.name);
+                let text = format!(
+                    "# Scenario `{}`: FAIL\n\nThe scenario could not run: {e}\n",
+                    scn.spec.name
+                );
                 gaitlab::io::write_atomic(&out.path().join("summary.md"), text.as_bytes())?;
                 if !as_expected {
                     unexpected.push(scn.spec.name.clone());
@@ -157,7 +168,10 @@ pub fn validate(
             "against the baseline {}: {}",
             dir.display(),
             if list.is_empty() {
-                format!("no metric worse by more than {:.0} %", 100.0 * baselines.worse_by)
+                format!(
+                    "no metric worse by more than {:.0} %",
+                    100.0 * baselines.worse_by
+                )
             } else {
                 format!(
                     "{} metric(s) worse by more than {:.0} %: {}",
@@ -195,7 +209,12 @@ pub fn replay(
     inputs_outside(output, &[gait])?;
     let out = OutputDir::begin(output)?;
     let mut progress = Progress::new(quiet);
-    progress.replay_start("replaying", steps, planned.half_step.spline.duration(), settings.dt);
+    progress.replay_start(
+        "replaying",
+        steps,
+        planned.half_step.spline.duration(),
+        settings.dt,
+    );
     let result = replay_and_compare(
         &planned.robot,
         &planned.robot,

@@ -16,8 +16,8 @@ use crate::kinematics::ik::leg_reach;
 use crate::kinematics::{forward_kinematics, jacobian_12_r0, swing_sole_corners, Frame};
 use crate::model::{Robot, NJ, NL};
 use crate::scalar::Real;
-use num_dual::Dual2_64;
 use nalgebra::Vector3;
+use num_dual::Dual2_64;
 use serde::Serialize;
 
 /// Constraint families.
@@ -434,7 +434,11 @@ const GEOMETRIC_SLOTS: u64 = ((1u64 << 10) - 1) << (3 * NJ + 4);
 
 /// Every path row (eq. 16–18, 20, 21, 23, 25, the leg and swing-sole clearances) at one
 /// instant, in slot order ([`path_slot`]).
-pub fn path_values<T: Real>(robot: &Robot, settings: &GaitSettings, ins: &Instant<T>) -> [T; NPATH] {
+pub fn path_values<T: Real>(
+    robot: &Robot,
+    settings: &GaitSettings,
+    ins: &Instant<T>,
+) -> [T; NPATH] {
     let mut v = [T::zero(); NPATH];
     joint_rows(robot, &ins.state, &mut v);
     dynamic_rows(robot, settings, &ins.dynamics, &mut v);
@@ -469,7 +473,12 @@ pub fn path_values_of_state<T: Real>(
         dynamic_rows(robot, settings, &dynamics, &mut v);
     }
     if mask & GEOMETRIC_SLOTS != 0 {
-        geometric_rows(robot, settings, &forward_kinematics(robot, &state.q), &mut v);
+        geometric_rows(
+            robot,
+            settings,
+            &forward_kinematics(robot, &state.q),
+            &mut v,
+        );
     }
     v
 }
@@ -567,7 +576,11 @@ fn geometric_rows<T: Real>(
 
 /// The once-per-half-step rows (eq. 19, 22, 24 and the impact's validity), in slot order
 /// ([`once_slot`]).
-pub fn once_values<T: Real>(robot: &Robot, settings: &GaitSettings, hs: &HalfStep<T>) -> [T; NONCE] {
+pub fn once_values<T: Real>(
+    robot: &Robot,
+    settings: &GaitSettings,
+    hs: &HalfStep<T>,
+) -> [T; NONCE] {
     let mut v = [T::zero(); NONCE];
     let speed = RowScales::of(robot).speed;
     let mu = T::c(settings.friction);

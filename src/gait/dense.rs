@@ -12,8 +12,8 @@
 //! satisfied), in `f64`.
 
 use super::constraints::{
-    locate_max, path_mask, RowScales, path_slot, path_values, EndRow, Family, Instant,
-    PeakRow, NPATH, PATH_FAMILIES,
+    locate_max, path_mask, path_slot, path_values, EndRow, Family, Instant, PeakRow, RowScales,
+    NPATH, PATH_FAMILIES,
 };
 use super::half_step::HalfStep;
 use super::GaitSettings;
@@ -185,7 +185,12 @@ pub fn dense_check_relaxed(
     let margin = settings.swing_clearance / RowScales::of(robot).height;
     let off: [f64; NPATH] = std::array::from_fn(|k| {
         let family = path_slot(k).0;
-        relax[family.ordinal()] + if family == Family::SwingClearance { margin } else { 0.0 }
+        relax[family.ordinal()]
+            + if family == Family::SwingClearance {
+                margin
+            } else {
+                0.0
+            }
     });
     let ts = hs.spline.duration();
     let s = sample_fractions(settings, ts);
@@ -246,9 +251,10 @@ pub fn dense_check_relaxed(
         if !settings.constraints.contains(family) {
             continue;
         }
-        let k = slots
-            .clone()
-            .fold(slots.start, |w, k| if best[k].0 > best[w].0 { k } else { w });
+        let k = slots.clone().fold(
+            slots.start,
+            |w, k| if best[k].0 > best[w].0 { k } else { w },
+        );
         worst.push(DenseWorst {
             family,
             value: best[k].0,

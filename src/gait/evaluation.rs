@@ -6,9 +6,9 @@
 use super::constraints::{evaluate_rows, locate_peaks, Family, Layout, Row, MAX_PEAKS};
 use super::criterion::{criterion, nodes};
 use super::dense::{dense_check_relaxed, DenseCheck};
-use super::report::FEASIBILITY_TOL;
 use super::half_step::{GaitError, HalfStep};
 use super::params::NP;
+use super::report::FEASIBILITY_TOL;
 use super::GaitSettings;
 use crate::model::{Robot, NJ};
 use num_dual::DualSVec64;
@@ -82,10 +82,17 @@ impl GaitModel {
         let mut peaks = [0.0; MAX_PEAKS];
         locate_peaks(&self.robot, &self.settings, &self.layout, &hs, &mut peaks);
         let mut i = 0;
-        evaluate_rows(&self.robot, &self.settings, &self.layout, &hs, &peaks, |f, v| {
-            g[i] = v - self.relax[f.ordinal()];
-            i += 1;
-        });
+        evaluate_rows(
+            &self.robot,
+            &self.settings,
+            &self.layout,
+            &hs,
+            &peaks,
+            |f, v| {
+                g[i] = v - self.relax[f.ordinal()];
+                i += 1;
+            },
+        );
         debug_assert_eq!(i, g.len());
         Ok((criterion(&self.robot, &hs, &self.nodes), hs))
     }
@@ -127,7 +134,12 @@ impl GaitModel {
 
     /// The dual inputs of one chunk: the parameters and T_s, with unit derivatives in the
     /// directions `start..start + CHUNK` (direction [`NP`] is T_s when it is free).
-    pub fn chunk_inputs(&self, p: &[f64; NP], ts: f64, start: usize) -> ([ChunkDual; NP], ChunkDual) {
+    pub fn chunk_inputs(
+        &self,
+        p: &[f64; NP],
+        ts: f64,
+        start: usize,
+    ) -> ([ChunkDual; NP], ChunkDual) {
         let width = CHUNK.min(self.nv() - start);
         let seed = |k: usize, v: f64| {
             let d = ChunkDual::from(v);
@@ -257,7 +269,13 @@ pub fn evaluate_at(model: &GaitModel, p: &[f64; NP], ts: f64) -> Result<Evaluati
     let max_violation = g.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
     let dense = dense_check_relaxed(&model.robot, &model.settings, &hs, &model.relax);
     let mut peaks = [0.0; MAX_PEAKS];
-    locate_peaks(&model.robot, &model.settings, &model.layout, &hs, &mut peaks);
+    locate_peaks(
+        &model.robot,
+        &model.settings,
+        &model.layout,
+        &hs,
+        &mut peaks,
+    );
     let peak_times = peaks[..model.layout.peaks.len()]
         .iter()
         .map(|s| s * ts)

@@ -90,7 +90,11 @@ pub fn dense_report(ev: &Evaluation) -> String {
             w.value,
             w.time,
             w.index,
-            if w.value <= d.tolerance { "ok" } else { "VIOLATED" }
+            if w.value <= d.tolerance {
+                "ok"
+            } else {
+                "VIOLATED"
+            }
         );
     }
     let _ = writeln!(

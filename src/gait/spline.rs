@@ -132,9 +132,8 @@ impl<T: Real> Spline<T> {
         for j in 0..NJ {
             let (y0, y1) = (self.y[k][j], self.y[k + 1][j]);
             let (m0, m1) = (self.m[k][j] * hh, self.m[k + 1][j] * hh);
-            let comb = |w: [f64; 4]| {
-                y0 * T::c(w[0]) + m0 * T::c(w[1]) + y1 * T::c(w[2]) + m1 * T::c(w[3])
-            };
+            let comb =
+                |w: [f64; 4]| y0 * T::c(w[0]) + m0 * T::c(w[1]) + y1 * T::c(w[2]) + m1 * T::c(w[3]);
             out.q[j] = comb(b);
             out.dq[j] = comb(d) * ih;
             out.ddq[j] = comb(e) * ih2;
@@ -187,7 +186,12 @@ impl Spline<f64> {
             ddq: [S::zero(); NJ],
         };
         for j in 0..NJ {
-            let w = [self.y[k][j], self.m[k][j] * hh, self.y[k + 1][j], self.m[k + 1][j] * hh];
+            let w = [
+                self.y[k][j],
+                self.m[k][j] * hh,
+                self.y[k + 1][j],
+                self.m[k + 1][j] * hh,
+            ];
             let comb = |v: [S; 4]| (0..4).fold(S::zero(), |a, i| a + v[i] * S::c(w[i]));
             out.q[j] = comb(b);
             out.dq[j] = comb(d) * ih;

@@ -19,4 +19,6 @@ pub mod synthetic;
 pub use problem::{
     check_derivatives, DerivativeCheck, EvalError, ForwardDifference, Problem, ValueProblem,
 };
-pub use sqp::{solve, solve_warm, IterationLog, SqpResult, SqpSettings, SqpSettingsError, SqpStatus};
+pub use sqp::{
+    solve, solve_warm, IterationLog, SqpResult, SqpSettings, SqpSettingsError, SqpStatus,
+};

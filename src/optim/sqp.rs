@@ -317,7 +317,9 @@ pub fn solve_warm<P: Problem + ?Sized>(
 ) -> SqpResult {
     let start = Instant::now();
     let mut s = Sqp::new(p, settings, start);
-    s.warm_hessian = b0.filter(|b| b.len() == p.num_vars() * p.num_vars()).map(|b| b.to_vec());
+    s.warm_hessian = b0
+        .filter(|b| b.len() == p.num_vars() * p.num_vars())
+        .map(|b| b.to_vec());
     let outcome = match settings.validate() {
         Ok(()) => s.run(p, x0, progress),
         Err(e) => outcome(SqpStatus::NumericalFailure, e.to_string()),

@@ -230,7 +230,13 @@ impl Figure {
 
     /// Adds a heat-map cell: the rectangle `x` × `y`, coloured by `value` (grey when `None`),
     /// with `text` at its centre.
-    pub fn cell(mut self, x: (f64, f64), y: (f64, f64), value: Option<f64>, text: impl Into<String>) -> Self {
+    pub fn cell(
+        mut self,
+        x: (f64, f64),
+        y: (f64, f64),
+        value: Option<f64>,
+        text: impl Into<String>,
+    ) -> Self {
         self.cells.push(Cell {
             x,
             y,

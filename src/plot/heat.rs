@@ -42,7 +42,11 @@ const VIRIDIS: [(u8, u8, u8); 9] = [
 
 /// The colour of `t` in [0, 1] (clamped).
 pub(crate) fn color(t: f64) -> RGBColor {
-    let t = if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.0 };
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     let s = t * (VIRIDIS.len() - 1) as f64;
     let i = (s.floor() as usize).min(VIRIDIS.len() - 2);
     let f = s - i as f64;
@@ -63,8 +67,13 @@ pub(crate) fn ink(c: RGBColor) -> &'static RGBColor {
 
 /// The value range of the cells (widened when they are all equal); `None` without values.
 pub(crate) fn value_range(cells: &[Cell]) -> Option<(f64, f64)> {
-    let vals = cells.iter().filter_map(|c| c.value).filter(|v| v.is_finite());
-    let (lo, hi) = vals.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+    let vals = cells
+        .iter()
+        .filter_map(|c| c.value)
+        .filter(|v| v.is_finite());
+    let (lo, hi) = vals.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+        (a.min(v), b.max(v))
+    });
     if lo > hi {
         return None;
     }
@@ -102,8 +111,11 @@ pub(crate) fn draw_colorbar<DB: DrawingBackend>(
         area.draw(&Rectangle::new([(x0, yb), (x1, ya)], c.filled()))
             .map_err(PlotError::render)?;
     }
-    area.draw(&Rectangle::new([(x0, top), (x1, bottom)], style::TEXT.stroke_width(1)))
-        .map_err(PlotError::render)?;
+    area.draw(&Rectangle::new(
+        [(x0, top), (x1, bottom)],
+        style::TEXT.stroke_width(1),
+    ))
+    .map_err(PlotError::render)?;
     let (lo, hi) = range;
     let tick = text(layout.tick_px, &style::TEXT).pos(Pos::new(HPos::Left, VPos::Center));
     for k in 0..=4 {

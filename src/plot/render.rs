@@ -66,7 +66,13 @@ pub(crate) fn draw_figure<DB: DrawingBackend>(
     let rows = draw_in(&area, fig, layout, &Frame { x, y })?;
     if let (Some(bar), Some(r)) = (bar, range) {
         let base = bar.get_base_pixel().1;
-        heat::draw_colorbar(&bar, r, &fig.color_label, (rows.start - base, rows.end - base), layout)?;
+        heat::draw_colorbar(
+            &bar,
+            r,
+            &fig.color_label,
+            (rows.start - base, rows.end - base),
+            layout,
+        )?;
     }
     Ok(())
 }

@@ -223,7 +223,10 @@ mod tests {
         ];
         inertia.sort_by(f64::total_cmp);
         for k in 0..3 {
-            assert!((expect[k] - inertia[k]).abs() < 1e-9 * inertia[k].max(1e-6), "{expect:?} {inertia:?}");
+            assert!(
+                (expect[k] - inertia[k]).abs() < 1e-9 * inertia[k].max(1e-6),
+                "{expect:?} {inertia:?}"
+            );
         }
     }
 

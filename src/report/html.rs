@@ -206,7 +206,10 @@ mod tests {
     #[test]
     fn escaping_and_links() {
         assert_eq!(esc("a<b & \"c\""), "a&lt;b &amp; &quot;c&quot;");
-        assert_eq!(href(Path::new("nominal/normal force.png")), "nominal/normal%20force.png");
+        assert_eq!(
+            href(Path::new("nominal/normal force.png")),
+            "nominal/normal%20force.png"
+        );
         assert_eq!(href(Path::new("../gait/x.png")), "../gait/x.png");
         assert_eq!(num(Some(-0.5), 2), "−0.50");
         assert_eq!(num(None, 2), "—");

@@ -11,7 +11,10 @@ use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
 fn stem(p: &Path) -> String {
-    p.file_stem().unwrap_or_default().to_string_lossy().into_owned()
+    p.file_stem()
+        .unwrap_or_default()
+        .to_string_lossy()
+        .into_owned()
 }
 
 /// Verdict, expected, half steps, T_s, d, v, J and the failing metrics of each scenario.
@@ -97,7 +100,11 @@ fn gait_section(site: &Site) -> String {
         .filter(|f| f.extension().is_none_or(|e| e != "png" && e != "svg"))
         .map(|f| {
             let rel = link(site, f);
-            format!("<a href=\"{}\">{}</a>", href(&rel), esc(&rel.display().to_string()))
+            format!(
+                "<a href=\"{}\">{}</a>",
+                href(&rel),
+                esc(&rel.display().to_string())
+            )
         })
         .collect();
     let _ = write!(s, "<p>Gait files: {}.</p>\n", links.join(", "));
@@ -114,11 +121,7 @@ fn gallery(site: &Site, files: &[&Path]) -> String {
 }
 
 /// `index.html`. `player` is the JSON of the first scenario's player.
-pub fn index_page(
-    site: &Site,
-    extras: &[ScenarioPages],
-    player: Option<&str>,
-) -> String {
+pub fn index_page(site: &Site, extras: &[ScenarioPages], player: Option<&str>) -> String {
     let mut b = String::new();
     let all_pass = site.scenarios.iter().all(|r| r.outcome.passed);
     let robots: Vec<String> = {

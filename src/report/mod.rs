@@ -170,8 +170,7 @@ fn write_sticks(run: &ScenarioRun) -> Result<Vec<PathBuf>, ReportError> {
                 v.replay.half_steps_completed.max(k + 1)
             );
             files.extend(
-                stick::stick_figure(&stem, &title, &body, &poses)
-                    .map_err(fig_err(stem.clone()))?,
+                stick::stick_figure(&stem, &title, &body, &poses).map_err(fig_err(stem.clone()))?,
             );
         }
     }
@@ -212,7 +211,10 @@ pub fn write_index(root: &Path, site: &Site, pages: &Pages) -> Result<Vec<PathBu
     let html = index::index_page(site, &pages.scenarios, pages.first_player.as_deref());
     write_atomic(&index, html.as_bytes())?;
     let md = root.join("summary.md");
-    write_atomic(&md, index::summary_markdown(site, &pages.scenarios).as_bytes())?;
+    write_atomic(
+        &md,
+        index::summary_markdown(site, &pages.scenarios).as_bytes(),
+    )?;
     Ok(vec![index, md])
 }
 

@@ -245,11 +245,16 @@ pub fn sim_motion(body: &Body, robot: &Robot, replay: &ReplayResult) -> Motion {
     let mut loads = Vec::with_capacity(n);
     for i in 0..n {
         let t = i as f64 / RATE;
-        let at = recs.partition_point(|r| r.t < t - 0.5 * dt).min(recs.len() - 1);
+        let at = recs
+            .partition_point(|r| r.t < t - 0.5 * dt)
+            .min(recs.len() - 1);
         let r = &recs[at];
         poses.push(body.pose(robot, &r.soles[0], &r.q));
         let lo = recs.partition_point(|r| r.t <= t - h);
-        let hi = recs.partition_point(|r| r.t <= t + h).max(lo + 1).min(recs.len());
+        let hi = recs
+            .partition_point(|r| r.t <= t + h)
+            .max(lo + 1)
+            .min(recs.len());
         loads.push(mean_loads(&recs[lo.min(hi - 1)..hi], r, min_normal));
     }
     let mut phases: Vec<Phase> = Vec::new();

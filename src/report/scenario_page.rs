@@ -16,10 +16,14 @@ pub fn caption(stem: &str) -> String {
         "joint_trajectories" => "planned joint trajectories over the half step (Fig. 4)",
         "cop_in_foot" => "planned CoP path in the stance sole (Fig. 5)",
         "torques" => "planned joint torques and their limits",
-        "normal_force" => "stance normal force: simulated, the model on the simulated motion, the plan",
+        "normal_force" => {
+            "stance normal force: simulated, the model on the simulated motion, the plan"
+        }
         "moments" => "stance-foot moments: simulated against predicted",
         "cop_paths" => "CoP in the stance sole over all half steps: simulated and planned",
-        "impact_velocity_jumps" => "joint velocity jump at the first touchdown: simulated and impact map",
+        "impact_velocity_jumps" => {
+            "joint velocity jump at the first touchdown: simulated and impact map"
+        }
         "tracking_error" => "joint tracking error over the run",
         "convergence" => "model error against the simulator's time step",
         "stick_plan" => "stick diagram of the planned half step (sagittal and frontal)",
@@ -39,18 +43,51 @@ pub fn pngs(files: &[PathBuf]) -> Vec<&Path> {
 }
 
 fn stem(p: &Path) -> String {
-    p.file_stem().unwrap_or_default().to_string_lossy().into_owned()
+    p.file_stem()
+        .unwrap_or_default()
+        .to_string_lossy()
+        .into_owned()
 }
 
 /// The headline error metrics: key, what, scale to the shown unit.
 const KEY_METRICS: [(&str, &str, f64, usize); 9] = [
-    (CENTRAL_METRIC, "normal force RMS, model on the simulated motion (% m·g)", 100.0, 2),
-    ("normal_force_rms_frac_weight", "the same, rigid stance foot (% m·g)", 100.0, 2),
-    ("plan_normal_force_rms_frac_weight", "normal force RMS, plan vs simulation (% m·g)", 100.0, 2),
+    (
+        CENTRAL_METRIC,
+        "normal force RMS, model on the simulated motion (% m·g)",
+        100.0,
+        2,
+    ),
+    (
+        "normal_force_rms_frac_weight",
+        "the same, rigid stance foot (% m·g)",
+        100.0,
+        2,
+    ),
+    (
+        "plan_normal_force_rms_frac_weight",
+        "normal force RMS, plan vs simulation (% m·g)",
+        100.0,
+        2,
+    ),
     ("cop_rms_mm", "CoP RMS, model vs simulation (mm)", 1.0, 2),
-    ("plan_cop_rms_mm", "CoP RMS, plan vs simulation (mm)", 1.0, 2),
-    ("impact_velocity_jump_rel_err", "impact velocity jump, rel. error", 1.0, 3),
-    ("impact_impulse_rel_err", "impact impulse, rel. error", 1.0, 3),
+    (
+        "plan_cop_rms_mm",
+        "CoP RMS, plan vs simulation (mm)",
+        1.0,
+        2,
+    ),
+    (
+        "impact_velocity_jump_rel_err",
+        "impact velocity jump, rel. error",
+        1.0,
+        3,
+    ),
+    (
+        "impact_impulse_rel_err",
+        "impact impulse, rel. error",
+        1.0,
+        3,
+    ),
     ("tracking_rms_rad", "tracking RMS (mrad)", 1e3, 2),
     ("stance_slip_max_mm", "stance slip, max (mm)", 1.0, 2),
 ];
@@ -60,9 +97,18 @@ pub fn scenario_headline(o: &ScenarioOutcome, gait: bool) -> String {
     let mut items = Vec::new();
     if let Some(g) = o.planned.as_ref().filter(|_| gait) {
         let n = GaitNumbers::of(g);
-        items.push((format!("{} s", num(Some(n.ts), 2)), "half-step duration T_s".into()));
-        items.push((format!("{} m", num(Some(n.step_length), 3)), "half-step length d".into()));
-        items.push((format!("{} m/s", num(Some(n.speed), 3)), "speed v = d/T_s".into()));
+        items.push((
+            format!("{} s", num(Some(n.ts), 2)),
+            "half-step duration T_s".into(),
+        ));
+        items.push((
+            format!("{} m", num(Some(n.step_length), 3)),
+            "half-step length d".into(),
+        ));
+        items.push((
+            format!("{} m/s", num(Some(n.speed), 3)),
+            "speed v = d/T_s".into(),
+        ));
         items.push((num(Some(n.criterion), 3), "J (N²·m·s), eq. 27".into()));
     }
     items.push((
@@ -131,7 +177,10 @@ fn studies(o: &ScenarioOutcome) -> String {
             .iter()
             .map(|r| {
                 std::iter::once(format!("{}", r.dt))
-                    .chain(keys.iter().map(|k| num(r.metrics.get(*k).copied().flatten(), 6)))
+                    .chain(
+                        keys.iter()
+                            .map(|k| num(r.metrics.get(*k).copied().flatten(), 6)),
+                    )
                     .collect()
             })
             .collect();
@@ -223,7 +272,11 @@ pub fn scenario_page(run: &ScenarioRun, sticks: &[PathBuf], player: Option<&str>
     let mut b = String::new();
     let data_links: Vec<String> = ["summary.md", "summary.json", "timeseries.csv"]
         .iter()
-        .filter(|n| run.files.iter().any(|f| f.file_name().is_some_and(|x| x == **n)))
+        .filter(|n| {
+            run.files
+                .iter()
+                .any(|f| f.file_name().is_some_and(|x| x == **n))
+        })
         .map(|n| format!("<a href=\"{n}\">{n}</a>"))
         .collect();
     let _ = write!(
@@ -265,7 +318,10 @@ pub fn scenario_page(run: &ScenarioRun, sticks: &[PathBuf], player: Option<&str>
     let _ = write!(
         b,
         "<h2>Verdicts</h2>\n{}",
-        table(&["metric", "value", "tolerance", "verdict"], &verdict_rows(o))
+        table(
+            &["metric", "value", "tolerance", "verdict"],
+            &verdict_rows(o)
+        )
     );
     if !sticks.is_empty() {
         b.push_str("<h2>Stick diagrams</h2>\n");

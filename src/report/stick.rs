@@ -77,15 +77,19 @@ pub fn sim_poses(
     };
     let duration = recs.last()?.t_half;
     let at = |t: f64| {
-        let i = recs
-            .partition_point(|r| r.t_half < t)
-            .min(recs.len() - 1);
+        let i = recs.partition_point(|r| r.t_half < t).min(recs.len() - 1);
         let r = recs[i];
         to_model(&body.pose(robot, &r.soles[0], &r.q))
     };
     Some(HalfStepPoses {
-        snapshots: times(duration, SNAPSHOT_INTERVAL).into_iter().map(at).collect(),
-        path: times(duration, 1.0 / PATH_RATE).into_iter().map(at).collect(),
+        snapshots: times(duration, SNAPSHOT_INTERVAL)
+            .into_iter()
+            .map(at)
+            .collect(),
+        path: times(duration, 1.0 / PATH_RATE)
+            .into_iter()
+            .map(at)
+            .collect(),
         stance: side,
         duration,
     })
@@ -139,7 +143,11 @@ impl Lines {
         self.v.push(f64::NAN);
     }
     fn top(&self) -> f64 {
-        self.v.iter().copied().filter(|x| x.is_finite()).fold(0.0, f64::max)
+        self.v
+            .iter()
+            .copied()
+            .filter(|x| x.is_finite())
+            .fold(0.0, f64::max)
     }
 }
 
@@ -152,8 +160,12 @@ fn view(
     sole: SoleLine,
     project: impl Fn(&Vector3<f64>) -> (f64, f64),
 ) -> Figure {
-    let (mut stance, mut swing, mut trunk, mut hips) =
-        (Lines::default(), Lines::default(), Lines::default(), Lines::default());
+    let (mut stance, mut swing, mut trunk, mut hips) = (
+        Lines::default(),
+        Lines::default(),
+        Lines::default(),
+        Lines::default(),
+    );
     let stance_foot = foot_index(poses.stance);
     let pelvis = body.segments.iter().find(|s| s.2 == Part::Pelvis).copied();
     for pose in &poses.snapshots {

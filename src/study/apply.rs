@@ -192,15 +192,15 @@ fn components(path: &str) -> Result<Vec<(&str, Vec<usize>)>, String> {
 const FOOT_FIELDS: [&str; 4] = ["width", "length", "thickness", "center"];
 const LINK_FIELDS: &str = "mass, com, com[i], inertia, inertia[i][j]";
 const JOINT_FIELDS: &str = "q_min, q_max, dq_max, tau_max, alpha, theta_offset, r, d";
-const SIM_FIELDS: &str = "dt, solver_iterations, friction, friction_fraction_of_plan, kp, kd, half_steps";
+const SIM_FIELDS: &str =
+    "dt, solver_iterations, friction, friction_fraction_of_plan, kp, kd, half_steps";
 
 impl Target {
     /// Parses a path against the base robot (link and joint names) and the planner settings.
     pub fn parse(path: &str, robot: &Robot) -> Result<Target, String> {
         let parts = components(path)?;
-        let unknown = |what: &str, known: &str| {
-            Err(format!("`{path}`: unknown {what}; known: {known}"))
-        };
+        let unknown =
+            |what: &str, known: &str| Err(format!("`{path}`: unknown {what}; known: {known}"));
         let Some((head, head_idx)) = parts.first().cloned() else {
             return Err("empty path".into());
         };
@@ -368,7 +368,9 @@ impl Target {
                 match &v[key.as_str()] {
                     serde_json::Value::Number(x) => n(x.as_f64().unwrap_or(f64::NAN)),
                     serde_json::Value::String(s) => Ok(Value::Text(s.clone())),
-                    other => Err(format!("gait setting `{key}` is {other}, not a single value")),
+                    other => Err(format!(
+                        "gait setting `{key}` is {other}, not a single value"
+                    )),
                 }
             }
             Target::Speed => c
@@ -377,7 +379,10 @@ impl Target {
                 .ok_or_else(|| "no speed is imposed in the base (`[gait] speed`)".into()),
             Target::Sim(f) => n(sim_value(&c.sim, *f)),
             Target::Mismatch(f) => {
-                let m = c.mismatch.as_ref().ok_or("needs a [mismatch] table (side, link)")?;
+                let m = c
+                    .mismatch
+                    .as_ref()
+                    .ok_or("needs a [mismatch] table (side, link)")?;
                 n(match f {
                     MismatchField::Mass => m.mass,
                     MismatchField::Inertia => m.inertia,
@@ -422,7 +427,10 @@ impl Target {
             }
             Target::Sim(f) => apply_sim(&mut c.sim, *f, change),
             Target::Mismatch(f) => {
-                let m = c.mismatch.as_mut().ok_or("needs a [mismatch] table (side, link)")?;
+                let m = c
+                    .mismatch
+                    .as_mut()
+                    .ok_or("needs a [mismatch] table (side, link)")?;
                 set_num(
                     match f {
                         MismatchField::Mass => &mut m.mass,
@@ -474,7 +482,9 @@ fn select<'a>(
         [k] => Err(format!("`{path}`: no {head} {k} (0..{})", n - 1)),
         [] => {
             let Some((name, idx)) = rest.first() else {
-                return Err(format!("`{path}`: name the {head}: `{head}.NAME.field` or `{head}[k].field`"));
+                return Err(format!(
+                    "`{path}`: name the {head}: `{head}.NAME.field` or `{head}[k].field`"
+                ));
             };
             if !idx.is_empty() {
                 return Err(format!("`{path}`: `{name}` takes no index"));
@@ -484,7 +494,10 @@ fn select<'a>(
             }
             match names.iter().position(|m| m == name) {
                 Some(k) => Ok((Sel::One(k), &rest[1..])),
-                None => Err(format!("`{path}`: no {head} named `{name}`; the {head}s are: {}", names.join(", "))),
+                None => Err(format!(
+                    "`{path}`: no {head} named `{name}`; the {head}s are: {}",
+                    names.join(", ")
+                )),
             }
         }
         _ => Err(format!("`{path}`: one index after `{head}`")),
@@ -499,9 +512,15 @@ fn link_target(path: &str, sel: Sel, field: &str, idx: &[usize]) -> Result<Targe
         ("inertia", []) => LinkField::Inertia(None),
         ("inertia", [i, j]) if *i < 3 && *j < 3 => LinkField::Inertia(Some((*i, *j))),
         ("mass" | "com" | "inertia", _) => {
-            return Err(format!("`{path}`: bad index (com[0..2], inertia[0..2][0..2])"))
+            return Err(format!(
+                "`{path}`: bad index (com[0..2], inertia[0..2][0..2])"
+            ))
         }
-        _ => return Err(format!("`{path}`: unknown link field `{field}`; known: {LINK_FIELDS}")),
+        _ => {
+            return Err(format!(
+                "`{path}`: unknown link field `{field}`; known: {LINK_FIELDS}"
+            ))
+        }
     };
     Ok(Target::Link(sel, f))
 }
@@ -527,7 +546,9 @@ fn joint_target(path: &str, sel: Sel, field: &str) -> Result<Target, String> {
     match (lim, dh_field(field)) {
         (Some(l), _) => Ok(Target::Limit(sel, l)),
         (None, Some(d)) => Ok(Target::Dh(sel, d)),
-        _ => Err(format!("`{path}`: unknown joint field `{field}`; known: {JOINT_FIELDS}")),
+        _ => Err(format!(
+            "`{path}`: unknown joint field `{field}`; known: {JOINT_FIELDS}"
+        )),
     }
 }
 
@@ -600,7 +621,12 @@ fn apply_link(r: &mut RobotFile, s: Sel, f: LinkField, change: &Change) -> Resul
         r.link[m].mass = r.link[k].mass;
         return Ok(());
     }
-    mirror_link(r, k, matches!(f, LinkField::Com(_)), !matches!(f, LinkField::Com(_)));
+    mirror_link(
+        r,
+        k,
+        matches!(f, LinkField::Com(_)),
+        !matches!(f, LinkField::Com(_)),
+    );
     Ok(())
 }
 
@@ -642,7 +668,10 @@ fn remirror_left_leg(r: &mut RobotFile) {
     let (cm, im) = mirror_inertial(&frames, k, &c, &i);
     let (c, i) = ((c + cm) * 0.5, (i + im) * 0.5);
     let tidy = |x: f64, scale: f64| if x.abs() <= 1e-15 * scale { 0.0 } else { x };
-    let (sc, si) = (c.amax().max(f64::MIN_POSITIVE), i.amax().max(f64::MIN_POSITIVE));
+    let (sc, si) = (
+        c.amax().max(f64::MIN_POSITIVE),
+        i.amax().max(f64::MIN_POSITIVE),
+    );
     let l = &mut r.link[k];
     l.com = [tidy(c.x, sc), tidy(c.y, sc), tidy(c.z, sc)];
     l.inertia = std::array::from_fn(|a| std::array::from_fn(|b| tidy(i[(a, b)], si)));
@@ -761,7 +790,9 @@ fn apply_gait(settings: &mut GaitSettings, key: &str, change: &Change) -> Result
         .get_mut(key)
         .ok_or_else(|| format!("unknown gait setting `{key}`"))?;
     let new = match (change, &*slot) {
-        (Change::Scale(f), serde_json::Value::Number(x)) => json_number(x.as_f64().unwrap_or(f64::NAN) * f),
+        (Change::Scale(f), serde_json::Value::Number(x)) => {
+            json_number(x.as_f64().unwrap_or(f64::NAN) * f)
+        }
         (Change::Scale(_), other) => return Err(format!("`{other}` cannot be scaled")),
         (Change::Set(Value::Num(x)), _) => json_number(*x),
         (Change::Set(Value::Text(s)), _) => serde_json::Value::String(s.clone()),

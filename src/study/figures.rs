@@ -18,9 +18,21 @@ struct Output {
 }
 
 const OUTPUTS: [Output; 3] = [
-    Output { key: "criterion", label: "J (N²·m·s)", get: |p| p.plan.as_ref().and_then(|o| o.criterion) },
-    Output { key: "step_length", label: "d (m)", get: |p| p.plan.as_ref().and_then(|o| o.step_length) },
-    Output { key: "speed", label: "v (m/s)", get: |p| p.plan.as_ref().and_then(|o| o.speed) },
+    Output {
+        key: "criterion",
+        label: "J (N²·m·s)",
+        get: |p| p.plan.as_ref().and_then(|o| o.criterion),
+    },
+    Output {
+        key: "step_length",
+        label: "d (m)",
+        get: |p| p.plan.as_ref().and_then(|o| o.step_length),
+    },
+    Output {
+        key: "speed",
+        label: "v (m/s)",
+        get: |p| p.plan.as_ref().and_then(|o| o.speed),
+    },
 ];
 
 const HALF_STEPS: Output = Output {
@@ -68,15 +80,23 @@ fn line_1d(o: &StudyOutput, dir: &Path) -> Result<Vec<PathBuf>, PlotError> {
         let mut fig = Figure::new(out.label, axis_label(var), out.label)
             .series(Series::new("feasible", fx, fy, LineStyle::SolidWithPoints).with_color(0));
         if !ix.is_empty() {
-            fig = fig.series(Series::new("infeasible (final iterate)", ix, iy, LineStyle::Points).with_color(3));
+            fig = fig.series(
+                Series::new("infeasible (final iterate)", ix, iy, LineStyle::Points).with_color(3),
+            );
         }
         if !dx.is_empty() {
-            fig = fig.series(Series::new("fell in rapier", dx, dy, LineStyle::Points).with_color(1));
+            fig =
+                fig.series(Series::new("fell in rapier", dx, dy, LineStyle::Points).with_color(1));
         }
         figs.push(fig);
     }
     let cols = if figs.len() == 4 { 2 } else { 3 };
-    save_grid(&figs, cols, &format!("{}: the optimum against {}", o.name, var.name), &dir.join("study"))
+    save_grid(
+        &figs,
+        cols,
+        &format!("{}: the optimum against {}", o.name, var.name),
+        &dir.join("study"),
+    )
 }
 
 /// The sorted distinct numeric values of variable `i`, and the cell edges around them.
@@ -88,7 +108,9 @@ fn edges(o: &StudyOutput, i: usize) -> (Vec<f64>, Vec<f64>, Vec<String>) {
     xs.sort_by(f64::total_cmp);
     xs.dedup();
     let gaps: Vec<f64> = xs.windows(2).map(|w| w[1] - w[0]).collect();
-    let even = gaps.iter().all(|g| (g - gaps[0]).abs() <= 1e-6 * gaps[0].abs());
+    let even = gaps
+        .iter()
+        .all(|g| (g - gaps[0]).abs() <= 1e-6 * gaps[0].abs());
     if !even {
         let e = (0..=xs.len()).map(|k| k as f64 - 0.5).collect();
         let labels = xs.iter().map(|x| format!("{x}")).collect();
@@ -118,7 +140,12 @@ fn heat_maps(o: &StudyOutput, dir: &Path) -> Result<Vec<PathBuf>, PlotError> {
     let mut files = Vec::new();
     for out in OUTPUTS.iter().chain(replayed.then_some(&HALF_STEPS)) {
         let mut fig = Figure::new(
-            format!("{}: {} (× infeasible{})", o.name, out.label, if replayed { ", F fell" } else { "" }),
+            format!(
+                "{}: {} (× infeasible{})",
+                o.name,
+                out.label,
+                if replayed { ", F fell" } else { "" }
+            ),
             axis_label(vx),
             axis_label(vy),
         )
@@ -128,15 +155,26 @@ fn heat_maps(o: &StudyOutput, dir: &Path) -> Result<Vec<PathBuf>, PlotError> {
         .y_categories(cy.clone())
         .color_label(out.label);
         for p in &o.points {
-            let (Some(x), Some(y)) = (x_of(p, 0), x_of(p, 1)) else { continue };
-            let (Some(i), Some(j)) = (xs.iter().position(|v| *v == x), ys.iter().position(|v| *v == y)) else {
+            let (Some(x), Some(y)) = (x_of(p, 0), x_of(p, 1)) else {
+                continue;
+            };
+            let (Some(i), Some(j)) = (
+                xs.iter().position(|v| *v == x),
+                ys.iter().position(|v| *v == y),
+            ) else {
                 continue;
             };
             let fell = p.replay.as_ref().is_some_and(|r| r.fell);
-            let value = if p.feasible() || out.key == HALF_STEPS.key { (out.get)(p) } else { None };
+            let value = if p.feasible() || out.key == HALF_STEPS.key {
+                (out.get)(p)
+            } else {
+                None
+            };
             let text = match (p.feasible(), value) {
                 (false, _) => "×".to_string(),
-                (true, Some(v)) if out.key == HALF_STEPS.key => format!("{v:.0}{}", if fell { " F" } else { "" }),
+                (true, Some(v)) if out.key == HALF_STEPS.key => {
+                    format!("{v:.0}{}", if fell { " F" } else { "" })
+                }
                 (true, Some(v)) => format!("{}{}", short(v), if fell { " F" } else { "" }),
                 (true, None) => String::new(),
             };
@@ -161,21 +199,28 @@ fn one_at_a_time(o: &StudyOutput, dir: &Path) -> Result<Vec<PathBuf>, PlotError>
     let labels = [("step_length", "d"), ("speed", "v"), ("criterion", "J")];
     for (key, sym) in labels {
         let mut fig = Figure::new(
-            format!("{}: change of {sym} with each value (one at a time)", o.name),
+            format!(
+                "{}: change of {sym} with each value (one at a time)",
+                o.name
+            ),
             "change of the value (%)",
             format!("change of {sym} (%)"),
         )
         .hline(0.0, "");
         let (mut lo, mut hi) = (0.0f64, 0.0f64);
         for (n, r) in o.summary.ranking.iter().enumerate() {
-            let Some(vi) = o.variables.iter().position(|v| v.name == r.variable) else { continue };
+            let Some(vi) = o.variables.iter().position(|v| v.name == r.variable) else {
+                continue;
+            };
             let base = o.variables[vi].base.as_ref().and_then(Value::num);
             if base.is_none_or(|b| b == 0.0) {
                 continue; // no relative change of a zero (the table has it)
             }
             let mut pts: Vec<(f64, f64)> = vec![(0.0, 0.0)];
             for row in r.rows.iter().filter(|row| row.feasible) {
-                let (Some(x), Some(b)) = (row.value.num(), base) else { continue };
+                let (Some(x), Some(b)) = (row.value.num(), base) else {
+                    continue;
+                };
                 let y = match key {
                     "step_length" => row.step_length_change,
                     "speed" => row.speed_change,
@@ -187,7 +232,11 @@ fn one_at_a_time(o: &StudyOutput, dir: &Path) -> Result<Vec<PathBuf>, PlotError>
             }
             pts.sort_by(|a, b| a.0.total_cmp(&b.0));
             let (x, y): (Vec<f64>, Vec<f64>) = pts.into_iter().unzip();
-            let style = if n < 10 { LineStyle::SolidWithPoints } else { LineStyle::Dashed };
+            let style = if n < 10 {
+                LineStyle::SolidWithPoints
+            } else {
+                LineStyle::Dashed
+            };
             lo = x.iter().copied().fold(lo, f64::min);
             hi = x.iter().copied().fold(hi, f64::max);
             fig = fig.series(Series::new(r.variable.as_str(), x, y, style).with_color(n));
@@ -212,17 +261,38 @@ fn rates(o: &StudyOutput, dir: &Path) -> Result<Vec<PathBuf>, PlotError> {
             let rate = |k: fn(&super::summary::Bin) -> usize| -> Vec<f64> {
                 c.bins
                     .iter()
-                    .map(|b| if b.count > 0 { k(b) as f64 / b.count as f64 } else { f64::NAN })
+                    .map(|b| {
+                        if b.count > 0 {
+                            k(b) as f64 / b.count as f64
+                        } else {
+                            f64::NAN
+                        }
+                    })
                     .collect()
             };
-            let label = o.variables.iter().find(|v| v.name == c.variable).map_or(c.variable.clone(), axis_label);
+            let label = o
+                .variables
+                .iter()
+                .find(|v| v.name == c.variable)
+                .map_or(c.variable.clone(), axis_label);
             let mut fig = Figure::new(c.variable.as_str(), label, "rate").y_range(-0.02, 1.02);
             let same = c.bins.iter().all(|b| b.failed == b.fell);
             if !(replayed && same) {
-                fig = fig.series(Series::new("failed", mid.clone(), rate(|b| b.failed), LineStyle::SolidWithPoints).with_color(3));
+                fig = fig.series(
+                    Series::new(
+                        "failed",
+                        mid.clone(),
+                        rate(|b| b.failed),
+                        LineStyle::SolidWithPoints,
+                    )
+                    .with_color(3),
+                );
             }
             if replayed {
-                fig = fig.series(Series::new("fell", mid, rate(|b| b.fell), LineStyle::SolidWithPoints).with_color(0));
+                fig = fig.series(
+                    Series::new("fell", mid, rate(|b| b.fell), LineStyle::SolidWithPoints)
+                        .with_color(0),
+                );
             }
             fig
         })
@@ -233,7 +303,11 @@ fn rates(o: &StudyOutput, dir: &Path) -> Result<Vec<PathBuf>, PlotError> {
     let title = format!(
         "{}: {} rate against each input ({} samples, {} bins)",
         o.name,
-        if replayed { "failure and fall" } else { "failure" },
+        if replayed {
+            "failure and fall"
+        } else {
+            "failure"
+        },
         o.points.len(),
         super::summary::RATE_BINS
     );

@@ -162,20 +162,33 @@ impl Study {
         let dir = path.parent().unwrap_or(Path::new("."));
         let gait = GaitBase::parse(&raw.gait, dir).map_err(|(f, p)| bad(&f, p))?;
         if gait.file.is_some() && raw.action != Action::Validate {
-            return Err(bad("gait.file", "a given gait is replayed by `action = \"validate\"` only".into()));
+            return Err(bad(
+                "gait.file",
+                "a given gait is replayed by `action = \"validate\"` only".into(),
+            ));
         }
         if gait.file.is_some() && raw.robot.is_some() {
-            return Err(bad("robot", "the gait directory (`gait.file`) holds its robot; give one of them".into()));
+            return Err(bad(
+                "robot",
+                "the gait directory (`gait.file`) holds its robot; give one of them".into(),
+            ));
         }
-        let (base_robot, robot_label, planned, gait_label) = base_robot(&gait, &raw.robot, dir, &file)?;
+        let (base_robot, robot_label, planned, gait_label) =
+            base_robot(&gait, &raw.robot, dir, &file)?;
         // The planner's defaults for this robot, with the `[gait]` keys over them.
         let mut pinned: Vec<String> = gait.keys.keys().cloned().collect();
-        let mut settings = pin(&GaitSettings::for_robot(&base_robot), &gait.settings, &pinned);
+        let mut settings = pin(
+            &GaitSettings::for_robot(&base_robot),
+            &gait.settings,
+            &pinned,
+        );
         if let Some(g) = &planned {
             settings.ts = crate::sim::Reference::ts(g);
             pinned.push("ts".into());
         }
-        settings.validate().map_err(|e| bad(&format!("gait.{}", e.field), e.problem))?;
+        settings
+            .validate()
+            .map_err(|e| bad(&format!("gait.{}", e.field), e.problem))?;
         let mismatch = match &raw.mismatch {
             Some(m) => Some(mismatch_spec(m, &base_robot).map_err(|(f, p)| bad(&f, p))?),
             None => None,
@@ -216,41 +229,49 @@ impl Study {
         fp.add(text.as_bytes());
         fp.add(base_robot.to_toml().as_bytes());
         if let Some(g) = &planned {
-            fp.add(&g.params.iter().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>());
+            fp.add(
+                &g.params
+                    .iter()
+                    .flat_map(|x| x.to_le_bytes())
+                    .collect::<Vec<u8>>(),
+            );
         }
-        let study = Study {
-            path: path.to_path_buf(),
-            file_name: path
-                .file_name()
-                .map(|n| n.to_string_lossy().into_owned())
-                .unwrap_or_else(|| file.clone()),
-            name: raw.name,
-            description: raw.description,
-            action: raw.action,
-            design: raw.design,
-            samples,
-            seed,
-            block,
-            robot_label,
-            base_robot,
-            base,
-            gait: planned,
-            gait_label,
-            max_iter: gait.max_iter,
-            pinned: {
-                pinned.extend(variables.iter().flat_map(|v| &v.targets).filter_map(|t| match t {
-                    Target::Gait(k) => Some(k.clone()),
-                    _ => None,
-                }));
-                pinned.sort();
-                pinned.dedup();
-                pinned
-            },
-            random_push,
-            tolerances: raw.tolerances,
-            variables,
-            hash: fp.hex(),
-        };
+        let study =
+            Study {
+                path: path.to_path_buf(),
+                file_name: path
+                    .file_name()
+                    .map(|n| n.to_string_lossy().into_owned())
+                    .unwrap_or_else(|| file.clone()),
+                name: raw.name,
+                description: raw.description,
+                action: raw.action,
+                design: raw.design,
+                samples,
+                seed,
+                block,
+                robot_label,
+                base_robot,
+                base,
+                gait: planned,
+                gait_label,
+                max_iter: gait.max_iter,
+                pinned: {
+                    pinned.extend(variables.iter().flat_map(|v| &v.targets).filter_map(
+                        |t| match t {
+                            Target::Gait(k) => Some(k.clone()),
+                            _ => None,
+                        },
+                    ));
+                    pinned.sort();
+                    pinned.dedup();
+                    pinned
+                },
+                random_push,
+                tolerances: raw.tolerances,
+                variables,
+                hash: fp.hex(),
+            };
         let points = study.points()?;
         for p in &points {
             study.build(p).map_err(|(f, problem)| bad(&f, problem))?;
@@ -260,12 +281,22 @@ impl Study {
 
     /// The study's points in their fixed order.
     pub fn points(&self) -> Result<Vec<Point>, StudyError> {
-        point_set(self.design, &self.variables, self.samples, self.seed, self.block).map_err(|problem| {
-            StudyError::Invalid {
-                file: self.path.display().to_string(),
-                field: if self.design == Design::Random { "samples" } else { "vary" }.into(),
-                problem,
+        point_set(
+            self.design,
+            &self.variables,
+            self.samples,
+            self.seed,
+            self.block,
+        )
+        .map_err(|problem| StudyError::Invalid {
+            file: self.path.display().to_string(),
+            field: if self.design == Design::Random {
+                "samples"
+            } else {
+                "vary"
             }
+            .into(),
+            problem,
         })
     }
 
@@ -282,8 +313,12 @@ impl Study {
                 }
             };
             for (t, path) in var.targets.iter().zip(&var.paths) {
-                t.apply(&mut c, &change, signs)
-                    .map_err(|p| (format!("vary[{i}].path"), format!("`{path}` = {value}: {p}")))?;
+                t.apply(&mut c, &change, signs).map_err(|p| {
+                    (
+                        format!("vary[{i}].path"),
+                        format!("`{path}` = {value}: {p}"),
+                    )
+                })?;
             }
         }
         Ok(c)
@@ -305,10 +340,20 @@ fn base_robot(
                 file: file.to_string(),
                 source: Box::new(e),
             })?;
-            (pg.robot.clone(), pg.robot.name.clone(), Some(pg), Some(g.display().to_string()))
+            (
+                pg.robot.clone(),
+                pg.robot.name.clone(),
+                Some(pg),
+                Some(g.display().to_string()),
+            )
         }
         None => match robot {
-            Some(r) => (Robot::load(&dir.join(r))?, r.display().to_string(), None, None),
+            Some(r) => (
+                Robot::load(&dir.join(r))?,
+                r.display().to_string(),
+                None,
+                None,
+            ),
             None => (Robot::spejbl(), "SPEJBL".to_string(), None, None),
         },
     })
@@ -322,17 +367,25 @@ fn sampling(raw: &StudyToml, random_push: bool) -> Result<(usize, u64), (String,
         (Design::Random, Some(n), s) => Ok((n, s.unwrap_or(0))),
         (Design::Random, None, _) => bad("samples", "a random design needs `samples = N`"),
         (_, Some(_), _) => bad("samples", "only a random design draws samples"),
-        (_, None, Some(_)) if !random_push => {
-            bad("seed", "only a random design (or a random push direction) uses a seed")
-        }
+        (_, None, Some(_)) if !random_push => bad(
+            "seed",
+            "only a random design (or a random push direction) uses a seed",
+        ),
         (_, None, s) => Ok((0, s.unwrap_or(0))),
     }
 }
 
 /// The `[[vary]]` tables, each checked, their names unique.
-fn variables(raw: &StudyToml, robot: &Robot, base: &Config) -> Result<Vec<Variable>, (String, String)> {
+fn variables(
+    raw: &StudyToml,
+    robot: &Robot,
+    base: &Config,
+) -> Result<Vec<Variable>, (String, String)> {
     if raw.vary.is_empty() {
-        return Err(("vary".into(), "a study varies at least one input ([[vary]] tables)".into()));
+        return Err((
+            "vary".into(),
+            "a study varies at least one input ([[vary]] tables)".into(),
+        ));
     }
     let mut out: Vec<Variable> = Vec::new();
     for (i, v) in raw.vary.iter().enumerate() {
@@ -340,7 +393,10 @@ fn variables(raw: &StudyToml, robot: &Robot, base: &Config) -> Result<Vec<Variab
         if let Some(j) = out.iter().position(|w| w.name == var.name) {
             return Err((
                 format!("vary[{i}].name"),
-                format!("`{}` is also the name of vary[{j}]: the names are the table's columns", var.name),
+                format!(
+                    "`{}` is also the name of vary[{j}]: the names are the table's columns",
+                    var.name
+                ),
             ));
         }
         out.push(var);
@@ -366,7 +422,8 @@ impl GaitBase {
         let num = |v: &toml::Value| v.as_float().or_else(|| v.as_integer().map(|i| i as f64));
         let speed = match rest.remove("speed") {
             Some(v) => {
-                let s = num(&v).ok_or(("gait.speed".to_string(), format!("`{v}` is not a number")))?;
+                let s =
+                    num(&v).ok_or(("gait.speed".to_string(), format!("`{v}` is not a number")))?;
                 crate::plan::check_speed(s).map_err(|p| ("gait.speed".to_string(), p))?;
                 Some(s)
             }
@@ -379,7 +436,12 @@ impl GaitBase {
         };
         let max_iter = match rest.remove("max_iter") {
             Some(toml::Value::Integer(n)) if (1..=10_000).contains(&n) => n as usize,
-            Some(v) => return Err(("gait.max_iter".into(), format!("must be a whole number in 1..=10000, got {v}"))),
+            Some(v) => {
+                return Err((
+                    "gait.max_iter".into(),
+                    format!("must be a whole number in 1..=10000, got {v}"),
+                ))
+            }
             None => DEFAULT_MAX_ITER,
         };
         if file.is_some() && !rest.is_empty() {
@@ -390,9 +452,19 @@ impl GaitBase {
             ));
         }
         let keys = rest.clone();
-        let settings: GaitSettings = toml::Value::Table(rest)
-            .try_into()
-            .map_err(|e: toml::de::Error| ("gait".to_string(), format!("{} (the keys are: {}, file, max_iter)", e.message(), gait_keys().join(", "))))?;
+        let settings: GaitSettings =
+            toml::Value::Table(rest)
+                .try_into()
+                .map_err(|e: toml::de::Error| {
+                    (
+                        "gait".to_string(),
+                        format!(
+                            "{} (the keys are: {}, file, max_iter)",
+                            e.message(),
+                            gait_keys().join(", ")
+                        ),
+                    )
+                })?;
         Ok(GaitBase {
             settings,
             keys,
@@ -407,15 +479,24 @@ fn mismatch_spec(m: &MismatchToml, robot: &Robot) -> Result<MismatchSpec, (Strin
     let link = match &m.link {
         LinkRef::Index(i) if *i < robot.links.len() => *i,
         LinkRef::Index(i) => return Err(("mismatch.link".into(), format!("no link {i} (0..12)"))),
-        LinkRef::Name(n) => robot.links.iter().position(|l| l.name == *n).ok_or_else(|| {
-            (
-                "mismatch.link".to_string(),
-                format!(
-                    "no link named `{n}` (links: {})",
-                    robot.links.iter().map(|l| l.name.as_str()).collect::<Vec<_>>().join(", ")
-                ),
-            )
-        })?,
+        LinkRef::Name(n) => robot
+            .links
+            .iter()
+            .position(|l| l.name == *n)
+            .ok_or_else(|| {
+                (
+                    "mismatch.link".to_string(),
+                    format!(
+                        "no link named `{n}` (links: {})",
+                        robot
+                            .links
+                            .iter()
+                            .map(|l| l.name.as_str())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                )
+            })?,
     };
     Ok(MismatchSpec {
         side: m.side,
@@ -453,7 +534,10 @@ fn push_spec(p: &PushToml) -> Result<(PushSpec, bool), (String, String)> {
         }
         (Some(v), false) => {
             if v.len() != NJ {
-                return Err(("perturbation.joint_velocity".into(), format!("need 12 values, got {}", v.len())));
+                return Err((
+                    "perturbation.joint_velocity".into(),
+                    format!("need 12 values, got {}", v.len()),
+                ));
             }
             Some(std::array::from_fn(|j| v[j]))
         }
@@ -472,10 +556,16 @@ fn check_tolerances(t: &BTreeMap<String, f64>) -> Result<(), (String, String)> {
     let known = crate::validate::metrics::metric_names();
     for (k, v) in t {
         if !known.iter().any(|m| m == k) {
-            return Err((format!("tolerances.{k}"), format!("unknown metric; the metrics are: {}", known.join(", "))));
+            return Err((
+                format!("tolerances.{k}"),
+                format!("unknown metric; the metrics are: {}", known.join(", ")),
+            ));
         }
         if !(v.is_finite() && *v >= 0.0) {
-            return Err((format!("tolerances.{k}"), format!("must be a non-negative number, got {v}")));
+            return Err((
+                format!("tolerances.{k}"),
+                format!("must be a non-negative number, got {v}"),
+            ));
         }
     }
     Ok(())
@@ -496,8 +586,16 @@ fn variable(
             .iter()
             .map(|x| x.as_str().map(str::to_string))
             .collect::<Option<_>>()
-            .ok_or((field("path"), "a path or a list of paths (strings)".to_string()))?,
-        _ => return Err((field("path"), "a path or a non-empty list of paths (strings)".into())),
+            .ok_or((
+                field("path"),
+                "a path or a list of paths (strings)".to_string(),
+            ))?,
+        _ => {
+            return Err((
+                field("path"),
+                "a path or a non-empty list of paths (strings)".into(),
+            ))
+        }
     };
     let targets: Vec<Target> = paths
         .iter()
@@ -507,7 +605,12 @@ fn variable(
     let (kind, spec_value, key) = match (&v.values, &v.scale) {
         (Some(x), None) => (Kind::Value, x, "values"),
         (None, Some(x)) => (Kind::Scale, x, "scale"),
-        _ => return Err((field("values"), "give `values` or `scale` (factors of the base value), one of them".into())),
+        _ => {
+            return Err((
+                field("values"),
+                "give `values` or `scale` (factors of the base value), one of them".into(),
+            ))
+        }
     };
     let spec = parse_spec(spec_value, design).map_err(|p| (field(key), p))?;
     if kind == Kind::Scale {
@@ -520,7 +623,10 @@ fn variable(
         }
     } else if let Some(t) = targets.iter().find(|t| !t.is_scalar()) {
         let _ = t;
-        return Err((field("values"), "a vector or tensor (com, inertia) can only be scaled: use `scale`".into()));
+        return Err((
+            field("values"),
+            "a vector or tensor (com, inertia) can only be scaled: use `scale`".into(),
+        ));
     }
     // The base value: 1 for a factor; the base's value (the same at every path) otherwise.
     let base_value = match kind {
@@ -528,14 +634,22 @@ fn variable(
         Kind::Value => {
             let vals: Vec<Result<Value, String>> = targets.iter().map(|t| t.get(base)).collect();
             match vals.first() {
-                Some(Ok(first)) if vals.iter().all(|v| v.as_ref().ok() == Some(first)) => first.clone(),
+                Some(Ok(first)) if vals.iter().all(|v| v.as_ref().ok() == Some(first)) => {
+                    first.clone()
+                }
                 // A base with no single value (a speed not imposed, different values at the
                 // paths): one-at-a-time needs it, the other designs do not.
                 _ if design == Design::OneAtATime => {
-                    let why = vals.iter().find_map(|v| v.as_ref().err().cloned()).unwrap_or_else(|| {
-                        "its paths hold different values in the base".to_string()
-                    });
-                    return Err((field("values"), format!("one at a time needs the base value: {why}; use `scale`")));
+                    let why = vals
+                        .iter()
+                        .find_map(|v| v.as_ref().err().cloned())
+                        .unwrap_or_else(|| {
+                            "its paths hold different values in the base".to_string()
+                        });
+                    return Err((
+                        field("values"),
+                        format!("one at a time needs the base value: {why}; use `scale`"),
+                    ));
                 }
                 _ => Value::Num(f64::NAN),
             }
@@ -546,7 +660,12 @@ fn variable(
         None => paths.join("+"),
     };
     if name.is_empty() || name.contains([',', '"', '\n', '\r']) {
-        return Err((field("name"), format!("`{name}` must be non-empty without commas, quotes or line breaks (a CSV column)")));
+        return Err((
+            field("name"),
+            format!(
+                "`{name}` must be non-empty without commas, quotes or line breaks (a CSV column)"
+            ),
+        ));
     }
     Ok(Variable {
         name,
@@ -565,9 +684,13 @@ fn parse_spec(v: &toml::Value, design: Design) -> Result<Spec, String> {
     match v {
         toml::Value::String(s) if s.contains(':') => {
             if design == Design::Random {
-                return Err(format!("`{s}`: a random design draws from a distribution, e.g. {{ uniform = [a, b] }}"));
+                return Err(format!(
+                    "`{s}`: a random design draws from a distribution, e.g. {{ uniform = [a, b] }}"
+                ));
             }
-            Ok(Spec::List(parse_range(s)?.into_iter().map(Value::Num).collect()))
+            Ok(Spec::List(
+                parse_range(s)?.into_iter().map(Value::Num).collect(),
+            ))
         }
         toml::Value::Array(a) => {
             if a.is_empty() {
@@ -581,7 +704,10 @@ fn parse_spec(v: &toml::Value, design: Design) -> Result<Spec, String> {
                 })
                 .collect::<Option<_>>()
                 .ok_or("a list of numbers (or of names)")?;
-            if let Some(x) = vals.iter().find(|x| x.num().is_some_and(|n| !n.is_finite())) {
+            if let Some(x) = vals
+                .iter()
+                .find(|x| x.num().is_some_and(|n| !n.is_finite()))
+            {
                 return Err(format!("{x} is not a finite number"));
             }
             Ok(Spec::List(vals))
@@ -601,13 +727,30 @@ fn parse_spec(v: &toml::Value, design: Design) -> Result<Spec, String> {
                 "uniform" if a < b => Ok(Spec::Uniform(a, b)),
                 "log_uniform" if 0.0 < a && a < b => Ok(Spec::LogUniform(a, b)),
                 "normal" if b > 0.0 => Ok(Spec::Normal(a, b)),
-                "uniform" | "log_uniform" => Err(format!("`{k} = [{a}, {b}]` is empty: need a < b{}", if k == "log_uniform" { " and a > 0" } else { "" })),
-                "normal" => Err(format!("`normal = [{a}, {b}]`: the standard deviation must be > 0")),
-                _ => Err(format!("unknown distribution `{k}` (uniform, log_uniform, normal)")),
+                "uniform" | "log_uniform" => Err(format!(
+                    "`{k} = [{a}, {b}]` is empty: need a < b{}",
+                    if k == "log_uniform" { " and a > 0" } else { "" }
+                )),
+                "normal" => Err(format!(
+                    "`normal = [{a}, {b}]`: the standard deviation must be > 0"
+                )),
+                _ => Err(format!(
+                    "unknown distribution `{k}` (uniform, log_uniform, normal)"
+                )),
             }
         }
-        toml::Value::Table(_) => Err("a distribution needs `design = \"random\"`; give a range \"from:to:step\" or a list".into()),
-        other => Err(format!("`{other}`: give \"from:to:step\", a list{}", if design == Design::Random { " or a distribution" } else { "" })),
+        toml::Value::Table(_) => Err(
+            "a distribution needs `design = \"random\"`; give a range \"from:to:step\" or a list"
+                .into(),
+        ),
+        other => Err(format!(
+            "`{other}`: give \"from:to:step\", a list{}",
+            if design == Design::Random {
+                " or a distribution"
+            } else {
+                ""
+            }
+        )),
     }
 }
 

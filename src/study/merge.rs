@@ -9,7 +9,11 @@ use std::path::{Path, PathBuf};
 
 /// Reads a shard's (or a whole run's) `study.json`.
 pub fn read_output(dir: &Path) -> Result<StudyOutput, StudyError> {
-    let path = if dir.extension().is_some_and(|e| e == "json") { dir.to_path_buf() } else { dir.join("study.json") };
+    let path = if dir.extension().is_some_and(|e| e == "json") {
+        dir.to_path_buf()
+    } else {
+        dir.join("study.json")
+    };
     let file = path.display().to_string();
     let text = std::fs::read_to_string(&path).map_err(|source| StudyError::Io {
         file: file.clone(),
@@ -40,7 +44,11 @@ pub fn merge(dirs: &[PathBuf]) -> Result<StudyOutput, StudyError> {
         problem,
     };
     let Some(count) = first.shard.map(|s| s.count) else {
-        return Err(bad(first_file, "shard", "not a shard (the output of an unsharded run)".into()));
+        return Err(bad(
+            first_file,
+            "shard",
+            "not a shard (the output of an unsharded run)".into(),
+        ));
     };
     let mut seen = vec![None::<&str>; count];
     for (file, o) in &shards {
@@ -58,26 +66,53 @@ pub fn merge(dirs: &[PathBuf]) -> Result<StudyOutput, StudyError> {
             }
         }
         let Some(s) = o.shard else {
-            return Err(bad(file, "shard", "not a shard (the output of an unsharded run)".into()));
+            return Err(bad(
+                file,
+                "shard",
+                "not a shard (the output of an unsharded run)".into(),
+            ));
         };
         if s.count != count {
-            return Err(bad(file, "shard", format!("shard {}/{} of {} shards, but {first_file} is one of {count}", s.index, s.count, s.count)));
+            return Err(bad(
+                file,
+                "shard",
+                format!(
+                    "shard {}/{} of {} shards, but {first_file} is one of {count}",
+                    s.index, s.count, s.count
+                ),
+            ));
         }
         if let Some(other) = seen[s.index - 1].replace(file) {
-            return Err(bad(file, "shard", format!("shard {}/{count} is also {other}", s.index)));
+            return Err(bad(
+                file,
+                "shard",
+                format!("shard {}/{count} is also {other}", s.index),
+            ));
         }
     }
     if let Some(k) = seen.iter().position(Option::is_none) {
-        return Err(bad(first_file, "shard", format!("shard {}/{count} is missing", k + 1)));
+        return Err(bad(
+            first_file,
+            "shard",
+            format!("shard {}/{count} is missing", k + 1),
+        ));
     }
-    let mut points: Vec<_> = shards.iter().flat_map(|(_, o)| o.points.iter().cloned()).collect();
+    let mut points: Vec<_> = shards
+        .iter()
+        .flat_map(|(_, o)| o.points.iter().cloned())
+        .collect();
     points.sort_by_key(|p| p.index);
-    let complete = points.len() == first.total_points && points.iter().enumerate().all(|(i, p)| p.index == i);
+    let complete =
+        points.len() == first.total_points && points.iter().enumerate().all(|(i, p)| p.index == i);
     if !complete {
         return Err(bad(
             first_file,
             "points",
-            format!("the shards hold {} points, the study has {} (each exactly once)", points.len(), first.total_points),
+            format!(
+                "the shards hold {} points, the study has {} (each exactly once)",
+                points.len(),
+                first.total_points
+            ),
         ));
     }
     let mut out = first.clone();

@@ -72,7 +72,9 @@ impl Variable {
         match &self.spec {
             Spec::List(v) => v[rng.index(v.len())].clone(),
             Spec::Uniform(a, b) => Value::Num(a + (b - a) * rng.uniform()),
-            Spec::LogUniform(a, b) => Value::Num((a.ln() + (b.ln() - a.ln()) * rng.uniform()).exp()),
+            Spec::LogUniform(a, b) => {
+                Value::Num((a.ln() + (b.ln() - a.ln()) * rng.uniform()).exp())
+            }
             Spec::Normal(m, s) => Value::Num(m + s * rng.normal()),
         }
     }
@@ -109,19 +111,26 @@ pub fn point_set(
             let mut total: usize = 1;
             for v in vars {
                 let Spec::List(l) = &v.spec else {
-                    return Err(format!("`{}`: a grid needs a list or a range of values", v.name));
+                    return Err(format!(
+                        "`{}`: a grid needs a list or a range of values",
+                        v.name
+                    ));
                 };
                 total = total.saturating_mul(l.len());
             }
             if total > MAX_POINTS {
-                return Err(format!("the grid has {total} points, more than {MAX_POINTS}"));
+                return Err(format!(
+                    "the grid has {total} points, more than {MAX_POINTS}"
+                ));
             }
             (0..total)
                 .map(|mut n| {
                     // Row-major: the last variable varies fastest.
                     let mut vals = vec![Value::Num(0.0); vars.len()];
                     for (i, v) in vars.iter().enumerate().rev() {
-                        let Spec::List(l) = &v.spec else { unreachable!() };
+                        let Spec::List(l) = &v.spec else {
+                            unreachable!()
+                        };
                         vals[i] = l[n % l.len()].clone();
                         n /= l.len();
                     }
@@ -134,7 +143,10 @@ pub fn point_set(
             let mut out = vec![(base.clone(), None)];
             for (i, v) in vars.iter().enumerate() {
                 let Spec::List(l) = &v.spec else {
-                    return Err(format!("`{}`: one at a time needs a list or a range of values", v.name));
+                    return Err(format!(
+                        "`{}`: one at a time needs a list or a range of values",
+                        v.name
+                    ));
                 };
                 for x in l.iter().filter(|x| **x != v.base) {
                     let mut vals = base.clone();
@@ -146,7 +158,9 @@ pub fn point_set(
         }
         Design::Random => {
             if samples == 0 || samples > MAX_POINTS {
-                return Err(format!("`samples` must be in 1..={MAX_POINTS}, got {samples}"));
+                return Err(format!(
+                    "`samples` must be in 1..={MAX_POINTS}, got {samples}"
+                ));
             }
             (0..samples)
                 .map(|k| {

@@ -22,7 +22,9 @@ impl Rng {
     pub fn for_point(seed: u64, purpose: Stream, index: usize) -> Rng {
         let state = seed ^ (purpose as u64).wrapping_mul(0xD1B5_4A32_D192_ED03);
         // Decorrelate neighbouring indices: one mixing step per component.
-        Rng(SplitMix64(mix(state.wrapping_add(index as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15))))
+        Rng(SplitMix64(mix(state
+            .wrapping_add(index as u64)
+            .wrapping_mul(0x9E37_79B9_7F4A_7C15))))
     }
 
     /// Uniform in [0, 1): the top 53 bits.

@@ -16,7 +16,9 @@ use crate::plan::sweep::active_families;
 use crate::plan::{optimize, Plan, PlanError, PlanRequest};
 use crate::robot_file::ModelError;
 use crate::validate::replay_and_compare;
-use crate::validate::run::{judge, metric_map, mismatched, model_view, plan_friction_ratio, Perturbed};
+use crate::validate::run::{
+    judge, metric_map, mismatched, model_view, plan_friction_ratio, Perturbed,
+};
 use crate::validate::scenario::{LinkRef, Mismatch, SimSpec, MAX_PUSH, MISMATCH_FACTOR_RANGE};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -125,7 +127,10 @@ impl PointResult {
     /// Infeasible, an error, or (when replayed) the robot did not walk every half step.
     pub fn failed(&self) -> bool {
         !self.feasible()
-            || self.replay.as_ref().is_some_and(|r| !r.walked || r.passed == Some(false))
+            || self
+                .replay
+                .as_ref()
+                .is_some_and(|r| !r.walked || r.passed == Some(false))
     }
 }
 
@@ -158,27 +163,38 @@ impl Study {
             .clone()
             .into_robot(&self.robot_label)
             .map_err(|e| match e {
-                ModelError::Invalid { field, problem, .. } => (format!("robot {field}"), at(problem)),
+                ModelError::Invalid { field, problem, .. } => {
+                    (format!("robot {field}"), at(problem))
+                }
                 other => ("robot".into(), at(other.to_string())),
             })?;
         // The planner's defaults follow the point's robot (gaps scale with its hip width); the
         // settings the study gives or varies stay.
-        let settings = super::apply::pin(&GaitSettings::for_robot(&robot), &c.settings, &self.pinned);
+        let settings =
+            super::apply::pin(&GaitSettings::for_robot(&robot), &c.settings, &self.pinned);
         settings
             .validate()
             .map_err(|e| (format!("gait.{}", e.field), at(e.problem)))?;
         if let Some(v) = c.speed {
             crate::plan::check_speed(v).map_err(|p| ("gait.speed".to_string(), at(p)))?;
         }
-        c.sim.settings(1.0, &Size::of(&robot)).validate().map_err(|e| match e {
-            crate::sim::SimError::Settings { field, problem } => (format!("sim.{field}"), at(problem)),
-            other => ("sim".into(), at(other.to_string())),
-        })?;
+        c.sim
+            .settings(1.0, &Size::of(&robot))
+            .validate()
+            .map_err(|e| match e {
+                crate::sim::SimError::Settings { field, problem } => {
+                    (format!("sim.{field}"), at(problem))
+                }
+                other => ("sim".into(), at(other.to_string())),
+            })?;
         if let Some(m) = &c.mismatch {
             let (lo, hi) = MISMATCH_FACTOR_RANGE;
             for (k, v) in [("mass", m.mass), ("inertia", m.inertia), ("com", m.com)] {
                 if !(v.is_finite() && (lo..=hi).contains(&v)) {
-                    return Err((format!("mismatch.{k}"), at(format!("scale factor must be in [{lo}, {hi}], got {v}"))));
+                    return Err((
+                        format!("mismatch.{k}"),
+                        at(format!("scale factor must be in [{lo}, {hi}], got {v}")),
+                    ));
                 }
             }
         }
@@ -208,18 +224,34 @@ impl Study {
 fn check_push(p: &PushSpec, random: bool) -> Result<(), (String, String)> {
     if let Some(s) = p.size {
         if !(s.is_finite() && (0.0..=MAX_PUSH).contains(&s)) {
-            return Err(("perturbation.size".into(), format!("must be in [0, {MAX_PUSH}] rad/s, got {s}")));
+            return Err((
+                "perturbation.size".into(),
+                format!("must be in [0, {MAX_PUSH}] rad/s, got {s}"),
+            ));
         }
     }
     if random && p.size.is_none() {
-        return Err(("perturbation.size".into(), "a random direction needs a size (rad/s)".into()));
+        return Err((
+            "perturbation.size".into(),
+            "a random direction needs a size (rad/s)".into(),
+        ));
     }
     if let Some(v) = &p.joint_velocity {
-        if let Some((k, x)) = v.iter().enumerate().find(|(_, x)| !(x.is_finite() && x.abs() <= MAX_PUSH)) {
-            return Err((format!("perturbation.joint_velocity[{k}]"), format!("{x} is not a finite rate within ±{MAX_PUSH} rad/s")));
+        if let Some((k, x)) = v
+            .iter()
+            .enumerate()
+            .find(|(_, x)| !(x.is_finite() && x.abs() <= MAX_PUSH))
+        {
+            return Err((
+                format!("perturbation.joint_velocity[{k}]"),
+                format!("{x} is not a finite rate within ±{MAX_PUSH} rad/s"),
+            ));
         }
         if p.size.is_some() && v.iter().all(|x| *x == 0.0) {
-            return Err(("perturbation.joint_velocity".into(), "a zero push has no direction to give a size".into()));
+            return Err((
+                "perturbation.joint_velocity".into(),
+                "a zero push has no direction to give a size".into(),
+            ));
         }
     }
     Ok(())
@@ -270,11 +302,16 @@ pub fn plan_point(
     let first = optimize(&built.robot, &req, &mut |_| {});
     let warm = match (start, first) {
         (None, r) => return r.map(|plan| (outcome(&plan, from, None, t), plan)),
-        (Some(_), Ok(plan)) if is_feasible(&plan) => return Ok((outcome(&plan, from, None, t), plan)),
+        (Some(_), Ok(plan)) if is_feasible(&plan) => {
+            return Ok((outcome(&plan, from, None, t), plan))
+        }
         (Some(_), r) => r,
     };
     let warm_status = Some(match &warm {
-        Ok(w) if w.status.is_feasible() => format!("{}, max violation {:.1e}", w.status, w.evaluation.max_violation),
+        Ok(w) if w.status.is_feasible() => format!(
+            "{}, max violation {:.1e}",
+            w.status, w.evaluation.max_violation
+        ),
         Ok(w) => format!("{} ({})", w.status, w.result.message),
         Err(e) => e.to_string(),
     });
@@ -302,14 +339,23 @@ fn limiting_family(plan: &Plan, active: &[Family]) -> Option<Family> {
     }
     let ev = &plan.evaluation;
     let rows = ev.worst.iter().map(|w| (w.family, w.value));
-    let dense = ev.dense.worst.iter().map(|w| (w.family, w.value - ev.dense.tolerance));
+    let dense = ev
+        .dense
+        .worst
+        .iter()
+        .map(|w| (w.family, w.value - ev.dense.tolerance));
     rows.chain(dense)
         .filter(|(_, v)| *v > 0.0)
         .max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(&a.0)))
         .map(|(f, _)| f)
 }
 
-fn outcome(plan: &Plan, from: WarmStart, warm_status: Option<String>, t: std::time::Instant) -> PlanOutcome {
+fn outcome(
+    plan: &Plan,
+    from: WarmStart,
+    warm_status: Option<String>,
+    t: std::time::Instant,
+) -> PlanOutcome {
     let ev = &plan.evaluation;
     let finite = |x: f64| x.is_finite().then_some(x);
     let active = active_families(plan);
@@ -345,7 +391,9 @@ pub fn replay_point(
     let file = study.path.display().to_string();
     let gait = model_view(&built.robot, gait, &file).map_err(|e| e.to_string())?;
     // The harness defaults for the point's robot (gains scale with its size), `[sim]` over them.
-    let settings = built.sim.settings(plan_friction_ratio(&gait), &Size::of(&built.robot));
+    let settings = built
+        .sim
+        .settings(plan_friction_ratio(&gait), &Size::of(&built.robot));
     let (sim_robot, model_robot) = match &built.mismatch {
         Some(m) => {
             let mm = Mismatch {
@@ -361,16 +409,28 @@ pub fn replay_point(
         None => (built.robot.clone(), built.robot.clone()),
     };
     let model_gait = model_view(&model_robot, &gait, &file).map_err(|e| e.to_string())?;
-    let push = built.push.as_ref().map(|p| push_vector(p, study.seed, index));
+    let push = built
+        .push
+        .as_ref()
+        .map(|p| push_vector(p, study.seed, index));
     let result = match push {
         Some(dq) => replay_and_compare(
             &sim_robot,
             &model_gait.robot,
-            &Perturbed { inner: &model_gait, dq },
+            &Perturbed {
+                inner: &model_gait,
+                dq,
+            },
             &settings,
             &mut |_, _| {},
         ),
-        None => replay_and_compare(&sim_robot, &model_gait.robot, &model_gait, &settings, &mut |_, _| {}),
+        None => replay_and_compare(
+            &sim_robot,
+            &model_gait.robot,
+            &model_gait,
+            &settings,
+            &mut |_, _| {},
+        ),
     }
     .map_err(|e| format!("simulation: {e}"))?;
     let metrics = metric_map(&result);
@@ -384,7 +444,11 @@ pub fn replay_point(
         half_steps_completed: r.half_steps_completed,
         walked,
         passed: (!study.tolerances.is_empty()).then(|| walked && verdicts.iter().all(|v| v.pass)),
-        failing: verdicts.iter().filter(|v| !v.pass).map(|v| v.metric.clone()).collect(),
+        failing: verdicts
+            .iter()
+            .filter(|v| !v.pass)
+            .map(|v| v.metric.clone())
+            .collect(),
         friction: settings.friction,
         push: push.map(|p| p.to_vec()),
         metrics,

@@ -8,10 +8,10 @@
 //! results are the same with any number of threads and in any shard (only the `seconds` fields
 //! differ).
 
+use super::apply::Value;
 use super::file::Study;
 use super::points::{distance, Point, Shard};
 use super::run_point::{plan_point, run_point, PlanOutcome, PointResult, WarmStart};
-use super::apply::Value;
 use super::StudyError;
 use crate::gait::NP;
 use crate::plan::reference::PlannedGait;
@@ -61,7 +61,11 @@ pub fn run(
         .filter(|b| b.feasible)
         .map(|b| std::array::from_fn::<f64, NP, _>(|k| b.params[k]));
     // A `validate` study replays its gait (or the base plan) on every point.
-    let given = if study.action.plans() { None } else { study.gait.clone().or(base_gait) };
+    let given = if study.action.plans() {
+        None
+    } else {
+        study.gait.clone().or(base_gait)
+    };
     let mine: Vec<&Point> = points
         .iter()
         .filter(|p| shard.is_none_or(|s| s.owns(p.block)))
@@ -178,10 +182,18 @@ fn warm_start(
         }
     };
     if let Some(x) = base {
-        consider(distance(&study.variables, &p.values, &base_values), WarmStart::Base, x);
+        consider(
+            distance(&study.variables, &p.values, &base_values),
+            WarmStart::Base,
+            x,
+        );
     }
     for (i, values, x) in solved {
-        consider(distance(&study.variables, &p.values, values), WarmStart::Point(*i), *x);
+        consider(
+            distance(&study.variables, &p.values, values),
+            WarmStart::Point(*i),
+            *x,
+        );
     }
     best.map(|(_, w, x)| (w, x))
 }

@@ -101,8 +101,16 @@ impl Summary {
             smallest_walking: (design == Design::Grid && !replayed.is_empty())
                 .then(|| smallest(points, walking))
                 .flatten(),
-            ranking: if design == Design::OneAtATime { ranking(vars, points) } else { Vec::new() },
-            rates: if design == Design::Random { rates(vars, points) } else { Vec::new() },
+            ranking: if design == Design::OneAtATime {
+                ranking(vars, points)
+            } else {
+                Vec::new()
+            },
+            rates: if design == Design::Random {
+                rates(vars, points)
+            } else {
+                Vec::new()
+            },
         }
     }
 }
@@ -110,7 +118,9 @@ impl Summary {
 /// The point of `keep` with the smallest product of its values (all numeric and positive).
 fn smallest(points: &[PointResult], keep: impl Fn(&PointResult) -> bool) -> Option<Extreme> {
     let product = |p: &PointResult| -> Option<f64> {
-        p.values.iter().try_fold(1.0, |acc, v| v.num().filter(|x| *x > 0.0).map(|x| acc * x))
+        p.values
+            .iter()
+            .try_fold(1.0, |acc, v| v.num().filter(|x| *x > 0.0).map(|x| acc * x))
     };
     let mut best: Option<(f64, &PointResult)> = None;
     for p in points.iter().filter(|p| keep(p)) {
@@ -130,7 +140,11 @@ fn smallest(points: &[PointResult], keep: impl Fn(&PointResult) -> bool) -> Opti
 }
 
 fn ranking(vars: &[VariableInfo], points: &[PointResult]) -> Vec<Rank> {
-    let Some(base) = points.iter().find(|p| p.varied.is_none()).and_then(|p| p.plan.clone()) else {
+    let Some(base) = points
+        .iter()
+        .find(|p| p.varied.is_none())
+        .and_then(|p| p.plan.clone())
+    else {
         return Vec::new();
     };
     let rel = |x: Option<f64>, x0: Option<f64>| match (x, x0) {
@@ -162,7 +176,10 @@ fn ranking(vars: &[VariableInfo], points: &[PointResult]) -> Vec<Rank> {
                 })
                 .collect();
             let max = |f: fn(&RankRow) -> Option<f64>| {
-                rows.iter().filter_map(f).map(f64::abs).fold(None, |a: Option<f64>, b| Some(a.map_or(b, |a| a.max(b))))
+                rows.iter()
+                    .filter_map(f)
+                    .map(f64::abs)
+                    .fold(None, |a: Option<f64>, b| Some(a.map_or(b, |a| a.max(b))))
             };
             Rank {
                 variable: v.name.clone(),
@@ -174,7 +191,9 @@ fn ranking(vars: &[VariableInfo], points: &[PointResult]) -> Vec<Rank> {
         .collect();
     out.sort_by(|a, b| {
         let key = |r: &Rank| r.max_step_length_change.unwrap_or(-1.0);
-        key(b).total_cmp(&key(a)).then_with(|| a.variable.cmp(&b.variable))
+        key(b)
+            .total_cmp(&key(a))
+            .then_with(|| a.variable.cmp(&b.variable))
     });
     out
 }
@@ -191,14 +210,20 @@ fn rates(vars: &[VariableInfo], points: &[PointResult]) -> Vec<RateCurve> {
             let mut bins: Vec<Bin> = (0..RATE_BINS)
                 .map(|k| Bin {
                     lo: lo + w * k as f64,
-                    hi: if k + 1 == RATE_BINS { hi } else { lo + w * (k + 1) as f64 },
+                    hi: if k + 1 == RATE_BINS {
+                        hi
+                    } else {
+                        lo + w * (k + 1) as f64
+                    },
                     count: 0,
                     failed: 0,
                     fell: 0,
                 })
                 .collect();
             for p in points {
-                let Some(x) = p.values.get(i).and_then(Value::num) else { continue };
+                let Some(x) = p.values.get(i).and_then(Value::num) else {
+                    continue;
+                };
                 let k = (((x - lo) / w).floor().max(0.0) as usize).min(RATE_BINS - 1);
                 bins[k].count += 1;
                 bins[k].failed += usize::from(p.failed());
@@ -240,12 +265,20 @@ fn point_text(e: &Extreme, vars: &[VariableInfo]) -> String {
         .zip(&e.values)
         .map(|(v, x)| format!("{} = {x}", v.name))
         .collect();
-    let abs: Vec<String> = e.absolute.iter().map(|(k, v)| format!("{k} = {}", num(Some(*v)))).collect();
+    let abs: Vec<String> = e
+        .absolute
+        .iter()
+        .map(|(k, v)| format!("{k} = {}", num(Some(*v))))
+        .collect();
     format!(
         "point {} ({}{}): J = {}, d = {} m",
         e.index,
         vals.join(", "),
-        if abs.is_empty() { String::new() } else { format!("; {}", abs.join(", ")) },
+        if abs.is_empty() {
+            String::new()
+        } else {
+            format!("; {}", abs.join(", "))
+        },
         num(e.criterion),
         num(e.step_length)
     )
@@ -269,10 +302,17 @@ pub fn text(o: &StudyOutput) -> String {
         snake(serde_json::to_value(o.action)),
         s.feasible,
         s.failed,
-        if s.errors > 0 { format!(" ({} errors)", s.errors) } else { String::new() }
+        if s.errors > 0 {
+            format!(" ({} errors)", s.errors)
+        } else {
+            String::new()
+        }
     ));
     if s.replayed > 0 {
-        t.push_str(&format!("; {} replayed: {} walked every half step, {} fell", s.replayed, s.walked, s.fell));
+        t.push_str(&format!(
+            "; {} replayed: {} walked every half step, {} fell",
+            s.replayed, s.walked, s.fell
+        ));
     }
     t.push_str(".\n");
     if let Some(b) = &o.base {
@@ -286,12 +326,20 @@ pub fn text(o: &StudyOutput) -> String {
     }
     if o.design == Design::Grid {
         match &s.smallest_feasible {
-            Some(e) => t.push_str(&format!("\nSmallest feasible {}\n", point_text(e, &o.variables))),
-            None => t.push_str("\nNo point is feasible (or the values are not all positive numbers).\n"),
+            Some(e) => t.push_str(&format!(
+                "\nSmallest feasible {}\n",
+                point_text(e, &o.variables)
+            )),
+            None => {
+                t.push_str("\nNo point is feasible (or the values are not all positive numbers).\n")
+            }
         }
         if s.replayed > 0 {
             match &s.smallest_walking {
-                Some(e) => t.push_str(&format!("Smallest that walks every half step in rapier: {}\n", point_text(e, &o.variables))),
+                Some(e) => t.push_str(&format!(
+                    "Smallest that walks every half step in rapier: {}\n",
+                    point_text(e, &o.variables)
+                )),
                 None => t.push_str("No replayed point walked every half step.\n"),
             }
         }
@@ -304,7 +352,11 @@ pub fn text(o: &StudyOutput) -> String {
                     "| `{}` | {} | {} | {} | {} |\n",
                     r.variable,
                     row.value,
-                    if row.feasible { pct(row.step_length_change) } else { row.status.clone() },
+                    if row.feasible {
+                        pct(row.step_length_change)
+                    } else {
+                        row.status.clone()
+                    },
                     pct(row.speed_change),
                     pct(row.criterion_change)
                 ));
@@ -319,14 +371,24 @@ pub fn text(o: &StudyOutput) -> String {
             if s.replayed > 0 { "---|" } else { "" }
         ));
         for b in &c.bins {
-            let rate = |k: usize| if b.count > 0 { format!("{k} ({:.0} %)", 100.0 * k as f64 / b.count as f64) } else { "–".into() };
+            let rate = |k: usize| {
+                if b.count > 0 {
+                    format!("{k} ({:.0} %)", 100.0 * k as f64 / b.count as f64)
+                } else {
+                    "–".into()
+                }
+            };
             t.push_str(&format!(
                 "| {}–{} | {} | {}{} |\n",
                 num(Some(b.lo)),
                 num(Some(b.hi)),
                 b.count,
                 rate(b.failed),
-                if s.replayed > 0 { format!(" | {}", rate(b.fell)) } else { String::new() }
+                if s.replayed > 0 {
+                    format!(" | {}", rate(b.fell))
+                } else {
+                    String::new()
+                }
             ));
         }
     }

@@ -64,7 +64,12 @@ pub fn points_hash(points: &[Point]) -> String {
 }
 
 impl StudyOutput {
-    pub fn new(study: &Study, points: &[Point], shard: Option<Shard>, run: StudyRun) -> StudyOutput {
+    pub fn new(
+        study: &Study,
+        points: &[Point],
+        shard: Option<Shard>,
+        run: StudyRun,
+    ) -> StudyOutput {
         let variables: Vec<VariableInfo> = study
             .variables
             .iter()
@@ -124,13 +129,30 @@ impl StudyOutput {
         let mut header: Vec<String> = vec!["point".into(), "block".into()];
         header.extend(self.variables.iter().map(|v| v.name.clone()));
         for h in [
-            "status", "feasible", "criterion", "step_length", "speed", "max_violation", "dense_max_violation", "iterations",
-            "warm_start", "retried_cold", "limiting", "active",
+            "status",
+            "feasible",
+            "criterion",
+            "step_length",
+            "speed",
+            "max_violation",
+            "dense_max_violation",
+            "iterations",
+            "warm_start",
+            "retried_cold",
+            "limiting",
+            "active",
         ] {
             header.push(h.into());
         }
         if replays {
-            for h in ["walked", "fell", "half_steps_completed", "passed", "friction", "push_norm"] {
+            for h in [
+                "walked",
+                "fell",
+                "half_steps_completed",
+                "passed",
+                "friction",
+                "push_norm",
+            ] {
                 header.push(h.into());
             }
             header.extend(metrics.iter().map(|m| m.to_string()));
@@ -139,7 +161,10 @@ impl StudyOutput {
         header.push("error".into());
         let mut w = csv::Writer::from_writer(Vec::new());
         let _ = w.write_record(&header);
-        let num = |x: Option<f64>| x.filter(|v| v.is_finite()).map_or(String::new(), |v| v.to_string());
+        let num = |x: Option<f64>| {
+            x.filter(|v| v.is_finite())
+                .map_or(String::new(), |v| v.to_string())
+        };
         for p in &self.points {
             let mut row: Vec<String> = vec![p.index.to_string(), p.block.to_string()];
             row.extend(p.values.iter().map(|v| v.to_string()));
@@ -151,7 +176,8 @@ impl StudyOutput {
                     num(o.step_length),
                     num(o.speed),
                     o.max_violation.map_or(String::new(), |v| format!("{v:e}")),
-                    o.dense_max_violation.map_or(String::new(), |v| format!("{v:e}")),
+                    o.dense_max_violation
+                        .map_or(String::new(), |v| format!("{v:e}")),
                     o.iterations.to_string(),
                     o.warm_start.to_string(),
                     o.retried_cold.to_string(),
@@ -159,7 +185,13 @@ impl StudyOutput {
                     o.active.join(";"),
                 ]),
                 None => {
-                    let status = if p.error.is_some() { "error" } else if self.action.plans() { "not planned" } else { "given" };
+                    let status = if p.error.is_some() {
+                        "error"
+                    } else if self.action.plans() {
+                        "not planned"
+                    } else {
+                        "given"
+                    };
                     row.push(status.into());
                     row.push(p.feasible().to_string());
                     row.extend(std::iter::repeat_n(String::new(), 10));
@@ -168,7 +200,10 @@ impl StudyOutput {
             if replays {
                 match &p.replay {
                     Some(r) => {
-                        let norm = r.push.as_ref().map(|v| v.iter().map(|x| x * x).sum::<f64>().sqrt());
+                        let norm = r
+                            .push
+                            .as_ref()
+                            .map(|v| v.iter().map(|x| x * x).sum::<f64>().sqrt());
                         row.extend([
                             r.walked.to_string(),
                             r.fell.to_string(),
@@ -177,7 +212,11 @@ impl StudyOutput {
                             num(Some(r.friction)),
                             num(norm),
                         ]);
-                        row.extend(metrics.iter().map(|m| num(r.metrics.get(*m).copied().flatten())));
+                        row.extend(
+                            metrics
+                                .iter()
+                                .map(|m| num(r.metrics.get(*m).copied().flatten())),
+                        );
                         row.push(r.fall_reason.clone().unwrap_or_default());
                     }
                     None => row.extend(std::iter::repeat_n(String::new(), 7 + metrics.len())),

@@ -120,7 +120,13 @@ impl Baseline {
     }
 }
 
-fn change(scenario: &str, metric: &str, before: Option<f64>, after: Option<f64>, worse_by: f64) -> Change {
+fn change(
+    scenario: &str,
+    metric: &str,
+    before: Option<f64>,
+    after: Option<f64>,
+    worse_by: f64,
+) -> Change {
     let more_is_better = COUNT_METRICS.contains(&metric);
     let (relative, worse) = match (before, after) {
         (Some(b), Some(a)) => {
@@ -184,7 +190,13 @@ mod tests {
 
     #[test]
     fn errors_get_worse_upwards_and_counts_downwards() {
-        let c = change("s", "normal_force_rms_frac_weight", Some(0.0013), Some(0.0025), 0.1);
+        let c = change(
+            "s",
+            "normal_force_rms_frac_weight",
+            Some(0.0013),
+            Some(0.0025),
+            0.1,
+        );
         assert!(c.worse && (c.relative.unwrap() - 0.923).abs() < 1e-3);
         assert!(!change("s", "cop_rms_mm", Some(10.0), Some(10.9), 0.1).worse);
         assert!(!change("s", "cop_rms_mm", Some(10.0), Some(5.0), 0.1).worse);

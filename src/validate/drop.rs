@@ -95,9 +95,7 @@ impl DropTest {
             drop_base_angular_jump_err_frac: self.worst(|r| r.base_angular_jump_err_frac),
             drop_impulse_rel_err: self.worst(|r| r.impulse_rel_err),
             drop_impulse_moment_err_mm: self.worst(|r| r.impulse_moment_err_mm),
-            drop_states_measured: Some(
-                self.rows.iter().filter(|r| r.note.is_none()).count() as f64,
-            ),
+            drop_states_measured: Some(self.rows.iter().filter(|r| r.note.is_none()).count() as f64),
             ..Metrics::default()
         }
     }
@@ -190,11 +188,8 @@ fn draw_states(gait: &PlannedGait, spec: &DropSpec) -> Result<(Vec<Drawn>, usize
         let offsets: [f64; NJ] =
             std::array::from_fn(|_| rng.uniform(-spec.joint_rate, spec.joint_rate));
         let down = rng.uniform(spec.approach_speed[0], spec.approach_speed[1]);
-        let side = Vector3::new(
-            0.0,
-            rng.uniform(-1.0, 1.0),
-            rng.uniform(-1.0, 1.0),
-        ) * spec.tangential_speed
+        let side = Vector3::new(0.0, rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0))
+            * spec.tangential_speed
             / 2f64.sqrt();
         // The posture is the start of the half step; the touchdown is its relabelling (eq. 14).
         let Ok(q) = solve_posture(robot, &posture_of(&p)).map(|q| exchange(robot, &q)) else {
@@ -207,13 +202,7 @@ fn draw_states(gait: &PlannedGait, spec: &DropSpec) -> Result<(Vec<Drawn>, usize
         let w0 = Vector3::zeros();
         let gap = down * spec.flight + 0.5 * G * spec.flight * spec.flight;
         kept.push(Drawn {
-            state: DropState {
-                q,
-                dq,
-                v0,
-                w0,
-                gap,
-            },
+            state: DropState { q, dq, v0, w0, gap },
             approach_speed: down,
             tangential_speed: side.norm(),
             rise_speed: rise,
@@ -245,12 +234,7 @@ fn posture_of(p: &[f64; 7]) -> Posture<f64> {
 /// Joint rates that move the landing sole origin O13 at `v_rel` relative to the old stance
 /// sole, without rotating it (eq. 7: J q̇ = [v_rel; 0]): the least-norm solution plus the part of
 /// `free` that moves neither sole (its projection on the null space of J).
-fn joint_rates(
-    robot: &Robot,
-    q: &[f64; NJ],
-    v_rel: &Vector3<f64>,
-    free: &[f64; NJ],
-) -> [f64; NJ] {
+fn joint_rates(robot: &Robot, q: &[f64; NJ], v_rel: &Vector3<f64>, free: &[f64; NJ]) -> [f64; NJ] {
     let frames: [Frame<f64>; NL + 1] = forward_kinematics(robot, q);
     let j = jacobian_at(&frames, NJ, &frames[NL].pos);
     let b = nalgebra::Vector6::new(v_rel.x, v_rel.y, v_rel.z, 0.0, 0.0, 0.0);
@@ -279,9 +263,16 @@ pub fn drop_test(
     for (k, d) in drawn.iter().enumerate() {
         progress(k, drawn.len());
         let run = drop(sim_robot, &d.state, settings, spec.flight * 4.0 + 0.05)?;
-        let cmp = run
-            .first_contact
-            .map(|c| measure_drop(sim_robot, &gait.robot, settings, &run.records, c, min_normal));
+        let cmp = run.first_contact.map(|c| {
+            measure_drop(
+                sim_robot,
+                &gait.robot,
+                settings,
+                &run.records,
+                c,
+                min_normal,
+            )
+        });
         rows.push(row(k, d, cmp));
     }
     progress(drawn.len(), drawn.len());

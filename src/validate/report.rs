@@ -114,8 +114,15 @@ pub fn verdict_table(o: &ScenarioOutcome) -> String {
     }
     if let Some(t) = &o.sensitivity {
         let (head, rows) = t.table();
-        let _ = writeln!(s, "  detection table (smallest model error caught, first failing metric):");
-        let _ = writeln!(s, "    {:<22} {:<40} {:<40} {}", head[0], head[1], head[2], head[3]);
+        let _ = writeln!(
+            s,
+            "  detection table (smallest model error caught, first failing metric):"
+        );
+        let _ = writeln!(
+            s,
+            "    {:<22} {:<40} {:<40} {}",
+            head[0], head[1], head[2], head[3]
+        );
         for r in rows {
             let _ = writeln!(s, "    {:<22} {:<40} {:<40} {}", r[0], r[1], r[2], r[3]);
         }

@@ -3,6 +3,8 @@
 //! every metric against its tolerance. Also the studies some scenarios ask for: the time-step
 //! convergence of the model error, the smallest detectable mass error, and push recovery.
 
+use super::drop::{drop_test, DropError, DropTest};
+use super::sensitivity::{Quantity, Sensitivity, SensitivityRow};
 use super::{replay_and_compare, Validation};
 use crate::gait::half_step::HalfStep;
 use crate::gait::ConstraintSet;
@@ -12,8 +14,6 @@ use crate::plan::reference::PlannedGait;
 use crate::plan::{optimize, PlanRequest};
 use crate::sim::reference::{PlannedImpact, RefSample, Reference};
 use crate::sim::settings::SimSettings;
-use super::drop::{drop_test, DropError, DropTest};
-use super::sensitivity::{Quantity, Sensitivity, SensitivityRow};
 use crate::validate::scenario::{DropSpec, Expect, MismatchSide, Scenario, ScenarioError};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -790,12 +790,24 @@ fn sensitivity_study(
             for &e in errors {
                 let model_r = q.apply(&setup.robot, l, e);
                 let g = model_view(&model_r, &setup.planned, &setup.file)?;
-                let what = format!("detection table, {} {} {}", link.name, q.name(), q.format(e));
-                let r = replay_with_progress(&setup.sim_robot, &g.robot, &g, &setup.settings, &what, progress)
-                    .map_err(|source| ValidateError::Sim {
-                        file: setup.file.clone(),
-                        source,
-                    })?;
+                let what = format!(
+                    "detection table, {} {} {}",
+                    link.name,
+                    q.name(),
+                    q.format(e)
+                );
+                let r = replay_with_progress(
+                    &setup.sim_robot,
+                    &g.robot,
+                    &g,
+                    &setup.settings,
+                    &what,
+                    progress,
+                )
+                .map_err(|source| ValidateError::Sim {
+                    file: setup.file.clone(),
+                    source,
+                })?;
                 row.tried += 1;
                 let failing: Vec<String> = judge(&scn.spec.tolerances, &metric_map(&r))
                     .into_iter()

@@ -119,7 +119,11 @@ impl SimSpec {
     /// The harness defaults, scaled to the robot's `size` ([`SimSettings::scaled`]), with these
     /// keys applied (absolute); `plan_friction_ratio` (the largest |F_t|/F_n the plan needs)
     /// scales `friction_fraction_of_plan`.
-    pub fn settings(&self, plan_friction_ratio: f64, size: &crate::kinematics::size::Size) -> SimSettings {
+    pub fn settings(
+        &self,
+        plan_friction_ratio: f64,
+        size: &crate::kinematics::size::Size,
+    ) -> SimSettings {
         let mut settings = SimSettings::default().scaled(size);
         let s = self;
         if let Some(v) = s.dt {

@@ -96,11 +96,17 @@ pub fn check(spec: &SensitivitySpec) -> Result<(), (&'static str, String)> {
         if e.len() > 20 {
             return Err((key, format!("at most 20 values, got {}", e.len())));
         }
-        if let Some(x) = e.iter().find(|x| !(x.is_finite() && **x > 0.0 && **x <= max)) {
+        if let Some(x) = e
+            .iter()
+            .find(|x| !(x.is_finite() && **x > 0.0 && **x <= max))
+        {
             return Err((key, format!("each value must be in (0, {max}], got {x}")));
         }
         if e.windows(2).any(|w| w[1] <= w[0]) {
-            return Err((key, "values must increase (they are tried smallest first)".into()));
+            return Err((
+                key,
+                "values must increase (they are tried smallest first)".into(),
+            ));
         }
     }
     Ok(())
