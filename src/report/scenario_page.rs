@@ -239,7 +239,8 @@ fn studies(o: &ScenarioOutcome) -> String {
         let (head, rows) = t.table();
         let _ = write!(
             s,
-            "<h2>Detection table</h2>\n<p>The smallest error of each link's mass, inertia and centre of mass (a shift along the link's x axis) in the model that fails a verdict, with the first failing metric. Links in the model's labelling: link 0 is the stance foot of every half step, link 12 the swing foot.</p>\n{}",
+            "<h2>Detection table</h2>\n<p>{}</p>\n{}",
+            esc(crate::validate::sensitivity::TABLE_NOTE),
             text_table(&head, &rows)
         );
     }

@@ -145,6 +145,15 @@ fn md_table(o: &ScenarioOutcome) -> String {
     s
 }
 
+/// A Markdown table of text cells.
+fn cells_table<const N: usize>(head: &[&str; N], rows: &[[String; N]]) -> String {
+    let mut s = format!("| {} |\n|{}\n", head.join(" | "), "---|".repeat(N));
+    for r in rows {
+        let _ = writeln!(s, "| {} |", r.join(" | "));
+    }
+    s
+}
+
 /// summary.md.
 pub fn summary_markdown(o: &ScenarioOutcome, figures: &[PathBuf]) -> String {
     let mut s = String::new();
@@ -265,28 +274,21 @@ pub fn summary_markdown(o: &ScenarioOutcome, figures: &[PathBuf]) -> String {
     }
     if let Some(t) = &o.sensitivity {
         let (head, rows) = t.table();
-        let _ = writeln!(
+        let _ = write!(
             s,
-            "\n## Detection table\n\nThe smallest error of each link's mass, inertia and centre of mass (shift along the link's x axis) in the model that fails a verdict, and the first metric that fails. Links in the model's labelling: link 0 is the stance foot of every half step, link 12 the swing foot.\n\n| {} |\n|{}",
-            head.join(" | "),
-            "---|".repeat(head.len())
+            "\n## Detection table\n\n{}\n\n{}",
+            super::sensitivity::TABLE_NOTE,
+            cells_table(&head, &rows)
         );
-        for r in rows {
-            let _ = writeln!(s, "| {} |", r.join(" | "));
-        }
     }
     if let Some(d) = &o.drop_test {
         let (head, rows) = d.table();
-        let _ = writeln!(
+        let _ = write!(
             s,
-            "\n## Drop test\n\n{}.\n\n| {} |\n|{}",
+            "\n## Drop test\n\n{}.\n\n{}",
             d.summary_line(),
-            head.join(" | "),
-            "---|".repeat(head.len())
+            cells_table(&head, &rows)
         );
-        for r in rows {
-            let _ = writeln!(s, "| {} |", r.join(" | "));
-        }
     }
     if !figures.is_empty() {
         let _ = writeln!(s, "\n## Figures\n");

@@ -17,6 +17,12 @@
 use crate::model::Robot;
 use serde::{Deserialize, Serialize};
 
+/// What the detection table shows, for the reports that print it.
+pub const TABLE_NOTE: &str = "The smallest error of each link's mass, inertia and centre of mass \
+(shift along the link's x axis) in the model that fails a verdict, and the first metric that \
+fails. Links in the model's labelling: link 0 is the stance foot of every half step, link 12 the \
+swing foot.";
+
 /// The `[sensitivity]` section of a scenario: the errors to try, smallest first.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
