@@ -294,48 +294,101 @@ fn fuzz_csv_states() {
     );
 }
 
-/// A few hundred mutated files through the binary: exit 0, or exit 2 naming the file.
+/// A few hundred mutated files through the binary: exit 0, or exit 2 naming the file; and on
+/// exit 2 nothing is written: the output is still absent (even cases) or still holds what was
+/// there before the run (odd cases), and the directory holds no other new entry (no temporary
+/// file left behind). On exit 0 the output was written.
 #[test]
 fn fuzz_through_the_binary() {
     let dir = std::env::temp_dir().join(format!("gaitlab-fuzz-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
-    let run = |args: &[&str], file: &str| -> Result<(), String> {
+    let counter = std::cell::Cell::new(0u32);
+    let (refused, written) = (std::cell::Cell::new(0u32), std::cell::Cell::new(0u32));
+    let listing = |d: &Path| {
+        let mut v: Vec<String> = std::fs::read_dir(d)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    };
+    let run = |args: &[&str], file: &str, output: &str| -> Result<(), String> {
+        let n = counter.get();
+        counter.set(n + 1);
+        let out_path = dir.join(output);
+        let sentinel = format!("not gaitlab's: case {n}\n");
+        let _ = std::fs::remove_file(&out_path);
+        if n % 2 == 1 {
+            std::fs::write(&out_path, &sentinel).unwrap();
+        }
+        let before = listing(&dir);
         let out = std::process::Command::new(env!("CARGO_BIN_EXE_gaitlab"))
             .current_dir(&dir)
             .args(args)
             .output()
             .unwrap();
         let err = String::from_utf8_lossy(&out.stderr);
+        let after = listing(&dir);
+        let now = std::fs::read_to_string(&out_path).ok();
         match out.status.code() {
-            Some(0) => Ok(()),
-            Some(2) if err.contains(file) && !err.contains("panicked") => Ok(()),
+            Some(0) => {
+                written.set(written.get() + 1);
+                match now {
+                    Some(t) if t != sentinel && !t.is_empty() => Ok(()),
+                    _ => Err(format!("{args:?}: exit 0 but {output} was not written")),
+                }
+            }
+            Some(2) if err.contains(file) && !err.contains("panicked") => {
+                refused.set(refused.get() + 1);
+                let expected = (n % 2 == 1).then(|| sentinel.clone());
+                if now != expected {
+                    Err(format!("{args:?}: exit 2 but {output} changed: {now:?}"))
+                } else if after != before {
+                    Err(format!(
+                        "{args:?}: exit 2 but the directory changed: {before:?} -> {after:?}"
+                    ))
+                } else {
+                    Ok(())
+                }
+            }
             c => Err(format!("{args:?}: exit {c:?}: {err}")),
         }
     };
-    let cases: [(&str, String, &[&str]); 3] = [
+    let cases: [(&str, String, &[&str], &str); 3] = [
         (
             "robot.toml",
             gaitlab::robot_file::SPEJBL_TOML.to_string(),
             &["urdf", "--robot", "robot.toml", "-o", "out.urdf"],
+            "out.urdf",
         ),
         (
             "pre.csv",
             states_csv(&["q", "dq"], 2),
             &["impact", "--input", "pre.csv", "-o", "out.csv"],
+            "out.csv",
         ),
         (
             "states.csv",
             states_csv(&["q", "dq", "ddq"], 2),
             &["dynamics", "--input", "states.csv", "-o", "out.csv"],
+            "out.csv",
         ),
     ];
-    for (k, (file, base, args)) in cases.iter().enumerate() {
+    for (k, (file, base, args, output)) in cases.iter().enumerate() {
         let n = if k == 0 { 100 } else { 50 };
         fuzz(n, 50 + k as u8, base, |text| {
             std::fs::write(dir.join(file), text).unwrap();
-            run(args, file)
+            run(args, file, output)
         });
     }
+    println!(
+        "binary fuzz: {} runs, {} refused (exit 2, nothing written), {} written (exit 0)",
+        counter.get(),
+        refused.get(),
+        written.get()
+    );
+    // Both outcomes occur, so both checks were exercised.
+    assert!(refused.get() > 0 && written.get() > 0);
     let _ = std::fs::remove_dir_all(&dir);
 }

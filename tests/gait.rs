@@ -13,6 +13,7 @@ use gaitlab::gait::{GaitSettings, HalfStep, NP};
 use gaitlab::kinematics::ik::{solve_posture, targets, IkError, Posture};
 use gaitlab::kinematics::{center_of_mass, forward_kinematics, swing_sole_corners};
 use gaitlab::model::{exchange, Robot, NJ, NL};
+use nalgebra::Vector3;
 
 fn setup() -> (Robot, GaitSettings, [f64; NP]) {
     let robot = Robot::spejbl();
@@ -262,17 +263,8 @@ fn exact_derivatives_match_central_differences() {
         .values_and_derivatives(&p, &mut g, &mut grad, &mut jac)
         .unwrap();
     let mut worst = 0.0f64;
-    for k in [
-        0,
-        7,
-        15,
-        26,
-        33,
-        POSTURE,
-        POSTURE + 1,
-        POSTURE + 3,
-        POSTURE + 6,
-    ] {
+    // Every one of the 43 columns (each costs two evaluations, ~40 µs each).
+    for k in 0..NP {
         let h = 1e-6;
         let (mut pp, mut pm) = (p, p);
         pp[k] += h;
@@ -328,14 +320,95 @@ fn infeasible_parameters_are_reported_in_the_right_family() {
     assert!(err.contains("q_int1[4]"), "{err}");
 }
 
+/// Linear momentum P and angular momentum L about O₀ (R0 axes) of the whole robot at (q, q̇),
+/// from forward kinematics alone: link velocities by central differences along q̇ (step 1e-6),
+/// P = Σ m v_c, L = Σ (c × m v_c + R I Rᵀ ω) with [ω]× = Ṙ Rᵀ. Also the kinetic and potential
+/// energy. Independent of Newton–Euler.
+fn momentum(
+    robot: &Robot,
+    q: &[f64; NJ],
+    dq: &[f64; NJ],
+) -> (Vector3<f64>, Vector3<f64>, f64, f64) {
+    let e = 1e-6;
+    let qp: [f64; NJ] = std::array::from_fn(|i| q[i] + e * dq[i]);
+    let qm: [f64; NJ] = std::array::from_fn(|i| q[i] - e * dq[i]);
+    let (f0, fp, fm) = (
+        forward_kinematics(robot, q),
+        forward_kinematics(robot, &qp),
+        forward_kinematics(robot, &qm),
+    );
+    let (mut p, mut l, mut kin, mut pot) = (Vector3::zeros(), Vector3::zeros(), 0.0, 0.0);
+    for (k, link) in robot.links.iter().enumerate() {
+        let c = |f: &gaitlab::kinematics::Frame<f64>| f.pos + f.rot * link.com;
+        let v = (c(&fp[k]) - c(&fm[k])) / (2.0 * e);
+        let w = (fp[k].rot - fm[k].rot) / (2.0 * e) * f0[k].rot.transpose();
+        let omega = Vector3::new(
+            w[(2, 1)] - w[(1, 2)],
+            w[(0, 2)] - w[(2, 0)],
+            w[(1, 0)] - w[(0, 1)],
+        ) * 0.5;
+        let iw = f0[k].rot * link.inertia * f0[k].rot.transpose();
+        let c0 = c(&f0[k]);
+        p += v * link.mass;
+        l += c0.cross(&(v * link.mass)) + iw * omega;
+        kin += 0.5 * (link.mass * v.norm_squared() + omega.dot(&(iw * omega)));
+        pot += link.mass * robot.gravity * c0.x; // x0 is up
+    }
+    (p, l, kin, pot)
+}
+
 #[test]
 fn instant_reaction_equals_newton_euler() {
+    // The stance reaction of the half step's instants against the momentum balance, computed
+    // from forward kinematics only: F = Ṗ − M g, M_O = L̇_O − M c × g (g = (−9.81, 0, 0) in R0,
+    // O₀ fixed), Ṗ and L̇ by central differences in time (h = 1e-4 s) of the momenta along the
+    // spline; and the torques against the power balance Γ·q̇ = d(T + V)/dt (the stance foot at
+    // rest does no work). Times at the middle of each spline piece (the spline's jerk jumps at
+    // the knots). Error budget: the inner difference (1e-6 along q̇) leaves ~1e-10 in P and L,
+    // divided by 2h gives ~1e-6 N; the outer one's truncation h²/6 · P⁽³⁾ is ~1e-7 N for jerks of
+    // order 10² — hence 1e-5 relative to the weight (and to the weight × 1 m for moments, to the
+    // peak joint power for Γ·q̇).
     let (robot, settings, p) = setup();
     let hs = HalfStep::build(&robot, &settings, &p).unwrap();
-    let ins = Instant::at(&robot, &hs, 0.2);
-    let s = hs.spline.eval(0.2);
-    let r = inverse_dynamics(&robot, &s.q, &s.dq, &s.ddq);
-    assert_eq!(ins.dynamics.tau, r.tau);
+    let g = Vector3::new(-robot.gravity, 0.0, 0.0);
+    let mass = robot.total_mass();
+    let h = 1e-4;
+    let knots = hs.spline.knots;
+    let mut worst = (0.0f64, 0.0f64, 0.0f64);
+    for w in knots.windows(2) {
+        let t = 0.5 * (w[0] + w[1]);
+        let ins = Instant::at(&robot, &hs, t);
+        let (sp, sm) = (hs.spline.eval(t + h), hs.spline.eval(t - h));
+        let (pp, lp, kp, vp) = momentum(&robot, &sp.q, &sp.dq);
+        let (pm, lm, km, vm) = momentum(&robot, &sm.q, &sm.dq);
+        let force = (pp - pm) / (2.0 * h) - g * mass;
+        let c = center_of_mass(&robot, &ins.state.q);
+        let moment = (lp - lm) / (2.0 * h) - (c * mass).cross(&g);
+        let power: f64 = (0..NJ).map(|i| ins.dynamics.tau[i] * ins.state.dq[i]).sum();
+        let energy_rate = (kp + vp - km - vm) / (2.0 * h);
+        let scale_p: f64 = (0..NJ)
+            .map(|i| (ins.dynamics.tau[i] * ins.state.dq[i]).abs())
+            .sum();
+        let r = &ins.dynamics.reaction;
+        println!(
+            "t = {t:.4} s: force {:?} vs {:?}, moment {:?} vs {:?}, power {power:.6} vs {energy_rate:.6} W",
+            r.force.as_slice(),
+            force.as_slice(),
+            r.moment.as_slice(),
+            moment.as_slice()
+        );
+        worst.0 = worst.0.max((r.force - force).norm() / robot.weight());
+        worst.1 = worst.1.max((r.moment - moment).norm() / robot.weight());
+        worst.2 = worst.2.max((power - energy_rate).abs() / scale_p.max(1e-3));
+    }
+    println!(
+        "momentum balance: force {:.1e}, moment {:.1e} (of the weight), power {:.1e}",
+        worst.0, worst.1, worst.2
+    );
+    assert!(
+        worst.0 < 1e-5 && worst.1 < 1e-5 && worst.2 < 1e-5,
+        "{worst:?}"
+    );
 }
 
 #[test]

@@ -65,11 +65,17 @@ fn impossible_speed_is_not_optimal() {
         ..PlanRequest::default()
     };
     req.sqp.max_iter = 60;
-    let p = optimize(&Robot::spejbl(), &req, &mut |_| {});
-    if let Ok(p) = p {
-        assert_ne!(p.status(), PlanStatus::Optimal);
-        assert!(p.result.max_violation > 1e-6);
-    }
+    // The planner runs and reports an infeasible end (an error would skip every check).
+    let p = optimize(&Robot::spejbl(), &req, &mut |_| {})
+        .unwrap_or_else(|e| panic!("3 m/s must be planned and found infeasible, not fail: {e}"));
+    println!(
+        "status {:?}, max violation {:.3e}: {}",
+        p.status(),
+        p.result.max_violation,
+        p.result.message
+    );
+    assert_ne!(p.status(), PlanStatus::Optimal);
+    assert!(p.result.max_violation > 1e-6);
 }
 
 #[test]

@@ -565,9 +565,23 @@ fn a_landing_swing_foot_is_detected_and_its_impact_compared() {
         imp.measured.old_stance_impulse.force.x,
         imp.measured.t_impact * 1e3
     );
-    // The normal impulse is upward in the model frame and of the predicted order.
+    // The normal impulse is upward in the model frame, and both errors are within the floor
+    // measured at this step on the planned walk: README's dt table, dt = 1 ms (the default
+    // here), impact_impulse_rel_err 0.187 and impact_velocity_jump_rel_err 0.218 (worst of ten
+    // impacts). Measured here: 0.091 and 0.092.
     assert!(imp.measured.impulse.force.x > 0.0 && pred.force.x > 0.0);
-    assert!(m.impact_impulse_rel_err.unwrap() < 1.0);
+    let (ie, vj) = (
+        m.impact_impulse_rel_err.unwrap(),
+        m.impact_velocity_jump_rel_err.unwrap(),
+    );
+    assert!(
+        ie <= 0.19,
+        "impulse rel err {ie} above the 1 ms floor 0.187"
+    );
+    assert!(
+        vj <= 0.22,
+        "velocity jump rel err {vj} above the 1 ms floor 0.218"
+    );
 }
 
 /// Regression test of the impact measurement: the single-support posture lands its swing foot
