@@ -2,13 +2,19 @@
 //!
 //! * [`write_atomic`] — one file: written to `.NAME.tmp-<pid>-<n>` beside the target, then
 //!   renamed over it, so a reader sees the old file or the new one, never half of one.
-//! * [`OutputDir`] — a directory of outputs: [`OutputDir::begin`] checks the location (before any
-//!   work: an existing file in the way, a parent that is a file, `.`/`..`/a root) and creates a
+//! * [`OutputDir`] — a directory of outputs: [`OutputDir::begin_as`] checks the location (before
+//!   any work: an existing file in the way, a parent that is a file, `.`/`..`/a root, the home
+//!   directory, a repository root, a directory holding the current one, and an existing
+//!   directory holding anything gaitlab did not write — see [`foreign_entry`]) and creates a
 //!   fresh, empty `.NAME.tmp-<pid>-<n>` beside the target; the run writes its files under
-//!   [`OutputDir::path`]; [`OutputDir::commit`] moves the whole directory into place, replacing
+//!   [`OutputDir::path`]; [`OutputDir::commit`] marks every directory of the tree (a [`MARK`]
+//!   file listing what gaitlab wrote there) and moves the whole directory into place, replacing
 //!   an older one whole (no leftovers of an old run, no mix of two runs: whichever run commits
 //!   last wins wholly). Dropped without a commit (an error, a panic) the temporary directory is
 //!   removed, and so are the parent directories `begin` created.
+//! * [`check_shared_files`] / [`mark_shared_files`] — single files gaitlab writes into a
+//!   directory it shares with other outputs (`validate`'s `<root>/index.html`): refused where a
+//!   file of that name exists that the directory's mark does not list.
 //! * [`remove_on_interrupt`] — installs a SIGINT/SIGTERM handler (the binary calls it once) that
 //!   removes every live temporary file and directory and exits with [`INTERRUPTED`]: an
 //!   interrupted run leaves nothing under the final name and no temporary behind.
@@ -19,7 +25,7 @@
 //! Typical use (every command that writes a directory does this):
 //!
 //! ```ignore
-//! let out = OutputDir::begin(Path::new("gait"))?;   // checks the location, before the work
+//! let out = OutputDir::begin_as(Path::new("gait"), "optimize", false)?; // before the work
 //! let results = expensive_work()?;                   // an error here leaves nothing behind
 //! write_atomic(&out.path().join("gait.json"), json)?;
 //! out.commit()?;                                     // gait/ is now wholly this run's
@@ -221,6 +227,172 @@ fn create_parents(path: &Path) -> Result<Vec<PathBuf>, WriteError> {
     Ok(missing)
 }
 
+/// The mark file gaitlab writes into every output directory: a comment naming gaitlab's version
+/// and the command, then the names of the entries gaitlab wrote there, one a line, sorted (no
+/// date: outputs stay bit-identical from run to run).
+pub const MARK: &str = ".gaitlab";
+/// The first line of a mark starts so.
+const MARK_HEAD: &str = "# Written by gaitlab";
+
+/// The text of a mark for `entries` written by `command`.
+fn mark_text(command: &str, entries: &[String]) -> String {
+    let space = if command.is_empty() { "" } else { " " };
+    let mut s = format!(
+        "{MARK_HEAD} {} (`gaitlab{space}{command}`). gaitlab replaces or overwrites what is\n\
+         # listed below (the entries it wrote here) and refuses to, without --force, while\n\
+         # anything else is in this directory.\n",
+        env!("CARGO_PKG_VERSION")
+    );
+    for e in entries {
+        s.push_str(e);
+        s.push('\n');
+    }
+    s
+}
+
+/// The names the mark in `dir` lists (`None`: no mark, or a file of that name that is not one).
+fn read_mark(dir: &Path) -> Option<std::collections::BTreeSet<String>> {
+    let path = dir.join(MARK);
+    if !std::fs::symlink_metadata(&path).is_ok_and(|m| m.is_file()) {
+        return None;
+    }
+    let text = std::fs::read_to_string(&path).ok()?;
+    let mut lines = text.lines();
+    if !lines.next()?.starts_with(MARK_HEAD) {
+        return None;
+    }
+    Some(
+        lines
+            .filter(|l| !l.is_empty() && !l.starts_with('#'))
+            .map(String::from)
+            .collect(),
+    )
+}
+
+/// The entries of `dir` but its mark, sorted (`Err`: it cannot be read).
+fn sorted_entries(dir: &Path) -> std::io::Result<Vec<OsString>> {
+    let mut names = Vec::new();
+    for e in std::fs::read_dir(dir)? {
+        let n = e?.file_name();
+        if n != MARK {
+            names.push(n);
+        }
+    }
+    names.sort();
+    Ok(names)
+}
+
+/// The first entry under `dir` that gaitlab did not write, in sorted depth-first order (so the
+/// answer does not depend on the file system's order): an entry its directory's [`MARK`] does
+/// not list, or one inside a listed directory that the subdirectory's mark does not list. An
+/// unreadable directory counts as foreign itself. `None`: every entry is gaitlab's (an empty
+/// directory too), so the directory may be replaced whole.
+pub fn foreign_entry(dir: &Path) -> Option<PathBuf> {
+    let listed = read_mark(dir).unwrap_or_default();
+    let Ok(names) = sorted_entries(dir) else {
+        return Some(dir.to_path_buf());
+    };
+    for n in names {
+        let p = dir.join(&n);
+        if !n.to_str().is_some_and(|n| listed.contains(n)) {
+            return Some(p);
+        }
+        if std::fs::symlink_metadata(&p).is_ok_and(|m| m.is_dir()) {
+            if let Some(f) = foreign_entry(&p) {
+                return Some(f);
+            }
+        }
+    }
+    None
+}
+
+/// Writes a mark into `dir` and every directory under it, each listing its own entries.
+fn write_marks(dir: &Path, command: &str) -> std::io::Result<()> {
+    let names = sorted_entries(dir)?;
+    let mut listed = Vec::with_capacity(names.len());
+    for n in &names {
+        let p = dir.join(n);
+        if std::fs::symlink_metadata(&p)?.is_dir() {
+            write_marks(&p, command)?;
+        }
+        listed.push(n.to_string_lossy().into_owned());
+    }
+    std::fs::write(dir.join(MARK), mark_text(command, &listed))
+}
+
+/// The refusal of a directory that holds `entry`, which gaitlab did not write.
+fn foreign_error(dir: &Path, entry: &Path) -> WriteError {
+    WriteError::location(
+        dir,
+        ErrorKind::AlreadyExists,
+        format!(
+            "holds {}, which gaitlab did not write (the directory's {MARK} mark does not list \
+             it); gaitlab replaces only directories it wrote: move it away, choose another \
+             output, or pass --force to replace the directory and everything in it",
+            entry.display()
+        ),
+    )
+}
+
+/// Why `dir` may never be replaced, even with `--force`: the home directory, a repository root
+/// (it holds `.git`), or a directory holding the current directory.
+fn protected(dir: &Path) -> Option<&'static str> {
+    let canon = dir.canonicalize().ok()?;
+    let home = std::env::var_os("HOME").and_then(|h| Path::new(&h).canonicalize().ok());
+    if home.is_some_and(|h| h == canon) {
+        return Some("is the home directory");
+    }
+    if canon.parent().is_none() {
+        return Some("is a root directory");
+    }
+    if std::fs::symlink_metadata(canon.join(".git")).is_ok() {
+        return Some("is a repository root (it holds .git)");
+    }
+    if std::env::current_dir()
+        .ok()
+        .and_then(|c| c.canonicalize().ok())
+        .is_some_and(|c| c.starts_with(&canon))
+    {
+        return Some("holds the current directory");
+    }
+    None
+}
+
+/// Checks, before any work, that the single files `names` may be written into `dir`, a
+/// directory that other outputs share (`validate`'s report root): each is absent, or listed in
+/// the directory's [`MARK`] (gaitlab wrote it), unless `force`.
+pub fn check_shared_files(dir: &Path, names: &[&str], force: bool) -> Result<(), WriteError> {
+    let listed = read_mark(dir).unwrap_or_default();
+    for n in names {
+        let p = dir.join(n);
+        check_output_file(&p)?;
+        if !force && std::fs::symlink_metadata(&p).is_ok() && !listed.contains(*n) {
+            return Err(WriteError::location(
+                &p,
+                ErrorKind::AlreadyExists,
+                format!(
+                    "exists and gaitlab did not write it ({} has no {MARK} mark listing it): \
+                     move it away, choose another output, or pass --force to overwrite it",
+                    dir.display()
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Adds `names` (files or directories gaitlab wrote into `dir`) to the directory's [`MARK`],
+/// keeping the listed entries that still exist.
+pub fn mark_shared_files(dir: &Path, names: &[&str], command: &str) -> Result<(), WriteError> {
+    let mut listed = read_mark(dir).unwrap_or_default();
+    listed.extend(names.iter().map(|n| n.to_string()));
+    let listed: Vec<String> = listed
+        .into_iter()
+        .filter(|n| std::fs::symlink_metadata(dir.join(n)).is_ok())
+        .collect();
+    write_atomic(&dir.join(MARK), mark_text(command, &listed).as_bytes())
+}
+
 /// Checks, before any work, that a single output file can be written at `path`: not `.`/`..`,
 /// not an existing directory, no parent that is a file.
 pub fn check_output_file(path: &Path) -> Result<(), WriteError> {
@@ -274,14 +446,27 @@ pub struct OutputDir {
     target: PathBuf,
     tmp: PathBuf,
     committed: bool,
+    /// The command named in the marks.
+    command: String,
+    /// Replace a directory that holds entries gaitlab did not write.
+    force: bool,
 }
 
 impl OutputDir {
-    /// Checks that `target` can become a directory (not an existing file, no parent that is a
-    /// file, not `.`/`..`/a root), removes stale temporaries of dead processes beside it, and
-    /// creates the empty temporary directory `.NAME.tmp-<pid>-<n>` (and the missing parents).
-    /// Call it before the work, so a bad location fails at once.
+    /// [`begin_as`](OutputDir::begin_as) without `--force`, for the main job (the command
+    /// `gaitlab` alone).
     pub fn begin(target: &Path) -> Result<OutputDir, WriteError> {
+        Self::begin_as(target, "", false)
+    }
+
+    /// Checks that `target` can become a directory (not an existing file, no parent that is a
+    /// file, not `.`/`..`/a root; not the home directory, a repository root or a directory
+    /// holding the current one, even with `force`) and, unless `force`, that an existing
+    /// directory there holds nothing gaitlab did not write ([`foreign_entry`]); removes stale
+    /// temporaries of dead processes beside it, and creates the empty temporary directory
+    /// `.NAME.tmp-<pid>-<n>` (and the missing parents). `command` (`optimize`, ...; empty for the main job) is named in the marks. Call
+    /// it before the work, so a bad location fails at once.
+    pub fn begin_as(target: &Path, command: &str, force: bool) -> Result<OutputDir, WriteError> {
         if let Some(p) = location_problem(target) {
             return Err(WriteError::location(target, ErrorKind::InvalidInput, p));
         }
@@ -293,6 +478,18 @@ impl OutputDir {
                     "is an existing file; the output is a directory (remove the file or choose another name)"
                         .into(),
                 ));
+            }
+            if let Some(why) = protected(target) {
+                return Err(WriteError::location(
+                    target,
+                    ErrorKind::PermissionDenied,
+                    format!("{why}; gaitlab never replaces it (not even with --force): choose another output"),
+                ));
+            }
+            if !force {
+                if let Some(entry) = foreign_entry(target) {
+                    return Err(foreign_error(target, &entry));
+                }
             }
         }
         let created = create_parents(target)?;
@@ -313,6 +510,8 @@ impl OutputDir {
             target: target.to_path_buf(),
             tmp,
             committed: false,
+            command: command.to_string(),
+            force,
         })
     }
 
@@ -326,12 +525,20 @@ impl OutputDir {
         &self.target
     }
 
-    /// Moves the directory into place, replacing an existing directory whole (it is moved aside,
-    /// then removed). Concurrent commits to the same target each replace it whole; the last one
-    /// stays. Returns the target.
+    /// Marks every directory of the tree ([`MARK`]: what gaitlab wrote there) and moves the
+    /// directory into place, replacing an existing directory whole (it is moved aside, then
+    /// removed) — unless, without `force`, a file gaitlab did not write appeared in it during the
+    /// run. Concurrent commits to the same target each replace it whole; the last one stays.
+    /// Returns the target.
     pub fn commit(mut self) -> Result<PathBuf, WriteError> {
-        let guard = live(); // the interrupt handler waits for a commit in progress
         let err = |e| WriteError::new(&self.target, e);
+        write_marks(&self.tmp, &self.command).map_err(err)?;
+        if !self.force && std::fs::metadata(&self.target).is_ok_and(|m| m.is_dir()) {
+            if let Some(entry) = foreign_entry(&self.target) {
+                return Err(foreign_error(&self.target, &entry));
+            }
+        }
+        let guard = live(); // the interrupt handler waits for a commit in progress
         let mut old = Vec::new();
         let mut result = Err(err(std::io::Error::other(
             "another run kept replacing it (gave up after 100 attempts)",

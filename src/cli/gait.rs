@@ -3,7 +3,7 @@
 
 use super::progress::Progress;
 use super::{
-    check_file_output, committed, emit, file_list, inputs_outside, plan_settings, robot,
+    check_file_output, committed, emit, file_list, inputs_outside, output_dir, plan_settings, robot,
     robot_label, settings, start_params, PlannerArgs,
 };
 use anyhow::{Context, Result};
@@ -13,7 +13,7 @@ use gaitlab::gait::file::{write_gait_dir, GaitFile};
 use gaitlab::gait::initial::initial_guess;
 use gaitlab::gait::report::constraint_report;
 use gaitlab::gait::{ConstraintSet, GaitSettings, ParamFile};
-use gaitlab::io::{write_atomic, OutputDir};
+use gaitlab::io::write_atomic;
 use gaitlab::model::Robot;
 use gaitlab::plan::speed_edge::edge_report;
 use gaitlab::plan::sweep::{parse_speeds, SweepPoint};
@@ -54,7 +54,7 @@ pub fn evaluate(
     let mut inputs = vec![params];
     inputs.extend(path.as_deref());
     inputs_outside(output, &inputs)?;
-    let out = OutputDir::begin(output)?;
+    let out = output_dir(output, "evaluate")?;
     let model = GaitModel::new(r.clone(), s.clone());
     let ev = evaluate_params(&model, &p).with_context(|| {
         format!(
@@ -98,7 +98,7 @@ pub fn optimize(
     let own = [output.to_path_buf(), output.join("gait.json")];
     inputs.extend(from.filter(|f| !own.iter().any(|o| o == f)));
     inputs_outside(output, &inputs)?;
-    let out = OutputDir::begin(output)?;
+    let out = output_dir(output, "optimize")?;
     let label = match from {
         Some(f) => format!("{}(from {}) ", robot_label(path), f.display()),
         None => robot_label(path),
@@ -170,7 +170,7 @@ pub fn sweep(
     };
     let inputs: Vec<&Path> = path.iter().map(|p| p.as_path()).collect();
     inputs_outside(output, &inputs)?;
-    let out = OutputDir::begin(output)?;
+    let out = output_dir(output, "sweep")?;
     let mut progress = Progress::new(quiet);
     progress.line(&format!(
         "sweeping {} speeds on {} ({}, constraint set {}, two threads)",

@@ -29,6 +29,11 @@ pub struct Cli {
     /// No progress output (for scripts).
     #[arg(short, long, global = true)]
     quiet: bool,
+    /// Replace an output directory (or overwrite a report index) that holds files gaitlab did
+    /// not write; without it such a directory is refused (exit 2). Never the home directory, a
+    /// repository root or `.`.
+    #[arg(long, global = true)]
+    force: bool,
     #[command(subcommand)]
     command: Option<Command>,
 }
@@ -406,6 +411,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
     // An interrupted run removes its temporary outputs (exit status `io::INTERRUPTED`).
     let _ = gaitlab::io::remove_on_interrupt();
     let quiet = cli.quiet;
+    FORCE.store(cli.force, std::sync::atomic::Ordering::Relaxed);
     let Some(command) = cli.command else {
         return validate::main_job(quiet);
     };
@@ -538,6 +544,21 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         } => validate::replay(&gait, steps, dt, &output, quiet)?,
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// `--force`, set once from the parsed command line (read by [`output_dir`]).
+static FORCE: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Whether `--force` was given.
+fn force() -> bool {
+    FORCE.load(std::sync::atomic::Ordering::Relaxed)
+}
+
+/// Begins the output directory `target` of `command` (checked before the work: see
+/// [`gaitlab::io::OutputDir::begin_as`]; `--force` lets it replace a directory holding files
+/// gaitlab did not write).
+fn output_dir(target: &Path, command: &str) -> Result<gaitlab::io::OutputDir> {
+    Ok(gaitlab::io::OutputDir::begin_as(target, command, force())?)
 }
 
 /// The robot file given with `--robot`, or the embedded SPEJBL.

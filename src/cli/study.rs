@@ -2,7 +2,6 @@
 
 use super::{file_list, inputs_outside, progress};
 use anyhow::Result;
-use gaitlab::io::OutputDir;
 use gaitlab::study::{merge::merge, write_outputs, Shard, Study, StudyOutput};
 use std::path::{Path, PathBuf};
 
@@ -34,7 +33,7 @@ pub fn study(
     let mut inputs = vec![file];
     inputs.extend(robot_file.as_deref());
     inputs_outside(&output, &inputs)?;
-    let out = OutputDir::begin(&output)?;
+    let out = super::output_dir(&output, "study")?;
     let threads =
         threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let blocks = gaitlab::study::points::block_count(&points);
@@ -74,7 +73,7 @@ pub fn merge_shards(dirs: &[PathBuf], output: Option<&Path>, quiet: bool) -> Res
     let output = output.map_or_else(|| default_output(&o.name, None), Path::to_path_buf);
     let inputs: Vec<&Path> = dirs.iter().map(PathBuf::as_path).collect();
     inputs_outside(&output, &inputs)?;
-    let out = OutputDir::begin(&output)?;
+    let out = super::output_dir(&output, "study merge")?;
     let files = write_outputs(&o, out.path())?;
     let files = super::committed(out, files)?;
     finish(&o, &files, quiet);

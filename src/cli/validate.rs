@@ -2,9 +2,8 @@
 
 use super::gait::plan_gait;
 use super::progress::Progress;
-use super::{committed, file_list, inputs_outside};
+use super::{committed, file_list, inputs_outside, output_dir};
 use anyhow::{Context, Result};
-use gaitlab::io::OutputDir;
 use gaitlab::kinematics::size::Size;
 use gaitlab::model::Robot;
 use gaitlab::plan::reference::PlannedGait;
@@ -28,6 +27,9 @@ pub struct Baselines {
     pub worse_by: f64,
 }
 
+/// The single files `validate` writes into its report root.
+const ROOT_FILES: [&str; 2] = ["index.html", "summary.md"];
+
 /// `gaitlab validate`: every scenario, its verdict table and report directory; exit 0 when
 /// every scenario's verdict is the one its `expect` says (and, against a baseline, no metric got
 /// worse by more than the stated amount), 1 when any is not.
@@ -48,6 +50,8 @@ pub fn validate(
         .map(Baseline::load)
         .transpose()?;
     check_unique_names(&loaded)?;
+    // The root's index.html and summary.md overwrite only files gaitlab wrote.
+    gaitlab::io::check_shared_files(output, &ROOT_FILES, super::force())?;
     // Every input and every report location is checked before the first simulation; the
     // reports are committed together once every scenario has run.
     let mut dirs = Vec::with_capacity(loaded.len());
@@ -58,7 +62,7 @@ pub fn validate(
         inputs.extend(scn.robot_path.as_deref());
         inputs.extend(scn.gait_path.as_deref());
         inputs_outside(&dir, &inputs)?;
-        dirs.push(OutputDir::begin(&dir)?);
+        dirs.push(output_dir(&dir, "validate")?);
     }
     let mut plans = PlanCache::default();
     let mut unexpected = Vec::new();
@@ -135,6 +139,9 @@ pub fn validate(
         out.commit()?;
     }
     write_index(output, &site, &pages)?;
+    let mut names: Vec<&str> = ROOT_FILES.to_vec();
+    names.extend(loaded.iter().map(|s| s.spec.name.as_str()));
+    gaitlab::io::mark_shared_files(output, &names, "validate")?;
     println!(
         "report index: {0}/index.html, {0}/summary.md",
         output.display()
@@ -207,7 +214,7 @@ pub fn replay(
     }
     settings.validate().context("--steps/--dt")?;
     inputs_outside(output, &[gait])?;
-    let out = OutputDir::begin(output)?;
+    let out = output_dir(output, "replay")?;
     let mut progress = Progress::new(quiet);
     progress.replay_start(
         "replaying",
@@ -252,7 +259,7 @@ pub fn main_job(quiet: bool) -> Result<ExitCode> {
     let r = Robot::spejbl();
     let req = PlanRequest::for_robot(&r);
     let root = Path::new("report");
-    let out = OutputDir::begin(root)?;
+    let out = output_dir(root, "")?;
     let mut progress = Progress::new(quiet);
     let gait_dir = out.path().join("gait");
     let (plan, code, gait_files) = plan_gait(&r, &req, &gait_dir, &mut progress)?;
