@@ -1,16 +1,70 @@
 //! The gaitlab command line: parses arguments and calls the library (see [`cli`]).
 
+/// Standard error that cannot be written (its reader gone: `gaitlab … 2>&1 | head`) must not
+/// end the run: every message and progress line of the command line goes through this macro,
+/// which shadows std's `eprintln!` in `cli` and ignores a failed write (std's panics).
+macro_rules! eprintln {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($t)*);
+    }};
+}
+
 mod cli;
 
 use clap::Parser;
 use std::process::ExitCode;
 
+/// SIGPIPE: a write into a pipe whose reader is gone. Standard output gone (`gaitlab … |
+/// head`): the process ends quietly like any Unix filter (the default disposition, restored
+/// and raised). Standard error gone: it is pointed at /dev/null, and so is standard output
+/// when it is the same pipe (`2>&1`), so that the run goes on and writes its outputs; the
+/// write that failed returns EPIPE, which [`eprintln!`] ignores.
+#[cfg(unix)]
+extern "C" fn on_sigpipe(_: libc::c_int) {
+    // SAFETY: only async-signal-safe calls (poll, fstat, open, dup2, close, signal, raise) on
+    // local values.
+    unsafe {
+        let broken = |fd: libc::c_int| {
+            let mut p = libc::pollfd {
+                fd,
+                events: libc::POLLOUT,
+                revents: 0,
+            };
+            libc::poll(&mut p, 1, 0) > 0 && p.revents & libc::POLLERR != 0
+        };
+        let id = |fd: libc::c_int| {
+            let mut st: libc::stat = std::mem::zeroed();
+            (libc::fstat(fd, &mut st) == 0).then_some((st.st_dev, st.st_ino))
+        };
+        if broken(2) {
+            let same = id(1).is_some() && id(1) == id(2);
+            let null = libc::open(c"/dev/null".as_ptr(), libc::O_WRONLY);
+            if null >= 0 {
+                libc::dup2(null, 2);
+                if same {
+                    libc::dup2(null, 1);
+                }
+                if null > 2 {
+                    libc::close(null);
+                }
+            }
+        } else if broken(1) {
+            libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+            libc::raise(libc::SIGPIPE);
+        }
+    }
+}
+
 fn main() -> ExitCode {
     #[cfg(unix)]
-    // SAFETY: restoring the default disposition of SIGPIPE before any thread starts; a closed
-    // pipe on standard output then ends the process like any Unix filter instead of a panic.
+    // SAFETY: installing the handler before any thread starts; the handler only makes
+    // async-signal-safe calls.
     unsafe {
-        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+        libc::signal(
+            libc::SIGPIPE,
+            on_sigpipe as extern "C" fn(libc::c_int) as libc::sighandler_t,
+        );
     }
     match cli::run(cli::Cli::parse()) {
         Ok(code) => code,
