@@ -353,3 +353,435 @@ fn validate_writes_a_linked_site_with_plain_progress() {
     assert!(quiet.status.success());
     assert_eq!(String::from_utf8_lossy(&quiet.stderr), "");
 }
+
+// ---- every number quoted is the one in the run's files (issue 20, item 4) ----
+//
+// The pages and the terminal are read as text and their numbers parsed out here (not through
+// the report's formatting code); each must be its file's value rounded to the digits shown.
+
+/// `q`, a number as shown (`−` for minus, `1.5e-11` allowed), agrees with `truth` to the
+/// digits it shows: |q − truth| ≤ half a unit of its last digit.
+fn agrees(q: &str, truth: f64, what: &str) {
+    let q = q.replace('−', "-");
+    let (mantissa, exp) = match q.split_once(['e', 'E']) {
+        Some((m, e)) => (m.to_string(), e.parse::<i32>().unwrap()),
+        None => (q.clone(), 0),
+    };
+    let decimals = mantissa.split_once('.').map_or(0, |(_, d)| d.len()) as i32;
+    let v: f64 = q
+        .parse()
+        .unwrap_or_else(|_| panic!("{what}: `{q}` is not a number"));
+    let half_unit = 0.5 * 10f64.powi(exp - decimals);
+    assert!(
+        (v - truth).abs() <= half_unit * (1.0 + 1e-9) + 1e-15,
+        "{what}: shows {q}, the file says {truth}"
+    );
+}
+
+/// The number right after `marker` in `text` (the `n`-th occurrence, from 0).
+fn number_after(text: &str, marker: &str, n: usize) -> String {
+    let mut rest = text;
+    for _ in 0..=n {
+        let i = rest
+            .find(marker)
+            .unwrap_or_else(|| panic!("`{marker}` (occurrence {n}) not found"));
+        rest = &rest[i + marker.len()..];
+    }
+    let rest = rest.trim_start();
+    let end = rest
+        .char_indices()
+        .find(|&(k, c)| {
+            !(c.is_ascii_digit()
+                || c == '.'
+                || c == '−'
+                || (k == 0 && c == '-')
+                || ((c == 'e' || c == '-' || c == '+') && k > 0))
+        })
+        .map_or(rest.len(), |(k, _)| k);
+    let t = rest[..end].trim_end_matches(['.', 'e']);
+    assert!(
+        !t.is_empty(),
+        "no number after `{marker}`: {}",
+        &rest[..rest.len().min(40)]
+    );
+    t.to_string()
+}
+
+/// Every occurrence of `marker` in `text`.
+fn count(text: &str, marker: &str) -> usize {
+    text.matches(marker).count()
+}
+
+/// The value of the headline card `what` (`<b>value</b><span>what</span>`), every occurrence.
+fn cards(html: &str, what: &str) -> Vec<String> {
+    let key = format!("<span>{what}</span>");
+    let mut out = Vec::new();
+    let mut from = 0;
+    while let Some(i) = html[from..].find(&key) {
+        let at = from + i;
+        let b = html[..at].rfind("<b>").unwrap() + 3;
+        let e = html[..at].rfind("</b>").unwrap();
+        out.push(html[b..e].to_string());
+        from = at + key.len();
+    }
+    out
+}
+
+/// The cells of the table row that starts with `first` (HTML, tags stripped).
+fn html_row(html: &str, first: &str) -> Vec<String> {
+    let i = html
+        .find(first)
+        .unwrap_or_else(|| panic!("no row starting `{first}`"));
+    let row = &html[html[..i + first.len()].rfind("<tr>").unwrap()..];
+    let row = &row[..row.find("</tr>").unwrap()];
+    row.split("<td")
+        .skip(1)
+        .map(|c| {
+            let c = &c[c.find('>').unwrap() + 1..];
+            let c = &c[..c.find("</td>").unwrap()];
+            // Strip tags.
+            let mut s = String::new();
+            let mut inside = false;
+            for ch in c.chars() {
+                match ch {
+                    '<' => inside = true,
+                    '>' => inside = false,
+                    _ if !inside => s.push(ch),
+                    _ => {}
+                }
+            }
+            s
+        })
+        .collect()
+}
+
+fn json(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap())
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// T_s, d, v and J quoted after `prefix` as "T_s = … s, d = … m, v = … m/s, J = …".
+fn gait_line_agrees(text: &str, prefix: &str, g: &serde_json::Value, what: &str) {
+    let at = text
+        .find(prefix)
+        .unwrap_or_else(|| panic!("{what}: `{prefix}` not found"));
+    let t = &text[at..];
+    for (marker, key) in [
+        ("T_s = ", "ts"),
+        ("d = ", "step_length"),
+        ("v = ", "speed"),
+        ("J = ", "criterion"),
+    ] {
+        agrees(
+            &number_after(t, marker, 0),
+            g[key].as_f64().unwrap(),
+            &format!("{what}: {key}"),
+        );
+    }
+}
+
+/// The verdicts of a scenario's summary.json, as the lines of a verdict table show them (name,
+/// value, tolerance, pass|FAIL), in `text`, a table whose cells are separated by `sep`.
+fn verdicts_agree(text: &str, s: &serde_json::Value, html: bool, what: &str) {
+    for v in s["verdicts"].as_array().unwrap() {
+        let metric = v["metric"].as_str().unwrap();
+        let (value, tol, verdict) = if html {
+            let r = html_row(
+                text,
+                &format!("<tr><td><code>{metric}</code></td><td class=\"num\">"),
+            );
+            assert_eq!(r.len(), 4, "{what}: {metric}: {r:?}");
+            (r[1].clone(), r[2].clone(), r[3].clone())
+        } else {
+            let line = text
+                .lines()
+                .find(|l| {
+                    l.split_whitespace().next() == Some(metric) && l.split_whitespace().count() == 4
+                })
+                .unwrap_or_else(|| panic!("{what}: no verdict line for {metric}"));
+            let w: Vec<&str> = line.split_whitespace().collect();
+            (w[1].to_string(), w[2].to_string(), w[3].to_string())
+        };
+        match v["value"].as_f64() {
+            Some(x) => agrees(&value, x, &format!("{what}: {metric}")),
+            None => assert!(value == "—" || value == "–", "{what}: {metric}: {value}"),
+        }
+        agrees(
+            &tol,
+            v["tolerance"].as_f64().unwrap(),
+            &format!("{what}: {metric} tolerance"),
+        );
+        let pass = v["pass"].as_bool().unwrap();
+        assert_eq!(
+            verdict.to_lowercase() == "pass",
+            pass,
+            "{what}: {metric}: shows {verdict}"
+        );
+    }
+}
+
+#[test]
+fn every_number_the_main_job_quotes_is_the_one_in_its_files() {
+    let dir = scratch("truth");
+    let out = Command::new(env!("CARGO_BIN_EXE_gaitlab"))
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    let (stdout, stderr) = (
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    );
+    assert!(out.status.success(), "{stdout}\n{stderr}");
+    let report = dir.join("report");
+    let g = json(&report.join("gait/gait.json"));
+    let s = json(&report.join("nominal/summary.json"));
+    let solver = &g["solver"];
+    let (iters, refine, rounds) = (
+        solver["iterations"].as_u64().unwrap(),
+        solver["refinement_iterations"].as_u64().unwrap(),
+        solver["refinement_rounds"].as_u64().unwrap(),
+    );
+    // The refinement split is shown only when there was a refinement round: the default plan
+    // has one (else this test would not see the split it checks).
+    assert!(rounds >= 1 && refine < iters, "{solver}");
+    let status = solver["status"].as_str().unwrap();
+    let split = format!(
+        "{iters} iterations ({refine} in {rounds} refinement round{})",
+        if rounds == 1 { "" } else { "s" }
+    );
+
+    // summary.md
+    let md = std::fs::read_to_string(report.join("summary.md")).unwrap();
+    gait_line_agrees(&md, "## The planned gait", &g, "summary.md, planned gait");
+    assert!(
+        md.contains(&format!("SQP {status} after {split};")),
+        "summary.md: no `SQP {status} after {split}`:\n{md}"
+    );
+    agrees(
+        &number_after(&md, "max scaled violation ", 0),
+        g["max_violation"].as_f64().unwrap(),
+        "summary.md: max violation",
+    );
+    // The nominal scenario replays the same gait.
+    gait_line_agrees(
+        &md,
+        "## Scenario `nominal`",
+        &g,
+        "summary.md, scenario nominal",
+    );
+    let passed = s["passed"].as_bool().unwrap();
+    let halves = format!(
+        "{}/{}",
+        s["half_steps_completed"].as_u64().unwrap(),
+        s["half_steps"].as_u64().unwrap()
+    );
+    let row = md
+        .lines()
+        .find(|l| l.starts_with("| `nominal` |"))
+        .expect("summary.md: no nominal row");
+    let cells: Vec<&str> = row.split('|').map(str::trim).collect();
+    assert_eq!(cells[2] == "PASS", passed, "summary.md: {row}");
+    assert_eq!(cells[4], halves, "summary.md: {row}");
+
+    // index.html: the gait's headline cards and the verdict table's row.
+    let html = std::fs::read_to_string(report.join("index.html")).unwrap();
+    let nominal_page = std::fs::read_to_string(report.join("nominal/index.html")).unwrap();
+    for (page, text) in [("index.html", &html), ("nominal/index.html", &nominal_page)] {
+        for (what, key) in [
+            ("half-step duration T_s", "ts"),
+            ("half-step length d", "step_length"),
+            ("speed v = d/T_s", "speed"),
+            ("J (N²·m·s), eq. 27", "criterion"),
+        ] {
+            let shown = cards(text, what);
+            assert!(!shown.is_empty(), "{page}: no card `{what}`");
+            for c in shown {
+                let c = c.split_whitespace().next().unwrap();
+                agrees(c, g[key].as_f64().unwrap(), &format!("{page}: card {what}"));
+            }
+        }
+        assert_eq!(
+            cards(text, "half steps completed"),
+            vec![halves.clone()],
+            "{page}"
+        );
+    }
+    assert_eq!(
+        cards(&html, &format!("SQP, {split}")),
+        vec![status.to_string()],
+        "index.html: the solver card"
+    );
+    agrees(
+        &cards(&html, "max scaled violation (≤ 0 feasible)")[0],
+        g["max_violation"].as_f64().unwrap(),
+        "index.html: max violation",
+    );
+    let r = html_row(&html, ">nominal</a></td>");
+    assert_eq!(r.len(), 8, "{r:?}");
+    assert_eq!(
+        r[1].starts_with("PASS"),
+        passed,
+        "index.html: verdict {r:?}"
+    );
+    assert_eq!(r[2], halves);
+    for (k, key) in [
+        (3, "ts"),
+        (4, "step_length"),
+        (5, "speed"),
+        (6, "criterion"),
+    ] {
+        agrees(
+            &r[k],
+            g[key].as_f64().unwrap(),
+            &format!("index.html row: {key}"),
+        );
+    }
+    // The scenario page's verdict table and headline metrics.
+    verdicts_agree(&nominal_page, &s, true, "nominal/index.html");
+    let m = &s["metrics"];
+    for (what, key, scale) in [
+        ("CoP RMS, model vs simulation (mm)", "cop_rms_mm", 1.0),
+        ("tracking RMS (mrad)", "tracking_rms_rad", 1e3),
+        (
+            "normal force RMS, plan vs simulation (% m·g)",
+            "plan_normal_force_rms_frac_weight",
+            100.0,
+        ),
+    ] {
+        let c = cards(&nominal_page, what);
+        assert_eq!(c.len(), 1, "nominal/index.html: {what}");
+        agrees(
+            &c[0],
+            scale * m[key].as_f64().unwrap(),
+            &format!("nominal/index.html: {what}"),
+        );
+    }
+
+    // The terminal: the gait (standard output), the verdicts, the plan's progress line.
+    for (marker, key) in [
+        ("J = ", "criterion"),
+        ("d = ", "step_length"),
+        ("v = ", "speed"),
+        ("T_s = ", "ts"),
+    ] {
+        agrees(
+            &number_after(&stdout, marker, 0),
+            g[key].as_f64().unwrap(),
+            &format!("stdout: {key}"),
+        );
+    }
+    assert!(
+        stdout.contains(&format!("after {iters} iterations ({refine} in {rounds} ")),
+        "stdout: the solver line does not say {iters} iterations ({refine} in refinement):\n{stdout}"
+    );
+    verdicts_agree(&stdout, &s, false, "stdout");
+    assert!(
+        stdout.contains(&format!(
+            "scenario nominal: {}",
+            if passed { "PASS" } else { "FAIL" }
+        )),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains(&format!("half steps completed {halves}")),
+        "{stdout}"
+    );
+    agrees(
+        &number_after(&stdout, "μ ", 0),
+        s["friction"].as_f64().unwrap(),
+        "stdout: friction",
+    );
+    agrees(
+        &number_after(&stdout, "plan needs ", 0),
+        s["plan_friction_ratio"].as_f64().unwrap(),
+        "stdout: friction the plan needs",
+    );
+    assert_eq!(
+        count(
+            &stderr,
+            &format!(": {iters} SQP iterations ({refine} in {rounds} refinement round")
+        ),
+        1,
+        "stderr: the planning line does not count every solve:\n{stderr}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_scenario_page_quotes_the_gait_optimize_writes_for_it() {
+    // The humanoid scenario plans its own gait (T_s = 0.8 s, the robot's defaults); `optimize`
+    // with the same robot and T_s writes that gait's gait.json.
+    let dir = scratch("humanoid-truth");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let run = |args: &[&std::ffi::OsStr]| {
+        let o = Command::new(env!("CARGO_BIN_EXE_gaitlab"))
+            .arg("-q")
+            .args(args)
+            .current_dir(&dir)
+            .output()
+            .unwrap();
+        assert!(
+            o.status.success(),
+            "{}\n{}",
+            String::from_utf8_lossy(&o.stdout),
+            String::from_utf8_lossy(&o.stderr)
+        );
+    };
+    let robot = root.join("robots/humanoid.toml");
+    run(&[
+        "optimize".as_ref(),
+        "--robot".as_ref(),
+        robot.as_os_str(),
+        "--ts".as_ref(),
+        "0.8".as_ref(),
+        "-o".as_ref(),
+        "gait".as_ref(),
+    ]);
+    let scn = root.join("humanoid.toml");
+    run(&[
+        "validate".as_ref(),
+        scn.as_os_str(),
+        "-o".as_ref(),
+        "r".as_ref(),
+    ]);
+    let g = json(&dir.join("gait/gait.json"));
+    let page = std::fs::read_to_string(dir.join("r/humanoid/index.html")).unwrap();
+    for (what, key) in [
+        ("half-step duration T_s", "ts"),
+        ("half-step length d", "step_length"),
+        ("speed v = d/T_s", "speed"),
+        ("J (N²·m·s), eq. 27", "criterion"),
+    ] {
+        let c = cards(&page, what);
+        assert_eq!(c.len(), 1, "humanoid/index.html: {what}");
+        let c = c[0].split_whitespace().next().unwrap();
+        agrees(
+            c,
+            g[key].as_f64().unwrap(),
+            &format!("humanoid/index.html: {what}"),
+        );
+    }
+    let html = std::fs::read_to_string(dir.join("r/index.html")).unwrap();
+    let r = html_row(&html, ">humanoid</a></td>");
+    for (k, key) in [
+        (3, "ts"),
+        (4, "step_length"),
+        (5, "speed"),
+        (6, "criterion"),
+    ] {
+        agrees(
+            &r[k],
+            g[key].as_f64().unwrap(),
+            &format!("index.html row: {key}"),
+        );
+    }
+    let md = std::fs::read_to_string(dir.join("r/summary.md")).unwrap();
+    gait_line_agrees(&md, "## Scenario `humanoid`", &g, "summary.md");
+    verdicts_agree(
+        &page,
+        &json(&dir.join("r/humanoid/summary.json")),
+        true,
+        "humanoid/index.html",
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -32,6 +32,12 @@ struct Stage {
     started: Instant,
     /// Last iteration seen (plans) or half steps done (replays).
     last_iteration: Option<IterationLog>,
+    /// SQP iterations of the solves before the current one (a plan's dense-check refinement
+    /// rounds are re-solves whose iteration count starts again at 0), and those of the first.
+    earlier_iterations: usize,
+    first_solve_iterations: Option<usize>,
+    /// Solves after the first (the refinement rounds).
+    resolves: usize,
     half_steps: usize,
     steps_per_half: u64,
     /// Half steps of the replay, and the one on the bar's message.
@@ -46,6 +52,9 @@ impl Stage {
             label: label.to_string(),
             started: Instant::now(),
             last_iteration: None,
+            earlier_iterations: 0,
+            first_solve_iterations: None,
+            resolves: 0,
             half_steps: 0,
             steps_per_half,
             total_half,
@@ -115,10 +124,23 @@ impl Progress {
         if let Some(st) = self.stage.take() {
             let secs = st.started.elapsed().as_secs_f64();
             let text = match (&st.last_iteration, st.steps_per_half) {
-                (Some(l), _) => format!(
-                    "{}: {} SQP iterations, J/J0 {:.6}, violation {:.2e} ({secs:.1} s)",
-                    st.label, l.iter, l.f, l.violation
-                ),
+                (Some(l), _) => {
+                    // All solves counted, as gait.json's `solver.iterations`.
+                    let total = st.earlier_iterations + l.iter;
+                    let split = match st.first_solve_iterations {
+                        Some(first) if st.resolves > 0 => format!(
+                            " ({} in {} refinement round{})",
+                            total - first,
+                            st.resolves,
+                            if st.resolves == 1 { "" } else { "s" }
+                        ),
+                        _ => String::new(),
+                    };
+                    format!(
+                        "{}: {total} SQP iterations{split}, J/J0 {:.6}, violation {:.2e} ({secs:.1} s)",
+                        st.label, l.f, l.violation
+                    )
+                }
                 (None, 0) => format!("{}: done ({secs:.1} s)", st.label),
                 (None, _) => format!(
                     "{}: {} half steps simulated ({secs:.1} s)",
@@ -166,6 +188,14 @@ impl Progress {
             bar.set_message(format!("J/J0 {:.6}, violation {:.1e}", l.f, l.violation));
         }
         if let Some(st) = &mut self.stage {
+            // Iteration 0 is the starting point of a solve: after a first solve, a re-solve.
+            if let (0, Some(prev)) = (l.iter, &st.last_iteration) {
+                if st.first_solve_iterations.is_none() {
+                    st.first_solve_iterations = Some(prev.iter);
+                }
+                st.earlier_iterations += prev.iter;
+                st.resolves += 1;
+            }
             st.last_iteration = Some(l.clone());
         }
     }

@@ -15,6 +15,9 @@ pub struct PlannedGait {
     /// The 43 parameters the half step was built from.
     pub params: [f64; NP],
     pub half_step: HalfStep<f64>,
+    /// J = (1/d)∫ΓᵀΓ dt (eq. 27) as the planner evaluated it: `gait.json`'s `criterion`, the
+    /// one value every report quotes for this gait.
+    pub criterion: f64,
 }
 
 impl Reference for PlannedGait {
@@ -81,6 +84,7 @@ impl PlannedGait {
                 robot,
                 params: p,
                 half_step,
+                criterion: record.criterion,
             },
             record,
         ))
@@ -92,6 +96,7 @@ impl PlannedGait {
             robot: robot.clone(),
             params: plan.evaluation.params,
             half_step: plan.evaluation.half_step.clone(),
+            criterion: plan.evaluation.criterion,
         }
     }
 }

@@ -5,8 +5,7 @@
 
 use super::html::{badge, esc, figure, headline, href, num, page, player_section, table};
 use super::scenario_page::{caption, pngs, scenario_headline, verdict_line};
-use super::{link, GaitNumbers, ScenarioPages, Site};
-use crate::plan::reference::PlannedGait;
+use super::{iterations_text, link, GaitNumbers, ScenarioPages, Site};
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
@@ -69,29 +68,29 @@ fn gait_section(site: &Site) -> String {
         return String::new();
     };
     let ev = &gr.plan.evaluation;
-    let r = &gr.plan.result;
+    let n = GaitNumbers::of_plan(gr.plan);
     let mut s = String::from("<h2>The planned gait</h2>\n");
     s.push_str(&headline(&[
         (
-            format!("{} s", num(Some(ev.half_step.spline.duration()), 2)),
+            format!("{} s", num(Some(n.ts), 2)),
             "half-step duration T_s".into(),
         ),
         (
-            format!("{} m", num(Some(ev.step_length), 3)),
+            format!("{} m", num(Some(n.step_length), 3)),
             "half-step length d".into(),
         ),
         (
-            format!("{} m/s", num(Some(ev.speed), 3)),
+            format!("{} m/s", num(Some(n.speed), 3)),
             "speed v = d/T_s".into(),
         ),
-        (num(Some(ev.criterion), 3), "J (N²·m·s), eq. 27".into()),
+        (num(Some(n.criterion), 3), "J (N²·m·s), eq. 27".into()),
         (
             format!("{:.1e}", ev.max_violation),
             "max scaled violation (≤ 0 feasible)".into(),
         ),
         (
-            format!("{}", r.status),
-            format!("SQP, {} iterations", r.iterations),
+            format!("{}", gr.plan.status),
+            format!("SQP, {}", iterations_text(gr.plan)),
         ),
     ]));
     let links: Vec<String> = gr
@@ -190,8 +189,7 @@ fn md_link(site: &Site, p: &Path) -> String {
     format!("[{}]({})", rel.display(), href(&rel))
 }
 
-fn gait_line(g: &PlannedGait) -> String {
-    let n = GaitNumbers::of(g);
+fn gait_line(n: GaitNumbers) -> String {
     format!(
         "T_s = {} s, d = {} m, v = {} m/s, J = {} N²·m·s",
         num(Some(n.ts), 2),
@@ -239,17 +237,13 @@ pub fn summary_markdown(site: &Site, extras: &[ScenarioPages]) -> String {
         s.push('\n');
     }
     if let Some(gr) = &site.gait {
-        let ev = &gr.plan.evaluation;
         let _ = writeln!(
             s,
-            "## The planned gait\n\nT_s = {} s, d = {} m, v = {} m/s, J = {} N²·m·s; SQP {} after {} iterations; max scaled violation {:.1e}.\n",
-            num(Some(ev.half_step.spline.duration()), 2),
-            num(Some(ev.step_length), 3),
-            num(Some(ev.speed), 3),
-            num(Some(ev.criterion), 3),
-            gr.plan.result.status,
-            gr.plan.result.iterations,
-            ev.max_violation
+            "## The planned gait\n\n{}; SQP {} after {}; max scaled violation {:.1e}.\n",
+            gait_line(GaitNumbers::of_plan(gr.plan)),
+            gr.plan.status,
+            iterations_text(gr.plan),
+            gr.plan.evaluation.max_violation
         );
         file_list(&mut s, site, &gr.files);
     }
@@ -257,7 +251,7 @@ pub fn summary_markdown(site: &Site, extras: &[ScenarioPages]) -> String {
         let o = run.outcome;
         let _ = writeln!(s, "## Scenario `{}`\n", o.name);
         if let Some(g) = &o.planned {
-            let _ = writeln!(s, "Gait: {}.\n", gait_line(g));
+            let _ = writeln!(s, "Gait: {}.\n", gait_line(GaitNumbers::of(g)));
         }
         let _ = writeln!(s, "Page: {}.\n", md_link(site, &x.page));
         let mut all: Vec<PathBuf> = x.sticks.clone();

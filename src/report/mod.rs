@@ -19,8 +19,6 @@ pub mod player_data;
 pub mod scenario_page;
 pub mod stick;
 
-use crate::gait::criterion::{criterion, nodes};
-use crate::gait::GaitSettings;
 use crate::io::{write_atomic, WriteError};
 use crate::plan::reference::PlannedGait;
 use crate::plan::Plan;
@@ -79,21 +77,49 @@ pub struct GaitNumbers {
     pub ts: f64,
     pub step_length: f64,
     pub speed: f64,
-    /// J = (1/d)∫ΓᵀΓ dt (eq. 27), by the planner's quadrature on the spline's pieces.
+    /// J = (1/d)∫ΓᵀΓ dt (eq. 27) as the planner evaluated it (`gait.json`'s `criterion`; not
+    /// recomputed here, so that every page quotes the one value).
     pub criterion: f64,
 }
 
 impl GaitNumbers {
     pub fn of(g: &PlannedGait) -> GaitNumbers {
         let hs = &g.half_step;
-        let n = nodes(&hs.spline.knots, GaitSettings::default().quadrature);
         let ts = g.ts();
         GaitNumbers {
             ts,
             step_length: hs.step_length,
             speed: hs.step_length / ts,
-            criterion: criterion(&g.robot, hs, &n),
+            criterion: g.criterion,
         }
+    }
+
+    /// The numbers of a plan, from its final evaluation (what `gait.json` records).
+    pub fn of_plan(p: &Plan) -> GaitNumbers {
+        let ev = &p.evaluation;
+        GaitNumbers {
+            ts: ev.half_step.spline.duration(),
+            step_length: ev.step_length,
+            speed: ev.speed,
+            criterion: ev.criterion,
+        }
+    }
+}
+
+/// The SQP iterations of a plan, all solves counted (as `gait.json`'s `solver.iterations`),
+/// with the share of the dense-check refinement rounds: "42 iterations (7 in 1 refinement
+/// round)".
+pub fn iterations_text(p: &Plan) -> String {
+    if p.refinement_rounds == 0 {
+        format!("{} iterations", p.iterations)
+    } else {
+        format!(
+            "{} iterations ({} in {} refinement round{})",
+            p.iterations,
+            p.refinement_iterations,
+            p.refinement_rounds,
+            if p.refinement_rounds == 1 { "" } else { "s" }
+        )
     }
 }
 

@@ -873,6 +873,8 @@ pub fn model_view(
         robot: model.clone(),
         params: planned.params,
         half_step,
+        // The planned gait's J (gait.json's), not the other model's view of it.
+        criterion: planned.criterion,
     })
 }
 
