@@ -4,9 +4,12 @@
 //! screenshot of the player shows the robot (not a blank canvas): the plan's orange and the
 //! simulation's blue both appear in the middle of the view, where no legend is.
 //!
+//! The humanoid's page frames the whole robot (issue 20): the player exposes the robot's box on
+//! the screen (`<body data-robot-box="x0 y0 x1 y1 W H">`) and it must lie inside the view.
+//!
 //! The browser is `$GAITLAB_BROWSER`, or `chromium`, `chromium-browser`, `google-chrome` on
-//! the PATH (Debian: `apt-get install chromium`). Without one the test says why it skipped —
-//! unless `CI` is set, where a missing browser is a failure.
+//! the PATH (Debian: `apt-get install chromium`). Without one the tests fail, unless
+//! `GAITLAB_SKIP_BROWSER=1` asks to skip them (they print that they skipped and why).
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -31,6 +34,22 @@ fn find_browser() -> Option<PathBuf> {
         }
     }
     None
+}
+
+/// The browser, or `None` when `GAITLAB_SKIP_BROWSER=1` asks to skip (said on standard
+/// error). Without a browser and without that variable the test fails.
+fn browser_or_skip(test: &str) -> Option<PathBuf> {
+    if std::env::var("GAITLAB_SKIP_BROWSER").is_ok_and(|v| v == "1") {
+        eprintln!("{test}: skipped: GAITLAB_SKIP_BROWSER=1");
+        return None;
+    }
+    Some(find_browser().unwrap_or_else(|| {
+        panic!(
+            "{test}: no browser found (GAITLAB_BROWSER, chromium, chromium-browser, \
+             google-chrome on the PATH): install one (Debian: apt-get install -y chromium), or \
+             set GAITLAB_SKIP_BROWSER=1 to skip this test"
+        )
+    }))
 }
 
 fn scratch(name: &str) -> PathBuf {
@@ -139,16 +158,7 @@ fn loads_without_errors(exe: &Path, profile: &Path, page: &Path, url: &str) -> S
 
 #[test]
 fn report_pages_render_in_headless_chromium() {
-    let Some(exe) = find_browser() else {
-        if std::env::var_os("CI").is_some() {
-            panic!(
-                "CI is set and no browser was found (GAITLAB_BROWSER, chromium, chromium-browser, \
-                 google-chrome): .ci/run installs Debian's chromium"
-            );
-        }
-        eprintln!(
-            "skipped: no headless browser (set GAITLAB_BROWSER or install chromium: apt-get install chromium)"
-        );
+    let Some(exe) = browser_or_skip("report_pages_render_in_headless_chromium") else {
         return;
     };
     let dir = scratch("main");
@@ -183,6 +193,7 @@ fn report_pages_render_in_headless_chromium() {
                 .unwrap();
             assert!(n >= 20, "{}: {key}: {n} primitives", page.display());
         }
+        robot_in_view(&dom, page, 0.25);
 
         let shot = dir.join("shot.png");
         let _ = std::fs::remove_file(&shot);
@@ -243,12 +254,7 @@ fn report_pages_render_in_headless_chromium() {
 /// robot's included.
 #[test]
 fn every_validate_page_loads_in_headless_chromium() {
-    let Some(exe) = find_browser() else {
-        assert!(
-            std::env::var_os("CI").is_none(),
-            "CI is set and no browser was found"
-        );
-        eprintln!("skipped: no headless browser");
+    let Some(exe) = browser_or_skip("every_validate_page_loads_in_headless_chromium") else {
         return;
     };
     let dir = scratch("validate");
@@ -277,4 +283,87 @@ fn every_validate_page_loads_in_headless_chromium() {
         let url = format!("file://{}", page.display());
         loads_without_errors(&exe, &profile, page, &url);
     }
+}
+
+/// The robot's box on the screen (`data-robot-box`) lies inside the view, and fills at least
+/// `fill` of its height (a robot framed as a speck is not framed).
+fn robot_in_view(dom: &str, page: &Path, fill: f64) {
+    let b = body_attr(dom, "data-robot-box")
+        .unwrap_or_else(|| panic!("{}: no data-robot-box", page.display()));
+    let v: Vec<f64> = b.split(' ').map(|x| x.parse().unwrap()).collect();
+    let [x0, y0, x1, y1, w, h] = v[..] else {
+        panic!("{}: data-robot-box {b}", page.display())
+    };
+    eprintln!("{}: robot box {b}", page.display());
+    assert!(
+        x0 >= 0.0 && y0 >= 0.0 && x1 <= w && y1 <= h && x0 < x1 && y0 < y1,
+        "{}: the robot ({x0}..{x1} × {y0}..{y1} px) is not wholly in the {w} × {h} view",
+        page.display()
+    );
+    assert!(
+        (y1 - y0) >= fill * h,
+        "{}: the robot is {:.0} px tall in a {h} px view",
+        page.display(),
+        y1 - y0
+    );
+}
+
+/// The humanoid (1.8 m, six times SPEJBL) is framed whole on its page, in every view at the
+/// start and mid-walk; a screenshot is kept for a look (`humanoid.png` in the scratch
+/// directory, its path printed).
+#[test]
+fn the_humanoid_is_wholly_in_view_in_headless_chromium() {
+    let Some(exe) = browser_or_skip("the_humanoid_is_wholly_in_view_in_headless_chromium") else {
+        return;
+    };
+    let dir = scratch("humanoid");
+    let scn = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/humanoid.toml");
+    let out = Command::new(env!("CARGO_BIN_EXE_gaitlab"))
+        .arg("-q")
+        .arg("validate")
+        .arg(&scn)
+        .arg("-o")
+        .arg(dir.join("report"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    let page = dir.join("report/humanoid/index.html");
+    let profile = dir.join("profile");
+    let size = "--window-size=1200,800".to_string();
+    for query in [
+        "t=0&full=1",
+        "t=4.05&full=1",
+        "t=4.05&full=1&view=side",
+        "t=4.05&full=1&view=front",
+        "t=2.1",
+    ] {
+        let url = format!("file://{}?{query}", page.display());
+        let dom = chromium(
+            &exe,
+            &profile,
+            &url,
+            &["--dump-dom".to_string(), size.clone()],
+        );
+        assert_eq!(
+            body_attr(&dom, "data-player").as_deref(),
+            Some("ready"),
+            "{url}"
+        );
+        robot_in_view(&dom, &page, 0.3);
+    }
+    let shot = dir.join("humanoid.png");
+    let url = format!("file://{}?t=4.05&full=1", page.display());
+    chromium(
+        &exe,
+        &profile,
+        &url,
+        &[format!("--screenshot={}", shot.display()), size],
+    );
+    let (px, w, h) = read_png(&shot);
+    assert_eq!(px.len(), w * h);
+    eprintln!("screenshot: {}", shot.display());
 }

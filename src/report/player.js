@@ -38,8 +38,6 @@
       label: 'plan (model), orange wireframe',
     },
   };
-  const ARROW_PER_WEIGHT = 0.2; // m of arrow for m·g
-  const LINK_RADIUS = 0.011; // m, drawn thickness of the skeleton
   const LIGHT = norm([0.35, 0.85, 0.4]);
 
   // ---- data ----
@@ -72,6 +70,29 @@
     }
   });
   if (!isFinite(xmin)) { xmin = -0.5; xmax = 0.5; zmin = -0.2; zmax = 0.2; }
+
+  // The robot's size: the radius of the sphere around its box in one frame (nodes, feet and
+  // torso; both feet, so the stride walked in a step is inside), the largest over the walk.
+  // The camera distances, the drawn thickness and the reaction arrows follow from it, so that
+  // every robot is framed alike (SPEJBL: 0.32 m, the 86 kg humanoid: 1.0 m).
+  function frameBox(m, f) {
+    const lo = [Infinity, Infinity, Infinity], hi = [-Infinity, -Infinity, -Infinity];
+    for (let k = 0; k < NP; k++) {
+      const a = (f * NP + k) * 3;
+      for (let i = 0; i < 3; i++) { lo[i] = Math.min(lo[i], m.p[a + i]); hi[i] = Math.max(hi[i], m.p[a + i]); }
+    }
+    return { lo: lo, hi: hi };
+  }
+  let SIZE = 0;
+  motions.forEach(function (m) {
+    for (let f = 0; f < m.frames; f++) {
+      const b = frameBox(m, f);
+      SIZE = Math.max(SIZE, 0.5 * Math.hypot(b.hi[0] - b.lo[0], b.hi[1] - b.lo[1], b.hi[2] - b.lo[2]));
+    }
+  });
+  if (!(SIZE > 0)) SIZE = 0.3;
+  const ARROW_PER_WEIGHT = 0.635 * SIZE; // m of arrow for m·g (SPEJBL: 0.2 m)
+  const LINK_RADIUS = 0.035 * SIZE; // m, drawn thickness of the skeleton (SPEJBL: 11 mm)
 
   // ---- vector helpers ----
   function sub(a, b) { return [a[0] - b[0], a[1] - b[1], a[2] - b[2]]; }
@@ -118,16 +139,19 @@
   }
 
   // ---- camera ----
+  // `fit`: the camera distance in units of the distance at which the robot's sphere (SIZE)
+  // just fills the view's height: 1.15 leaves a margin of 15 %.
   const VIEWS = {
-    persp: { az: 24, el: 15, dist: 1.4 },
-    side: { az: 0, el: 3, dist: 1.6 },
-    front: { az: 90, el: 4, dist: 1.45 },
-    top: { az: 0, el: 88, dist: 2.0 },
+    persp: { az: 24, el: 15, fit: 1.15 },
+    side: { az: 0, el: 3, fit: 1.32 },
+    front: { az: 90, el: 4, fit: 1.19 },
+    top: { az: 0, el: 88, fit: 1.64 },
   };
-  const cam = { az: 0, el: 0, dist: 1, target: [0, 0.15, 0], follow: true, fov: 30 };
+  const cam = { az: 0, el: 0, dist: 1, target: [0, 0.5 * SIZE, 0], follow: true, fov: 30 };
+  const FIT_DIST = SIZE / Math.sin(cam.fov * Math.PI / 360);
   function setView(name) {
     const v = VIEWS[name] || VIEWS.persp;
-    cam.az = v.az; cam.el = v.el; cam.dist = v.dist;
+    cam.az = v.az; cam.el = v.el; cam.dist = v.fit * FIT_DIST;
     cam.follow = true;
     followBox.checked = true;
     dirty = true;
@@ -468,10 +492,24 @@
   function followTarget() {
     const m = (byKey.simulation && byKey.simulation.visible) ? byKey.simulation : motions.find(function (x) { return x.visible; }) || motions[0];
     if (!m || m.frames === 0) return;
-    const s = at(m, t);
-    const a = point(m, s, TORSO), b = point(m, s, TORSO + 6);
-    const c = scale(add(a, b), 0.5);
-    cam.target = [c[0], 0.6 * c[1], c[2]];
+    // The centre of the robot's box in the frame shown.
+    const b = frameBox(m, Math.min(m.frames - 1, Math.round(t * RATE)));
+    cam.target = scale(add(b.lo, b.hi), 0.5);
+  }
+  // The robot's box on the screen (CSS px; every drawn point of every visible motion),
+  // exposed for the browser test: the whole robot is in view when it lies inside [0, W]×[0, H].
+  function screenBox() {
+    let x0 = Infinity, y0 = Infinity, x1 = -Infinity, y1 = -Infinity;
+    motions.filter(function (m) { return m.visible && m.frames > 0; }).forEach(function (m) {
+      const s = at(m, t);
+      for (let k = 0; k < NP; k++) {
+        const c = toCam(point(m, s, k));
+        if (c[2] < NEAR) { x0 = y0 = -Infinity; x1 = y1 = Infinity; continue; }
+        const p = proj(c);
+        x0 = Math.min(x0, p[0]); x1 = Math.max(x1, p[0]); y0 = Math.min(y0, p[1]); y1 = Math.max(y1, p[1]);
+      }
+    });
+    return [x0, y0, x1, y1, W, H].map(function (v) { return v.toFixed(1); }).join(' ');
   }
   function draw() {
     if (cam.follow) followTarget();
@@ -499,6 +537,7 @@
     });
     drawTimeline();
     updateReadout();
+    document.body.setAttribute('data-robot-box', screenBox());
   }
 
   // ---- timeline: half steps (stance side), touchdowns, cursor ----
@@ -633,7 +672,7 @@
     dirty = true;
   }, { passive: false });
   canvas.addEventListener('dblclick', function () { setView('persp'); });
-  function clampDist(d) { return Math.max(0.15, Math.min(8, d)); }
+  function clampDist(d) { return Math.max(0.1 * FIT_DIST, Math.min(6 * FIT_DIST, d)); }
 
   function fmt(x, n) { return (x >= 0 ? '' : '−') + Math.abs(x).toFixed(n); }
   function updateReadout() {
