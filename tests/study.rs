@@ -565,6 +565,26 @@ fn a_validate_study_replays_the_given_gait_with_each_points_settings() {
             );
         }
     }
+    // summary.md of a study that does not plan (issue 20): no feasibility count that a "no
+    // point is feasible" line then contradicts, and each value listed once.
+    let md = std::fs::read_to_string(dir.join("g/summary.md")).unwrap();
+    assert!(
+        !md.contains("feasible"),
+        "a validate study has no plans to call feasible:\n{md}"
+    );
+    assert!(
+        md.contains("2 points (grid, validate): "),
+        "no point count:\n{md}"
+    );
+    let walks = md
+        .lines()
+        .find(|l| l.starts_with("Smallest that walks every half step"))
+        .unwrap_or_else(|| panic!("no smallest walking point:\n{md}"));
+    assert_eq!(
+        walks.matches("sim.friction = ").count(),
+        1,
+        "one value listed twice: {walks}"
+    );
     // μ = 0.02, a twenty-sixth of the friction ratio the gait needs: the stance foot slides.
     let slip =
         |i: usize| g.points[i].replay.as_ref().unwrap().metrics["stance_slip_max_mm"].unwrap();

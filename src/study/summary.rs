@@ -3,7 +3,7 @@
 //! ranked; sampled, the failure (and fall) rate against each input in bins. Also its text form
 //! (`summary.md`, and what `gaitlab study` prints).
 
-use super::apply::Value;
+use super::apply::{Kind, Value};
 use super::points::Design;
 use super::run_point::PointResult;
 use super::table::{StudyOutput, VariableInfo};
@@ -265,13 +265,20 @@ fn point_text(e: &Extreme, vars: &[VariableInfo]) -> String {
         .zip(&e.values)
         .map(|(v, x)| format!("{} = {x}", v.name))
         .collect();
+    // The absolute values a relative variable (a scale factor) stands for; a variable that is
+    // its own absolute value is listed once, above.
     let abs: Vec<String> = e
         .absolute
         .iter()
+        .filter(|(k, v)| {
+            !vars.iter().zip(&e.values).any(|(var, x)| {
+                var.kind == Kind::Value && var.paths == [k.as_str()] && x.num() == Some(**v)
+            })
+        })
         .map(|(k, v)| format!("{k} = {}", num(Some(*v))))
         .collect();
     format!(
-        "point {} ({}{}): J = {}, d = {} m",
+        "point {} ({}{}){}",
         e.index,
         vals.join(", "),
         if abs.is_empty() {
@@ -279,8 +286,12 @@ fn point_text(e: &Extreme, vars: &[VariableInfo]) -> String {
         } else {
             format!("; {}", abs.join(", "))
         },
-        num(e.criterion),
-        num(e.step_length)
+        // A point that was not planned (a validate study) has no J or d of its own.
+        if e.criterion.is_none() && e.step_length.is_none() {
+            String::new()
+        } else {
+            format!(": J = {}, d = {} m", num(e.criterion), num(e.step_length))
+        }
     )
 }
 
@@ -295,12 +306,18 @@ pub fn text(o: &StudyOutput) -> String {
         Ok(serde_json::Value::String(s)) => s,
         _ => String::new(),
     };
+    // A study that does not plan has no feasibility to count: its points are replays.
+    let plans = o.action.plans();
     t.push_str(&format!(
-        "{} points ({}, {}): {} feasible, {} failed{}",
+        "{} points ({}, {}): {}{} failed{}",
         s.points,
         snake(serde_json::to_value(o.design)),
         snake(serde_json::to_value(o.action)),
-        s.feasible,
+        if plans {
+            format!("{} feasible, ", s.feasible)
+        } else {
+            String::new()
+        },
         s.failed,
         if s.errors > 0 {
             format!(" ({} errors)", s.errors)
@@ -326,6 +343,7 @@ pub fn text(o: &StudyOutput) -> String {
     }
     if o.design == Design::Grid {
         match &s.smallest_feasible {
+            _ if !plans => {}
             Some(e) => t.push_str(&format!(
                 "\nSmallest feasible {}\n",
                 point_text(e, &o.variables)
