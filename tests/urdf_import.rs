@@ -23,6 +23,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::collections::HashMap;
 use std::fmt::Write;
+use std::process::Command;
 
 fn random_vec(r: &mut ChaCha8Rng, scale: f64) -> [f64; NJ] {
     std::array::from_fn(|_| r.random_range(-scale..scale))
@@ -748,4 +749,268 @@ fn shipped_humanoid_robot_file_is_its_urdf_imported() {
     // 86.4 kg: pelvis 10, torso 24, battery 0.4, head 5, arms 2 × 5.5, legs 2 × 18.
     assert!((shipped.total_mass() - 86.4).abs() < 1e-9);
     assert_eq!(imp.reversed.len(), 6);
+}
+
+// ---- issue 20, item 7: inputs accepted that should not be ----
+
+#[test]
+fn mimic_cycles_and_a_joint_mimicking_itself_are_refused_naming_the_joints() {
+    // The two fingers mimic each other: neither has a value to follow (before: both locked at
+    // whatever one pass of the mimic rule left, far outside any limit).
+    let urdf = humanoid_urdf(&|j, g| match j {
+        "l_finger" => g.mimic = Some(("r_finger", 1.0)),
+        "r_finger" => g.mimic = Some(("l_finger", 1.0)),
+        _ => {}
+    });
+    has(
+        &import_err(&urdf, &options()),
+        &[
+            "bad.urdf",
+            "`l_finger`",
+            "`r_finger`",
+            "cycle of mimic joints",
+        ],
+    );
+    // A longer cycle: l_finger → r_finger → r_elbow → l_finger (r_elbow unlocked for it).
+    let urdf = humanoid_urdf(&|j, g| match j {
+        "l_finger" => g.mimic = Some(("r_finger", 2.0)),
+        "r_finger" => g.mimic = Some(("r_elbow", 1.0)),
+        "r_elbow" => g.mimic = Some(("l_finger", 1.0)),
+        _ => {}
+    });
+    let mut o = options();
+    o.locks.remove("r_elbow");
+    has(
+        &import_err(&urdf, &o),
+        &[
+            "`l_finger`",
+            "`r_finger`",
+            "`r_elbow`",
+            "cycle of mimic joints",
+        ],
+    );
+    // Locking one joint of the cycle breaks it: the others follow the locked value.
+    let urdf = humanoid_urdf(&|j, g| match j {
+        "l_finger" => g.mimic = Some(("r_finger", 1.0)),
+        "r_finger" => g.mimic = Some(("l_finger", 1.0)),
+        _ => {}
+    });
+    let mut o = options();
+    o.locks.insert("r_finger".into(), 0.25);
+    let imp = import_urdf(&urdf, "bad.urdf", &o).unwrap();
+    let locked: HashMap<_, _> = imp.locked.iter().cloned().collect();
+    assert_eq!((locked["l_finger"], locked["r_finger"]), (0.25, 0.25));
+    // A joint that mimics itself.
+    let urdf = humanoid_urdf(&|j, g| {
+        if j == "l_finger" {
+            g.mimic = Some(("l_finger", 1.0));
+        }
+    });
+    has(
+        &import_err(&urdf, &options()),
+        &[
+            "joint `l_finger` <mimic joint=\"l_finger\">",
+            "mimics itself",
+        ],
+    );
+}
+
+#[test]
+fn names_with_control_characters_are_refused() {
+    // `&#10;` is a newline inside the attribute (a raw one would be read as a space).
+    fn link_name(j: &str, g: &mut Seg) {
+        if j == "l_finger" {
+            g.link = "l_ha&#10;nd";
+        }
+    }
+    fn joint_name(j: &str, g: &mut Seg) {
+        if j == "l_finger" {
+            g.joint = "l_fin&#9;ger";
+        }
+    }
+    let tweaks: [(&str, &dyn Fn(&str, &mut Seg)); 2] =
+        [("link", &link_name), ("joint", &joint_name)];
+    for (what, tweak) in tweaks {
+        let urdf = humanoid_urdf(tweak);
+        let msg = import_err(&urdf, &options());
+        has(&msg, &["bad.urdf", what, "control character"]);
+        assert!(
+            msg.contains("\"l_ha\\nnd\"") || msg.contains("\"l_fin\\tger\""),
+            "the name is not quoted with its escape: {msg}"
+        );
+        assert!(!msg.contains('\n') && !msg.contains('\t'), "{msg:?}");
+    }
+}
+
+fn cli_scratch(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("gaitlab-import-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// `gaitlab import URDF --right-foot r_foot --left-foot l_foot -o out.toml` with the test
+/// humanoid's locks and `extra` arguments, in `dir`.
+fn import_cli(dir: &std::path::Path, urdf: &str, extra: &[&str]) -> std::process::Output {
+    let mut args: Vec<String> = vec![
+        "-q".into(),
+        "import".into(),
+        urdf.into(),
+        "--right-foot".into(),
+        "r_foot".into(),
+        "--left-foot".into(),
+        "l_foot".into(),
+        "-o".into(),
+        "out.toml".into(),
+    ];
+    for (n, v) in humanoid_locks() {
+        args.push("--lock".into());
+        args.push(format!("{n}={v}"));
+    }
+    args.extend(extra.iter().map(|s| s.to_string()));
+    std::process::Command::new(env!("CARGO_BIN_EXE_gaitlab"))
+        .args(&args)
+        .current_dir(dir)
+        .output()
+        .unwrap()
+}
+
+/// Exit 2, nothing written, and standard error holds every needle and none of `not`.
+fn refused(dir: &std::path::Path, o: &std::process::Output, needles: &[&str], not: &[&str]) {
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    has(&err, needles);
+    for n in not {
+        assert!(!err.contains(n), "`{n}` in: {err}");
+    }
+    assert!(!dir.join("out.toml").exists(), "written on exit 2: {err}");
+}
+
+#[test]
+fn non_finite_limits_and_bad_limit_files_are_refused_naming_the_option_or_file() {
+    let dir = cli_scratch("limits");
+    std::fs::write(dir.join("bot.urdf"), humanoid_urdf(&|_, _| {})).unwrap();
+    // The URDF alone imports (so each refusal below is the option's).
+    let o = import_cli(&dir, "bot.urdf", &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    std::fs::remove_file(dir.join("out.toml")).unwrap();
+    for (arg, field) in [
+        ("l_knee.dq_max=nan", "dq_max"),
+        ("l_knee.tau_max=inf", "tau_max"),
+        ("l_knee.q_min=-inf", "q_min"),
+        ("l_knee.tau_max=-5", "tau_max"),
+    ] {
+        let o = import_cli(&dir, "bot.urdf", &["--limit", arg]);
+        refused(&dir, &o, &[&format!("--limit {arg}"), field], &["bot.urdf"]);
+    }
+    // The same limit twice.
+    let o = import_cli(
+        &dir,
+        "bot.urdf",
+        &["--limit", "l_knee.q_max=2", "--limit", "l_knee.q_max=2.2"],
+    );
+    refused(&dir, &o, &["--limit l_knee.q_max", "twice"], &[]);
+    // An override file: a NaN, an infinity, a TOML error, an unknown joint. Each names the
+    // file (not the URDF) and the field.
+    for (text, needles) in [
+        (
+            "[l_knee]\ndq_max = nan\n",
+            vec!["lim.toml", "[l_knee] dq_max", "finite"],
+        ),
+        (
+            "[r_knee]\ntau_max = inf\n",
+            vec!["lim.toml", "[r_knee] tau_max", "finite"],
+        ),
+        (
+            "[l_knee\ndq_max = 3\n",
+            vec!["lim.toml", "not a valid limits file"],
+        ),
+        (
+            "[waist]\ndq_max = 3\n",
+            vec!["lim.toml", "limits of `waist`", "not one of the twelve"],
+        ),
+    ] {
+        std::fs::write(dir.join("lim.toml"), text).unwrap();
+        let o = import_cli(&dir, "bot.urdf", &["--limits", "lim.toml"]);
+        refused(&dir, &o, &needles, &["bot.urdf", "not a readable URDF"]);
+    }
+    // An unknown joint given by --limit is named by the option.
+    let o = import_cli(&dir, "bot.urdf", &["--limit", "waist.dq_max=3"]);
+    refused(
+        &dir,
+        &o,
+        &["--limit waist.dq_max=3", "limits of `waist`"],
+        &["bot.urdf"],
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn bad_locks_are_refused_naming_the_joint() {
+    let dir = cli_scratch("locks");
+    std::fs::write(dir.join("bot.urdf"), humanoid_urdf(&|_, _| {})).unwrap();
+    // A leg joint: the message says which and that leg joints cannot be locked.
+    let o = import_cli(&dir, "bot.urdf", &["--lock", "l_knee=0.3"]);
+    refused(
+        &dir,
+        &o,
+        &[
+            "--lock l_knee=0.3",
+            "`l_knee`",
+            "leg joint",
+            "cannot be locked",
+        ],
+        &[],
+    );
+    // Outside the joint's limits (the waist turns within ±0.5 rad).
+    let o = Command::new(env!("CARGO_BIN_EXE_gaitlab"))
+        .args([
+            "-q",
+            "import",
+            "bot.urdf",
+            "--right-foot",
+            "r_foot",
+            "--left-foot",
+            "l_foot",
+            "-o",
+            "out.toml",
+            "--lock",
+            "waist=2",
+            "--lock",
+            "l_shoulder=0.3",
+            "--lock",
+            "r_shoulder=0.3",
+            "--lock",
+            "l_elbow=-0.5",
+            "--lock",
+            "r_elbow=-0.5",
+        ])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    refused(
+        &dir,
+        &o,
+        &["--lock waist=2", "outside the joint's limits [-0.5, 0.5]"],
+        &[],
+    );
+    // Twice (as a repeated --sole is refused).
+    let o = import_cli(&dir, "bot.urdf", &["--lock", "waist=0.2"]);
+    refused(&dir, &o, &["--lock waist", "twice"], &[]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn an_imported_file_loads_back_whatever_its_source_is_called() {
+    // A URDF whose file name holds a newline: the name is written into the robot file's
+    // comments, where a raw newline would end the comment and break the file.
+    let dir = cli_scratch("newline");
+    let name = "my\nbot.urdf";
+    std::fs::write(dir.join(name), humanoid_urdf(&|_, _| {})).unwrap();
+    let o = import_cli(&dir, name, &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let back = Robot::load(&dir.join("out.toml")).unwrap_or_else(|e| panic!("{e}"));
+    let direct = import_urdf(&humanoid_urdf(&|_, _| {}), name, &options()).unwrap();
+    assert_eq!(back, direct.robot);
+    let _ = std::fs::remove_dir_all(&dir);
 }

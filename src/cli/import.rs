@@ -65,26 +65,41 @@ pub fn import(a: &Args) -> Result<()> {
     let mut opts = ImportOptions::new(a.right_foot, a.left_foot);
     for l in a.locks {
         let (n, v) = parse_lock(l)?;
-        opts.locks.insert(n, v);
+        if let Some(first) = opts.locks.insert(n.clone(), v) {
+            return Err(anyhow!(
+                "--lock {n}: given twice ({n}={first} and {n}={v}); lock each joint once"
+            ));
+        }
     }
     opts.sole = a.sole.map(parse_sole).transpose()?;
     opts.symmetrize = a.symmetrize;
     if let Some(f) = a.limits_file {
         let text =
             std::fs::read_to_string(f).with_context(|| format!("{}: cannot read", f.display()))?;
-        opts.limits = parse_limits_file(&text, &f.display().to_string())?;
+        let name = f.display().to_string();
+        opts.limits = parse_limits_file(&text, &name)?;
+        for joint in opts.limits.keys() {
+            opts.limit_sources.insert(joint.clone(), name.clone());
+        }
     }
+    let mut given = std::collections::BTreeSet::new();
     for l in a.limits {
         let (joint, field, v) = parse_limit_arg(l).map_err(|e| anyhow!("--limit {e}"))?;
+        if !given.insert((joint.clone(), field.clone())) {
+            return Err(anyhow!(
+                "--limit {joint}.{field}: given twice; give each limit once"
+            ));
+        }
         opts.limits
-            .entry(joint)
+            .entry(joint.clone())
             .or_default()
             .set(&field, v)
             .map_err(|e| anyhow!("--limit {l}: {e}"))?;
+        opts.limit_sources.insert(joint, format!("--limit {l}"));
     }
     let imp = import_file(a.urdf, &opts)?;
     let command = std::env::args().skip(1).collect::<Vec<_>>().join(" ");
-    let text = imp.to_toml(&a.urdf.display().to_string(), &format!("gaitlab {command}"));
+    let text = imp.checked_toml(&a.urdf.display().to_string(), &format!("gaitlab {command}"))?;
     emit(a.output, &text)?;
     if !a.quiet {
         let r = &imp.robot;

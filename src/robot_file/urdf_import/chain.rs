@@ -82,12 +82,63 @@ fn lock_values(
         if !v.is_finite() {
             return Err(fail.at(&el, "the value must be a finite number"));
         }
+        let (jt, l) = (&tree.joints[j], &tree.joints[j].limit);
+        let ranged = matches!(jt.kind, JointKind::Revolute | JointKind::Prismatic)
+            && l.lower.is_finite()
+            && l.upper.is_finite()
+            && l.upper > l.lower;
+        if ranged && !(l.lower..=l.upper).contains(v) {
+            return Err(fail.at(
+                &el,
+                format!(
+                    "{v} is outside the joint's limits [{}, {}] (<limit lower upper>)",
+                    l.lower, l.upper
+                ),
+            ));
+        }
         q[j] = *v;
         given[j] = true;
     }
+    // A mimic joint that mimics itself, or a cycle of mimics (a mimics b, b mimics a), has no
+    // value to follow.
+    for (j, jt) in tree.joints.iter().enumerate() {
+        let mut chain = vec![j];
+        let mut cur = j;
+        while let Some(m) = tree.joints[cur].mimic.as_ref().filter(|_| !given[cur]) {
+            let Some(master) = tree.joint(&m.joint) else {
+                break; // named below
+            };
+            if master == j {
+                let names: Vec<String> = chain
+                    .iter()
+                    .map(|&k| format!("`{}`", tree.joints[k].name))
+                    .collect();
+                let el = format!("joint `{}` <mimic joint=\"{}\">", jt.name, m.joint);
+                return Err(fail.at(
+                    &el,
+                    if chain.len() == 1 {
+                        "the joint mimics itself: it has no value to follow".to_string()
+                    } else {
+                        format!(
+                            "a cycle of mimic joints ({} mimics {}, which mimics `{}`): none \
+                             has a value to follow (lock one with --lock NAME=VALUE)",
+                            names[0],
+                            names[1..].join(", which mimics "),
+                            jt.name
+                        )
+                    },
+                ));
+            }
+            if chain.contains(&master) {
+                break; // a cycle further up the chain, named from one of its own joints
+            }
+            chain.push(master);
+            cur = master;
+        }
+    }
     // Mimic joints follow their master (q = multiplier · q_master + offset), in as many passes
     // as the longest chain of mimics needs.
-    for _ in 0..tree.joints.len() {
+    for _ in 0..=tree.joints.len() {
         let mut changed = false;
         for (j, jt) in tree.joints.iter().enumerate() {
             let Some(m) = jt.mimic.as_ref().filter(|_| !given[j]) else {
@@ -105,16 +156,30 @@ fn lock_values(
                 ));
             }
             let v = m.multiplier * q[master] + m.offset;
+            if !v.is_finite() {
+                return Err(fail.at(
+                    &el,
+                    format!(
+                        "multiplier {} and offset {} give no finite value",
+                        m.multiplier, m.offset
+                    ),
+                ));
+            }
             if v != q[j] {
                 q[j] = v;
                 changed = true;
             }
         }
         if !changed {
-            break;
+            return Ok(q);
         }
     }
-    Ok(q)
+    // Without cycles, each pass settles one more link of the longest mimic chain, and there are
+    // fewer links than joints: values still changing cannot happen.
+    Err(fail.at(
+        "<mimic>",
+        "the mimic joints' values did not settle (a cycle of mimics)",
+    ))
 }
 
 /// The path's movable joints, or the error naming what the path holds.
@@ -149,6 +214,29 @@ fn path_joints(
             k if k.is_rotary() && !locked => movable.push((j, rev)),
             _ => {}
         }
+    }
+    // Locking rotary joints of the path leaves too few: those are leg joints.
+    let locked_rotary: Vec<&str> = path
+        .iter()
+        .map(|&(j, _)| &tree.joints[j])
+        .filter(|jt| jt.kind.is_rotary() && locks.contains_key(&jt.name))
+        .map(|jt| jt.name.as_str())
+        .collect();
+    if movable.len() < NJ && !locked_rotary.is_empty() {
+        let v = locks[locked_rotary[0]];
+        let names: Vec<String> = locked_rotary.iter().map(|n| format!("`{n}`")).collect();
+        return Err(fail.at(
+            &format!("--lock {}={v}", locked_rotary[0]),
+            format!(
+                "{} {} a leg joint (on the {el}): gaitlab's twelve leg joints cannot be locked; \
+                 with {} locked the path keeps {} revolute or continuous joints, gaitlab needs \
+                 exactly {NJ}",
+                names.join(", "),
+                if names.len() == 1 { "is" } else { "are" },
+                if names.len() == 1 { "it" } else { "them" },
+                movable.len()
+            ),
+        ));
     }
     if movable.len() != NJ {
         let names: Vec<String> = movable

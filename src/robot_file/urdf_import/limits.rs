@@ -43,8 +43,34 @@ impl LimitPatch {
                 ))
             }
         };
+        if let Some(problem) = value_problem(field, v) {
+            return Err(format!("{field} = {v}: {problem}"));
+        }
         *slot = Some(v);
         Ok(())
+    }
+
+    /// The fields given, by name.
+    fn fields(&self) -> [(&'static str, Option<f64>); 4] {
+        [
+            ("q_min", self.q_min),
+            ("q_max", self.q_max),
+            ("dq_max", self.dq_max),
+            ("tau_max", self.tau_max),
+        ]
+    }
+}
+
+/// What is wrong with `v` as the limit `field`, if anything: position limits are finite,
+/// velocity and effort limits finite and positive.
+fn value_problem(field: &str, v: f64) -> Option<&'static str> {
+    let rate = field == "dq_max" || field == "tau_max";
+    if !v.is_finite() {
+        Some("a limit must be a finite number")
+    } else if rate && v <= 0.0 {
+        Some("a velocity or effort limit must be positive")
+    } else {
+        None
     }
 }
 
@@ -54,10 +80,22 @@ pub type LimitOverrides = BTreeMap<String, LimitPatch>;
 /// Reads an override file: one TOML table per joint, `[JOINT] q_min = …, q_max = …, dq_max =
 /// …, tau_max = …` (any subset).
 pub fn parse_limits_file(text: &str, file: &str) -> Result<LimitOverrides, ImportError> {
-    toml::from_str(text).map_err(|e| ImportError::Parse {
+    let limits: LimitOverrides = toml::from_str(text).map_err(|e| ImportError::Limits {
         file: file.to_string(),
         message: e.to_string().trim_end().replace('\n', "\n  "),
-    })
+    })?;
+    for (joint, patch) in &limits {
+        for (field, v) in patch.fields() {
+            if let Some(problem) = v.and_then(|v| value_problem(field, v)) {
+                return Err(ImportError::Invalid {
+                    file: file.to_string(),
+                    element: format!("[{joint}] {field} = {}", v.unwrap_or_default()),
+                    problem: problem.to_string(),
+                });
+            }
+        }
+    }
+    Ok(limits)
 }
 
 /// Parses `JOINT.FIELD=VALUE` (the form of `--limit`).
@@ -72,22 +110,33 @@ pub fn parse_limit_arg(s: &str) -> Result<(String, String, f64), String> {
         .trim()
         .parse()
         .map_err(|_| format!("`{s}`: `{v}` is not a number"))?;
-    LimitPatch::default().set(field, v)?;
+    LimitPatch::default()
+        .set(field, v)
+        .map_err(|e| format!("{s}: {e}"))?;
     Ok((joint.to_string(), field.to_string(), v))
 }
 
 /// The limits of the twelve joints, or one error listing every missing limit.
+/// `sources` says where each joint's overrides came from (the `--limits` file, or `--limit
+/// …`): an override of a joint that is not one of the twelve is named there; without a source
+/// it is named in the URDF's error.
 pub fn joint_limits(
     joints: &[&JointNode],
     overrides: &LimitOverrides,
+    sources: &BTreeMap<String, String>,
     fail: &Fail,
 ) -> Result<Vec<Limits>, ImportError> {
     for name in overrides.keys() {
         if !joints.iter().any(|j| &j.name == name) {
-            return Err(fail.at(
-                &format!("limits of `{name}`"),
-                "not one of the twelve leg joints",
-            ));
+            let problem = "not one of the twelve leg joints";
+            return Err(match sources.get(name) {
+                Some(source) => ImportError::Invalid {
+                    file: source.clone(),
+                    element: format!("limits of `{name}`"),
+                    problem: problem.into(),
+                },
+                None => fail.at(&format!("limits of `{name}`"), problem),
+            });
         }
     }
     let mut out = Vec::with_capacity(joints.len());

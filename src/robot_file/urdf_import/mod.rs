@@ -42,6 +42,9 @@ pub struct ImportOptions {
     pub locks: BTreeMap<String, f64>,
     pub sole: Option<SoleSpec>,
     pub limits: LimitOverrides,
+    /// Where each joint's limit overrides came from (the `--limits` file's name, or the
+    /// `--limit` option), to name it in errors.
+    pub limit_sources: BTreeMap<String, String>,
     pub symmetrize: bool,
     /// Magnitude of gravity (m/s²); along minus the sole normal.
     pub gravity: f64,
@@ -55,6 +58,7 @@ impl ImportOptions {
             locks: BTreeMap::new(),
             sole: None,
             limits: BTreeMap::new(),
+            limit_sources: BTreeMap::new(),
             symmetrize: false,
             gravity: 9.81,
         }
@@ -72,6 +76,11 @@ pub enum ImportError {
     },
     #[error("{file}: not a readable URDF: {message}")]
     Parse { file: String, message: String },
+    #[error(
+        "{file}: not a valid limits file (TOML: one [JOINT] table with q_min, q_max, dq_max, \
+         tau_max): {message}"
+    )]
+    Limits { file: String, message: String },
     #[error("{file}: {element}: {problem}")]
     Invalid {
         file: String,
@@ -168,7 +177,7 @@ pub fn import_urdf(text: &str, file: &str, opts: &ImportOptions) -> Result<Impor
         &fail,
     )?;
     let nodes: Vec<&tree::JointNode> = chain.joints.iter().map(|j| &tree.joints[j.joint]).collect();
-    let limits = limits::joint_limits(&nodes, &opts.limits, &fail)?;
+    let limits = limits::joint_limits(&nodes, &opts.limits, &opts.limit_sources, &fail)?;
     // Up: from the ankles to the hips; left: from the right ankle to the left one.
     let p = |k: usize| chain.joints[k].point;
     let hips = 0.5 * (p(5) + p(6));
@@ -314,9 +323,44 @@ fn robot_file(name: &str, b: &Biped, m: &mdh::Mdh, gravity: f64) -> RobotFile {
     }
 }
 
+/// `s` for a comment line: control characters (a newline would end the comment) escaped.
+fn comment_text(s: &str) -> String {
+    s.chars()
+        .map(|c| {
+            if c.is_control() {
+                c.escape_default().to_string()
+            } else {
+                c.to_string()
+            }
+        })
+        .collect()
+}
+
 impl Import {
+    /// [`Import::to_toml`], read back by the robot file loader before it is returned: the
+    /// text loads and gives this very robot (an error otherwise, naming `source`).
+    pub fn checked_toml(&self, source: &str, command: &str) -> Result<String, ImportError> {
+        let text = self.to_toml(source, command);
+        let back = Robot::from_toml_str(&text, "the imported robot file").map_err(|e| {
+            ImportError::Invalid {
+                file: source.to_string(),
+                element: "the robot file written from it".into(),
+                problem: format!("does not load back: {e}"),
+            }
+        })?;
+        if back != self.robot {
+            return Err(ImportError::Invalid {
+                file: source.to_string(),
+                element: "the robot file written from it".into(),
+                problem: "loads back as a different robot".into(),
+            });
+        }
+        Ok(text)
+    }
+
     /// The robot file with a header saying where it came from.
     pub fn to_toml(&self, source: &str, command: &str) -> String {
+        let (source, command) = (comment_text(source), comment_text(command));
         let mut h = format!(
             "# Imported from the URDF {source} by gaitlab:\n#   {command}\n# Joint coordinates are \
              the URDF joints' own angles (same zero, same sign).\n"

@@ -184,9 +184,23 @@ impl Tree {
             file: fail.file.clone(),
             message: e.to_string(),
         })?;
+        // Names are written into the robot file (and its comments) and into messages: a
+        // control character (a newline, a tab, an escape) would break them.
+        let named = |what: &str, name: &str| {
+            if name.chars().any(char::is_control) {
+                Err(fail.at(
+                    &format!("{what} {name:?}"),
+                    "the name holds a control character (newline, tab, …): rename it",
+                ))
+            } else {
+                Ok(())
+            }
+        };
+        named("<robot name>", &u.name)?;
         let mut by_link = BTreeMap::new();
         let mut links = Vec::with_capacity(u.links.len());
         for l in &u.links {
+            named("link", &l.name)?;
             if by_link.insert(l.name.clone(), links.len()).is_some() {
                 return Err(fail.at(&format!("link `{}`", l.name), "defined twice"));
             }
@@ -200,6 +214,7 @@ impl Tree {
         let mut by_joint = BTreeMap::new();
         let mut joints = Vec::with_capacity(u.joints.len());
         for j in &u.joints {
+            named("joint", &j.name)?;
             let el = format!("joint `{}`", j.name);
             if by_joint.insert(j.name.clone(), joints.len()).is_some() {
                 return Err(fail.at(&el, "defined twice"));
