@@ -289,8 +289,11 @@ fn sorted_entries(dir: &Path) -> std::io::Result<Vec<OsString>> {
 /// directory too), so the directory may be replaced whole.
 pub fn foreign_entry(dir: &Path) -> Option<PathBuf> {
     let listed = read_mark(dir).unwrap_or_default();
-    let Ok(names) = sorted_entries(dir) else {
-        return Some(dir.to_path_buf());
+    let names = match sorted_entries(dir) {
+        Ok(names) => names,
+        // Gone meanwhile (another run moved it aside): nothing of it is left to lose.
+        Err(e) if e.kind() == ErrorKind::NotFound => return None,
+        Err(_) => return Some(dir.to_path_buf()),
     };
     for n in names {
         let p = dir.join(&n);

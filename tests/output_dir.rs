@@ -26,6 +26,24 @@ fn gaitlab() -> Command {
     Command::new(env!("CARGO_BIN_EXE_gaitlab"))
 }
 
+/// Marks `dir` as gaitlab's, listing `names` (as an earlier run would have).
+fn mark(dir: &Path, names: &[&str]) {
+    let mut text = String::from("# Written by gaitlab (a test)\n");
+    for n in names {
+        text.push_str(n);
+        text.push('\n');
+    }
+    std::fs::write(dir.join(".gaitlab"), text).unwrap();
+}
+
+/// Adds `name` to the mark gaitlab wrote in `dir`.
+fn add_to_mark(dir: &Path, name: &str) {
+    let path = dir.join(".gaitlab");
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert!(text.starts_with("# Written by gaitlab"), "{text}");
+    std::fs::write(&path, format!("{text}{name}\n")).unwrap();
+}
+
 #[test]
 fn a_committed_directory_replaces_the_old_one_whole() {
     let dir = scratch("commit");
@@ -33,6 +51,7 @@ fn a_committed_directory_replaces_the_old_one_whole() {
     std::fs::create_dir(&target).unwrap();
     std::fs::write(target.join("leftover.png"), "old").unwrap();
     std::fs::write(target.join("a.txt"), "old").unwrap();
+    mark(&target, &["a.txt", "leftover.png"]);
     let out = OutputDir::begin(&target).unwrap();
     // The temporary directory is hidden, beside the target, empty; the target is untouched.
     assert_eq!(out.path().parent(), Some(dir.as_path()));
@@ -49,10 +68,11 @@ fn a_committed_directory_replaces_the_old_one_whole() {
     assert!(entries(out.path()).is_empty());
     write_atomic(&out.path().join("a.txt"), b"new").unwrap();
     write_atomic(&out.path().join("sub/b.txt"), b"new").unwrap();
-    assert_eq!(entries(&target), ["a.txt", "leftover.png"]);
+    assert_eq!(entries(&target), [".gaitlab", "a.txt", "leftover.png"]);
     let tmp = out.path().to_path_buf();
     assert_eq!(out.commit().unwrap(), target);
-    assert_eq!(entries(&target), ["a.txt", "sub"]);
+    assert_eq!(entries(&target), [".gaitlab", "a.txt", "sub"]);
+    assert_eq!(entries(&target.join("sub")), [".gaitlab", "b.txt"]);
     assert_eq!(
         std::fs::read_to_string(target.join("a.txt")).unwrap(),
         "new"
@@ -75,6 +95,7 @@ fn an_uncommitted_directory_leaves_nothing() {
     // An existing target stays as it was.
     std::fs::create_dir(dir.join("keep")).unwrap();
     std::fs::write(dir.join("keep/f"), "old").unwrap();
+    mark(&dir.join("keep"), &["f"]);
     {
         let out = OutputDir::begin(&dir.join("keep")).unwrap();
         write_atomic(&out.path().join("f"), b"new").unwrap();
@@ -125,7 +146,8 @@ fn concurrent_commits_leave_one_run_whole() {
             });
         }
     });
-    let files = entries(&target);
+    let mut files = entries(&target);
+    files.retain(|f| f != ".gaitlab");
     let ids: Vec<String> = files
         .iter()
         .map(|f| std::fs::read_to_string(target.join(f)).unwrap())
@@ -221,9 +243,11 @@ fn an_interrupted_run_leaves_nothing() {
     let code = interrupt(&dir, &dir, &["sweep", "-o", "sw"], "sw", "-TERM");
     assert_eq!(code, Some(INTERRUPTED as i32));
     assert!(entries(&dir).is_empty(), "{:?}", entries(&dir));
-    // SIGINT, into an existing directory (kept as it was) under a parent the run creates.
+    // SIGINT, into an existing directory of gaitlab's (kept as it was) under a parent the run
+    // creates.
     std::fs::create_dir_all(dir.join("old/sw")).unwrap();
     std::fs::write(dir.join("old/sw/sweep.csv"), "old").unwrap();
+    mark(&dir.join("old/sw"), &["sweep.csv"]);
     let code = interrupt(
         &dir.join("old"),
         &dir.join("old"),
@@ -233,7 +257,7 @@ fn an_interrupted_run_leaves_nothing() {
     );
     assert_eq!(code, Some(INTERRUPTED as i32));
     assert_eq!(entries(&dir.join("old")), ["sw"]);
-    assert_eq!(entries(&dir.join("old/sw")), ["sweep.csv"]);
+    assert_eq!(entries(&dir.join("old/sw")), [".gaitlab", "sweep.csv"]);
     let code = interrupt(
         &dir,
         &dir.join("a/b"),
@@ -264,6 +288,7 @@ fn one_run(dir: &Path) {
         expect.push(format!("{f}.png"));
         expect.push(format!("{f}.svg"));
     }
+    expect.push(".gaitlab".into());
     expect.sort();
     assert_eq!(entries(dir), expect);
     let (record, p, robot) = gaitlab::gait::file::read_gait(dir).unwrap();
@@ -295,18 +320,20 @@ fn concurrent_and_repeated_runs_into_one_directory() {
     .collect();
     for r in runs {
         let out = r.wait_with_output().unwrap();
-        // Not bad input: the solver's outcome (0 or 3..6).
-        assert_ne!(
+        // Both gaits are optimal (each run alone exits 0); a panic (101) or bad input (2) fails.
+        assert_eq!(
             out.status.code(),
-            Some(2),
+            Some(0),
             "{}",
             String::from_utf8_lossy(&out.stderr)
         );
     }
     assert_eq!(entries(&dir), ["g"]);
     one_run(&dir.join("g"));
-    // A later run into the same directory with a stray file: the stray file is gone.
+    // A later run into the same directory with a stray file gaitlab wrote (listed in the mark,
+    // as an older version's output would be): the stray file is gone.
     std::fs::write(dir.join("g/stray.png"), "old").unwrap();
+    add_to_mark(&dir.join("g"), "stray.png");
     assert!(gaitlab()
         .current_dir(&dir)
         .args(["params", "-q", "--initial", "-o", "p.toml"])
@@ -320,4 +347,235 @@ fn concurrent_and_repeated_runs_into_one_directory() {
         .unwrap();
     assert!(out.status.success());
     one_run(&dir.join("g"));
+}
+
+/// A scratch directory with the inputs the directory-writing commands need: `p.toml` (the
+/// initial guess), `g/` (its gait, by `evaluate`), `one.toml` (a two-half-step scenario) and
+/// `s.toml` (a one-point study).
+fn inputs(name: &str) -> PathBuf {
+    let dir = scratch(name);
+    let ok = |args: &[&str]| {
+        let out = gaitlab().current_dir(&dir).args(args).output().unwrap();
+        assert!(
+            out.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    };
+    ok(&["-q", "params", "--initial", "-o", "p.toml"]);
+    ok(&["-q", "evaluate", "--params", "p.toml", "-o", "g"]);
+    std::fs::write(
+        dir.join("one.toml"),
+        "name = \"one\"\nexpect = \"pass\"\n[gait]\nts = 0.58\n[sim]\nhalf_steps = 2\n\
+         [tolerances]\ntracking_rms_rad = 1.0\n",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("s.toml"),
+        "name = \"s\"\naction = \"plan\"\n[[vary]]\npath = \"link.torso.mass\"\nscale = [1.0]\n",
+    )
+    .unwrap();
+    dir
+}
+
+/// Every command that writes a directory, with the directory it writes (relative to the
+/// scratch directory of [`inputs`]).
+const DIRECTORY_COMMANDS: [(&[&str], &str); 8] = [
+    (&["optimize", "-o", "t"], "t"),
+    (&["evaluate", "--params", "p.toml", "-o", "t"], "t"),
+    (&["sweep", "--speeds", "0.4", "-o", "t"], "t"),
+    (&["replay", "--gait", "g", "-o", "t"], "t"),
+    (&["study", "s.toml", "-o", "t"], "t"),
+    (&["study", "merge", "g", "-o", "t"], "t"),
+    (&["validate", "one.toml", "-o", "t"], "t/one"),
+    (&[], "report"),
+];
+
+#[test]
+fn every_command_refuses_a_directory_holding_a_file_it_did_not_write() {
+    let dir = inputs("foreign");
+    for (args, target) in DIRECTORY_COMMANDS {
+        let t = dir.join(target);
+        std::fs::create_dir_all(&t).unwrap();
+        // Two files of the user's: the message names the first in sorted order.
+        std::fs::write(t.join("zz-notes.txt"), "notes").unwrap();
+        std::fs::write(t.join("thesis.tex"), "\\chapter{mine}").unwrap();
+        let started = Instant::now();
+        let out = gaitlab()
+            .current_dir(&dir)
+            .arg("-q")
+            .args(args)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains(&format!("{target}: ")) && err.contains(&format!("{target}/thesis.tex")),
+            "{args:?}: {err}"
+        );
+        assert!(err.contains("--force"), "{args:?}: {err}");
+        // Refused before the work: no plan, no simulation (each takes a second or more).
+        assert!(started.elapsed() < Duration::from_secs(1), "{args:?}");
+        assert_eq!(entries(&t), ["thesis.tex", "zz-notes.txt"], "{args:?}");
+        assert_eq!(
+            std::fs::read_to_string(t.join("thesis.tex")).unwrap(),
+            "\\chapter{mine}"
+        );
+        std::fs::remove_dir_all(dir.join(target.split('/').next().unwrap())).unwrap();
+    }
+    // A file of the user's deeper down, in a subdirectory of a gaitlab directory, counts too.
+    std::fs::create_dir_all(dir.join("g/figures")).unwrap();
+    std::fs::write(dir.join("g/figures/mine.svg"), "<svg/>").unwrap();
+    let out = gaitlab()
+        .current_dir(&dir)
+        .args(["-q", "evaluate", "--params", "p.toml", "-o", "g"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("g/figures"));
+    assert!(dir.join("g/figures/mine.svg").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn gaitlab_directories_are_replaced_whole_and_force_replaces_a_foreign_one() {
+    let dir = inputs("replace");
+    let cases: [(&[&str], &str); 4] = [
+        (&["evaluate", "--params", "p.toml", "-o", "t"], "t"),
+        (&["replay", "--gait", "g", "--steps", "1", "-o", "t"], "t"),
+        (&["validate", "one.toml", "-o", "t"], "t/one"),
+        (&[], "report"),
+    ];
+    let run = |args: &[&str], force: bool| {
+        let mut c = gaitlab();
+        c.current_dir(&dir).arg("-q").args(args);
+        if force {
+            c.arg("--force");
+        }
+        let out = c.output().unwrap();
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    };
+    for (args, target) in cases {
+        let t = dir.join(target);
+        run(args, false);
+        let first = entries(&t);
+        assert!(
+            first.contains(&".gaitlab".to_string()),
+            "{args:?}: {first:?}"
+        );
+        // A file an earlier gaitlab wrote (the mark lists it) goes with the directory.
+        std::fs::write(t.join("old.png"), "old").unwrap();
+        add_to_mark(&t, "old.png");
+        run(args, false);
+        assert_eq!(entries(&t), first, "{args:?}: replaced whole");
+        // --force replaces a directory holding a file of the user's, and the file with it.
+        std::fs::write(t.join("thesis.tex"), "mine").unwrap();
+        run(args, true);
+        assert_eq!(entries(&t), first, "{args:?}: --force");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn the_validate_root_overwrites_only_its_own_index_and_summary() {
+    let dir = inputs("root");
+    let validate = |extra: &[&str]| {
+        gaitlab()
+            .current_dir(&dir)
+            .args(["-q", "validate", "one.toml", "-o", "t"])
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    std::fs::create_dir(dir.join("t")).unwrap();
+    for name in ["summary.md", "index.html"] {
+        std::fs::write(dir.join("t").join(name), "mine").unwrap();
+        let out = validate(&[]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(err.contains(&format!("t/{name}")), "{err}");
+        assert!(!dir.join("t/one").exists(), "refused before the work");
+        assert_eq!(
+            std::fs::read_to_string(dir.join("t").join(name)).unwrap(),
+            "mine"
+        );
+        std::fs::remove_file(dir.join("t").join(name)).unwrap();
+    }
+    // A user's other files in the root stay; gaitlab's index is rewritten on the next run.
+    std::fs::write(dir.join("t/thesis.tex"), "mine").unwrap();
+    assert_eq!(validate(&[]).status.code(), Some(0));
+    assert_eq!(validate(&[]).status.code(), Some(0));
+    assert_eq!(
+        entries(&dir.join("t")),
+        [".gaitlab", "index.html", "one", "summary.md", "thesis.tex"]
+    );
+    // The root is not wholly gaitlab's: the main job will not replace it.
+    let out = gaitlab()
+        .current_dir(&dir.join("t"))
+        .args(["-q", "evaluate", "--params", "../p.toml", "-o", "../t"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    // --force overwrites a user's index.
+    std::fs::write(dir.join("t/index.html"), "mine").unwrap();
+    std::fs::write(dir.join("t/.gaitlab"), "not a mark\n").unwrap();
+    assert_eq!(validate(&[]).status.code(), Some(2));
+    assert_eq!(validate(&["--force"]).status.code(), Some(0));
+    assert_ne!(
+        std::fs::read_to_string(dir.join("t/index.html")).unwrap(),
+        "mine"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn home_repository_root_and_current_directory_are_never_replaced() {
+    let dir = inputs("protected");
+    let home = dir.join("home");
+    std::fs::create_dir_all(home.join("work/sub")).unwrap();
+    std::fs::write(home.join(".bashrc"), "mine").unwrap();
+    std::fs::create_dir_all(home.join("repo/.git")).unwrap();
+    let p = dir.join("p.toml");
+    let cases = [
+        (home.clone(), dir.clone(), "the home directory"),
+        (home.join("repo"), dir.clone(), "a repository root"),
+        (
+            home.join("work"),
+            home.join("work/sub"),
+            "holds the current directory",
+        ),
+    ];
+    for (target, cwd, why) in cases {
+        let out = gaitlab()
+            .current_dir(&cwd)
+            .env("HOME", &home)
+            .args(["-q", "--force", "evaluate", "--params"])
+            .arg(&p)
+            .arg("-o")
+            .arg(&target)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{why}: {err}");
+        assert!(
+            err.contains(why) && err.contains("not even with --force"),
+            "{err}"
+        );
+    }
+    assert!(home.join(".bashrc").exists() && home.join("repo/.git").is_dir());
+    assert!(home.join("work/sub").is_dir());
+    for p in [".", "..", "/"] {
+        let out = gaitlab()
+            .current_dir(&dir)
+            .args(["-q", "--force", "evaluate", "--params", "p.toml", "-o", p])
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "-o {p}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -3,8 +3,8 @@
 
 use super::progress::Progress;
 use super::{
-    check_file_output, committed, emit, file_list, inputs_outside, output_dir, plan_settings, robot,
-    robot_label, settings, start_params, PlannerArgs,
+    check_file_output, committed, emit, file_list, inputs_outside, output_dir, plan_settings,
+    robot, robot_label, settings, start_params, PlannerArgs,
 };
 use anyhow::{Context, Result};
 use gaitlab::gait::evaluation::{evaluate as evaluate_params, GaitModel};

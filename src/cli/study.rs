@@ -14,6 +14,39 @@ fn default_output(name: &str, shard: Option<Shard>) -> PathBuf {
     }
 }
 
+/// Loads a study file, showing the progress of the point check on standard error (unless
+/// `quiet`) when it takes more than a moment.
+fn load(file: &Path, quiet: bool) -> Result<Study> {
+    let started = std::time::Instant::now();
+    let shown = std::cell::Cell::new(false);
+    let study = Study::load_with_progress(file, &|done, total| {
+        if quiet || started.elapsed().as_secs_f64() < 0.5 {
+            return;
+        }
+        shown.set(true);
+        eprint!(
+            "\rchecking the points of {}: {done}/{total}",
+            file.display()
+        );
+    });
+    if shown.get() {
+        eprintln!();
+    }
+    Ok(study?)
+}
+
+/// "seed N" of a random design, saying when it is the default.
+fn seed_line(study: &Study) -> String {
+    if study.seed_given {
+        format!("random design, seed {}", study.seed)
+    } else {
+        format!(
+            "random design, seed {} (the default: the study file gives no `seed`)",
+            study.seed
+        )
+    }
+}
+
 /// `gaitlab study STUDY.toml`: runs the study (or one shard of it) and writes its directory.
 pub fn study(
     file: &Path,
@@ -22,7 +55,7 @@ pub fn study(
     threads: Option<usize>,
     quiet: bool,
 ) -> Result<()> {
-    let study = Study::load(file)?;
+    let study = load(file, quiet)?;
     let points = study.points()?;
     let output = output.map_or_else(|| default_output(&study.name, shard), Path::to_path_buf);
     let robot_file = study.robot_label.ne("SPEJBL").then(|| {
@@ -52,6 +85,9 @@ pub fn study(
                 s.index, s.count
             )),
         );
+        if study.design == gaitlab::study::Design::Random {
+            eprintln!("  {}", seed_line(&study));
+        }
         if shard.is_some_and(|s| s.count > blocks) {
             eprintln!("  note: more shards than blocks; some shards hold no point");
         }
@@ -69,11 +105,24 @@ pub fn study(
 
 /// `gaitlab study merge DIR...`: shard outputs into the whole study's directory.
 pub fn merge_shards(dirs: &[PathBuf], output: Option<&Path>, quiet: bool) -> Result<()> {
-    let o = merge(dirs)?;
-    let output = output.map_or_else(|| default_output(&o.name, None), Path::to_path_buf);
     let inputs: Vec<&Path> = dirs.iter().map(PathBuf::as_path).collect();
-    inputs_outside(&output, &inputs)?;
-    let out = super::output_dir(&output, "study merge")?;
+    // A given output is checked before the shards are read; the default one needs their name.
+    let early = match output {
+        Some(o) => {
+            inputs_outside(o, &inputs)?;
+            Some(super::output_dir(o, "study merge")?)
+        }
+        None => None,
+    };
+    let o = merge(dirs)?;
+    let out = match early {
+        Some(out) => out,
+        None => {
+            let output = default_output(&o.name, None);
+            inputs_outside(&output, &inputs)?;
+            super::output_dir(&output, "study merge")?
+        }
+    };
     let files = write_outputs(&o, out.path())?;
     let files = super::committed(out, files)?;
     finish(&o, &files, quiet);

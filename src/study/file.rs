@@ -115,6 +115,8 @@ pub struct Study {
     pub design: Design,
     pub samples: usize,
     pub seed: u64,
+    /// Whether the study file gives `seed` (otherwise [`DEFAULT_SEED`] is used).
+    pub seed_given: bool,
     pub block: usize,
     /// The robot as the study file names it (`SPEJBL` when embedded).
     pub robot_label: String,
@@ -135,19 +137,43 @@ pub struct Study {
     pub hash: String,
 }
 
+/// How often (in points) [`Study::load_with_progress`] reports its progress.
+pub const CHECK_PROGRESS_EVERY: usize = 1000;
+
 impl Study {
     pub fn load(path: &Path) -> Result<Study, StudyError> {
+        Study::load_with_progress(path, &|_, _| {})
+    }
+
+    /// [`load`](Study::load), calling `progress(checked, total)` while it checks the points
+    /// (every [`CHECK_PROGRESS_EVERY`] points and at the end): checking 10⁵ points takes
+    /// seconds.
+    pub fn load_with_progress(
+        path: &Path,
+        progress: &dyn Fn(usize, usize),
+    ) -> Result<Study, StudyError> {
         let file = path.display().to_string();
         let text = std::fs::read_to_string(path).map_err(|source| StudyError::Io {
             file: file.clone(),
             source,
         })?;
-        Study::parse(&text, path)
+        Study::parse_with_progress(&text, path, progress)
     }
 
     /// Parses and checks a study file (`path` names it in errors and resolves its relative
     /// paths); checks every point.
     pub fn parse(text: &str, path: &Path) -> Result<Study, StudyError> {
+        Study::parse_with_progress(text, path, &|_, _| {})
+    }
+
+    /// [`parse`](Study::parse) with the progress of the point check (see
+    /// [`load_with_progress`](Study::load_with_progress)). The check stops at the first bad
+    /// point; its error names the point's index and values.
+    pub fn parse_with_progress(
+        text: &str,
+        path: &Path,
+        progress: &dyn Fn(usize, usize),
+    ) -> Result<Study, StudyError> {
         let file = path.display().to_string();
         let raw: StudyToml = toml::from_str(text).map_err(|e| StudyError::Parse {
             file: file.clone(),
@@ -249,6 +275,7 @@ impl Study {
                 design: raw.design,
                 samples,
                 seed,
+                seed_given: raw.seed.is_some(),
                 block,
                 robot_label,
                 base_robot,
@@ -273,9 +300,13 @@ impl Study {
                 hash: fp.hex(),
             };
         let points = study.points()?;
-        for p in &points {
+        for (k, p) in points.iter().enumerate() {
+            if k % CHECK_PROGRESS_EVERY == 0 {
+                progress(k, points.len());
+            }
             study.build(p).map_err(|(f, problem)| bad(&f, problem))?;
         }
+        progress(points.len(), points.len());
         Ok(study)
     }
 
@@ -359,19 +390,22 @@ fn base_robot(
     })
 }
 
+/// The seed of a study file that gives none.
+pub const DEFAULT_SEED: u64 = 0;
+
 /// `samples` and `seed`: a random design draws `samples` points from `seed`; a random push
 /// direction also uses the seed.
 fn sampling(raw: &StudyToml, random_push: bool) -> Result<(usize, u64), (String, String)> {
     let bad = |f: &str, p: &str| Err((f.to_string(), p.to_string()));
     match (raw.design, raw.samples, raw.seed) {
-        (Design::Random, Some(n), s) => Ok((n, s.unwrap_or(0))),
+        (Design::Random, Some(n), s) => Ok((n, s.unwrap_or(DEFAULT_SEED))),
         (Design::Random, None, _) => bad("samples", "a random design needs `samples = N`"),
         (_, Some(_), _) => bad("samples", "only a random design draws samples"),
         (_, None, Some(_)) if !random_push => bad(
             "seed",
             "only a random design (or a random push direction) uses a seed",
         ),
-        (_, None, s) => Ok((0, s.unwrap_or(0))),
+        (_, None, s) => Ok((0, s.unwrap_or(DEFAULT_SEED))),
     }
 }
 

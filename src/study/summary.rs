@@ -298,7 +298,12 @@ pub fn text(o: &StudyOutput) -> String {
     t.push_str(&format!(
         "{} points ({}, {}): {} feasible, {} failed{}",
         s.points,
-        snake(serde_json::to_value(o.design)),
+        snake(serde_json::to_value(o.design))
+            + &(if o.design == crate::study::Design::Random {
+                format!(", seed {}", o.seed)
+            } else {
+                String::new()
+            }),
         snake(serde_json::to_value(o.action)),
         s.feasible,
         s.failed,
