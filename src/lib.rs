@@ -50,7 +50,7 @@
 //!    at a time, or seeded samples; warm starts, threads, shards and their merge.
 //!
 //! Below them, with no gaitlab dependencies but [`seeded`]: [`scalar`] (f64 or dual numbers), [`optim`]
-//! (a generic SQP on Clarabel), [`plot`] (figures), [`io`] (atomic file writes), [`seeded`]
+//! (a generic SQP on Clarabel), [`plot`] (figures), [`io`] (atomic file writes), [`parallel`] (the ordered parallel map of the validation studies), [`seeded`]
 //! (a portable seeded random stream). [`batch`]
 //! evaluates the dynamics over CSV files for the command line, [`bench`](mod@bench) times them.
 
@@ -62,6 +62,7 @@ pub mod io;
 pub mod kinematics;
 pub mod model;
 pub mod optim;
+pub mod parallel;
 pub mod plan;
 pub mod plot;
 pub mod report;

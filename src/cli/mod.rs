@@ -205,6 +205,10 @@ pub enum Command {
         /// Relative amount by which a metric may get worse against --baseline (0.1 = 10 %).
         #[arg(long, default_value_t = gaitlab::validate::baseline::DEFAULT_WORSE_BY, allow_hyphen_values = true, value_parser = parse_fraction)]
         worse_by: f64,
+        /// Worker threads for the scenarios and their replays (default: the machine's cores);
+        /// the outputs do not depend on it.
+        #[arg(long, allow_hyphen_values = true, value_parser = parse_threads)]
+        threads: Option<usize>,
     },
     /// Run a study (plans and replays over a grid, one value at a time, or seeded samples);
     /// `study merge DIR...` combines shard outputs.
@@ -513,7 +517,9 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             save_baseline,
             baseline,
             worse_by,
+            threads,
         } => {
+            gaitlab::parallel::set_threads(threads.unwrap_or(0));
             let baselines = validate::Baselines {
                 save: save_baseline,
                 compare: baseline,

@@ -259,28 +259,43 @@ pub fn drop_test(
 ) -> Result<DropTest, DropError> {
     let (drawn, draws) = draw_states(gait, spec)?;
     let min_normal = settings.cop_min_normal_frac * sim_robot.weight();
-    let mut rows = Vec::with_capacity(drawn.len());
-    for (k, d) in drawn.iter().enumerate() {
-        progress(k, drawn.len());
-        let run = drop(sim_robot, &d.state, settings, spec.flight * 4.0 + 0.05)?;
-        let cmp = run.first_contact.map(|c| {
-            measure_drop(
-                sim_robot,
-                &gait.robot,
-                settings,
-                &run.records,
-                c,
-                min_normal,
-            )
-        });
-        rows.push(row(k, d, cmp));
-    }
+    // Each state on the worker threads (results and progress in the states' order).
+    let rows = crate::parallel::ordered_map(
+        &drawn,
+        |k, d, emit: &mut dyn FnMut(Started)| {
+            emit(Started(k));
+            let run = drop(sim_robot, &d.state, settings, spec.flight * 4.0 + 0.05)?;
+            let cmp = run.first_contact.map(|c| {
+                measure_drop(
+                    sim_robot,
+                    &gait.robot,
+                    settings,
+                    &run.records,
+                    c,
+                    min_normal,
+                )
+            });
+            Ok::<_, DropError>(row(k, d, cmp))
+        },
+        &mut |Started(k)| progress(k, drawn.len()),
+    )
+    .into_iter()
+    .collect::<Result<Vec<_>, _>>()?;
     progress(drawn.len(), drawn.len());
     Ok(DropTest {
         rows,
         draws,
         dt: settings.dt,
     })
+}
+
+/// Progress of the drop test: state `k` starts.
+struct Started(usize);
+
+impl crate::parallel::Coalesce for Started {
+    fn replaced_by(&self, _: &Started) -> bool {
+        false
+    }
 }
 
 /// The impact of a drop whose first contact is record `c`, or why it has none.

@@ -24,7 +24,80 @@ use std::path::Path;
 fn push_opt(s: &mut String, v: Option<f64>) {
     s.push(',');
     if let Some(x) = v.filter(|x| x.is_finite()) {
+        push_f64(s, x);
+    }
+}
+
+/// Appends `x` exactly as Rust's `{}` (`Display`) writes it — the shortest digits that read
+/// back as `x`, in plain decimal notation without an exponent (`-0`, `100`, `0.0000001`,
+/// `NaN`, `inf`) — but with the digits from `ryu` (Ryū, Adams 2018: the same shortest,
+/// closest round-trip digits), several times faster than the `fmt` machinery. The test
+/// `float_text_is_display_identical` (tests/threads.rs) checks it against `{}` on random bit
+/// patterns.
+///
+/// The two differ only on ties (two shortest digit strings equally close to `x`: ryu takes the
+/// even one, `{}` the larger, e.g. 1658206780088562.25 → `.2` and `.3`). A tie needs the exact
+/// decimal value of x = m·2^e (m odd) to have at most 18 significant digits; with e ≤ −27 it has
+/// at least those of 5^27 ≈ 7.5e18, 19, so such values go to ryu and the others to `{}`.
+pub fn push_f64(s: &mut String, x: f64) {
+    let bits = x.to_bits();
+    let (frac, biased) = (bits & ((1 << 52) - 1), ((bits >> 52) & 0x7ff) as i32);
+    let (m, e) = match biased {
+        0 => (frac, -1074),
+        _ => (frac | (1 << 52), biased - 1075),
+    };
+    let tie_possible = m == 0 || e + m.trailing_zeros() as i32 > -27;
+    if !x.is_finite() || tie_possible {
         let _ = write!(s, "{x}");
+        return;
+    }
+    let mut buf = ryu::Buffer::new();
+    let t = buf.format_finite(x);
+    let (mantissa, exp) = match t.split_once('e') {
+        None => {
+            // Plain notation already; `Display` drops ryu's trailing ".0" of whole numbers.
+            s.push_str(t.strip_suffix(".0").unwrap_or(t));
+            return;
+        }
+        Some((m, e)) => (m, e.parse::<i32>().unwrap_or(0)),
+    };
+    let (sign, mantissa) = match mantissa.strip_prefix('-') {
+        Some(m) => ("-", m),
+        None => ("", mantissa),
+    };
+    s.push_str(sign);
+    // d.ddd × 10^exp: the decimal point goes after `point` digits.
+    let (int, frac) = mantissa.split_once('.').unwrap_or((mantissa, ""));
+    let point = int.len() as i32 + exp;
+    let digits = int.len() + frac.len();
+    let digit = |k: usize| {
+        if k < int.len() {
+            &int[k..k + 1]
+        } else {
+            &frac[k - int.len()..k - int.len() + 1]
+        }
+    };
+    if point <= 0 {
+        s.push_str("0.");
+        for _ in 0..-point {
+            s.push('0');
+        }
+        s.push_str(int);
+        s.push_str(frac);
+    } else if point as usize >= digits {
+        s.push_str(int);
+        s.push_str(frac);
+        for _ in digits..point as usize {
+            s.push('0');
+        }
+    } else {
+        for k in 0..point as usize {
+            s.push_str(digit(k));
+        }
+        s.push('.');
+        for k in point as usize..digits {
+            s.push_str(digit(k));
+        }
     }
 }
 
@@ -81,23 +154,23 @@ impl Validation {
         s.reserve(replay.records.len() * 2048);
         for (r, c) in replay.records.iter().zip(&self.comparison.steps) {
             let v = &c.view;
-            let _ = write!(
-                s,
-                "{},{},{},{},{},{},{}",
-                r.t,
-                r.half_step,
-                r.t_half,
-                match r.stance {
-                    Side::Right => "R",
-                    Side::Left => "L",
-                },
-                r.holding as u8,
-                r.passive as u8,
-                c.included as u8
-            );
+            push_f64(&mut s, r.t);
+            let _ = write!(s, ",{},", r.half_step);
+            push_f64(&mut s, r.t_half);
+            s.push_str(match r.stance {
+                Side::Right => ",R,",
+                Side::Left => ",L,",
+            });
+            for (k, b) in [r.holding, r.passive, c.included].into_iter().enumerate() {
+                if k > 0 {
+                    s.push(',');
+                }
+                s.push(if b { '1' } else { '0' });
+            }
             for a in [&v.q, &v.dq, &v.tau, &v.tau_ff, &v.q_ref] {
                 for x in a.iter() {
-                    let _ = write!(s, ",{x}");
+                    s.push(',');
+                    push_f64(&mut s, *x);
                 }
             }
             for i in 0..2 {
@@ -113,7 +186,11 @@ impl Validation {
             push_wrench(&mut s, c.measured.as_ref().map(|m| &m.stance));
             push_wrench(&mut s, Some(&c.plan));
             push_cop(&mut s, cop_of(&c.plan, min_normal));
-            let _ = writeln!(s, ",{},{}", r.stance_slip * 1e3, r.stance_tilt.to_degrees());
+            s.push(',');
+            push_f64(&mut s, r.stance_slip * 1e3);
+            s.push(',');
+            push_f64(&mut s, r.stance_tilt.to_degrees());
+            s.push('\n');
         }
         s
     }

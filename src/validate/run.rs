@@ -701,16 +701,15 @@ fn convergence_study(
     if scn.spec.convergence.is_empty() {
         return Ok(None);
     }
-    let mut rows = Vec::new();
-    for &dt in &scn.spec.convergence {
+    let rows = in_parallel(&scn.spec.convergence, progress, |&dt, progress| {
         let st = setup.settings.clone().with_dt(dt);
         let r = setup.run(&st, &setup.model_gait, "convergence study", progress)?;
-        rows.push(ConvergenceRow {
+        Ok(ConvergenceRow {
             dt,
             metrics: metric_map(&r),
             half_steps_completed: r.replay.half_steps_completed,
-        });
-    }
+        })
+    })?;
     Ok(Some(convergence_summary(rows, setup.settings.dt)))
 }
 
@@ -727,8 +726,7 @@ fn detection_study(
     if m.detect.is_empty() {
         return Ok(None);
     }
-    let mut rows = Vec::new();
-    for &factor in &m.detect {
+    let rows = in_parallel(&m.detect, progress, |&factor, progress| {
         let (sim_r, model_r) = mismatched(&setup.robot, l, m, factor);
         // The model drives the feed-forward as well as the predictions, so each factor is
         // simulated anew.
@@ -745,12 +743,12 @@ fn detection_study(
             .filter(|x| !x.pass)
             .map(|x| x.metric.clone())
             .collect();
-        rows.push(DetectionRow {
+        Ok(DetectionRow {
             factor,
             detected: !failing.is_empty() || r.replay.fell,
             failing,
-        });
-    }
+        })
+    })?;
     let smallest = rows
         .iter()
         .filter(|r| r.detected)
@@ -773,13 +771,16 @@ fn sensitivity_study(
     let Some(spec) = &scn.spec.sensitivity else {
         return Ok(None);
     };
-    let mut rows = Vec::new();
-    for (l, link) in setup.robot.links.iter().enumerate() {
-        for q in Quantity::ALL {
-            let errors = q.errors(spec);
-            if errors.is_empty() {
-                continue;
-            }
+    // One task per (link, quantity) row: its errors are tried in order, up to the first
+    // detected one.
+    let cells: Vec<(usize, Quantity)> = (0..setup.robot.links.len())
+        .flat_map(|l| Quantity::ALL.map(|q| (l, q)))
+        .filter(|(_, q)| !q.errors(spec).is_empty())
+        .collect();
+    let rows = in_parallel(&cells, progress, |&(l, q), progress| {
+        let link = &setup.robot.links[l];
+        let errors = q.errors(spec);
+        {
             let mut row = SensitivityRow {
                 link: link.name.clone(),
                 quantity: q,
@@ -820,10 +821,107 @@ fn sensitivity_study(
                     break;
                 }
             }
-            rows.push(row);
+            Ok(row)
+        }
+    })?;
+    Ok(Some(Sensitivity { rows }))
+}
+
+/// `task` on every item on the worker threads ([`crate::parallel::ordered_map`]): the results
+/// in the order of `items`, the first error (in that order) if any, and the progress events in
+/// the order a sequential run gives them.
+fn in_parallel<T: Sync, R: Send>(
+    items: &[T],
+    progress: &mut dyn FnMut(ScenarioProgress),
+    task: impl Fn(&T, &mut dyn FnMut(ScenarioProgress)) -> Result<R, ValidateError> + Sync,
+) -> Result<Vec<R>, ValidateError> {
+    crate::parallel::ordered_map(
+        items,
+        |_, item, emit: &mut dyn FnMut(Event)| task(item, &mut |e| emit(Event::of(e))),
+        &mut |e: Event| e.emit(progress),
+    )
+    .into_iter()
+    .collect()
+}
+
+/// A replay's [`ScenarioProgress`] event, owned (to cross threads).
+enum Event {
+    Replay {
+        what: String,
+        half_steps: usize,
+        ts: f64,
+        dt: f64,
+    },
+    Step {
+        half_step: usize,
+        t_half: f64,
+    },
+    ReplayDone {
+        half_steps_completed: usize,
+        fell: bool,
+    },
+    /// Planning events do not occur inside the parallel studies; they are not forwarded.
+    Other,
+}
+
+impl Event {
+    fn of(e: ScenarioProgress) -> Event {
+        match e {
+            ScenarioProgress::Replay {
+                what,
+                half_steps,
+                ts,
+                dt,
+            } => Event::Replay {
+                what: what.to_string(),
+                half_steps,
+                ts,
+                dt,
+            },
+            ScenarioProgress::Step { half_step, t_half } => Event::Step { half_step, t_half },
+            ScenarioProgress::ReplayDone {
+                half_steps_completed,
+                fell,
+            } => Event::ReplayDone {
+                half_steps_completed,
+                fell,
+            },
+            _ => Event::Other,
         }
     }
-    Ok(Some(Sensitivity { rows }))
+
+    fn emit(&self, progress: &mut dyn FnMut(ScenarioProgress)) {
+        match self {
+            Event::Replay {
+                what,
+                half_steps,
+                ts,
+                dt,
+            } => progress(ScenarioProgress::Replay {
+                what,
+                half_steps: *half_steps,
+                ts: *ts,
+                dt: *dt,
+            }),
+            &Event::Step { half_step, t_half } => {
+                progress(ScenarioProgress::Step { half_step, t_half })
+            }
+            &Event::ReplayDone {
+                half_steps_completed,
+                fell,
+            } => progress(ScenarioProgress::ReplayDone {
+                half_steps_completed,
+                fell,
+            }),
+            Event::Other => {}
+        }
+    }
+}
+
+impl crate::parallel::Coalesce for Event {
+    fn replaced_by(&self, next: &Event) -> bool {
+        matches!((self, next), (Event::Step { .. }, Event::Step { .. }))
+    }
 }
 
 /// Push recovery: the pushed run against the same run without the push.

@@ -1,0 +1,115 @@
+//! A small deterministic parallel map: independent tasks on worker threads, results in input
+//! order, progress events in the order a single thread would give them.
+//!
+//! [`ordered_map`] runs `work(i, &items[i], emit)` for every item on up to [`threads`] scoped
+//! threads (`std::thread::scope`); each task depends only on its own input, so the results are
+//! bit-identical to a single-threaded run whatever the number of threads. The caller's
+//! progress sink is called only on the calling thread (it need not be `Send`): the events of
+//! the lowest unfinished task are forwarded as they come, those of later tasks are held until
+//! every earlier task has finished (consecutive events that [`Coalesce`] says replace each other,
+//! e.g. simulated steps, are held as the last one only). The sink thus sees the event stream of
+//! the sequential run, with the held tasks' intermediate steps left out.
+
+use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::mpsc;
+use std::sync::Mutex;
+
+/// The worker threads [`ordered_map`] uses: 0 means the machine's cores (the default).
+static THREADS: AtomicUsize = AtomicUsize::new(0);
+
+/// Sets the number of worker threads for [`ordered_map`] (`gaitlab validate --threads N`);
+/// 0 restores the default, the machine's cores.
+pub fn set_threads(n: usize) {
+    THREADS.store(n, Ordering::Relaxed);
+}
+
+/// The number of worker threads [`ordered_map`] uses.
+pub fn threads() -> usize {
+    match THREADS.load(Ordering::Relaxed) {
+        0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+        n => n,
+    }
+}
+
+/// Events whose later one makes an earlier one redundant while they are held (a simulated
+/// step after a simulated step).
+pub trait Coalesce {
+    /// True if `self` may be dropped when `next` follows it directly.
+    fn replaced_by(&self, next: &Self) -> bool;
+}
+
+enum Msg<E> {
+    Event(usize, E),
+    Done(usize),
+}
+
+/// `work` on every item, on [`threads`] threads; results in the order of `items`, events to
+/// `sink` in sequential order (see the module documentation). With one thread (or one item)
+/// everything runs on the calling thread, events straight to `sink`.
+pub fn ordered_map<T, R, E, W>(items: &[T], work: W, sink: &mut dyn FnMut(E)) -> Vec<R>
+where
+    T: Sync,
+    R: Send,
+    E: Send + Coalesce,
+    W: Fn(usize, &T, &mut dyn FnMut(E)) -> R + Sync,
+{
+    let threads = threads().min(items.len());
+    if threads <= 1 {
+        return items
+            .iter()
+            .enumerate()
+            .map(|(i, t)| work(i, t, &mut *sink))
+            .collect();
+    }
+    let next = AtomicUsize::new(0);
+    let results: Mutex<Vec<Option<R>>> = Mutex::new((0..items.len()).map(|_| None).collect());
+    let (tx, rx) = mpsc::channel::<Msg<E>>();
+    std::thread::scope(|s| {
+        for _ in 0..threads {
+            let tx = tx.clone();
+            let (next, results, work) = (&next, &results, &work);
+            s.spawn(move || loop {
+                let i = next.fetch_add(1, Ordering::Relaxed);
+                let Some(item) = items.get(i) else { break };
+                let r = work(i, item, &mut |e| {
+                    let _ = tx.send(Msg::Event(i, e));
+                });
+                results.lock().unwrap_or_else(|e| e.into_inner())[i] = Some(r);
+                let _ = tx.send(Msg::Done(i));
+            });
+        }
+        drop(tx);
+        // The calling thread forwards the events in order until every worker has hung up.
+        let mut head = 0;
+        let mut held: BTreeMap<usize, Vec<E>> = BTreeMap::new();
+        let mut done = vec![false; items.len()];
+        for msg in rx {
+            match msg {
+                Msg::Event(i, e) if i == head => sink(e),
+                Msg::Event(i, e) => {
+                    let buf = held.entry(i).or_default();
+                    if buf.last().is_some_and(|l| l.replaced_by(&e)) {
+                        buf.pop();
+                    }
+                    buf.push(e);
+                }
+                Msg::Done(i) => {
+                    done[i] = true;
+                    while head < done.len() && done[head] {
+                        head += 1;
+                        for e in held.remove(&head).unwrap_or_default() {
+                            sink(e);
+                        }
+                    }
+                }
+            }
+        }
+    });
+    results
+        .into_inner()
+        .unwrap_or_else(|e| e.into_inner())
+        .into_iter()
+        .map(|r| r.expect("every task ran (a panicking task panics the scope first)"))
+        .collect()
+}
