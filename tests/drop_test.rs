@@ -74,3 +74,76 @@ fn a_rise_speed_that_free_fall_cancels_is_bad_input() {
         "{e}"
     );
 }
+
+/// The drop test at any size: SPEJBL's `[drop]` values are scaled to the robot at equal Froude
+/// number (`validate::drop::scaled_spec`, `drop_settings`); for SPEJBL every ratio is exactly 1
+/// and nothing changes, bit for bit.
+#[test]
+fn the_drop_scaling_is_the_identity_on_spejbl() {
+    use gaitlab::kinematics::size::Size;
+    use gaitlab::validate::drop::{drop_settings, scaled_spec};
+    let scn = Scenario::load(Path::new(FILE)).unwrap();
+    let spec = scn.spec.drop.clone().unwrap();
+    let size = Size::of(&gaitlab::model::Robot::spejbl());
+    let s = scaled_spec(&spec, &size);
+    assert_eq!(
+        s.approach_speed.map(f64::to_bits),
+        spec.approach_speed.map(f64::to_bits)
+    );
+    assert_eq!(
+        s.rise_speed.map(f64::to_bits),
+        spec.rise_speed.map(f64::to_bits)
+    );
+    assert_eq!(
+        s.tangential_speed.to_bits(),
+        spec.tangential_speed.to_bits()
+    );
+    assert_eq!(s.joint_rate.to_bits(), spec.joint_rate.to_bits());
+    assert_eq!(s.flight.to_bits(), spec.flight.to_bits());
+    let settings = scn.sim_settings(0.3, &size);
+    assert_eq!(
+        drop_settings(&settings, &size).impact_fit_steps,
+        settings.impact_fit_steps
+    );
+}
+
+/// The humanoid's drop test (scenarios/humanoid_drop.toml): every state measured, the verdicts
+/// pass, the landing speeds are the scaled asked speeds plus the scaled flight's free fall (an
+/// independent check of the scaling through rapier's sole velocity), and a model landing foot
+/// 20 % heavier fails it.
+#[test]
+fn the_humanoid_drop_test_is_scaled_and_catches_a_wrong_foot_mass() {
+    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/humanoid_drop.toml");
+    let text = std::fs::read_to_string(file).unwrap();
+    let run = |t: &str, plans: &mut PlanCache| {
+        let scn = Scenario::parse(t, Path::new(file)).unwrap();
+        run_scenario(&scn, plans, &mut |_| {}).unwrap()
+    };
+    let mut plans = PlanCache::default();
+    let clean = run(&text, &mut plans);
+    let d = clean.drop_test.as_ref().unwrap();
+    assert!(d.rows.len() >= 20 && d.all_measured(), "{d:?}");
+    assert!(clean.passed, "{:?}", clean.verdicts);
+    // The humanoid's leg reach (0.9 m against SPEJBL's 0.24 m): time and speed ratio √3.75.
+    let k = gaitlab::kinematics::size::Size::of(&clean.planned.as_ref().unwrap().robot).time();
+    assert!((k - 3.75f64.sqrt()).abs() < 0.01, "time ratio {k}");
+    assert_eq!(d.flight, 0.012 * k);
+    // Within 20 % (SPEJBL: 5 %; measured worst 15 %): the passive joints' own motion over the humanoid's 23 ms of
+    // flight (velocity-product terms, no torque holds the asked rates) changes the sole's speed.
+    for r in &d.rows {
+        assert!(r.approach_speed >= 0.1 * k && r.approach_speed <= 0.4 * k);
+        let down = r.approach_speed + 9.81 * d.flight;
+        let expected = down.hypot(r.tangential_speed);
+        let measured = r.landing_speed.unwrap();
+        assert!(
+            (measured - expected).abs() < 0.2 * expected,
+            "state {}: landing speed {measured} against {expected}",
+            r.state
+        );
+    }
+    let wrong = run(
+        &format!("{text}\n[mismatch]\nside = \"model\"\nlink = 12\nmass = 1.2\n"),
+        &mut plans,
+    );
+    assert!(!wrong.passed, "{:?}", wrong.verdicts);
+}

@@ -77,7 +77,7 @@ pub fn validate(
             // fails; the others still run.
             Err(e) if e.is_scenario_failure() => {
                 progress.finish();
-                let as_expected = scn.spec.expect.holds(false);
+                let as_expected = scn.spec.as_expected(false, &[]);
                 println!(
                     "scenario {}: FAIL (expected {:?}: {}): {e}\n",
                     scn.spec.name,

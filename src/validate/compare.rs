@@ -13,9 +13,10 @@
 //! settling), `[t_td − exclude_before_impact, t_td + exclude_after_impact]` around each
 //! touchdown, and the first and last step of each half step (no central difference).
 
-use super::impact::{compare_impacts, ImpactComparison};
+use super::impact::{compare_impacts_with, ImpactComparison};
 use super::metrics::{Metrics, Stat};
-use crate::dynamics::{newton_euler, BaseMotion, InverseDynamics, Wrench};
+use super::model_dynamics::ModelDynamics;
+use crate::dynamics::{BaseMotion, InverseDynamics, Wrench};
 use crate::kinematics::{dh_transform, Frame};
 use crate::model::{Robot, NJ};
 use crate::sim::measure::{ModelView, StepRecord};
@@ -80,6 +81,28 @@ pub fn compare(
     touchdowns: &[Touchdown],
     min_normal: f64,
 ) -> Comparison {
+    compare_with(
+        &ModelDynamics::EXACT,
+        robot,
+        reference,
+        settings,
+        records,
+        touchdowns,
+        min_normal,
+    )
+}
+
+/// [`compare`] with the model's dynamics given (see [`super::model_dynamics`]).
+pub fn compare_with(
+    dynamics: &ModelDynamics,
+    robot: &Robot,
+    reference: &dyn Reference,
+    settings: &SimSettings,
+    records: &[StepRecord],
+    touchdowns: &[Touchdown],
+    min_normal: f64,
+) -> Comparison {
+    let newton_euler = dynamics.newton_euler;
     let dt = settings.dt;
     let views: Vec<ModelView> = records
         .iter()
@@ -144,7 +167,9 @@ pub fn compare(
             included,
         });
     }
-    let impacts = compare_impacts(robot, reference, settings, records, touchdowns, min_normal);
+    let impacts = compare_impacts_with(
+        dynamics, robot, reference, settings, records, touchdowns, min_normal,
+    );
     let metrics = metrics_of(
         robot,
         records,

@@ -16,12 +16,23 @@
 //! is measured ([`measure_impact`]) and compared with [`impact_map_moving`](crate::dynamics::impact_map_moving) on the measured
 //! pre-impact state ([`compare_impact`]): joint-velocity jump, base-twist jump, impulse force
 //! and impulse moment about O13.
+//!
+//! **Any robot.** The `[drop]` speeds, flight time and joint rates are given at SPEJBL's size
+//! and scaled to the robot's at equal Froude number ([`Size`]): speeds and the flight time by
+//! √(leg-reach ratio), joint rates by its inverse; `posture_spread` is already relative to the
+//! leg reach. The impact measurement's straight-line fits span the same fraction of the robot's
+//! own time scale (`impact_fit_steps` × √(leg-reach ratio)); the impact window's longest span is
+//! kept, since the force pulse is set by the contact's stiffness, not the robot's size
+//! ([`drop_settings`]). Every ratio is exactly 1 for SPEJBL, whose drop test is unchanged bit
+//! for bit.
 
-use super::impact::{compare_impact, measure_impact, ImpactComparison};
+use super::impact::{compare_impact_with, measure_impact, ImpactComparison};
 use super::metrics::Metrics;
+use super::model_dynamics::ModelDynamics;
 use super::scenario::DropSpec;
 use crate::gait::params::posture;
 use crate::kinematics::ik::{leg_reach, solve_posture, Posture};
+use crate::kinematics::size::Size;
 use crate::kinematics::{forward_kinematics, jacobian_at, Frame};
 use crate::model::{exchange, Robot, NJ, NL};
 use crate::plan::reference::PlannedGait;
@@ -79,6 +90,11 @@ pub struct DropTest {
     /// States drawn (kept + rejected because the legs could not reach the posture).
     pub draws: usize,
     pub dt: f64,
+    /// The flight time before each landing (s), scaled to the robot ([`scaled_spec`]).
+    pub flight: f64,
+    /// The post-impact and pre-impact fits' length (steps), scaled to the robot
+    /// ([`drop_settings`]).
+    pub fit_steps: usize,
 }
 
 impl DropTest {
@@ -248,6 +264,31 @@ fn joint_rates(robot: &Robot, q: &[f64; NJ], v_rel: &Vector3<f64>, free: &[f64; 
     (z + j.transpose() * y).into()
 }
 
+/// The `[drop]` section at the robot's size (see the module doc): speeds and flight ×
+/// [`Size::speed`] / [`Size::time`], joint rates ÷ [`Size::time`] (rad/s at equal Froude
+/// number), the rest as given.
+pub fn scaled_spec(spec: &DropSpec, size: &Size) -> DropSpec {
+    let (v, t) = (size.speed(), size.time());
+    DropSpec {
+        approach_speed: spec.approach_speed.map(|x| x * v),
+        tangential_speed: spec.tangential_speed * v,
+        rise_speed: spec.rise_speed.map(|x| x * v),
+        joint_rate: spec.joint_rate / t,
+        flight: spec.flight * t,
+        ..spec.clone()
+    }
+}
+
+/// The simulator settings of a drop at the robot's size: the impact measurement's fits
+/// (`impact_fit_steps`, when on) × [`Size::time`], rounded, at least 2.
+pub fn drop_settings(settings: &SimSettings, size: &Size) -> SimSettings {
+    let mut s = settings.clone();
+    if s.impact_fit_steps >= 2 {
+        s.impact_fit_steps = ((s.impact_fit_steps as f64 * size.time()).round() as usize).max(2);
+    }
+    s
+}
+
 /// Runs the drop test of `spec` on the simulated `sim_robot`, comparing with the impact map of
 /// the model `gait.robot` (the same robot unless a scenario says otherwise).
 pub fn drop_test(
@@ -257,6 +298,30 @@ pub fn drop_test(
     settings: &SimSettings,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<DropTest, DropError> {
+    drop_test_with(
+        &ModelDynamics::EXACT,
+        sim_robot,
+        gait,
+        spec,
+        settings,
+        progress,
+    )
+}
+
+/// [`drop_test`] with the model's impact map given (see [`super::model_dynamics`]). The sizes
+/// come from the model's leg reach (kinematics only), so a mass or inertia mismatch draws the
+/// same states as the clean run.
+pub fn drop_test_with(
+    dynamics: &ModelDynamics,
+    sim_robot: &Robot,
+    gait: &PlannedGait,
+    spec: &DropSpec,
+    settings: &SimSettings,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<DropTest, DropError> {
+    let size = Size::of(&gait.robot);
+    let spec = &scaled_spec(spec, &size);
+    let settings = &drop_settings(settings, &size);
     let (drawn, draws) = draw_states(gait, spec)?;
     let min_normal = settings.cop_min_normal_frac * sim_robot.weight();
     let mut rows = Vec::with_capacity(drawn.len());
@@ -265,6 +330,7 @@ pub fn drop_test(
         let run = drop(sim_robot, &d.state, settings, spec.flight * 4.0 + 0.05)?;
         let cmp = run.first_contact.map(|c| {
             measure_drop(
+                dynamics,
                 sim_robot,
                 &gait.robot,
                 settings,
@@ -280,11 +346,14 @@ pub fn drop_test(
         rows,
         draws,
         dt: settings.dt,
+        flight: spec.flight,
+        fit_steps: settings.impact_fit_steps,
     })
 }
 
 /// The impact of a drop whose first contact is record `c`, or why it has none.
 fn measure_drop(
+    dynamics: &ModelDynamics,
     sim_robot: &Robot,
     model: &Robot,
     settings: &SimSettings,
@@ -298,7 +367,7 @@ fn measure_drop(
     }
     let m = measure_impact(sim_robot, settings, records, c, Side::Right, min_normal)
         .ok_or("the impact window or its fit runs past the records")?;
-    Ok(compare_impact(model, 0, &m, None))
+    Ok(compare_impact_with(dynamics, model, 0, &m, None))
 }
 
 fn row(k: usize, d: &Drawn, cmp: Option<Result<ImpactComparison, &str>>) -> DropRow {

@@ -17,7 +17,7 @@
 //!   latter, are fitted with straight lines (least squares) and evaluated at `t_c` — what the
 //!   motion would be if the same impulse had acted at one instant (the finite forces' share over
 //!   the window's duration is removed). The map is evaluated at `q(t_c)` with the fitted
-//!   pre-impact rates and base twist ([`impact_map_moving`]).
+//!   pre-impact rates and base twist ([`impact_map_moving`](crate::dynamics::impact_map_moving)).
 //! * With `f < 2` (raw): the rates at the end of `p` and of `p+w`, the window's summed impulse.
 //!
 //! The replay keeps its controller passive over the window and the post-impact fit, so nothing
@@ -28,7 +28,8 @@
 //! ground without impulse; its impulsive part (same extrapolation, minus its pre-impact force)
 //! is reported.
 
-use crate::dynamics::{impact_map_moving, Impact, Wrench};
+use super::model_dynamics::ModelDynamics;
+use crate::dynamics::{Impact, Wrench};
 use crate::kinematics::{dh_transform, Frame};
 use crate::model::{Robot, NJ};
 use crate::sim::frame::Side;
@@ -79,7 +80,7 @@ pub struct MeasuredImpact {
 pub struct ImpactComparison {
     pub half_step: usize,
     pub measured: MeasuredImpact,
-    /// [`impact_map_moving`] on the measured pre-impact state.
+    /// [`impact_map_moving`](crate::dynamics::impact_map_moving) on the measured pre-impact state.
     pub predicted: Option<Impact<f64>>,
     /// |Δq̇_sim − Δq̇_map| / |Δq̇_map|.
     pub velocity_jump_rel_err: Option<f64>,
@@ -281,6 +282,18 @@ pub fn compare_impact(
     m: &MeasuredImpact,
     plan: Option<&crate::sim::PlannedImpact>,
 ) -> ImpactComparison {
+    compare_impact_with(&ModelDynamics::EXACT, robot, half_step, m, plan)
+}
+
+/// [`compare_impact`] with the model's impact map given (see [`super::model_dynamics`]).
+pub fn compare_impact_with(
+    dynamics: &ModelDynamics,
+    robot: &Robot,
+    half_step: usize,
+    m: &MeasuredImpact,
+    plan: Option<&crate::sim::PlannedImpact>,
+) -> ImpactComparison {
+    let impact_map_moving = dynamics.impact_map;
     let [v0, w0] = &m.base_minus;
     let pred = impact_map_moving(robot, &m.q, v0, w0, &m.dq_minus).ok();
     let z = Vector3::zeros();
@@ -332,6 +345,27 @@ pub fn compare_impacts(
     touchdowns: &[Touchdown],
     min_normal: f64,
 ) -> Vec<ImpactComparison> {
+    compare_impacts_with(
+        &ModelDynamics::EXACT,
+        robot,
+        reference,
+        settings,
+        records,
+        touchdowns,
+        min_normal,
+    )
+}
+
+/// [`compare_impacts`] with the model's impact map given (see [`super::model_dynamics`]).
+pub fn compare_impacts_with(
+    dynamics: &ModelDynamics,
+    robot: &Robot,
+    reference: &dyn Reference,
+    settings: &SimSettings,
+    records: &[StepRecord],
+    touchdowns: &[Touchdown],
+    min_normal: f64,
+) -> Vec<ImpactComparison> {
     let plan = reference.impact();
     touchdowns
         .iter()
@@ -339,7 +373,13 @@ pub fn compare_impacts(
         .filter_map(|td| {
             let side = records[td.record.checked_sub(1)?].stance;
             let m = measure_impact(robot, settings, records, td.record, side, min_normal)?;
-            Some(compare_impact(robot, td.half_step, &m, Some(&plan)))
+            Some(compare_impact_with(
+                dynamics,
+                robot,
+                td.half_step,
+                &m,
+                Some(&plan),
+            ))
         })
         .collect()
 }

@@ -17,6 +17,7 @@ pub mod drop;
 pub mod figures;
 pub mod impact;
 pub mod metrics;
+pub mod model_dynamics;
 pub mod output;
 pub mod report;
 pub mod run;
@@ -48,9 +49,29 @@ pub fn replay_and_compare(
     settings: &SimSettings,
     progress: &mut dyn FnMut(usize, f64),
 ) -> Result<Validation, SimError> {
+    replay_and_compare_with(
+        &model_dynamics::ModelDynamics::EXACT,
+        robot,
+        model,
+        reference,
+        settings,
+        progress,
+    )
+}
+
+/// [`replay_and_compare`] with the model side's dynamics given (see [`model_dynamics`]).
+pub fn replay_and_compare_with(
+    dynamics: &model_dynamics::ModelDynamics,
+    robot: &Robot,
+    model: &Robot,
+    reference: &dyn Reference,
+    settings: &SimSettings,
+    progress: &mut dyn FnMut(usize, f64),
+) -> Result<Validation, SimError> {
     let replay = replay(robot, reference, settings, progress)?;
     let min_normal = settings.cop_min_normal_frac * replay.weight;
-    let comparison = compare(
+    let comparison = compare::compare_with(
+        dynamics,
         model,
         reference,
         settings,

@@ -443,7 +443,12 @@ pub fn run_scenario(
         Some(_) => Some(recovery_study(&setup, &result, progress)?),
         None => None,
     };
-    let as_expected = spec.expect.holds(passed);
+    let failed: Vec<&str> = verdicts
+        .iter()
+        .filter(|v| !v.pass)
+        .map(|v| v.metric.as_str())
+        .collect();
+    let as_expected = spec.as_expected(passed, &failed);
     Ok(ScenarioOutcome {
         name: spec.name.clone(),
         description: spec.description.clone(),
@@ -494,6 +499,12 @@ fn drop_scenario(
     let metrics: BTreeMap<_, _> = test.metrics().pairs().into_iter().collect();
     let verdicts = judge(&scn.spec.tolerances, &metrics);
     let passed = test.all_measured() && verdicts.iter().all(|v| v.pass);
+    let failed: Vec<&str> = verdicts
+        .iter()
+        .filter(|v| !v.pass)
+        .map(|v| v.metric.as_str())
+        .collect();
+    let as_expected = scn.spec.as_expected(passed, &failed);
     Ok(ScenarioOutcome {
         name: scn.spec.name.clone(),
         description: scn.spec.description.clone(),
@@ -510,7 +521,7 @@ fn drop_scenario(
         metrics,
         verdicts,
         passed,
-        as_expected: scn.spec.expect.holds(passed),
+        as_expected,
         convergence: None,
         detection: None,
         recovery: None,

@@ -29,6 +29,19 @@ impl Expect {
     }
 }
 
+impl ScenarioFile {
+    /// Whether a run that `passed` (or not), with these `failed` verdicts (metric names), gives
+    /// the expected verdict: [`Expect::holds`], and with `expect_fail` every listed verdict
+    /// among the failed ones.
+    pub fn as_expected(&self, passed: bool, failed: &[&str]) -> bool {
+        self.expect.holds(passed)
+            && self
+                .expect_fail
+                .iter()
+                .all(|m| failed.contains(&m.as_str()))
+    }
+}
+
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ScenarioFile {
@@ -38,6 +51,11 @@ pub struct ScenarioFile {
     /// Robot file, relative to the scenario file; the embedded SPEJBL when absent.
     pub robot: Option<PathBuf>,
     pub expect: Expect,
+    /// With `expect = "fail"`: the verdicts (metric names, each with a tolerance) that must
+    /// fail; the scenario gives its expected verdict only if every one of them fails (others
+    /// may too). Empty: any failing verdict will do.
+    #[serde(default)]
+    pub expect_fail: Vec<String>,
     pub gait: GaitSpec,
     #[serde(default)]
     pub sim: SimSpec,
@@ -253,6 +271,29 @@ fn check_sections(spec: &ScenarioFile) -> Result<(), (String, String)> {
         }
     }
     let known = crate::validate::metrics::metric_names();
+    if !spec.expect_fail.is_empty() && spec.expect != Expect::Fail {
+        return Err((
+            "expect_fail".into(),
+            "only meaningful with expect = \"fail\"".into(),
+        ));
+    }
+    for (k, m) in spec.expect_fail.iter().enumerate() {
+        if !known.iter().any(|x| x == m) {
+            return Err((
+                format!("expect_fail[{k}]"),
+                format!(
+                    "`{m}` is not a metric; the metrics are: {}",
+                    known.join(", ")
+                ),
+            ));
+        }
+        if !spec.tolerances.contains_key(m) {
+            return Err((
+                format!("expect_fail[{k}]"),
+                format!("`{m}` has no tolerance in [tolerances], so no verdict on it can fail"),
+            ));
+        }
+    }
     for (k, v) in &spec.tolerances {
         if !known.iter().any(|m| m == k) {
             return Err((
