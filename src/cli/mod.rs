@@ -50,6 +50,23 @@ pub enum Command {
         #[arg(short, long)]
         output: Option<PathBuf>,
     },
+    /// The robot as MJCF (MuJoCo): free stance foot above a floor, or welded in R0.
+    Mjcf {
+        #[arg(long)]
+        robot: Option<PathBuf>,
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        /// Weld the stance foot to the world in gaitlab's frame R0 (x0 up), no floor: for
+        /// dynamics checks.
+        #[arg(long)]
+        fixed_base: bool,
+        /// Ground friction coefficient μ.
+        #[arg(long, default_value_t = 0.7, allow_hyphen_values = true)]
+        friction: f64,
+        /// MuJoCo's time step (s).
+        #[arg(long, default_value_t = 5e-5, allow_hyphen_values = true)]
+        timestep: f64,
+    },
     /// Import a biped from its URDF: writes a gaitlab robot file.
     Import {
         /// The URDF file.
@@ -412,6 +429,13 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
     match command {
         Command::Model { robot, write } => model::model(&robot, write.as_deref(), quiet)?,
         Command::Urdf { robot, output } => model::urdf(&robot, &output)?,
+        Command::Mjcf {
+            robot,
+            output,
+            fixed_base,
+            friction,
+            timestep,
+        } => model::mjcf(&robot, &output, fixed_base, friction, timestep)?,
         Command::Import {
             urdf,
             right_foot,

@@ -31,6 +31,26 @@ pub fn urdf(path: &Option<PathBuf>, output: &Option<PathBuf>) -> Result<()> {
     emit(output, &gaitlab::robot_file::urdf::to_urdf(&r))
 }
 
+/// `gaitlab mjcf`: the robot as MJCF (MuJoCo).
+pub fn mjcf(
+    path: &Option<PathBuf>,
+    output: &Option<PathBuf>,
+    fixed_base: bool,
+    friction: f64,
+    timestep: f64,
+) -> Result<()> {
+    let opts = gaitlab::robot_file::mjcf::MjcfOptions {
+        fixed_base,
+        friction,
+        timestep,
+        ..Default::default()
+    };
+    opts.validate().map_err(|e| anyhow::anyhow!("--{e}"))?;
+    check_file_output(output, &[path.as_deref()])?;
+    let r = robot(path)?;
+    emit(output, &gaitlab::robot_file::mjcf::to_mjcf(&r, &opts))
+}
+
 /// `gaitlab bench`: the dynamics timed on the robot.
 pub fn bench(path: &Option<PathBuf>, repeats: usize, batch: f64) -> Result<()> {
     let r = robot(path)?;

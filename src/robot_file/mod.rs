@@ -8,6 +8,7 @@
 //! the forward kinematics of the chain being loaded.
 
 mod file;
+pub mod mjcf;
 mod summary;
 pub mod urdf;
 pub mod urdf_import;

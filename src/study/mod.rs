@@ -23,6 +23,7 @@ pub mod points;
 pub mod rng;
 pub mod run_point;
 pub mod schedule;
+pub mod single;
 pub mod summary;
 pub mod table;
 

@@ -126,7 +126,9 @@ pub fn run(
 }
 
 /// The base plan (for a study that plans, or replays the base gait), and that gait.
-fn base_plan(study: &Study) -> Result<(Option<PlanOutcome>, Option<PlannedGait>), StudyError> {
+pub(super) fn base_plan(
+    study: &Study,
+) -> Result<(Option<PlanOutcome>, Option<PlannedGait>), StudyError> {
     let needs = study.action.plans() || study.gait.is_none();
     if !needs {
         return Ok((None, None));
@@ -164,7 +166,7 @@ fn base_plan(study: &Study) -> Result<(Option<PlanOutcome>, Option<PlannedGait>)
 
 /// The start of a point's plan: the nearest feasible plan among the base's and those of the
 /// earlier points of its block (`solved`); ties go to the earlier one, the base first.
-fn warm_start(
+pub(super) fn warm_start(
     study: &Study,
     p: &Point,
     base: Option<[f64; NP]>,

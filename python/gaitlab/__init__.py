@@ -1,0 +1,55 @@
+"""gaitlab from Python: optimal cyclic gaits for a 3D flat-footed biped and their validation.
+
+Thin bindings of the Rust library (no second implementation): every array is a float64
+NumPy array, batched where it matters, and long calls release the GIL.
+
+>>> import gaitlab
+>>> robot = gaitlab.Robot.spejbl()
+>>> tau, wrench, cop = robot.inverse_dynamics(q, dq, ddq)      # N×12 in, N×12 / N×6 / N×2 out
+>>> plan = gaitlab.optimize(robot)                             # gaitlab optimize
+>>> plan.criterion, plan.step_length, plan.speed
+>>> rep = gaitlab.replay(plan, half_steps=10)                  # gaitlab replay (rapier)
+>>> rep.metrics["normal_force_rms_frac_weight"]
+
+`gaitlab.mujoco` (needs `pip install mujoco`) replays a plan in MuJoCo with the same
+controller and judges it with `gaitlab.compare`, the comparison the rapier replay uses.
+
+Errors: `InputError` (a ValueError: bad input, the CLI's exit 2, naming the file or argument,
+the field and the problem) and `SolverError` (the planner's status, `.status`, `.exit_code`,
+`.plan`). Ctrl-C stops a long call with KeyboardInterrupt, writing nothing.
+"""
+
+from ._gaitlab import (  # noqa: F401
+    InputError,
+    Plan,
+    Replay,
+    Robot,
+    SolverError,
+    __version__,
+    compare,
+    optimize,
+    replay,
+    run_point,
+    study_merge,
+    study_points,
+    sweep,
+    validate,
+)
+from ._gaitlab import harness_settings  # noqa: F401
+
+__all__ = [
+    "InputError",
+    "Plan",
+    "Replay",
+    "Robot",
+    "SolverError",
+    "compare",
+    "harness_settings",
+    "optimize",
+    "replay",
+    "run_point",
+    "study_merge",
+    "study_points",
+    "sweep",
+    "validate",
+]

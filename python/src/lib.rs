@@ -1,0 +1,108 @@
+//! Python bindings of gaitlab (module `gaitlab._gaitlab`; the package `gaitlab` re-exports it).
+//!
+//! Thin: every computation is the Rust library's. Arrays are float64 NumPy arrays; long calls
+//! release the GIL and call their progress callback with it re-acquired, checking for signals
+//! there (a KeyboardInterrupt stops the call: the library is unwound out of, nothing is written).
+
+mod arrays;
+mod plan;
+mod records;
+mod robot;
+mod study;
+
+use pyo3::create_exception;
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+
+create_exception!(
+    gaitlab,
+    InputError,
+    PyValueError,
+    "Bad input: the message names the file or argument, the field and the problem (the CLI's exit 2)."
+);
+create_exception!(
+    gaitlab,
+    SolverError,
+    PyRuntimeError,
+    "The planner did not reach a feasible optimum. Attributes: `status` (the CLI's status name), `exit_code` (the CLI's 3–7) and `plan` (the Plan at the solver's last point, or None)."
+);
+
+/// An InputError carrying a message.
+pub(crate) fn input_err(msg: impl std::fmt::Display) -> PyErr {
+    InputError::new_err(msg.to_string())
+}
+
+/// The error chain of a library error, as the CLI prints it ("a: b: c").
+pub(crate) fn chain(e: &dyn std::error::Error) -> String {
+    let mut s = e.to_string();
+    let mut src = e.source();
+    while let Some(c) = src {
+        let t = c.to_string();
+        if !s.contains(&t) {
+            s.push_str(": ");
+            s.push_str(&t);
+        }
+        src = c.source();
+    }
+    s
+}
+
+/// The payload a progress callback unwinds with when Python raised (KeyboardInterrupt, or an
+/// exception of the callback itself).
+pub(crate) struct Raised(pub PyErr);
+
+/// Runs `f` with the GIL released; a [`Raised`] unwind from inside (see [`callback`]) becomes
+/// the Python exception it carries.
+pub(crate) fn detached<T: Send>(py: Python<'_>, f: impl FnOnce() -> T + Send) -> PyResult<T> {
+    let r = py.detach(|| std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)));
+    match r {
+        Ok(v) => Ok(v),
+        Err(payload) => match payload.downcast::<Raised>() {
+            Ok(raised) => Err(raised.0),
+            Err(other) => std::panic::resume_unwind(other),
+        },
+    }
+}
+
+/// Called from inside a detached computation: takes the GIL, checks for signals (Ctrl-C) and
+/// calls the user's callback with the arguments `make` builds. If either raises, the
+/// computation is unwound out of (without the panic hook's message) and [`detached`] returns
+/// the exception.
+pub(crate) fn callback<A>(cb: Option<&Py<PyAny>>, make: impl FnOnce(Python<'_>) -> PyResult<A>)
+where
+    A: for<'py> pyo3::call::PyCallArgs<'py>,
+{
+    let r = Python::attach(|py| -> PyResult<()> {
+        py.check_signals()?;
+        if let Some(cb) = cb {
+            let args = make(py)?;
+            cb.call1(py, args)?;
+        }
+        Ok(())
+    });
+    if let Err(e) = r {
+        std::panic::resume_unwind(Box::new(Raised(e)));
+    }
+}
+
+#[pymodule]
+fn _gaitlab(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add("InputError", py.get_type::<InputError>())?;
+    m.add("SolverError", py.get_type::<SolverError>())?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add_class::<robot::PyRobot>()?;
+    m.add_class::<plan::PyPlan>()?;
+    m.add_class::<plan::PyReplay>()?;
+    m.add_function(wrap_pyfunction!(plan::optimize, m)?)?;
+    m.add_function(wrap_pyfunction!(plan::sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(plan::replay, m)?)?;
+    m.add_function(wrap_pyfunction!(plan::validate, m)?)?;
+    m.add_function(wrap_pyfunction!(plan::harness_settings, m)?)?;
+    m.add_function(wrap_pyfunction!(records::compare, m)?)?;
+    m.add_function(wrap_pyfunction!(study::study_points, m)?)?;
+    m.add_function(wrap_pyfunction!(study::run_point, m)?)?;
+    m.add_function(wrap_pyfunction!(study::study_merge, m)?)?;
+    m.add_function(wrap_pyfunction!(robot::rust_loop_seconds, m)?)?;
+    Ok(())
+}
