@@ -46,11 +46,25 @@ RIGHT, LEFT = 0, 1
 UP = np.array([0.0, 0.0, 1.0])
 
 
+def _cross(a, b):
+    """a × b for 3-vectors (numpy.cross costs ~20× more on tiny arrays)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
 def load_model(robot: "gaitlab.Robot", fixed_base: bool = False, friction: float = 0.7,
-               timestep: float = 5e-5) -> "_mj.MjModel":
-    """The robot's MJCF (`robot.to_mjcf(...)`) compiled by MuJoCo."""
-    return _mj.MjModel.from_xml_string(robot.to_mjcf(fixed_base=fixed_base, friction=friction,
-                                                     timestep=timestep))
+               timestep: float = 5e-5, solref=None, solimp=None, impratio=None) -> "_mj.MjModel":
+    """The robot's MJCF (`robot.to_mjcf(...)`) compiled by MuJoCo; `solref`, `solimp`
+    (MuJoCo's contact softness) and `impratio` (its friction-to-normal impedance ratio)
+    override the export's contact settings when given."""
+    m = _mj.MjModel.from_xml_string(robot.to_mjcf(fixed_base=fixed_base, friction=friction,
+                                                  timestep=timestep))
+    if solref is not None:
+        m.geom_solref[:] = solref
+    if solimp is not None:
+        m.geom_solimp[:, :len(solimp)] = solimp
+    if impratio is not None:
+        m.opt.impratio = impratio
+    return m
 
 
 @dataclass
@@ -67,7 +81,7 @@ class MujocoReplay:
 
 
 class _Walk:
-    def __init__(self, plan, half_steps, dt, friction, progress):
+    def __init__(self, plan, half_steps, dt, friction, progress, contact=None):
         self.plan = plan
         self.robot = plan.robot
         s = gaitlab.harness_settings(plan, half_steps=half_steps, dt=dt, friction=friction)
@@ -101,7 +115,7 @@ class _Walk:
         self.hold_tau, self.hold_w = tau_h, w_h
         self.dq_plus = np.asarray(s["dq_plus"])
 
-        self.m = load_model(self.robot, friction=s["friction"], timestep=self.dt)
+        self.m = load_model(self.robot, friction=s["friction"], timestep=self.dt, **(contact or {}))
         self.d = _mj.MjData(self.m)
         m = self.m
         self.body = [_mj.mj_name2id(m, _mj.mjtObj.mjOBJ_BODY, summ["links"][k]["name"])
@@ -110,7 +124,10 @@ class _Walk:
         self.sole_site = [_mj.mj_name2id(m, _mj.mjtObj.mjOBJ_SITE, n) for n in ("sole0", "sole13")]
         self.foot_geom = [_mj.mj_name2id(m, _mj.mjtObj.mjOBJ_GEOM, n)
                           for n in ("sole0_box", "sole13_box")]
+        self.floor = _mj.mj_name2id(m, _mj.mjtObj.mjOBJ_GEOM, "floor")
         self.total_mass = float(np.sum(m.body_mass))
+        self.inner = np.array(self.body[1:12])  # links 1..11: no foot
+        self._f6 = np.zeros(6)
         # Start: right sole flat at the origin, q(0), q̇(0), the stance foot at rest.
         q0, dq0 = self.ref0["q"], self.ref0["dq"]
         self.d.qpos[7:] = q0
@@ -230,34 +247,39 @@ class _Walk:
     def contacts(self):
         """Each foot's mean ground wrench over the step (about its sole origin, world axes),
         its normal impulse and impulse-weighted contact points, from MuJoCo's contacts."""
-        m, d = self.m, self.d
-        out = []
-        for f in range(2):
-            out.append([np.zeros(3), np.zeros(3), d.site_xpos[self.sole_site[f]].copy(), 0.0,
-                        np.zeros(3), 0])
-        f6 = np.zeros(6)
+        m, d, dt = self.m, self.d, self.dt
+        acc = [[np.zeros(3), np.zeros(3), 0.0, np.zeros(3), 0] for _ in range(2)]  # Σf, Σp×f, Σfn·dt, Σp·fn·dt, n
+        f6 = self._f6
         for i in range(d.ncon):
             c = d.contact[i]
             g1, g2 = c.geom1, c.geom2
-            if g1 in self.foot_geom:
+            if g1 != self.floor and g2 != self.floor:
+                continue
+            if g1 == self.foot_geom[0] or g1 == self.foot_geom[1]:
                 foot, sign = self.foot_geom.index(g1), -1.0
-            elif g2 in self.foot_geom:
+            elif g2 == self.foot_geom[0] or g2 == self.foot_geom[1]:
                 foot, sign = self.foot_geom.index(g2), 1.0
             else:
                 continue
             _mj.mj_contactForce(m, d, i, f6)
-            frame = c.frame.reshape(3, 3)
-            # mj_contactForce: the force geom1 exerts on geom2, in the contact frame.
-            fw = sign * (frame.T @ f6[:3])
-            o = out[foot]
-            p = c.pos.copy()
-            o[0] += fw
-            o[1] += np.cross(p - o[2], fw)
-            imp = f6[0] * self.dt
-            o[3] += imp
-            o[4] += p * imp
+            # mj_contactForce: the force geom1 exerts on geom2, in the contact frame (rows of
+            # `frame`: normal, tangents).
+            fw = sign * (f6[:3] @ c.frame.reshape(3, 3))
+            p = c.pos
+            a = acc[foot]
+            a[0] += fw
+            a[1] += _cross(p, fw)
+            imp = f6[0] * dt
+            a[2] += imp
+            a[3] += p * imp
             if f6[0] > 0:
-                o[5] += 1
+                a[4] += 1
+        out = []
+        for f in range(2):
+            o = d.site_xpos[self.sole_site[f]].copy()
+            sf, spf, imp, pimp, n = acc[f]
+            # Σ (p − o) × f = Σ p × f − o × Σ f
+            out.append([sf, spf - _cross(o, sf), o, imp, pimp, n])
         return out
 
     def landing_within(self, lead):
@@ -271,7 +293,7 @@ class _Walk:
         com = self.d.xipos[b]
         for c in self.corners:
             p = pos + rot @ c
-            vp = v + np.cross(w, p - com)
+            vp = v + _cross(w, p - com)
             if p @ UP + min(vp @ UP, 0.0) * lead <= 0.0:
                 return True
         return False
@@ -285,11 +307,10 @@ class _Walk:
         c = float((d.xmat[pelvis].reshape(3, 3) @ self.pelvis_axis) @ UP)
         if c < self.cos_tilt:
             return f"pelvis tilted {math.degrees(math.acos(max(-1, min(1, c)))):.1f}°"
-        for k in range(1, 12):
-            b = self.body[k]
-            low = min(float(d.xpos[b] @ UP), float(d.xipos[b] @ UP))
-            if low < s["fall_clearance"]:
-                return f"link {k} touched the ground ({low * 1e3:.1f} mm)"
+        low = np.minimum(d.xpos[self.inner, 2], d.xipos[self.inner, 2])
+        k = int(np.argmin(low))
+        if low[k] < s["fall_clearance"]:
+            return f"link {k + 1} touched the ground ({low[k] * 1e3:.1f} mm)"
         return None
 
     def update_control(self, r):
@@ -432,15 +453,17 @@ class _Records:
 
 def replay(plan: "gaitlab.Plan", half_steps: int = 10, dt: float = 5e-5,
            friction: Optional[float] = None,
-           progress: Optional[Callable[[int, float], None]] = None) -> MujocoReplay:
+           progress: Optional[Callable[[int, float], None]] = None,
+           contact: Optional[dict] = None) -> MujocoReplay:
     """Replays `plan` in MuJoCo for `half_steps` half steps at time step `dt` (s) with the
     harness's controller and passive impact windows, and judges the records with
     `gaitlab.compare` (gaitlab's comparison, the one rapier's replay goes through).
-    progress(half_step, t_half) every 10 ms of simulated time."""
+    progress(half_step, t_half) every 10 ms of simulated time. `contact`: `load_model`'s
+    solref / solimp / impratio overrides."""
     import time
 
     t0 = time.perf_counter()
-    w = _Walk(plan, half_steps, dt, friction, progress)
+    w = _Walk(plan, half_steps, dt, friction, progress, contact)
     reason = w.run()
     records = w.rec.done(w.dt, w.touchdowns)
     metrics = gaitlab.compare(plan, records, half_steps=half_steps)

@@ -48,30 +48,41 @@ pub(crate) fn chain(e: &dyn std::error::Error) -> String {
 }
 
 /// The payload a progress callback unwinds with when Python raised (KeyboardInterrupt, or an
-/// exception of the callback itself).
-pub(crate) struct Raised(pub PyErr);
+/// exception of the callback itself); the exception waits in [`PENDING`] (a library worker
+/// thread may be the one that unwinds, and `std::thread::scope` replaces its payload).
+pub(crate) struct Raised;
 
-/// Runs `f` with the GIL released; a [`Raised`] unwind from inside (see [`callback`]) becomes
-/// the Python exception it carries.
+/// The exception raised inside a detached computation, for [`detached`] to return.
+static PENDING: std::sync::Mutex<Option<PyErr>> = std::sync::Mutex::new(None);
+
+fn pending() -> std::sync::MutexGuard<'static, Option<PyErr>> {
+    PENDING.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// Runs `f` with the GIL released; an unwind from inside after a Python exception (see
+/// [`callback`]) becomes that exception.
 pub(crate) fn detached<T: Send>(py: Python<'_>, f: impl FnOnce() -> T + Send) -> PyResult<T> {
     let r = py.detach(|| std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)));
     match r {
         Ok(v) => Ok(v),
-        Err(payload) => match payload.downcast::<Raised>() {
-            Ok(raised) => Err(raised.0),
-            Err(other) => std::panic::resume_unwind(other),
+        Err(payload) => match pending().take() {
+            Some(e) => Err(e),
+            None => std::panic::resume_unwind(payload),
         },
     }
 }
 
 /// Called from inside a detached computation: takes the GIL, checks for signals (Ctrl-C) and
-/// calls the user's callback with the arguments `make` builds. If either raises, the
-/// computation is unwound out of (without the panic hook's message) and [`detached`] returns
-/// the exception.
+/// calls the user's callback with the arguments `make` builds. If either raises (or another
+/// thread of the computation already did), the computation is unwound out of — without the
+/// panic hook's message on this thread — and [`detached`] returns the exception.
 pub(crate) fn callback<A>(cb: Option<&Py<PyAny>>, make: impl FnOnce(Python<'_>) -> PyResult<A>)
 where
     A: for<'py> pyo3::call::PyCallArgs<'py>,
 {
+    if pending().is_some() {
+        std::panic::resume_unwind(Box::new(Raised));
+    }
     let r = Python::attach(|py| -> PyResult<()> {
         py.check_signals()?;
         if let Some(cb) = cb {
@@ -81,7 +92,8 @@ where
         Ok(())
     });
     if let Err(e) = r {
-        std::panic::resume_unwind(Box::new(Raised(e)));
+        pending().get_or_insert(e);
+        std::panic::resume_unwind(Box::new(Raised));
     }
 }
 

@@ -96,6 +96,10 @@ def test_walking_mjcf_has_a_floor_free_base_and_the_sole_boxes():
     # Only the soles collide.
     colliding = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) for g in range(m.ngeom) if m.geom_contype[g]]
     assert sorted(colliding) == ["floor", "sole0_box", "sole13_box"]
+    # … with the floor, not with each other.
+    g = {n: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, n) for n in colliding}
+    hit = lambda a, b: bool(m.geom_contype[g[a]] & m.geom_conaffinity[g[b]] or m.geom_contype[g[b]] & m.geom_conaffinity[g[a]])  # noqa: E731
+    assert hit("floor", "sole0_box") and hit("floor", "sole13_box") and not hit("sole0_box", "sole13_box")
     # Standing on the right sole (q = 0 holds the left foot in the air): the floor carries the
     # weight after settling.
     with pytest.raises(gaitlab.InputError, match="friction"):

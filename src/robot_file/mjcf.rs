@@ -12,7 +12,8 @@
 //!   damping (a controller sets damping as it needs).
 //! * Sites `sole0` (R0 on link 0) and `sole13` (R13 on link 12); each foot has its sole box
 //!   (width × length × plate thickness, the plate above the sole plane), the only geometry that
-//!   collides: with the floor plane, friction μ.
+//!   collides, with the floor plane only (not with each other: rapier's feet do not either),
+//!   friction μ.
 //! * `fixed_base`: link 0 welded to the world with R0 as the world frame and gravity
 //!   (−g, 0, 0) — gaitlab's own frame, for dynamics checks — and no floor. Otherwise link 0
 //!   gets a free joint and its sole lies at the origin of a z-up world (R0's x up → world z,
@@ -117,7 +118,7 @@ pub fn to_mjcf(robot: &Robot, o: &MjcfOptions) -> String {
     if !o.fixed_base {
         let _ = writeln!(
             s,
-            r#"    <geom name="floor" type="plane" size="0 0 1" contype="1" conaffinity="1"/>"#
+            r#"    <geom name="floor" type="plane" size="0 0 1" contype="1" conaffinity="2"/>"#
         );
     }
     let nl = robot.links.len();
@@ -232,7 +233,7 @@ fn foot(
     let centre = pos + rot * Vector3::new(side * 0.5 * ft.thickness, ft.center[0], ft.center[1]);
     let _ = writeln!(
         s,
-        r#"{indent}<geom name="{name}" type="box" size="{} {} {}" pos="{}" quat="{}" contype="1" conaffinity="1"/>"#,
+        r#"{indent}<geom name="{name}" type="box" size="{} {} {}" pos="{}" quat="{}" contype="2" conaffinity="1"/>"#,
         num(0.5 * ft.thickness),
         num(0.5 * ft.width),
         num(0.5 * ft.length),
