@@ -131,7 +131,7 @@ pub fn run(
 /// The base plan (for a study that plans, or replays the base gait), that gait and the plan's
 /// refinement rows.
 #[allow(clippy::type_complexity)]
-fn base_plan(
+pub(super) fn base_plan(
     study: &Study,
 ) -> Result<
     (
@@ -179,7 +179,7 @@ fn base_plan(
 /// The start of a point's plan: the nearest feasible plan among the base's and those of the
 /// earlier points of its block (`solved`), its parameters and refinement rows; ties go to the
 /// earlier one, the base first.
-fn warm_start(
+pub(super) fn warm_start(
     study: &Study,
     p: &Point,
     base: Option<&([f64; NP], Refinements)>,
