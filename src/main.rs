@@ -10,6 +10,25 @@ macro_rules! eprintln {
     }};
 }
 
+/// Standard output shares standard error's pipe (`2>&1`) and that pipe's reader is gone: the
+/// SIGPIPE handler has pointed both at /dev/null and the write that failed is ignored, as
+/// [`eprintln!`]'s. (Standard output gone alone never returns here: the handler ends the
+/// process quietly first.)
+macro_rules! print {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = write!(std::io::stdout(), $($t)*);
+    }};
+}
+
+/// As [`print!`], with a newline.
+macro_rules! println {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($t)*);
+    }};
+}
+
 mod cli;
 
 use clap::Parser;

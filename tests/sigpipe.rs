@@ -86,6 +86,20 @@ fn both_streams_into_one_closed_pipe_do_not_end_the_run() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// `gaitlab model 2>&1 | head` with the reader gone: the first (and only) write that fails is
+/// standard output's. Exit 0, not std's panic on a failed print (101).
+#[test]
+fn standard_output_first_into_a_shared_closed_pipe_does_not_end_the_run() {
+    let w = closed_pipe();
+    let out = Command::new(env!("CARGO_BIN_EXE_gaitlab"))
+        .arg("model")
+        .stdout(w.try_clone().unwrap())
+        .stderr(w)
+        .status()
+        .unwrap();
+    assert_eq!(out.code(), Some(0), "{out:?} (signal {:?})", out.signal());
+}
+
 /// `gaitlab model | head` with the reader gone: ended by SIGPIPE, quietly (no panic message).
 #[test]
 fn a_closed_standard_output_ends_the_run_quietly() {
