@@ -526,3 +526,145 @@ fn option_values_out_of_range_name_the_option() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn ts_bounds_outside_the_planners_range_are_refused() {
+    let dir = scratch("ts-bounds");
+    for b in ["0.01:100", "0.01:1", "0.3:6"] {
+        bad(
+            &dir,
+            &["optimize", "--ts", "free", "--ts-bounds", b, "-o", "g"],
+            &["--ts-bounds", b, "[0.05, 5]"],
+        );
+    }
+    assert!(entries(&dir).is_empty(), "nothing written");
+}
+
+#[test]
+fn a_robot_lighter_than_a_gram_per_link_is_refused() {
+    let dir = scratch("light");
+    assert!(run(&dir, &["model", "--write", "r.toml"]).status.success());
+    let text = std::fs::read_to_string(dir.join("r.toml")).unwrap();
+    let light: String = text
+        .lines()
+        .map(|l| {
+            if l.starts_with("mass = ") {
+                "mass = 1e-9".to_string()
+            } else {
+                l.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    assert_eq!(light.matches("mass = 1e-9").count(), 13, "{light}");
+    std::fs::write(dir.join("light.toml"), light).unwrap();
+    let started = std::time::Instant::now();
+    bad(
+        &dir,
+        &["optimize", "--robot", "light.toml", "-o", "g"],
+        &[
+            "light.toml",
+            "link[0] (right_foot).mass",
+            "1e-9 kg",
+            "lighter than",
+            "0.001 kg",
+        ],
+    );
+    // Refused while loading, not after the solver's 300 iterations (33 s).
+    assert!(started.elapsed() < std::time::Duration::from_secs(2));
+    assert_eq!(entries(&dir), ["light.toml", "r.toml"]);
+}
+
+#[test]
+fn a_start_from_another_robots_gait_is_said() {
+    let dir = scratch("from-other");
+    gait_dir(&dir, "g");
+    assert!(run(&dir, &["model", "--write", "r.toml"]).status.success());
+    let text = std::fs::read_to_string(dir.join("r.toml")).unwrap();
+    // The same robot with a torso 3 % heavier.
+    let torso = text.find("name = \"torso\"").expect("a torso link");
+    let at = torso + text[torso..].find("mass = ").unwrap() + "mass = ".len();
+    let end = at + text[at..].find([' ', '\n']).unwrap();
+    let mass: f64 = text[at..end].trim().parse().unwrap();
+    let heavier = format!("{}{}{}", &text[..at], mass * 1.03, &text[end..]);
+    std::fs::write(dir.join("heavy.toml"), heavier).unwrap();
+    let from = |robot: Option<&str>| {
+        let mut args = vec![
+            "optimize",
+            "--refinement-rounds",
+            "0",
+            "--from",
+            "g",
+            "-o",
+            "o",
+        ];
+        if let Some(r) = robot {
+            args.extend(["--robot", r]);
+        }
+        let out = run(&dir, &args);
+        String::from_utf8_lossy(&out.stderr).to_string()
+    };
+    let same = from(None);
+    assert!(!same.contains("another robot"), "{same}");
+    let other = from(Some("heavy.toml"));
+    assert!(
+        other.contains("warning: --from g: the start comes from another robot"),
+        "{other}"
+    );
+}
+
+#[test]
+fn a_random_study_without_a_seed_says_which_it_used() {
+    let dir = scratch("seed");
+    std::fs::write(
+        dir.join("s.toml"),
+        "name = \"s\"\naction = \"plan\"\ndesign = \"random\"\nsamples = 1\n[[vary]]\n\
+         path = \"link.torso.mass\"\nscale = { uniform = [0.99, 1.01] }\n",
+    )
+    .unwrap();
+    let out = gaitlab()
+        .current_dir(&dir)
+        .args(["study", "s.toml", "-o", "out"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{err}");
+    assert!(
+        err.contains("seed 0 (the default: the study file gives no `seed`)"),
+        "{err}"
+    );
+    let summary = std::fs::read_to_string(dir.join("out/summary.md")).unwrap();
+    assert!(summary.contains("(random, seed 0, plan)"), "{summary}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("out/study.json")).unwrap())
+            .unwrap();
+    assert_eq!(json["seed"], 0);
+}
+
+#[test]
+fn checking_many_study_points_shows_progress_and_names_the_first_bad_point() {
+    let dir = scratch("many-points");
+    // 2·10⁴ points (a few seconds of checking): the check reports its progress; the bad point
+    // (a torso of a microgram at index 12345) stops it, named by its index.
+    let mut values: Vec<String> = (0..20_000).map(|_| "1.0".to_string()).collect();
+    values[12_345] = "1e-9".into();
+    std::fs::write(
+        dir.join("s.toml"),
+        format!(
+            "name = \"s\"\naction = \"plan\"\n[[vary]]\npath = \"link.torso.mass\"\n\
+             scale = [{}]\n",
+            values.join(", ")
+        ),
+    )
+    .unwrap();
+    let out = gaitlab()
+        .current_dir(&dir)
+        .args(["study", "s.toml", "-o", "out"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("at point 12345"), "{err}");
+    assert!(err.contains("checking the points of s.toml: "), "{err}");
+    assert_eq!(entries(&dir), ["s.toml"]);
+}

@@ -67,3 +67,144 @@ fn a_baseline_shows_every_change_and_flags_the_worse_ones() {
     assert!(String::from_utf8_lossy(&bad.stderr).contains("baseline.json"));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+fn scenario(dir: &Path, name: &str) {
+    std::fs::write(
+        dir.join(format!("{name}.toml")),
+        format!(
+            "name = \"{name}\"\nexpect = \"pass\"\n[gait]\nts = 0.58\n[sim]\nhalf_steps = 2\n\
+             [tolerances]\ntracking_rms_rad = 1.0\n"
+        ),
+    )
+    .unwrap();
+}
+
+fn scratch(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("gaitlab-baseline-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn run(dir: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_gaitlab"))
+        .current_dir(dir)
+        .arg("-q")
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn save_baseline_into_a_file_is_refused_before_the_work() {
+    let dir = scratch("save-file");
+    scenario(&dir, "one");
+    std::fs::write(dir.join("F"), "mine").unwrap();
+    let started = std::time::Instant::now();
+    let out = run(
+        &dir,
+        &["validate", "one.toml", "-o", "out", "--save-baseline", "F"],
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("F/baseline.json") && err.contains("F is an existing file"),
+        "{err}"
+    );
+    // Nothing ran (a plan and a replay take seconds) and nothing was written.
+    assert!(started.elapsed() < std::time::Duration::from_secs(1));
+    assert!(!dir.join("out").exists());
+    assert_eq!(std::fs::read_to_string(dir.join("F")).unwrap(), "mine");
+    // A baseline.json that is not a baseline is not overwritten either.
+    std::fs::create_dir(dir.join("b")).unwrap();
+    std::fs::write(dir.join("b/baseline.json"), "my notes").unwrap();
+    let out = run(
+        &dir,
+        &["validate", "one.toml", "-o", "out", "--save-baseline", "b"],
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("b/baseline.json") && err.contains("not a gaitlab baseline"),
+        "{err}"
+    );
+    assert!(!dir.join("out").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_baseline_must_hold_the_scenarios_run() {
+    let dir = scratch("missing");
+    scenario(&dir, "one");
+    scenario(&dir, "two");
+    // A baseline of another scenario only: nothing to compare, refused before the work.
+    std::fs::create_dir(dir.join("other")).unwrap();
+    std::fs::write(
+        dir.join("other/baseline.json"),
+        "{\"gaitlab\": \"0.1.0\", \"scenarios\": {\"three\": {\"cop_rms_mm\": 1.0}}}",
+    )
+    .unwrap();
+    let out = run(
+        &dir,
+        &["validate", "one.toml", "-o", "out", "--baseline", "other"],
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("holds none of the scenarios run (one)") && err.contains("three"),
+        "{err}"
+    );
+    assert!(!dir.join("out").exists());
+    // A baseline of `one` used for `one` and `two`: `one` compared (unchanged), `two` listed as
+    // not compared, exit 1.
+    let saved = run(
+        &dir,
+        &[
+            "validate",
+            "one.toml",
+            "-o",
+            "out",
+            "--save-baseline",
+            "base",
+        ],
+    );
+    assert_eq!(saved.status.code(), Some(0));
+    let out = run(
+        &dir,
+        &[
+            "validate",
+            "one.toml",
+            "two.toml",
+            "-o",
+            "out",
+            "--baseline",
+            "base",
+        ],
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(1), "{text}");
+    assert!(text.contains("no metric worse"), "{text}");
+    assert!(
+        text.contains("not in the baseline (not compared): two"),
+        "{text}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn worse_by_needs_a_baseline() {
+    let dir = scratch("worse-by");
+    scenario(&dir, "one");
+    let out = run(
+        &dir,
+        &["validate", "one.toml", "-o", "out", "--worse-by", "0.2"],
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("--worse-by") && err.contains("--baseline"),
+        "{err}"
+    );
+    assert!(!dir.join("out").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}

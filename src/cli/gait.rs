@@ -85,12 +85,26 @@ pub fn optimize(
 ) -> Result<ExitCode> {
     let r = robot(path)?;
     let (settings, ts_bounds) = plan_settings(&r, planner)?;
+    let start = from.map(start_params).transpose()?;
+    // A start planned for another robot is allowed (a warm start from a similar design), but
+    // said: its parameters are that robot's joint angles and rates.
+    if let (Some(f), Some((_, Some(other)))) = (from, &start) {
+        if *other != r {
+            eprintln!(
+                "warning: --from {}: the start comes from another robot ({}, not the {} planned here: {}); its parameters are that robot's",
+                f.display(),
+                other.name,
+                r.name,
+                robot_difference(other, &r)
+            );
+        }
+    }
     let req = PlanRequest {
         settings,
         ts_bounds,
         speed,
         refinement_rounds,
-        start: from.map(start_params).transpose()?,
+        start: start.map(|(p, _)| p),
         ..PlanRequest::for_robot(&r)
     };
     let mut inputs: Vec<&Path> = path.iter().map(|p| p.as_path()).collect();
@@ -109,6 +123,17 @@ pub fn optimize(
     let files = committed(out, files)?;
     progress.line(&format!("wrote {}", file_list(&files)));
     Ok(code)
+}
+
+/// What first differs between two robots: the name, a link's mass, or "geometry or limits".
+fn robot_difference(a: &Robot, b: &Robot) -> String {
+    if a.name != b.name {
+        return format!("named {} and {}", a.name, b.name);
+    }
+    match a.links.iter().zip(&b.links).position(|(x, y)| x != y) {
+        Some(k) => format!("link {k} differs"),
+        None => "their joints, feet or gravity differ".into(),
+    }
 }
 
 /// Plans, writes the gait directory and its figures into `output` (a temporary directory the

@@ -207,9 +207,10 @@ pub enum Command {
         /// those worse by more than --worse-by.
         #[arg(long, value_name = "DIR")]
         baseline: Option<PathBuf>,
-        /// Relative amount by which a metric may get worse against --baseline (0.1 = 10 %).
-        #[arg(long, default_value_t = gaitlab::validate::baseline::DEFAULT_WORSE_BY, allow_hyphen_values = true, value_parser = parse_fraction)]
-        worse_by: f64,
+        /// Relative amount by which a metric may get worse against --baseline (0.1 = 10 %;
+        /// default 0.1). Only with --baseline.
+        #[arg(long, requires = "baseline", allow_hyphen_values = true, value_parser = parse_fraction)]
+        worse_by: Option<f64>,
     },
     /// Run a study (plans and replays over a grid, one value at a time, or seeded samples);
     /// `study merge DIR...` combines shard outputs.
@@ -523,7 +524,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             let baselines = validate::Baselines {
                 save: save_baseline,
                 compare: baseline,
-                worse_by,
+                worse_by: worse_by.unwrap_or(gaitlab::validate::baseline::DEFAULT_WORSE_BY),
             };
             return validate::validate(&scenarios, &output, &baselines, quiet);
         }
@@ -597,7 +598,15 @@ fn plan_settings(robot: &Robot, args: &PlannerArgs) -> Result<(GaitSettings, Opt
             let num = |s: &str| s.trim().parse::<f64>().ok().filter(|v| v.is_finite());
             match (parts.as_slice(), parts.len()) {
                 ([a, b], 2) => match (num(a), num(b)) {
-                    (Some(a), Some(b)) if a > 0.0 && a < b => Some((a, b)),
+                    (Some(a), Some(b)) if a > 0.0 && a < b => {
+                        let (t0, t1) = gaitlab::gait::TS_RANGE;
+                        if a < t0 || b > t1 {
+                            anyhow::bail!(
+                                "--ts-bounds `{text}`: the planner's half-step duration T_s is in [{t0}, {t1}] s; give bounds within it"
+                            );
+                        }
+                        Some((a, b))
+                    }
                     _ => anyhow::bail!(
                         "--ts-bounds `{text}`: need LOWER:UPPER with 0 < LOWER < UPPER (s)"
                     ),
@@ -702,12 +711,14 @@ fn read(path: &Path) -> Result<String> {
     std::fs::read_to_string(path).with_context(|| format!("{}: cannot read", path.display()))
 }
 
-/// Parameters from a TOML parameter file or a gait directory / gait.json.
-fn start_params(path: &Path) -> Result<[f64; NP]> {
+/// Parameters from a TOML parameter file or a gait directory / gait.json, and, for a gait,
+/// the robot it was planned for.
+fn start_params(path: &Path) -> Result<([f64; NP], Option<Robot>)> {
     if path.is_dir() || path.extension().is_some_and(|e| e == "json") {
-        Ok(gaitlab::gait::file::read_gait(path)?.1)
+        let (_, p, robot) = gaitlab::gait::file::read_gait(path)?;
+        Ok((p, Some(robot)))
     } else {
-        Ok(ParamFile::load(path)?)
+        Ok((ParamFile::load(path)?, None))
     }
 }
 

@@ -10,7 +10,7 @@ use gaitlab::plan::reference::PlannedGait;
 use gaitlab::plan::PlanRequest;
 use gaitlab::report::{write_index, write_scenario_pages, write_site, GaitRun, ScenarioRun, Site};
 use gaitlab::sim::SimSettings;
-use gaitlab::validate::baseline::{change_table, Baseline};
+use gaitlab::validate::baseline::{change_table, Baseline, BASELINE_FILE};
 use gaitlab::validate::replay_and_compare;
 use gaitlab::validate::report::{verdict_table, write_report};
 use gaitlab::validate::run::{check_inputs, run_scenario, PlanCache, PlanSpec};
@@ -50,6 +50,48 @@ pub fn validate(
         .map(Baseline::load)
         .transpose()?;
     check_unique_names(&loaded)?;
+    // The baseline to write is checked before the work too: a location that cannot take it,
+    // or a baseline.json there that is not a gaitlab baseline (gaitlab overwrites only its own).
+    if let Some(dir) = &baselines.save {
+        let file = dir.join(BASELINE_FILE);
+        gaitlab::io::check_output_file(&file)?;
+        if file.exists() && !super::force() && Baseline::load(&file).is_err() {
+            anyhow::bail!(
+                "{}: --save-baseline would overwrite this file, which is not a gaitlab baseline: \
+                 choose another directory, or pass --force to overwrite it",
+                file.display()
+            );
+        }
+    }
+    // Against a baseline: the scenarios it does not hold are listed now; with none of them
+    // there is nothing to compare (bad input).
+    let mut not_in_baseline = Vec::new();
+    if let (Some(old), Some(dir)) = (&old, &baselines.compare) {
+        not_in_baseline = loaded
+            .iter()
+            .map(|s| s.spec.name.clone())
+            .filter(|n| !old.scenarios.contains_key(n))
+            .collect();
+        if not_in_baseline.len() == loaded.len() {
+            anyhow::bail!(
+                "{}: the baseline holds none of the scenarios run ({}); it holds: {}",
+                dir.display(),
+                not_in_baseline.join(", "),
+                if old.scenarios.is_empty() {
+                    "no scenario".to_string()
+                } else {
+                    old.scenarios.keys().cloned().collect::<Vec<_>>().join(", ")
+                }
+            );
+        }
+        if !not_in_baseline.is_empty() && !quiet {
+            eprintln!(
+                "note: the baseline {} holds no scenario {}: not compared (exit status 1)",
+                dir.display(),
+                not_in_baseline.join(", ")
+            );
+        }
+    }
     // The root's index.html and summary.md overwrite only files gaitlab wrote.
     gaitlab::io::check_shared_files(output, &ROOT_FILES, super::force())?;
     // Every input and every report location is checked before the first simulation; the
@@ -188,12 +230,20 @@ pub fn validate(
                 )
             }
         );
+        if !not_in_baseline.is_empty() {
+            println!(
+                "not in the baseline (not compared): {}",
+                not_in_baseline.join(", ")
+            );
+        }
     }
-    Ok(if unexpected.is_empty() && worse.is_empty() {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::from(1)
-    })
+    Ok(
+        if unexpected.is_empty() && worse.is_empty() && not_in_baseline.is_empty() {
+            ExitCode::SUCCESS
+        } else {
+            ExitCode::from(1)
+        },
+    )
 }
 
 /// `gaitlab replay`: a gait directory replayed in rapier and compared with the model.

@@ -63,6 +63,10 @@ pub struct LinkFile {
 /// Largest |length| accepted in a robot file (m): DH offsets, foot dimensions, centres of mass.
 /// A walking robot is metres, not kilometres; beyond this the kinematics lose their precision.
 pub const MAX_LENGTH: f64 = 10.0;
+/// Smallest mass of one link (kg): a gram. The lightest SPEJBL link weighs 55.8 g; a link that
+/// carries a joint's bearing and a motor shaft weighs more than a gram. Below it the torques and
+/// J (∝ mass²) fall to round-off size and the planner stalls instead of converging.
+pub const MIN_MASS: f64 = 1e-3;
 /// Largest mass of one link (kg).
 pub const MAX_MASS: f64 = 1e4;
 /// Largest |inertia entry| (kg·m²).
@@ -304,6 +308,14 @@ impl RobotFile {
         for (k, lf) in self.link.iter().enumerate() {
             let field = format!("link[{k}] ({})", lf.name);
             let mass = c.positive_bounded(&format!("{field}.mass"), lf.mass, MAX_MASS, "kg")?;
+            if mass < MIN_MASS {
+                return Err(c.err(
+                    &format!("{field}.mass"),
+                    format!(
+                        "{mass:e} kg is lighter than a link can be ({MIN_MASS} kg, a gram: a link carries at least a joint's bearing); such a robot's torques vanish and the planner cannot converge"
+                    ),
+                ));
+            }
             for (i, v) in lf.com.iter().enumerate() {
                 c.bounded(&format!("{field}.com[{i}]"), *v, MAX_LENGTH, "m")?;
             }
