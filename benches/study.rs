@@ -1,9 +1,9 @@
 //! One study point, planned and replayed: the SPEJBL sole at 90 % of its size, warm-started from
-//! the base plan and its refinement rows (as the study's scheduler would), then ten half steps
-//! in rapier; and the plan alone, and the replay alone.
+//! the base plan (as the study's scheduler would), then ten half steps in rapier; and the plan
+//! alone, and the replay alone.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use gaitlab::study::run_point::{plan_point, replay_point, run_point, Warm, WarmStart};
+use gaitlab::study::run_point::{plan_point, replay_point, run_point, WarmStart};
 use gaitlab::study::Study;
 use std::hint::black_box;
 use std::path::Path;
@@ -25,12 +25,7 @@ fn bench(c: &mut Criterion) {
     let mut base_built = base.clone();
     base_built.robot = study.base_robot.clone();
     let (_, base_plan) = plan_point(&study, &base_built, None).unwrap();
-    let warm = Warm {
-        from: WarmStart::Base,
-        params: base_plan.evaluation.params,
-        refinement: base_plan.refinements(),
-    };
-    let warm = Some(&warm);
+    let warm = Some((WarmStart::Base, base_plan.evaluation.params));
     let (_, plan) = plan_point(&study, &base, warm).unwrap();
     let gait = gaitlab::plan::reference::PlannedGait::from_plan(&base.robot, &plan);
     let mut g = c.benchmark_group("study");

@@ -13,7 +13,7 @@ use crate::kinematics::size::Size;
 use crate::model::{Robot, NJ};
 use crate::plan::reference::PlannedGait;
 use crate::plan::sweep::active_families;
-use crate::plan::{optimize, Plan, PlanError, PlanRequest, Refinements};
+use crate::plan::{optimize, Plan, PlanError, PlanRequest};
 use crate::robot_file::ModelError;
 use crate::validate::replay_and_compare;
 use crate::validate::run::{
@@ -45,15 +45,6 @@ impl std::fmt::Display for WarmStart {
     }
 }
 
-/// A warm start: where it comes from, that plan's parameters and its refinement rows
-/// ([`Plan::refinements`]), which the point's plan starts with.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Warm {
-    pub from: WarmStart,
-    pub params: [f64; NP],
-    pub refinement: Refinements,
-}
-
 /// What a plan gave.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PlanOutcome {
@@ -69,8 +60,8 @@ pub struct PlanOutcome {
     /// The worst path-constraint value of the dense check between the grid points.
     pub dense_max_violation: Option<f64>,
     /// SQP iterations, over all refinement rounds, and those of the rounds after the first
-    /// solve (a warm start carries the parameters and the dense-check refinement rows of the
-    /// plan it comes from, [`Warm`], so a point near it rarely needs another round).
+    /// solve (the warm start carries the parameters, not the refinement rows: each point finds
+    /// its own).
     pub iterations: usize,
     pub refinement_iterations: usize,
     pub warm_start: WarmStart,
@@ -296,19 +287,18 @@ pub fn push_vector(p: &PushSpec, seed: u64, index: usize) -> [f64; NJ] {
 pub fn plan_point(
     study: &Study,
     built: &Built,
-    start: Option<&Warm>,
+    start: Option<(WarmStart, [f64; NP])>,
 ) -> Result<(PlanOutcome, Plan), PlanError> {
     let t = std::time::Instant::now();
     let mut req = PlanRequest {
         settings: built.settings.clone(),
         speed: built.speed,
-        start: start.map(|s| s.params),
-        refinement: start.map(|s| s.refinement.clone()).unwrap_or_default(),
+        start: start.map(|s| s.1),
         ..PlanRequest::default()
     };
     req.sqp.max_iter = study.max_iter;
     req.sqp.time_limit = f64::INFINITY; // an iteration cap only: reproducible
-    let from = start.map_or(WarmStart::InitialGuess, |s| s.from);
+    let from = start.map_or(WarmStart::InitialGuess, |s| s.0);
     let first = optimize(&built.robot, &req, &mut |_| {});
     let warm = match (start, first) {
         (None, r) => return r.map(|plan| (outcome(&plan, from, None, t), plan)),
@@ -326,7 +316,6 @@ pub fn plan_point(
         Err(e) => e.to_string(),
     });
     req.start = None;
-    req.refinement = Refinements::default();
     let cold = optimize(&built.robot, &req, &mut |_| {});
     match (cold, warm.ok()) {
         (Ok(c), Some(w)) if !is_feasible(&c) => Ok((outcome(&w, from, warm_status, t), w)),
@@ -472,9 +461,9 @@ pub fn replay_point(
 pub fn run_point(
     study: &Study,
     point: &Point,
-    start: Option<&Warm>,
+    start: Option<(WarmStart, [f64; NP])>,
     given: Option<&PlannedGait>,
-) -> (PointResult, Option<([f64; NP], Refinements)>) {
+) -> (PointResult, Option<[f64; NP]>) {
     let t = std::time::Instant::now();
     let mut r = PointResult {
         index: point.index,
@@ -501,7 +490,7 @@ pub fn run_point(
         match plan_point(study, &built, start) {
             Ok((o, plan)) => {
                 if o.feasible {
-                    solved = Some((plan.evaluation.params, plan.refinements()));
+                    solved = Some(plan.evaluation.params);
                     gait = Some(PlannedGait::from_plan(&built.robot, &plan));
                 }
                 r.plan = Some(o);

@@ -11,11 +11,10 @@
 use super::apply::Value;
 use super::file::Study;
 use super::points::{distance, Point, Shard};
-use super::run_point::{plan_point, run_point, PlanOutcome, PointResult, Warm, WarmStart};
+use super::run_point::{plan_point, run_point, PlanOutcome, PointResult, WarmStart};
 use super::StudyError;
 use crate::gait::NP;
 use crate::plan::reference::PlannedGait;
-use crate::plan::Refinements;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
@@ -56,13 +55,11 @@ pub fn run(
 ) -> Result<StudyRun, StudyError> {
     let t0 = Instant::now();
     progress(StudyProgress::Base);
-    let (base, base_gait, base_rows) = base_plan(study)?;
-    let warm_base = base.as_ref().filter(|b| b.feasible).map(|b| {
-        (
-            std::array::from_fn::<f64, NP, _>(|k| b.params[k]),
-            base_rows.unwrap_or_default(),
-        )
-    });
+    let (base, base_gait) = base_plan(study)?;
+    let warm_base = base
+        .as_ref()
+        .filter(|b| b.feasible)
+        .map(|b| std::array::from_fn::<f64, NP, _>(|k| b.params[k]));
     // A `validate` study replays its gait (or the base plan) on every point.
     let given = if study.action.plans() {
         None
@@ -88,12 +85,12 @@ pub fn run(
     let worker = || loop {
         let b = next.fetch_add(1, Ordering::Relaxed);
         let Some(block) = blocks.get(b) else { break };
-        let mut solved: Vec<(usize, &[Value], [f64; NP], Refinements)> = Vec::new();
+        let mut solved: Vec<(usize, &[Value], [f64; NP])> = Vec::new();
         for p in block {
-            let start = warm_start(study, p, warm_base.as_ref(), &solved);
-            let (r, params) = run_point(study, p, start.as_ref(), given.as_ref());
-            if let Some((x, rows)) = params {
-                solved.push((p.index, &p.values, x, rows));
+            let start = warm_start(study, p, warm_base, &solved);
+            let (r, params) = run_point(study, p, start, given.as_ref());
+            if let Some(x) = params {
+                solved.push((p.index, &p.values, x));
             }
             let (done, failed) = {
                 let mut c = counts.lock().unwrap_or_else(|e| e.into_inner());
@@ -128,22 +125,11 @@ pub fn run(
     })
 }
 
-/// The base plan (for a study that plans, or replays the base gait), that gait and the plan's
-/// refinement rows.
-#[allow(clippy::type_complexity)]
-fn base_plan(
-    study: &Study,
-) -> Result<
-    (
-        Option<PlanOutcome>,
-        Option<PlannedGait>,
-        Option<Refinements>,
-    ),
-    StudyError,
-> {
+/// The base plan (for a study that plans, or replays the base gait), and that gait.
+fn base_plan(study: &Study) -> Result<(Option<PlanOutcome>, Option<PlannedGait>), StudyError> {
     let needs = study.action.plans() || study.gait.is_none();
     if !needs {
-        return Ok((None, None, None));
+        return Ok((None, None));
     }
     let file = study.path.display().to_string();
     let c = &study.base;
@@ -173,48 +159,41 @@ fn base_plan(
     let gait = outcome
         .feasible
         .then(|| PlannedGait::from_plan(&study.base_robot, &plan));
-    Ok((Some(outcome), gait, Some(plan.refinements())))
+    Ok((Some(outcome), gait))
 }
 
 /// The start of a point's plan: the nearest feasible plan among the base's and those of the
-/// earlier points of its block (`solved`), its parameters and refinement rows; ties go to the
-/// earlier one, the base first.
+/// earlier points of its block (`solved`); ties go to the earlier one, the base first.
 fn warm_start(
     study: &Study,
     p: &Point,
-    base: Option<&([f64; NP], Refinements)>,
-    solved: &[(usize, &[Value], [f64; NP], Refinements)],
-) -> Option<Warm> {
+    base: Option<[f64; NP]>,
+    solved: &[(usize, &[Value], [f64; NP])],
+) -> Option<(WarmStart, [f64; NP])> {
     if !study.action.plans() {
         return None;
     }
     let base_values: Vec<_> = study.variables.iter().map(|v| v.base.clone()).collect();
-    let mut best: Option<(f64, WarmStart, &[f64; NP], &Refinements)> = None;
-    let mut consider = |d: f64, w: WarmStart, x, rows| {
+    let mut best: Option<(f64, WarmStart, [f64; NP])> = None;
+    let mut consider = |d: f64, w: WarmStart, x: [f64; NP]| {
         let d = if d.is_nan() { f64::INFINITY } else { d };
         if best.as_ref().is_none_or(|b| d < b.0) {
-            best = Some((d, w, x, rows));
+            best = Some((d, w, x));
         }
     };
-    if let Some((x, rows)) = base {
+    if let Some(x) = base {
         consider(
             distance(&study.variables, &p.values, &base_values),
             WarmStart::Base,
             x,
-            rows,
         );
     }
-    for (i, values, x, rows) in solved {
+    for (i, values, x) in solved {
         consider(
             distance(&study.variables, &p.values, values),
             WarmStart::Point(*i),
-            x,
-            rows,
+            *x,
         );
     }
-    best.map(|(_, from, x, rows)| Warm {
-        from,
-        params: *x,
-        refinement: rows.clone(),
-    })
+    best.map(|(_, w, x)| (w, x))
 }
