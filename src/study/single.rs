@@ -29,13 +29,11 @@ pub fn run_single(
             problem: format!("no point {index}: the study has {} points", points.len()),
         });
     };
-    let (base, base_gait, base_rows) = base_plan(study)?;
-    let warm_base = base.as_ref().filter(|b| b.feasible).map(|b| {
-        (
-            std::array::from_fn::<f64, NP, _>(|k| b.params[k]),
-            base_rows.unwrap_or_default(),
-        )
-    });
+    let (base, base_gait) = base_plan(study)?;
+    let warm_base = base
+        .as_ref()
+        .filter(|b| b.feasible)
+        .map(|b| std::array::from_fn::<f64, NP, _>(|k| b.params[k]));
     let given = if study.action.plans() {
         None
     } else {
@@ -46,13 +44,13 @@ pub fn run_single(
         .iter()
         .filter(|p| p.block == target.block && p.index <= index)
     {
-        let start = warm_start(study, p, warm_base.as_ref(), &solved);
-        let (r, params) = run_point(study, p, start.as_ref(), given.as_ref());
+        let start = warm_start(study, p, warm_base, &solved);
+        let (r, params) = run_point(study, p, start, given.as_ref());
         if p.index == index {
             return Ok((base, r));
         }
-        if let Some((x, rows)) = params {
-            solved.push((p.index, p.values.as_slice(), x, rows));
+        if let Some(x) = params {
+            solved.push((p.index, p.values.as_slice(), x));
         }
     }
     unreachable!("the target point is in its own block")
