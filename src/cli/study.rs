@@ -106,11 +106,12 @@ pub fn study(
 /// `gaitlab study merge DIR...`: shard outputs into the whole study's directory.
 pub fn merge_shards(dirs: &[PathBuf], output: Option<&Path>, quiet: bool) -> Result<()> {
     let inputs: Vec<&Path> = dirs.iter().map(PathBuf::as_path).collect();
+    // The merged directory is the unsharded study's, file for file (its mark too: `study`).
     // A given output is checked before the shards are read; the default one needs their name.
     let early = match output {
         Some(o) => {
             inputs_outside(o, &inputs)?;
-            Some(super::output_dir(o, "study merge")?)
+            Some(super::output_dir(o, "study")?)
         }
         None => None,
     };
@@ -120,7 +121,7 @@ pub fn merge_shards(dirs: &[PathBuf], output: Option<&Path>, quiet: bool) -> Res
         None => {
             let output = default_output(&o.name, None);
             inputs_outside(&output, &inputs)?;
-            super::output_dir(&output, "study merge")?
+            super::output_dir(&output, "study")?
         }
     };
     let files = write_outputs(&o, out.path())?;
