@@ -35,6 +35,8 @@
 //! 1. [`model`] — what a robot is: the modified-DH chain, link inertias, the sole, limits.
 //! 2. [`kinematics`] — frames, Jacobians, centre of mass, the legs' inverse kinematics, the
 //!    mirror behind the leg exchange.
+//!    [`shapes`] — each link's shape in its link frame (the simulator's foot boxes, a capsule
+//!    per bone), and their signed distances (parry3d).
 //! 3. [`robot_file`] — robot files (TOML): loading and validation, the embedded SPEJBL, URDF.
 //! 4. [`dynamics`] — Newton–Euler with the stance reaction, Lagrange form, CRBA, impact map.
 //! 5. [`gait`] — the 43 parameters → a cyclic half step; its criterion, constraints, the NLP;
@@ -68,6 +70,7 @@ pub mod report;
 pub mod robot_file;
 pub mod scalar;
 pub mod seeded;
+pub mod shapes;
 pub mod sim;
 pub mod study;
 pub mod validate;

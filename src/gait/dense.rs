@@ -281,3 +281,90 @@ pub fn dense_check_relaxed(
         violations,
     }
 }
+
+/// The swing links checked against the ground by [`shape_clearance`]: the swing leg without
+/// its foot (links 7–11). The swing foot's box is left out: its bottom face is the sole, whose
+/// corners the swing-clearance rows already hold above the ground over the whole half step
+/// (the box's lowest point is a sole corner), and it rests on the ground at lift-off and
+/// touchdown by construction.
+pub const GROUND_CHECKED: [usize; 5] = [7, 8, 9, 10, 11];
+
+/// The nearest approach of two shapes over a half step.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct NearestAt {
+    /// Signed distance (m), negative when the shapes overlap.
+    pub distance: f64,
+    /// When (s).
+    pub time: f64,
+    /// The links (model labelling: 0–5 stance leg, 7–12 swing leg); `link2` `None` is the
+    /// ground.
+    pub link1: usize,
+    pub link2: Option<usize>,
+}
+
+/// The true minimum distances between the links' shapes ([`crate::shapes`], the simulator's
+/// own foot boxes and a capsule per bone) along a plan.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ShapeClearance {
+    /// Swing leg (links 7–12) against stance leg (links 0–5).
+    pub legs: NearestAt,
+    /// [`GROUND_CHECKED`] against the ground plane x₀ = 0.
+    pub ground: NearestAt,
+    /// The capsules' radius (m).
+    pub radius: f64,
+}
+
+/// The shape clearance of a half step: both minima over the dense check's samples
+/// ([`sample_fractions`]), each then located by golden-section search between the samples
+/// either side of the smallest (the distance is continuous in time).
+pub fn shape_clearance(
+    robot: &Robot,
+    settings: &GaitSettings,
+    hs: &HalfStep<f64>,
+) -> ShapeClearance {
+    use crate::kinematics::Frame;
+    use crate::shapes::{placed_frames, RobotShapes, LEFT_LEG, RIGHT_LEG};
+    let shapes = RobotShapes::of(robot);
+    let up = nalgebra::Vector3::x();
+    let r0 = Frame::identity();
+    let at = |f: f64| {
+        let frames = placed_frames(robot, &hs.spline.eval_at(f).q, &r0);
+        (
+            shapes.nearest_between(&frames, &LEFT_LEG, &RIGHT_LEG),
+            shapes.nearest_ground(&frames, &GROUND_CHECKED, &up),
+        )
+    };
+    let ts = hs.spline.duration();
+    let s = sample_fractions(settings, ts);
+    let values: Vec<_> = s.iter().map(|&f| at(f)).collect();
+    let locate = |pick: &dyn Fn(
+        &(crate::shapes::Nearest, crate::shapes::Nearest),
+    ) -> crate::shapes::Nearest| {
+        let i = (0..s.len())
+            .min_by(|&a, &b| {
+                pick(&values[a])
+                    .distance
+                    .total_cmp(&pick(&values[b]).distance)
+            })
+            .unwrap_or(0);
+        let (lo, hi) = (s[i.saturating_sub(1)], s[(i + 1).min(s.len() - 1)]);
+        let (f, _) = super::constraints::golden_max(|f| -pick(&at(f)).distance, lo, hi);
+        let (nf, ni) = (pick(&at(f)), pick(&values[i]));
+        let (n, f) = if nf.distance < ni.distance {
+            (nf, f)
+        } else {
+            (ni, s[i])
+        };
+        NearestAt {
+            distance: n.distance,
+            time: f * ts,
+            link1: n.link1,
+            link2: n.link2,
+        }
+    };
+    ShapeClearance {
+        legs: locate(&|v| v.0),
+        ground: locate(&|v| v.1),
+        radius: shapes.radius,
+    }
+}

@@ -75,6 +75,57 @@ pub struct DenseRecord {
     pub refinement_rows: Vec<RefinementRecord>,
 }
 
+/// The nearest approach of two links' shapes, or of a link and the ground, in gait.json.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct NearestRecord {
+    /// Signed distance (m), negative when the shapes overlap.
+    pub distance: f64,
+    /// When (s).
+    pub time: f64,
+    /// The two links by name (model labelling of the half step: the swing link first), or the
+    /// link and `"ground"`.
+    pub links: [String; 2],
+}
+
+/// The true minimum distances between the links' shapes along the dense grid
+/// ([`super::dense::shape_clearance`]): the simulator's foot boxes and a capsule of radius
+/// `radius` around every other link's bone.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct ShapeClearanceRecord {
+    /// Swing leg (links 7–12) against stance leg (links 0–5).
+    pub swing_to_stance: NearestRecord,
+    /// Swing links 7–11 against the ground; the swing foot's box is left out (its sole corners
+    /// are the swing-clearance rows' and it rests on the ground at lift-off and touchdown).
+    pub swing_to_ground: NearestRecord,
+    /// Capsule radius (m).
+    pub radius: f64,
+}
+
+impl ShapeClearanceRecord {
+    /// The record of a half step's shape clearance.
+    pub fn of(robot: &Robot, c: &super::dense::ShapeClearance) -> Self {
+        let name =
+            |k: Option<usize>| k.map_or("ground".to_string(), |k| robot.links[k].name.clone());
+        let rec = |n: &super::dense::NearestAt| NearestRecord {
+            distance: n.distance,
+            time: n.time,
+            links: [name(Some(n.link1)), name(n.link2)],
+        };
+        ShapeClearanceRecord {
+            swing_to_stance: rec(&c.legs),
+            swing_to_ground: rec(&c.ground),
+            radius: c.radius,
+        }
+    }
+
+    /// The smaller of the two minima (m).
+    pub fn min_distance(&self) -> f64 {
+        self.swing_to_stance
+            .distance
+            .min(self.swing_to_ground.distance)
+    }
+}
+
 /// One refinement row: max over t ∈ [from, to] of one path row, reached at `at`.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct RefinementRecord {
@@ -133,6 +184,9 @@ pub struct GaitFile {
     /// The path constraints checked between the rows' times.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dense_check: Option<DenseRecord>,
+    /// The links' shapes' minimum distances along the dense grid.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shape_clearance: Option<ShapeClearanceRecord>,
     /// The joint splines (what samples.csv samples), to rebuild the trajectory exactly.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub spline: Option<SplineRecord>,
@@ -250,6 +304,10 @@ impl GaitFile {
                 located_maxima: dense.grid.located_maxima,
                 refinement_rows: refinement,
             }),
+            shape_clearance: Some(ShapeClearanceRecord::of(
+                robot,
+                &super::dense::shape_clearance(robot, settings, hs),
+            )),
             spline: Some(SplineRecord {
                 knots: spline.knots.to_vec(),
                 q: spline.y.iter().map(|r| r.to_vec()).collect(),

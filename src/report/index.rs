@@ -107,6 +107,10 @@ fn gait_section(site: &Site) -> String {
             )
         })
         .collect();
+    if let Some(c) = &gr.plan.record.shape_clearance {
+        let (l, g) = (&c.swing_to_stance, &c.swing_to_ground);
+        let _ = write!(s, "<p>Link shapes (negative: overlap): swing to stance leg {:.1} mm ({} – {}, t = {:.3} s); swing leg to ground {:.1} mm ({}, t = {:.3} s).</p>\n", l.distance * 1e3, esc(&l.links[0]), esc(&l.links[1]), l.time, g.distance * 1e3, esc(&g.links[0]), g.time);
+    }
     let _ = write!(s, "<p>Gait files: {}.</p>\n", links.join(", "));
     s
 }

@@ -10,7 +10,7 @@ use super::frame::{relabel, ModelFrame, Side};
 use super::world::{foot_index, foot_link, SimWorld, LEFT, RIGHT};
 use crate::dynamics::Wrench;
 use crate::kinematics::Frame;
-use crate::model::{Robot, NJ};
+use crate::model::{Robot, NJ, NL};
 use nalgebra::Vector3;
 
 /// One simulated step (the state at its end, the mean contact wrenches over it).
@@ -240,4 +240,63 @@ pub fn record_step(
         stance_slip,
         stance_tilt,
     }
+}
+
+/// Contacts of the links' shapes ([`crate::shapes`]) over a replay, other than the feet on the
+/// ground: any link of one leg touching any link of the other (the simulator lets only the
+/// feet and the ground collide, so legs pass through each other there: this is where it shows),
+/// or any non-foot link (1–11, the torso's hip-to-hip bone included) touching the ground. The
+/// feet's own ground contacts are the contact model's (touchdown, double support), and a
+/// swing foot scuffing the ground shows there.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinkContacts {
+    /// Steps with at least one such contact.
+    pub steps: usize,
+    /// The first: time since the start of the run (s) and the two links' names (`"ground"`
+    /// for the ground).
+    pub first: Option<(f64, String, String)>,
+    /// The smallest signed distance over the run (m) between the swing leg and the stance leg,
+    /// and between the swing leg's non-foot links and the ground: the plan's shape clearance
+    /// ([`crate::gait::dense`]'s rule), measured on the simulated motion.
+    pub min_clearance: f64,
+}
+
+/// Links 1–11: every link but the feet.
+const NON_FEET: [usize; NL - 2] = [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11];
+
+/// The link contacts of a replay's records, from each step's joint angles and right sole pose
+/// (the multibody's links are placed by its coordinates, so forward kinematics from the right
+/// sole gives every link's pose).
+pub fn link_contacts(robot: &Robot, records: &[StepRecord]) -> LinkContacts {
+    use crate::shapes::{placed_frames, RobotShapes, LEFT_LEG, RIGHT_LEG};
+    let shapes = RobotShapes::of(robot);
+    let up = super::frame::WorldFrame::new(robot.gravity).up();
+    let name = |k: Option<usize>| k.map_or("ground".to_string(), |k| robot.links[k].name.clone());
+    let mut out = LinkContacts {
+        steps: 0,
+        first: None,
+        min_clearance: f64::INFINITY,
+    };
+    for rec in records {
+        let frames = placed_frames(robot, &rec.q, &rec.soles[RIGHT]);
+        let legs = shapes.nearest_between(&frames, &LEFT_LEG, &RIGHT_LEG);
+        let swing: &[usize] = match rec.stance {
+            Side::Right => &LEFT_LEG[..5],
+            Side::Left => &RIGHT_LEG[1..],
+        };
+        let swing_ground = shapes.nearest_ground(&frames, swing, &up);
+        let ground = shapes.nearest_ground(&frames, &NON_FEET, &up);
+        out.min_clearance = out
+            .min_clearance
+            .min(legs.distance)
+            .min(swing_ground.distance);
+        let touch = [legs, ground].into_iter().find(|n| n.distance <= 0.0);
+        if let Some(n) = touch {
+            out.steps += 1;
+            if out.first.is_none() {
+                out.first = Some((rec.t, name(Some(n.link1)), name(n.link2)));
+            }
+        }
+    }
+    out
 }

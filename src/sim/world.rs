@@ -24,6 +24,7 @@ use super::settings::SimSettings;
 use super::SimError;
 use crate::kinematics::{dh_transform, forward_kinematics, jacobian_at, Frame};
 use crate::model::{Robot, NJ, NL};
+use crate::shapes::sole_box;
 use nalgebra::{Matrix3, Vector3};
 use rapier3d_f64::dynamics::{
     CoefficientCombineRule, FrictionModel, GenericJointBuilder, JointAxesMask, MassProperties,
@@ -174,35 +175,30 @@ impl SimWorld {
         }
 
         // Feet and ground.
-        let foot = &robot.foot;
-        let a13 = dh_transform(robot.dh(NJ), 0.0);
-        let sole_in_link = [Frame::identity(), a13];
+        // The boxes are the shared definition (`shapes::sole_box`), so the planner's shape
+        // clearance measures the very boxes that collide here.
+        let boxes = [sole_box(robot, 0), sole_box(robot, 1)];
+        let sole_in_link = [boxes[0].sole_in_link, boxes[1].sole_in_link];
         let feet_groups =
             InteractionGroups::new(Group::GROUP_1, Group::GROUP_2, Default::default());
         let ground_groups =
             InteractionGroups::new(Group::GROUP_2, Group::GROUP_1, Default::default());
         let mut feet = [ColliderHandle::invalid(); 2];
-        for (i, &(link, into_sole)) in [(0usize, 1.0f64), (NL - 1, -1.0)].iter().enumerate() {
-            // Box centre in the sole frame: half a thickness on the foot's side of the sole.
-            let centre = Vector3::new(
-                0.5 * foot.thickness * into_sole,
-                foot.center[0],
-                foot.center[1],
-            );
-            let sole = sole_in_link[i];
+        for (i, &link) in [0usize, NL - 1].iter().enumerate() {
+            let b = &boxes[i];
             let pose = translation(&-com[link])
-                .compose(&sole)
-                .compose(&translation(&centre));
-            let c =
-                ColliderBuilder::cuboid(0.5 * foot.thickness, 0.5 * foot.width, 0.5 * foot.length)
-                    .position(to_pose(&pose))
-                    .density(0.0)
-                    .friction(settings.friction)
-                    .friction_combine_rule(CoefficientCombineRule::Min)
-                    .restitution(0.0)
-                    .restitution_combine_rule(CoefficientCombineRule::Min)
-                    .collision_groups(feet_groups)
-                    .build();
+                .compose(&b.sole_in_link)
+                .compose(&translation(&b.centre_in_sole));
+            let h = b.half_extents;
+            let c = ColliderBuilder::cuboid(h.x, h.y, h.z)
+                .position(to_pose(&pose))
+                .density(0.0)
+                .friction(settings.friction)
+                .friction_combine_rule(CoefficientCombineRule::Min)
+                .restitution(0.0)
+                .restitution_combine_rule(CoefficientCombineRule::Min)
+                .collision_groups(feet_groups)
+                .build();
             feet[i] = w
                 .colliders
                 .insert_with_parent(c, bodies[link], &mut w.bodies);

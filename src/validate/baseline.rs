@@ -3,7 +3,7 @@
 //! force error 0.13 % → 0.25 %" while the tolerances still pass.
 //!
 //! Errors (every metric but the counts) get worse when they grow; the counts
-//! ([`COUNT_METRICS`]) when they shrink. A change is flagged when it is worse by more than the
+//! ([`COUNT_METRICS`]) and the clearances ([`super::metrics::LOWER_BOUNDS`]) when they shrink. A change is flagged when it is worse by more than the
 //! stated relative amount, or when a value appears or disappears.
 
 use super::run::ScenarioOutcome;
@@ -127,7 +127,8 @@ fn change(
     after: Option<f64>,
     worse_by: f64,
 ) -> Change {
-    let more_is_better = COUNT_METRICS.contains(&metric);
+    let more_is_better =
+        COUNT_METRICS.contains(&metric) || super::metrics::LOWER_BOUNDS.contains(&metric);
     let (relative, worse) = match (before, after) {
         (Some(b), Some(a)) => {
             let rel = (b != 0.0).then(|| (a - b) / b.abs());

@@ -87,7 +87,19 @@ pub struct Metrics {
     pub drop_impulse_rel_err: Option<f64>,
     pub drop_impulse_moment_err_mm: Option<f64>,
     pub drop_states_measured: Option<f64>,
+    /// The links' shapes over the replay ([`crate::sim::measure::link_contacts`]): the smallest
+    /// signed distance (mm) between the swing and the stance leg and between the swing leg's
+    /// non-foot links and the ground (worse when smaller, see [`LOWER_BOUNDS`]); the number of
+    /// steps in which a link touched another leg's link or a non-foot link touched the ground,
+    /// and the time of the first (s).
+    pub shape_clearance_min_mm: Option<f64>,
+    pub link_contacts: Option<f64>,
+    pub link_contact_first_s: Option<f64>,
 }
+
+/// Metrics that are worse when smaller: a tolerance on one is the least value that passes
+/// (every other tolerance is the largest).
+pub const LOWER_BOUNDS: [&str; 1] = ["shape_clearance_min_mm"];
 
 impl Metrics {
     /// (name, value) pairs in declaration order.
@@ -103,6 +115,13 @@ impl Metrics {
             }
             _ => Vec::new(),
         }
+    }
+
+    /// The link-contact metrics of a replay.
+    pub fn set_link_contacts(&mut self, c: &crate::sim::measure::LinkContacts) {
+        self.shape_clearance_min_mm = c.min_clearance.is_finite().then(|| c.min_clearance * 1e3);
+        self.link_contacts = Some(c.steps as f64);
+        self.link_contact_first_s = c.first.as_ref().map(|f| f.0);
     }
 
     /// Looks a metric up by name.
@@ -166,6 +185,9 @@ pub const FIELDS: &[&str] = &[
     "drop_impulse_rel_err",
     "drop_impulse_moment_err_mm",
     "drop_states_measured",
+    "shape_clearance_min_mm",
+    "link_contacts",
+    "link_contact_first_s",
 ];
 
 /// Running RMS and largest magnitude of a series.

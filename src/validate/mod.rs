@@ -37,6 +37,9 @@ pub struct Validation {
     pub replay: ReplayResult,
     /// The model's predictions next to it, the plan and the metrics.
     pub comparison: Comparison,
+    /// Contacts of the links' shapes other than the feet on the ground (its figures are also
+    /// in the metrics).
+    pub link_contacts: crate::sim::measure::LinkContacts,
 }
 
 /// Replays `reference` on the simulated `robot`, then compares the records with the predictions
@@ -50,7 +53,7 @@ pub fn replay_and_compare(
 ) -> Result<Validation, SimError> {
     let replay = replay(robot, reference, settings, progress)?;
     let min_normal = settings.cop_min_normal_frac * replay.weight;
-    let comparison = compare(
+    let mut comparison = compare(
         model,
         reference,
         settings,
@@ -58,5 +61,11 @@ pub fn replay_and_compare(
         &replay.touchdowns,
         min_normal,
     );
-    Ok(Validation { replay, comparison })
+    let link_contacts = crate::sim::measure::link_contacts(robot, &replay.records);
+    comparison.metrics.set_link_contacts(&link_contacts);
+    Ok(Validation {
+        replay,
+        comparison,
+        link_contacts,
+    })
 }

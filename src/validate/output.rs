@@ -150,6 +150,9 @@ impl Validation {
                 "first_stance": s.first_stance,
             },
             "touchdowns": r.touchdowns,
+            "link_contact_first": self.link_contacts.first.as_ref().map(|(t, a, b)| {
+                serde_json::json!({ "t": t, "links": [a, b] })
+            }),
         })
     }
 

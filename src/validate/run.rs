@@ -330,7 +330,12 @@ pub fn judge(
                 metric: k.clone(),
                 value,
                 tolerance: *tol,
-                pass: value.is_some_and(|v| v <= *tol),
+                pass: value.is_some_and(|v| {
+                    match super::metrics::LOWER_BOUNDS.contains(&k.as_str()) {
+                        true => v >= *tol,
+                        false => v <= *tol,
+                    }
+                }),
             }
         })
         .collect()

@@ -1,0 +1,283 @@
+//! The links' shapes, each in its own link frame: one definition for the simulator's colliders
+//! ([`crate::sim`]'s world builds its foot boxes from [`sole_box`]) and for the shape clearance
+//! of a plan ([`crate::gait::dense::shape_clearance`]) and of a replay
+//! ([`crate::sim::measure::link_contacts`]), so the two cannot drift.
+//!
+//! * Links 0 and 12 (the feet): the simulator's collision box, the sole rectangle (width along
+//!   y, length along z of the sole frame) times the plate thickness, its bottom face the sole.
+//! * Every other link: its bone, the segment from its frame origin to the next frame's origin
+//!   (the DH row's translation `(d, −sin α·r, cos α·r)`, independent of q), swept by a sphere of
+//!   radius [`link_radius`]: a capsule, or a ball where the segment is shorter than 1 µm (the
+//!   ankles and hip links, whose axes intersect). The robot files carry no link geometry
+//!   besides the sole, so this radius is a stated assumption, scaled with the robot.
+//!
+//! Distances are parry3d's (`query::distance`, GJK or the closed forms of each shape pair),
+//! signed: the penetration depth (parry's `query::contact`) is returned negative when two
+//! shapes overlap.
+
+use crate::kinematics::size::Size;
+use crate::kinematics::{dh_transform, Frame};
+use crate::model::{Robot, NJ, NL};
+use nalgebra::{Matrix3, Vector3};
+use parry3d_f64::math::{Matrix, Pose, Rotation, Vector};
+use parry3d_f64::query;
+use parry3d_f64::shape::{Ball, Capsule, Cuboid, HalfSpace, Shape};
+
+/// SPEJBL's link radius (m): its legs are built of standard-size hobby servos (20 × 40 mm
+/// cross-section) in brackets about 3 cm across, so a 15 mm radius around each bone.
+pub const SPEJBL_LINK_RADIUS: f64 = 0.015;
+
+/// Bones shorter than this (m) are balls.
+const MIN_BONE: f64 = 1e-6;
+
+/// Links of the right leg (physical labelling; the stance leg in the model's frame R0).
+pub const RIGHT_LEG: [usize; 6] = [0, 1, 2, 3, 4, 5];
+/// Links of the left leg (the swing leg in the model's frame R0).
+pub const LEFT_LEG: [usize; 6] = [7, 8, 9, 10, 11, 12];
+
+/// The radius of every non-foot link's capsule (m): [`SPEJBL_LINK_RADIUS`] scaled with the
+/// robot's leg reach ([`Size::length`]; exactly SPEJBL's for SPEJBL).
+pub fn link_radius(robot: &Robot) -> f64 {
+    SPEJBL_LINK_RADIUS * Size::of(robot).length
+}
+
+/// A foot's collision box: half extents (sole-frame x, y, z), the sole frame in the link frame
+/// and the box centre in the sole frame (half a thickness on the foot's side of the sole).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SoleBox {
+    pub half_extents: Vector3<f64>,
+    pub sole_in_link: Frame<f64>,
+    pub centre_in_sole: Vector3<f64>,
+}
+
+impl SoleBox {
+    /// The box's frame in its link frame.
+    pub fn in_link(&self) -> Frame<f64> {
+        self.sole_in_link.compose(&Frame {
+            rot: Matrix3::identity(),
+            pos: self.centre_in_sole,
+        })
+    }
+}
+
+/// The collision box of foot `i` (0: link 0, whose sole frame is R0; 1: link 12, whose sole
+/// frame is R13 and whose foot lies on the −x13 side).
+pub fn sole_box(robot: &Robot, i: usize) -> SoleBox {
+    let foot = &robot.foot;
+    let (sole_in_link, into_sole) = if i == 0 {
+        (Frame::identity(), 1.0)
+    } else {
+        (dh_transform(robot.dh(NJ), 0.0), -1.0)
+    };
+    SoleBox {
+        half_extents: Vector3::new(0.5 * foot.thickness, 0.5 * foot.width, 0.5 * foot.length),
+        sole_in_link,
+        centre_in_sole: Vector3::new(
+            0.5 * foot.thickness * into_sole,
+            foot.center[0],
+            foot.center[1],
+        ),
+    }
+}
+
+/// The shape of one link.
+#[derive(Debug, Clone, Copy)]
+pub enum LinkShape {
+    Box(Cuboid),
+    Capsule(Capsule),
+    Ball(Ball),
+}
+
+impl LinkShape {
+    fn shape(&self) -> &dyn Shape {
+        match self {
+            LinkShape::Box(s) => s,
+            LinkShape::Capsule(s) => s,
+            LinkShape::Ball(s) => s,
+        }
+    }
+}
+
+/// One link's shape, its pose in the link frame and a bounding sphere (centre in the link
+/// frame, radius) for culling.
+#[derive(Debug, Clone, Copy)]
+pub struct LinkGeometry {
+    pub shape: LinkShape,
+    pub in_link: Frame<f64>,
+    pub bound_centre: Vector3<f64>,
+    pub bound_radius: f64,
+}
+
+/// Every link's shape.
+#[derive(Debug, Clone)]
+pub struct RobotShapes {
+    pub links: [LinkGeometry; NL],
+    /// The capsules' radius (m).
+    pub radius: f64,
+}
+
+/// A signed distance and where: the two links (or the link and the ground).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Nearest {
+    /// Signed distance (m); ≤ 0 touching or overlapping (then minus the penetration depth).
+    pub distance: f64,
+    pub link1: usize,
+    /// `None`: the ground.
+    pub link2: Option<usize>,
+}
+
+impl RobotShapes {
+    /// The shapes of `robot` (see the module doc).
+    pub fn of(robot: &Robot) -> RobotShapes {
+        let radius = link_radius(robot);
+        let links = std::array::from_fn(|k| {
+            if k == 0 || k == NL - 1 {
+                let b = sole_box(robot, if k == 0 { 0 } else { 1 });
+                let in_link = b.in_link();
+                LinkGeometry {
+                    shape: LinkShape::Box(Cuboid::new(to_vec(&b.half_extents))),
+                    bound_centre: in_link.pos,
+                    bound_radius: b.half_extents.norm(),
+                    in_link,
+                }
+            } else {
+                let end = dh_transform::<f64>(robot.dh(k), 0.0).pos;
+                let len = end.norm();
+                let shape = if len < MIN_BONE {
+                    LinkShape::Ball(Ball::new(radius))
+                } else {
+                    LinkShape::Capsule(Capsule::new(Vector::ZERO, to_vec(&end), radius))
+                };
+                LinkGeometry {
+                    shape,
+                    in_link: Frame::identity(),
+                    bound_centre: 0.5 * end,
+                    bound_radius: 0.5 * len + radius,
+                }
+            }
+        });
+        RobotShapes { links, radius }
+    }
+
+    /// World (or R0) pose of link k's shape given the link's frame.
+    fn pose(&self, k: usize, link_frame: &Frame<f64>) -> Pose {
+        to_pose(&link_frame.compose(&self.links[k].in_link))
+    }
+
+    /// The signed distance between links `a` and `b` at link frames `frames` (any common
+    /// frame), `None` when their bounding spheres are farther apart than `cull`.
+    pub fn link_distance(
+        &self,
+        frames: &[Frame<f64>],
+        a: usize,
+        b: usize,
+        cull: f64,
+    ) -> Option<f64> {
+        let (ga, gb) = (&self.links[a], &self.links[b]);
+        let ca = frames[a].apply(&ga.bound_centre);
+        let cb = frames[b].apply(&gb.bound_centre);
+        if (ca - cb).norm() - ga.bound_radius - gb.bound_radius > cull {
+            return None;
+        }
+        Some(signed_distance(
+            &self.pose(a, &frames[a]),
+            ga.shape.shape(),
+            &self.pose(b, &frames[b]),
+            gb.shape.shape(),
+        ))
+    }
+
+    /// The signed distance from link `k` to the ground plane through the origin with upward
+    /// unit normal `up` (frames in that plane's frame).
+    pub fn ground_distance(&self, frames: &[Frame<f64>], k: usize, up: &Vector3<f64>) -> f64 {
+        let ground = HalfSpace::new(to_vec(up));
+        signed_distance(
+            &Pose::IDENTITY,
+            &ground,
+            &self.pose(k, &frames[k]),
+            self.links[k].shape.shape(),
+        )
+    }
+
+    /// The nearest pair of links between `legs.0` and `legs.1` (every link of one against
+    /// every link of the other).
+    pub fn nearest_between(&self, frames: &[Frame<f64>], a: &[usize], b: &[usize]) -> Nearest {
+        let mut best = Nearest {
+            distance: f64::INFINITY,
+            link1: a[0],
+            link2: Some(b[0]),
+        };
+        for &i in a {
+            for &j in b {
+                if let Some(d) = self.link_distance(frames, i, j, best.distance) {
+                    if d < best.distance {
+                        best = Nearest {
+                            distance: d,
+                            link1: i,
+                            link2: Some(j),
+                        };
+                    }
+                }
+            }
+        }
+        best
+    }
+
+    /// The link of `links` nearest to the ground (see [`RobotShapes::ground_distance`]).
+    pub fn nearest_ground(
+        &self,
+        frames: &[Frame<f64>],
+        links: &[usize],
+        up: &Vector3<f64>,
+    ) -> Nearest {
+        let mut best = Nearest {
+            distance: f64::INFINITY,
+            link1: links[0],
+            link2: None,
+        };
+        for &k in links {
+            let d = self.ground_distance(frames, k, up);
+            if d < best.distance {
+                best = Nearest {
+                    distance: d,
+                    link1: k,
+                    link2: None,
+                };
+            }
+        }
+        best
+    }
+}
+
+/// parry's distance, or minus the penetration depth when the shapes overlap.
+pub fn signed_distance(p1: &Pose, s1: &dyn Shape, p2: &Pose, s2: &dyn Shape) -> f64 {
+    let d = query::distance(p1, s1, p2, s2).map_or(f64::NAN, |d| d.distance);
+    if d > 0.0 {
+        return d;
+    }
+    match query::contact(p1, s1, p2, s2, 0.0) {
+        Ok(Some(c)) => c.dist.min(0.0),
+        _ => d.min(0.0),
+    }
+}
+
+fn to_vec(v: &Vector3<f64>) -> Vector {
+    Vector::new(v.x, v.y, v.z)
+}
+
+/// A rigid frame (proper rotation) as a parry pose.
+pub fn to_pose(f: &Frame<f64>) -> Pose {
+    let r = &f.rot;
+    let m = Matrix::from_cols(
+        Vector::new(r[(0, 0)], r[(1, 0)], r[(2, 0)]),
+        Vector::new(r[(0, 1)], r[(1, 1)], r[(2, 1)]),
+        Vector::new(r[(0, 2)], r[(1, 2)], r[(2, 2)]),
+    );
+    Pose::from_parts(to_vec(&f.pos), Rotation::from_mat3(&m).normalize())
+}
+
+/// Link frames 0–12 of `q` (physical or model labelling) placed by R0's frame `r0`.
+pub fn placed_frames(robot: &Robot, q: &[f64; NJ], r0: &Frame<f64>) -> [Frame<f64>; NL] {
+    let f = crate::kinematics::forward_kinematics(robot, q);
+    std::array::from_fn(|k| r0.compose(&f[k]))
+}
