@@ -38,6 +38,9 @@ pub struct Validation {
     pub replay: ReplayResult,
     /// The model's predictions next to it, the plan and the metrics.
     pub comparison: Comparison,
+    /// Contacts of the links' shapes other than the feet on the ground (its figures are also
+    /// in the metrics).
+    pub link_contacts: crate::sim::measure::LinkContacts,
 }
 
 /// Replays `reference` on the simulated `robot`, then compares the records with the predictions
@@ -70,7 +73,7 @@ pub fn replay_and_compare_with(
 ) -> Result<Validation, SimError> {
     let replay = replay(robot, reference, settings, progress)?;
     let min_normal = settings.cop_min_normal_frac * replay.weight;
-    let comparison = compare::compare_with(
+    let mut comparison = compare::compare_with(
         dynamics,
         model,
         reference,
@@ -79,5 +82,11 @@ pub fn replay_and_compare_with(
         &replay.touchdowns,
         min_normal,
     );
-    Ok(Validation { replay, comparison })
+    let link_contacts = crate::sim::measure::link_contacts(robot, &replay.records);
+    comparison.metrics.set_link_contacts(&link_contacts);
+    Ok(Validation {
+        replay,
+        comparison,
+        link_contacts,
+    })
 }
