@@ -4,6 +4,9 @@
 //! `sim/half_step_double_support` replays 0.58 s of a swaying double-support posture (both feet
 //! in contact, the most contact points); `sim/half_step_4_substeps` is that with 4 substeps
 //! (rapier's default); `sim/step` is one bare rapier step of the standing robot.
+//! `sim/walk_fine_impacts` and `sim/walk_fixed_step` replay four half steps of the optimal gait
+//! with the impact windows at the fine step (the default) and at the fixed 1 ms step: their
+//! ratio is the cost of resolving the impacts.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use gaitlab::model::{Robot, NJ};
@@ -40,6 +43,23 @@ fn bench(c: &mut Criterion) {
     let gait = gaitlab::plan::reference::PlannedGait::from_plan(&robot, &plan);
     let mut g = c.benchmark_group("sim");
     g.sample_size(10);
+    // Four half steps of the optimal gait (four impacts), with the impact windows at the fine
+    // step (the default, `impact_dt` = 0.05 ms) and at the fixed 1 ms step (`impact_dt = dt`):
+    // the cost of resolving the impacts.
+    let walk = SimSettings {
+        half_steps: 4,
+        ..SimSettings::default()
+    };
+    let fixed = walk.clone().fixed_step();
+    for (name, st) in [("walk_fine_impacts", &walk), ("walk_fixed_step", &fixed)] {
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                let r =
+                    replay_and_compare(&robot, &robot, &gait, st, &mut |_, _| {}).expect("replay");
+                black_box(r.replay.records.len())
+            })
+        });
+    }
     g.bench_function("half_step", |b| {
         b.iter(|| {
             let r = replay_and_compare(&robot, &robot, &gait, &settings, &mut |_, _| {})

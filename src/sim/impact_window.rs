@@ -20,8 +20,18 @@ pub fn pulse_threshold(settings: &SimSettings, weight: f64) -> f64 {
 /// force in each step from the first contact on): at most `settings.impact_window_steps`, and
 /// `None` if `forces` is too short to tell.
 pub fn window_steps(forces: &[f64], settings: &SimSettings, weight: f64) -> Option<usize> {
-    let max = settings.impact_window_steps;
-    if forces.len() < max {
+    window_steps_within(forces, settings.impact_window_steps, settings, weight)
+}
+
+/// [`window_steps`] with the window's largest length given in records (`max`; the records of
+/// an impact window may be finer than `settings.dt`, so the caller counts them by time).
+pub fn window_steps_within(
+    forces: &[f64],
+    max: usize,
+    settings: &SimSettings,
+    weight: f64,
+) -> Option<usize> {
+    if max == 0 || forces.len() < max {
         return None;
     }
     let threshold = pulse_threshold(settings, weight);

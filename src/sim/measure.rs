@@ -18,6 +18,8 @@ use nalgebra::Vector3;
 pub struct StepRecord {
     /// Time at the end of the step since the start of the run (s).
     pub t: f64,
+    /// Length of the step (s): the replay's `dt`, or its fine step inside an impact window.
+    pub dt: f64,
     /// Half-step index (0-based).
     pub half_step: usize,
     /// Time at the end of the step since the start of its half step (s).
@@ -220,6 +222,7 @@ pub fn record_step(
         slip_and_tilt(&c.stance_start, &st.pos, &normal, &sim.frame.up());
     StepRecord {
         t: c.t,
+        dt,
         half_step: c.half_step,
         t_half: c.t_half,
         stance: c.stance,

@@ -216,10 +216,19 @@ struct Walk<'a> {
     planned: PlannedImpact,
     side: Side,
     phase: Phase,
-    /// Half step (0-based), steps done in it, steps done in the run.
+    /// Half step (0-based); steps of `dt` (`k`) and of the fine step (`kf`) done in it, and in
+    /// the run (`n`, `nf`): times are `k·dt + kf·dt_fine`, exact multiples of each step.
     half: usize,
     k: usize,
+    kf: usize,
     n: usize,
+    nf: usize,
+    /// The step of impact windows ([`SimSettings::fine_dt`]).
+    fine_dt: f64,
+    /// Whether the coming step is a fine one (inside an impact window).
+    fine: bool,
+    /// Steps of the passive window after a touchdown, in the step it is taken at.
+    limp_steps: usize,
     prev_swing_touching: bool,
     control: Control,
     resume: Option<Resume>,
@@ -282,12 +291,21 @@ impl<'a> Walk<'a> {
             pelvis_axis: pelvis0.rot.transpose() * up,
             cos_tilt_max: settings.fall_tilt_deg.to_radians().cos(),
         };
+        // Fine steps: the passive lead and the window of each impact, at the fine step.
+        let fine_steps = if settings.fine_impacts() {
+            let f = settings.impact_settings();
+            (settings.half_steps + 1)
+                * (f.impact_record_steps() + (settings.passive_lead / f.dt).ceil() as usize + 2)
+        } else {
+            0
+        };
         let total_steps_est = match settings.max_time {
-            Some(t) => (t / clock.dt).ceil() as usize + 2,
+            Some(t) => (t / clock.dt).ceil() as usize + 2 + fine_steps,
             None => {
                 settings.half_steps * (clock.ts_steps + clock.late_steps)
                     + settings.impact_record_steps()
                     + 8
+                    + fine_steps
             }
         };
         let (q_prev, dq_prev) = sim.joint_state();
@@ -308,7 +326,16 @@ impl<'a> Walk<'a> {
             phase: Phase::Walking,
             half: 0,
             k: 0,
+            kf: 0,
             n: 0,
+            nf: 0,
+            fine_dt: settings.fine_dt(),
+            fine: false,
+            limp_steps: if settings.fine_impacts() {
+                settings.impact_settings().impact_record_steps()
+            } else {
+                settings.impact_record_steps()
+            },
             prev_swing_touching: false,
             control: Control::Tracking,
             resume: None,
@@ -324,17 +351,19 @@ impl<'a> Walk<'a> {
     /// the physical labelling of the current stance.
     fn targets(&self) -> Result<Targets, SimError> {
         let c = &self.clock;
-        let kk = self.k + 1;
-        let t_end = if kk == c.ts_steps {
+        let h = self.h();
+        let ts_grid = c.ts_steps as f64 * c.dt;
+        let te = self.t_half_end();
+        let t_end = if (te - ts_grid).abs() < 0.5 * h {
             c.ts
         } else {
-            kk as f64 * c.dt
+            te
         };
         let (mut q, mut dq, mut tau, plan, holding) = match self.phase {
             Phase::Tail { done, .. } => {
                 // After the last touchdown: the planned post-impact motion, what the next half
                 // step would track (same labelling), with the hold's gravity compensation.
-                let t = (done + 1) as f64 * c.dt;
+                let t = (done + 1) as f64 * h;
                 let dq_plus = self.planned.dq_plus;
                 (
                     std::array::from_fn(|i| self.s_end.q[i] + dq_plus[i] * t),
@@ -344,7 +373,7 @@ impl<'a> Walk<'a> {
                     true,
                 )
             }
-            Phase::Walking if kk > c.ts_steps => (
+            Phase::Walking if te > ts_grid + 0.5 * h => (
                 self.s_end.q,
                 [0.0; NJ],
                 self.hold.tau,
@@ -375,7 +404,7 @@ impl<'a> Walk<'a> {
                 (Control::Limp { .. }, Phase::Walking) => relabel(robot, side, &tau),
                 (Control::Limp { .. }, Phase::Tail { done, .. }) => {
                     // No next half step: the cyclic gait's next one is the reference again.
-                    let s = self.reference.sample((done + 1) as f64 * c.dt);
+                    let s = self.reference.sample((done + 1) as f64 * h);
                     relabel(robot, side.other(), &s.tau)
                 }
                 _ => relabel(robot, side, &tau),
@@ -418,8 +447,13 @@ impl<'a> Walk<'a> {
         self.sim.set_gain_scale(if t.passive { 0.0 } else { 1.0 });
         let rest = self.sim.set_targets(&t.q, &t.dq, &t.tau);
         self.sim.step();
-        self.k += 1;
-        self.n += 1;
+        if self.fine {
+            self.kf += 1;
+            self.nf += 1;
+        } else {
+            self.k += 1;
+            self.n += 1;
+        }
         let rec = self.measure(&rest, t);
         self.q_prev = rec.q;
         self.dq_prev = rec.dq;
@@ -428,15 +462,15 @@ impl<'a> Walk<'a> {
 
     /// The record of the step just taken.
     fn measure(&self, rest: &[f64; NJ], t: &Targets) -> StepRecord {
-        let dt = self.clock.dt;
+        let (dt, fdt) = (self.clock.dt, self.fine_dt);
         record_step(
             &self.sim,
             rest,
             (&self.q_prev, &self.dq_prev),
             StepContext {
-                t: self.n as f64 * dt,
+                t: self.n as f64 * dt + self.nf as f64 * fdt,
                 half_step: self.half,
-                t_half: self.k as f64 * dt,
+                t_half: self.t_half(),
                 stance: self.side,
                 stance_start: self.stance_start,
                 holding: t.holding,
@@ -449,9 +483,56 @@ impl<'a> Walk<'a> {
         )
     }
 
+    /// The current step (s).
+    fn h(&self) -> f64 {
+        if self.fine {
+            self.fine_dt
+        } else {
+            self.clock.dt
+        }
+    }
+
+    /// Time in the half step at the end of the last step (s).
+    fn t_half(&self) -> f64 {
+        self.k as f64 * self.clock.dt + self.kf as f64 * self.fine_dt
+    }
+
+    /// Time in the half step at the end of the coming step (s).
+    fn t_half_end(&self) -> f64 {
+        let (k, kf) = if self.fine {
+            (self.k, self.kf + 1)
+        } else {
+            (self.k + 1, self.kf)
+        };
+        k as f64 * self.clock.dt + kf as f64 * self.fine_dt
+    }
+
+    /// Whether the half step has reached `steps` steps of `dt` (its time, within half a fine
+    /// step: with no fine steps exactly `k ≥ steps`).
+    fn reached(&self, steps: usize) -> bool {
+        self.t_half() >= steps as f64 * self.clock.dt - 0.5 * self.fine_dt
+    }
+
+    /// Whether the half step is past `steps` steps of `dt` (`k > steps` without fine steps).
+    fn past(&self, steps: usize) -> bool {
+        self.t_half() > steps as f64 * self.clock.dt + 0.5 * self.fine_dt
+    }
+
+    /// After a recorded step (see [`Walk::after_step`]), the step of the next one: fine while
+    /// the controller is passive around an impact, `dt` otherwise.
+    fn after(&mut self, rec: &StepRecord) -> Next {
+        let next = self.after_step(rec);
+        let fine = self.settings.fine_impacts() && self.control != Control::Tracking;
+        if fine != self.fine {
+            self.fine = fine;
+            self.sim.set_dt(self.h());
+        }
+        next
+    }
+
     /// After a recorded step: falls, the time limit, the tail's countdown, touchdowns (with the
     /// leg exchange) and the touchdown timeout.
-    fn after(&mut self, rec: &StepRecord) -> Next {
+    fn after_step(&mut self, rec: &StepRecord) -> Next {
         let settings = self.settings;
         if let Some(reason) = fall_check(&self.sim, &self.fall, settings) {
             let half = self.half;
@@ -481,7 +562,7 @@ impl<'a> Walk<'a> {
             self.touchdown(rec);
             return Next::Continue;
         }
-        if self.k > self.clock.ts_steps + self.clock.timeout_steps {
+        if self.past(self.clock.ts_steps + self.clock.timeout_steps) {
             return Next::Stop(Some(format!(
                 "no touchdown of the swing foot by T_s + {:.3} s (half step {})",
                 settings.touchdown_timeout, self.half
@@ -495,15 +576,15 @@ impl<'a> Walk<'a> {
     fn is_touchdown(&mut self, rec: &StepRecord) -> bool {
         let c = &self.clock;
         let touching = rec.feet[foot_index(self.side.other())].touching();
-        let in_window = self.k + c.early_steps >= c.ts_steps;
+        let in_window = self.reached(c.ts_steps.saturating_sub(c.early_steps));
         let rising = touching && !self.prev_swing_touching;
-        let double = touching && self.prev_swing_touching && self.k >= c.ts_steps;
+        let double = touching && self.prev_swing_touching && self.reached(c.ts_steps);
         if in_window && (rising || double) {
             self.touchdowns.push(Touchdown {
                 half_step: self.half,
                 record: self.records.len() - 1,
                 t_half: rec.t_half,
-                late: self.k > c.ts_steps + c.late_steps,
+                late: self.past(c.ts_steps + c.late_steps),
                 double_support: double,
             });
             return true;
@@ -539,7 +620,7 @@ impl<'a> Walk<'a> {
             Control::Tracking
                 if self.settings.passive_impacts
                     && self.phase == Phase::Walking
-                    && self.k + self.clock.early_steps >= self.clock.ts_steps
+                    && self.reached(self.clock.ts_steps.saturating_sub(self.clock.early_steps))
                     && !rec.feet[foot_index(self.side.other())].touching()
                     && self.landing_within(self.settings.passive_lead) =>
             {
@@ -587,7 +668,7 @@ impl<'a> Walk<'a> {
             let force = rec.feet[landing].force.dot(&self.fall.up);
             self.control = Control::Limp {
                 landing,
-                left: self.settings.impact_record_steps(),
+                left: self.limp_steps,
                 loaded: force >= pulse_threshold(self.settings, self.robot.weight()),
                 pre_tau: rec.tau_ff,
             };
@@ -597,7 +678,7 @@ impl<'a> Walk<'a> {
             // Last touchdown: hold the final posture of this half step while the impact is
             // measured; there is no next half step to start.
             self.phase = Phase::Tail {
-                left: self.settings.impact_record_steps(),
+                left: self.limp_steps,
                 done: 0,
             };
             return;
@@ -605,6 +686,7 @@ impl<'a> Walk<'a> {
         self.half += 1;
         self.side = self.side.other();
         self.k = 0;
+        self.kf = 0;
         self.stance_start = self.sim.sole_frame(self.side).pos;
         self.prev_swing_touching = rec.feet[foot_index(self.side.other())].touching();
     }

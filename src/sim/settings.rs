@@ -25,6 +25,15 @@ pub const MAX_KD: f64 = 1e4;
 pub struct SimSettings {
     /// Time step (s).
     pub dt: f64,
+    /// Time step inside each impact window (s): from the start of the passive window before a
+    /// touchdown (see `passive_lead`) to the end of the post-impact fit the replay takes steps
+    /// of `min(impact_dt, dt)`, and `dt` elsewhere; rapier's integration parameters (its
+    /// contact spring and the joints' implicit springs are discretised per step) follow the
+    /// step. Default 0.05 ms: rapier spreads an impact over a few steps of its compliant
+    /// contact, so at 1 ms the measured jump is mostly the step's (22 % joint-jump error at a
+    /// fixed 1 ms, 0.7 % at 0.05 ms on SPEJBL). `impact_dt = dt` is the fixed-step replay.
+    /// Only with `passive_impacts` (a replay tracking through impacts has no passive window).
+    pub impact_dt: f64,
     /// rapier's `num_solver_iterations` (the number of substeps per step). Default 1: measured
     /// on SPEJBL, one substep is both faster (0.58 s in ≈ 29 ms vs ≈ 89 ms for 4, contended
     /// 2-core VM) and closer to the model (standing: model-vs-sim normal force 2·10⁻⁷ W vs
@@ -118,6 +127,7 @@ impl Default for SimSettings {
     fn default() -> Self {
         SimSettings {
             dt: 1e-3,
+            impact_dt: 5e-5,
             solver_iterations: 1,
             friction: 0.7,
             contact_softness: Some((240.0, 1.0)),
@@ -161,6 +171,12 @@ impl SimSettings {
             return bad(
                 "dt",
                 format!("must be in [{MIN_DT:e}, 0.05] s, got {}", self.dt),
+            );
+        }
+        if !(self.impact_dt.is_finite() && self.impact_dt >= MIN_DT) {
+            return bad(
+                "impact_dt",
+                format!("must be ≥ {MIN_DT:e} s, got {}", self.impact_dt),
             );
         }
         if self.solver_iterations == 0 || self.solver_iterations > 64 {
@@ -257,9 +273,42 @@ impl SimSettings {
         self.impact_window_steps + self.impact_fit_steps + 1
     }
 
-    /// Sets the same gains on every joint.
+    /// The step taken inside impact windows: `min(impact_dt, dt)` (s).
+    pub fn fine_dt(&self) -> f64 {
+        self.impact_dt.min(self.dt)
+    }
+
+    /// Whether the replay steps finer inside impact windows.
+    pub fn fine_impacts(&self) -> bool {
+        self.passive_impacts && self.fine_dt() < self.dt
+    }
+
+    /// The settings the impact windows run at: time step [`SimSettings::fine_dt`], the impact
+    /// window and fit counted in its steps (same durations).
+    pub fn impact_settings(&self) -> SimSettings {
+        let fine = self.fine_dt();
+        self.clone().with_dt(fine)
+    }
+
+    /// The fixed-step replay of these settings (`impact_dt = dt`): the behaviour before the
+    /// fine impact windows, kept measurable in the convergence study.
+    pub fn fixed_step(mut self) -> Self {
+        self.impact_dt = self.dt;
+        self
+    }
+
+    /// Both steps (`dt` and `impact_dt`) divided by `n`, windows keeping their durations: the
+    /// refinement the floor estimate uses.
+    pub fn refined(self, n: f64) -> Self {
+        let (dt, impact_dt) = (self.dt / n, self.fine_dt() / n);
+        let mut s = self.with_dt(dt);
+        s.impact_dt = impact_dt;
+        s
+    }
+
     /// The same settings at time step `dt`, with the impact window and fit (counted in steps)
-    /// rescaled to keep their duration.
+    /// rescaled to keep their duration. `impact_dt` is kept (the fine step is `min(impact_dt,
+    /// dt)`).
     pub fn with_dt(mut self, dt: f64) -> Self {
         let k = self.dt / dt;
         let rescale = |n: usize, min: usize| ((n as f64 * k).round() as usize).max(min);
@@ -285,6 +334,7 @@ impl SimSettings {
         self
     }
 
+    /// Sets the same gains on every joint.
     pub fn with_gains(mut self, kp: f64, kd: f64) -> Self {
         self.kp = [kp; NJ];
         self.kd = [kd; NJ];

@@ -444,6 +444,16 @@ impl SimWorld {
         })
     }
 
+    /// Sets the time step of the following steps (s). rapier derives everything per step from
+    /// `integration_parameters.dt` — the contact springs' ERP/CFM from their natural frequency
+    /// and damping ratio, the multibody's implicit joint springs (dt²·k_p, dt·k_d on its mass
+    /// matrix) — so changing it here changes them for those steps only; the contact softness
+    /// itself (Hz, ζ) is a property of the contact and stays.
+    pub fn set_dt(&mut self, dt: f64) {
+        self.dt = dt;
+        self.world.integration_parameters.dt = dt;
+    }
+
     /// Advances one step.
     pub fn step(&mut self) {
         self.world.step();

@@ -11,7 +11,11 @@
 //!
 //! **Excluded from the continuous-phase metrics:** the first `exclude_start` seconds (contact
 //! settling), `[t_td − exclude_before_impact, t_td + exclude_after_impact]` around each
-//! touchdown, and the first and last step of each half step (no central difference).
+//! touchdown, and the first and last step of each half step (no central difference). Only steps
+//! of the scenario's `dt` count, so the continuous-phase metrics sample the motion once per
+//! `dt` whatever the replay did inside its impact windows; a central difference needs its three
+//! records at one step length (the fine records of an impact window are differenced at their
+//! own step).
 
 use super::impact::{compare_impacts, ImpactComparison};
 use super::metrics::{Metrics, Stat};
@@ -80,7 +84,6 @@ pub fn compare(
     touchdowns: &[Touchdown],
     min_normal: f64,
 ) -> Comparison {
-    let dt = settings.dt;
     let views: Vec<ModelView> = records
         .iter()
         .map(|r| r.view(robot, r.stance, min_normal))
@@ -90,7 +93,13 @@ pub fn compare(
     for (n, rec) in records.iter().enumerate() {
         let same =
             |m: usize| records[m].half_step == rec.half_step && records[m].stance == rec.stance;
-        let central = n >= 1 && n + 1 < records.len() && same(n - 1) && same(n + 1);
+        let central = n >= 1
+            && n + 1 < records.len()
+            && same(n - 1)
+            && same(n + 1)
+            && records[n - 1].dt == rec.dt
+            && records[n + 1].dt == rec.dt;
+        let dt = rec.dt;
         let (mut measured, mut predicted, mut ddq) = (None, None, None);
         let mut predicted_moving_base = None;
         if central {
@@ -133,7 +142,8 @@ pub fn compare(
             rec.t >= t - settings.exclude_before_impact - 1e-12
                 && rec.t <= t + settings.exclude_after_impact + 1e-12
         });
-        let included = central && rec.t > settings.exclude_start && !near_impact;
+        let included =
+            central && rec.dt == settings.dt && rec.t > settings.exclude_start && !near_impact;
         steps.push(ComparedStep {
             view: views[n],
             measured,

@@ -12,6 +12,9 @@
 //!   [`window_steps`] (through the last step of the force pulse, a grazing
 //!   corner before it included).
 //! * Impact instant `t_c`: the normal-impulse-weighted mean time of the window's steps.
+//! * Steps are counted as durations (`impact_window_steps · dt`, `impact_fit_steps · dt`) over
+//!   the records' own step lengths: inside an impact window the replay steps finer
+//!   ([`SimSettings::impact_dt`]), before and after it at `dt`.
 //! * With `f = impact_fit_steps ≥ 2`: the joint rates and the old stance foot's twist over
 //!   `p−f+1 ..= p` and over `p+w ..= p+w+f−1`, and the landing foot's cumulative impulse over the
 //!   latter, are fitted with straight lines (least squares) and evaluated at `t_c` — what the
@@ -32,7 +35,7 @@ use crate::dynamics::{impact_map_moving, Impact, Wrench};
 use crate::kinematics::{dh_transform, Frame};
 use crate::model::{Robot, NJ};
 use crate::sim::frame::Side;
-use crate::sim::impact_window::window_steps;
+use crate::sim::impact_window::window_steps_within;
 use crate::sim::measure::StepRecord;
 use crate::sim::replay::Touchdown;
 use crate::sim::world::{foot_index, foot_link};
@@ -179,31 +182,74 @@ pub fn measure_impact(
     side: Side,
     min_normal: f64,
 ) -> Option<MeasuredImpact> {
-    let dt = settings.dt;
-    let f = if settings.impact_fit_steps >= 2 {
+    // Durations, not step counts: the records of an impact window may be at the replay's fine
+    // step and those before it at `dt` (each record carries its own step length). With one step
+    // length throughout these select exactly `impact_fit_steps` and `impact_window_steps`
+    // records.
+    let f_steps = if settings.impact_fit_steps >= 2 {
         settings.impact_fit_steps
     } else {
         0
     };
+    let fit_time = f_steps as f64 * settings.dt;
+    let window_time = settings.impact_window_steps as f64 * settings.dt;
     let p = c.checked_sub(1)?;
-    if p + 1 < f.max(1) {
-        return None;
-    }
     let pre = &records[p];
+    let t_p = pre.t;
+    // Pre-impact fit: the records within `fit_time` before the end of p (at least one).
+    let first_before = if f_steps >= 2 {
+        let n = records[..=p]
+            .iter()
+            .rev()
+            .take_while(|r| t_p - r.t < fit_time - 0.5 * r.dt)
+            .count();
+        if n < f_steps.min(2) || (n == p + 1 && t_p - records[0].t < fit_time - 1.5 * records[0].dt)
+        {
+            return None;
+        }
+        p + 1 - n
+    } else {
+        p
+    };
     let mf = pre.model_frame_for(side);
     let landing = foot_index(side.other());
     let old = foot_index(side);
     let up = mf.vector_to_world(&Vector3::x());
-    // The window: c ..= p+w.
-    let forces: Vec<f64> = records[c..]
+    // The window: c ..= p+w, the records within `window_time` after the end of p.
+    let max_w = records[c..]
         .iter()
-        .take(settings.impact_window_steps)
+        .take_while(|r| r.t - t_p <= window_time + 0.5 * r.dt)
+        .count();
+    // The records end (a fall, the last half step) before the window: no measurement.
+    if c + max_w >= records.len()
+        || records[c + max_w - 1].t - t_p < window_time - 0.5 * records[c + max_w - 1].dt
+    {
+        return None;
+    }
+    let forces: Vec<f64> = records[c..c + max_w]
+        .iter()
         .map(|r| r.feet[landing].force.dot(&up))
         .collect();
-    let w = window_steps(&forces, settings, robot.weight())?;
-    // The records end (a fall, the last half step) before the window and the post-impact fit:
-    // no measurement.
-    if p + w + f.max(1) > records.len() {
+    let w = window_steps_within(&forces, max_w, settings, robot.weight())?;
+    let t_w = records[p + w].t;
+    // Post-impact fit: the records within `fit_time` from the end of the window (at least one).
+    let n_after = if f_steps >= 2 {
+        records[p + w..]
+            .iter()
+            .take_while(|r| r.t - t_w < fit_time - 0.5 * r.dt)
+            .count()
+    } else {
+        1
+    };
+    let end = p + w + n_after;
+    // The records end before the post-impact fit: no measurement.
+    if end >= records.len() && f_steps >= 2 {
+        let last = &records[records.len() - 1];
+        if last.t - t_w < fit_time - 1.5 * last.dt {
+            return None;
+        }
+    }
+    if n_after < f_steps.min(2).max(1) {
         return None;
     }
     let view = |i: usize| records[i].view(robot, side, min_normal);
@@ -211,12 +257,12 @@ pub fn measure_impact(
     let o13 = pre.soles[landing].pos;
     let cumulative = |foot: usize, about: Vector3<f64>| -> Vec<[f64; 6]> {
         let (mut fs, mut ms) = (Vector3::zeros(), Vector3::zeros());
-        records[c..p + w + f.max(1)]
+        records[c..end]
             .iter()
             .map(|r| {
                 let k = &r.feet[foot];
-                fs += k.force * dt;
-                ms += (k.moment + (k.point - about).cross(&k.force)) * dt;
+                fs += k.force * r.dt;
+                ms += (k.moment + (k.point - about).cross(&k.force)) * r.dt;
                 let (fm, mm) = (mf.vector(&fs), mf.pseudo(&ms));
                 [fm.x, fm.y, fm.z, mm.x, mm.y, mm.z]
             })
@@ -225,21 +271,23 @@ pub fn measure_impact(
     let base = |i: usize| sole_twist(robot, &records[i], side, &mf);
     let cum = cumulative(landing, o13);
     let cum_old = cumulative(old, mf.origin);
-    // Impact instant: normal-impulse-weighted mean of the window steps' mid-times.
+    // Impact instant (after the end of p): normal-impulse-weighted mean of the window steps'
+    // mid-times.
     let (mut sn, mut snt) = (0.0, 0.0);
-    for (i, r) in records[c..=p + w].iter().enumerate() {
+    for r in &records[c..=p + w] {
         let n = r.feet[landing].normal_impulse.max(0.0);
         sn += n;
-        snt += n * (i as f64 + 0.5) * dt;
+        snt += n * (r.t - 0.5 * r.dt - t_p);
     }
     let t_c = if sn > 0.0 { snt / sn } else { 0.0 };
     let (vpre, vpost) = (view(p), view(p + w));
     let raw_impulse = wrench(&cum[w - 1]);
     let old_pre = vpre.stance.to_array();
+    let t_window = t_w - t_p;
     let mut m = MeasuredImpact {
         pre_record: p,
         window_steps: w,
-        t_impact: w as f64 * dt,
+        t_impact: t_window,
         q: vpre.q,
         dq_minus: vpre.dq,
         dq_plus: vpost.dq,
@@ -248,17 +296,19 @@ pub fn measure_impact(
         landing_speed: twist_of(&sole_twist(robot, pre, side.other(), &mf))[0].norm(),
         impulse: raw_impulse,
         old_stance_impulse: wrench(&std::array::from_fn(|i| {
-            cum_old[w - 1][i] - old_pre[i] * w as f64 * dt
+            cum_old[w - 1][i] - old_pre[i] * t_window
         })),
         raw_q: vpre.q,
         raw_dq_minus: vpre.dq,
         raw_dq_plus: vpost.dq,
         raw_impulse,
     };
-    if f >= 2 {
-        let tb: Vec<f64> = (0..f).map(|i| (i as f64 + 1.0 - f as f64) * dt).collect();
-        let ta: Vec<f64> = (0..f).map(|i| (w + i) as f64 * dt).collect();
-        let (before, after) = (p + 1 - f..=p, p + w..=p + w + f - 1);
+    if f_steps >= 2 {
+        let (before, after) = (first_before..=p, p + w..=end - 1);
+        let times = |r: std::ops::RangeInclusive<usize>| {
+            r.map(|i| records[i].t - t_p).collect::<Vec<f64>>()
+        };
+        let (tb, ta) = (times(before.clone()), times(after.clone()));
         let rates = |r: std::ops::RangeInclusive<usize>| r.map(|i| view(i).dq).collect::<Vec<_>>();
         let twists = |r: std::ops::RangeInclusive<usize>| r.map(base).collect::<Vec<_>>();
         m.t_impact = t_c;
