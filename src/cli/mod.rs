@@ -3,6 +3,7 @@
 //! are named), 3–6 the solver did not reach an optimum (3 locally infeasible, 4 iteration limit,
 //! 5 time limit, 6 numerical failure).
 
+mod calibrate;
 mod gait;
 mod import;
 mod model;
@@ -190,8 +191,15 @@ pub enum Command {
     /// Run validation scenarios; writes a report directory per scenario.
     Validate {
         /// Scenario files (scenarios/*.toml).
-        #[arg(required = true)]
+        #[arg(required_unless_present = "robot", conflicts_with = "robot")]
         scenarios: Vec<PathBuf>,
+        /// No scenario file: plan this robot's gait, measure the floors, calibrate from the
+        /// clean run, run the drop test and the detection table.
+        #[arg(long, value_name = "ROBOT.toml")]
+        robot: Option<PathBuf>,
+        /// With --robot: the half-step duration (s; default SPEJBL's 0.58 s × √(length ratio)).
+        #[arg(long, requires = "robot")]
+        ts: Option<f64>,
         /// Report root: each scenario writes into <DIR>/<name>/.
         #[arg(short, long, default_value = "report")]
         output: PathBuf,
@@ -205,6 +213,19 @@ pub enum Command {
         /// Relative amount by which a metric may get worse against --baseline (0.1 = 10 %).
         #[arg(long, default_value_t = gaitlab::validate::baseline::DEFAULT_WORSE_BY, allow_hyphen_values = true, value_parser = parse_fraction)]
         worse_by: f64,
+    },
+    /// Derive tolerances from the simulator's floor and the clean model's error: writes the
+    /// calibration file each clean scenario names.
+    Calibrate {
+        /// Scenario files (scenarios/*.toml).
+        #[arg(required = true)]
+        scenarios: Vec<PathBuf>,
+        /// Write the calibration files into DIR instead of where the scenarios name them.
+        #[arg(short, long, value_name = "DIR")]
+        output: Option<PathBuf>,
+        /// Write nothing: exit 1, with a diff, when a file differs from what would be written.
+        #[arg(long)]
+        check: bool,
     },
     /// Run a study (plans and replays over a grid, one value at a time, or seeded samples);
     /// `study merge DIR...` combines shard outputs.
@@ -509,6 +530,8 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         }
         Command::Validate {
             scenarios,
+            robot,
+            ts,
             output,
             save_baseline,
             baseline,
@@ -519,8 +542,16 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
                 compare: baseline,
                 worse_by,
             };
+            if let Some(robot) = robot {
+                return validate::validate_robot(&robot, ts, &output, &baselines, quiet);
+            }
             return validate::validate(&scenarios, &output, &baselines, quiet);
         }
+        Command::Calibrate {
+            scenarios,
+            output,
+            check,
+        } => return calibrate::calibrate(&scenarios, output.as_deref(), check, quiet),
         Command::Study(a) => match a.merge {
             Some(StudyCommand::Merge { dirs, output }) => {
                 study::merge_shards(&dirs, output.as_deref(), quiet)?

@@ -41,6 +41,40 @@ pub fn validate(
         .iter()
         .map(|p| Scenario::load(p))
         .collect::<Result<Vec<_>, _>>()?;
+    let command = std::iter::once("gaitlab validate".to_string())
+        .chain(scenarios.iter().map(|p| p.display().to_string()))
+        .collect::<Vec<_>>()
+        .join(" ");
+    validate_loaded(loaded, command, output, baselines, quiet)
+}
+
+/// `gaitlab validate --robot ROBOT.toml`: the robot's in-memory scenarios
+/// ([`gaitlab::validate::run::robot_scenarios`]) through the same runner.
+pub fn validate_robot(
+    robot: &Path,
+    ts: Option<f64>,
+    output: &Path,
+    baselines: &Baselines,
+    quiet: bool,
+) -> Result<ExitCode> {
+    if let Some(t) = ts {
+        if !(t.is_finite() && t > 0.0) {
+            anyhow::bail!("--ts: must be a positive number of seconds, got {t}");
+        }
+    }
+    let loaded = gaitlab::validate::run::robot_scenarios(robot, ts)?;
+    let command = format!("gaitlab validate --robot {}", robot.display())
+        + &ts.map(|t| format!(" --ts {t}")).unwrap_or_default();
+    validate_loaded(loaded, command, output, baselines, quiet)
+}
+
+fn validate_loaded(
+    loaded: Vec<Scenario>,
+    command: String,
+    output: &Path,
+    baselines: &Baselines,
+    quiet: bool,
+) -> Result<ExitCode> {
     // A baseline to compare with is read before anything runs.
     let old = baselines
         .compare
@@ -103,6 +137,9 @@ pub fn validate(
         progress.finish();
         let files = write_report(out.path(), &outcome)?;
         print!("{}", verdict_table(&outcome));
+        if let Some(hint) = &outcome.calibrate_hint {
+            println!("  NOT JUDGED: {hint}");
+        }
         println!(
             "  report: {0}/index.html, {0}/summary.md\n",
             out.target().display()
@@ -115,10 +152,7 @@ pub fn validate(
     // The scenario pages go into the directories before they are committed; the index, which
     // links them, after.
     let site = Site {
-        command: std::iter::once("gaitlab validate".to_string())
-            .chain(scenarios.iter().map(|p| p.display().to_string()))
-            .collect::<Vec<_>>()
-            .join(" "),
+        command,
         gait: None,
         scenarios: done
             .iter()
@@ -245,6 +279,8 @@ pub fn replay(
 
 /// The nominal scenario, embedded so the main job runs from any directory.
 const NOMINAL: &str = include_str!("../../scenarios/nominal.toml");
+/// Its calibration file (`gaitlab calibrate scenarios/nominal.toml`).
+const NOMINAL_CALIBRATION: &str = include_str!("../../scenarios/calibration/nominal.toml");
 
 /// The main job: plan the default SPEJBL gait, validate it (nominal scenario), write `report/`.
 pub fn main_job(quiet: bool) -> Result<ExitCode> {
@@ -256,7 +292,14 @@ pub fn main_job(quiet: bool) -> Result<ExitCode> {
     let mut progress = Progress::new(quiet);
     let gait_dir = out.path().join("gait");
     let (plan, code, gait_files) = plan_gait(&r, &req, &gait_dir, &mut progress)?;
-    let scn = Scenario::parse(NOMINAL, Path::new("scenarios/nominal.toml"))?;
+    let mut scn = Scenario::parse(NOMINAL, Path::new("scenarios/nominal.toml"))?;
+    // Its calibration, embedded too (the file beside the scenario when run from the repository).
+    if scn.calibration.is_none() {
+        scn.calibration = Some(gaitlab::validate::calibrate::Calibration::parse(
+            NOMINAL_CALIBRATION,
+            "scenarios/calibration/nominal.toml",
+        )?);
+    }
     let mut plans = PlanCache::default();
     plans.insert(
         &r,

@@ -117,10 +117,47 @@ pub fn scenario_headline(o: &ScenarioOutcome, gait: bool) -> String {
     ));
     for (key, what, scale, digits) in KEY_METRICS {
         if let Some(v) = o.metrics.get(key).copied().flatten() {
-            items.push((num(Some(v * scale), digits), what.into()));
+            // With the floor measured, the card says whether this is the model's error (resolved
+            // above the simulator's floor) or the simulator's own.
+            let what = match o.floors.as_ref().and_then(|f| f.get(key)) {
+                Some(m) => format!("{what}: {}", crate::validate::report::resolution_text(m)),
+                None => what.to_string(),
+            };
+            items.push((num(Some(v * scale), digits), what));
         }
     }
     headline(&items)
+}
+
+/// The simulator's floor per metric (see [`crate::validate::floor`]).
+fn floor_section(o: &ScenarioOutcome) -> String {
+    use crate::validate::report::{fmt_value, resolution_text};
+    let Some(f) = &o.floors else {
+        return String::new();
+    };
+    let rows: Vec<Vec<String>> = f
+        .metrics
+        .iter()
+        .map(|m| {
+            vec![
+                format!("<code>{}</code>", esc(&m.metric)),
+                fmt_value(m.value),
+                m.extrapolated.map_or("—".into(), fmt_value),
+                m.observed_order.map_or("—".into(), |p| format!("{p:.2}")),
+                fmt_value(m.floor),
+                esc(&resolution_text(m)),
+            ]
+        })
+        .collect();
+    format!(
+        "<h2>The simulator's floor</h2>\n<p class=\"lead\">Extra replays: {}. Floor = max(|value − extrapolated to a zero step|, |value − value with the contact ×2|); the model's error is resolved when the value exceeds {} floors.</p>\n{}",
+        esc(&f.jobs.join(", ")),
+        f.resolve_factor,
+        table(
+            &["metric", "value", "extrapolated", "order", "floor", "model's error"],
+            &rows
+        )
+    )
 }
 
 fn verdict_rows(o: &ScenarioOutcome) -> Vec<Vec<String>> {
@@ -324,6 +361,7 @@ pub fn scenario_page(run: &ScenarioRun, sticks: &[PathBuf], player: Option<&str>
             &verdict_rows(o)
         )
     );
+    b.push_str(&floor_section(o));
     if !sticks.is_empty() {
         b.push_str("<h2>Stick diagrams</h2>\n");
         for p in pngs(sticks) {

@@ -5,17 +5,23 @@
 //!   differences of the simulated q̇), and the plan, next to each simulated step.
 //! * [`impact`] — simulated velocity jumps and impulses across each touchdown against
 //!   `impact_map` applied to the simulated pre-impact state.
-//! * [`metrics`] — the summary numbers (JSON keys with their units).
+//! * [`metrics`] — the summary numbers (JSON keys with their units); [`metric_table`] — the
+//!   facts about each (unit, label, worse direction, group, floor, calibration factor).
+//! * [`floor`] — the simulator's own share of each metric (refined and contact-varied replays).
+//! * [`calibrate`] — tolerances from the floor and the clean model's error.
 //! * [`run`] — a validation scenario: gait, simulator, model mismatch, verdicts and studies.
 //! * [`output`] — the time series (CSV) and summary (JSON) of a validated replay.
 //! * [`report`] — the report directory of a scenario.
 //! * [`scenario`] — scenario files.
 
 pub mod baseline;
+pub mod calibrate;
 pub mod compare;
 pub mod drop;
 pub mod figures;
+pub mod floor;
 pub mod impact;
+pub mod metric_table;
 pub mod metrics;
 pub mod output;
 pub mod report;

@@ -1,6 +1,7 @@
 //! The report of a scenario: `summary.md` (readable on its own), `summary.json` (stable keys),
 //! `timeseries.csv` (the replay, one row per step) and the figures.
 
+use super::floor::{Floors, MetricFloor, Resolution};
 use super::run::{ScenarioOutcome, CENTRAL_METRIC};
 use crate::io::{write_atomic, WriteError};
 use std::fmt::Write;
@@ -46,6 +47,22 @@ pub fn verdict_table(o: &ScenarioOutcome) -> String {
             val,
             v.tolerance,
             if v.pass { "pass" } else { "FAIL" }
+        );
+    }
+    if let Some(f) = &o.floors {
+        let resolved: Vec<&str> = f
+            .metrics
+            .iter()
+            .filter(|m| m.resolution == Resolution::Resolved)
+            .map(|m| m.metric.as_str())
+            .collect();
+        let _ = writeln!(
+            s,
+            "  simulator's floor: {} of {} metrics within it; model error resolved above it (> {}× the floor): {}",
+            f.metrics.len() - resolved.len(),
+            f.metrics.len(),
+            f.resolve_factor,
+            if resolved.is_empty() { "none".to_string() } else { resolved.join(", ") }
         );
     }
     if let Some(c) = &o.convergence {
@@ -181,7 +198,18 @@ pub fn summary_markdown(o: &ScenarioOutcome, figures: &[PathBuf]) -> String {
             o.fall_reason.as_deref().unwrap_or("unknown")
         );
     }
-    let _ = writeln!(s, "\n## Verdicts\n\n{}", md_table(o));
+    let _ = writeln!(
+        s,
+        "\n## Verdicts\n\nTolerances from: {}.\n\n{}",
+        o.tolerances_from,
+        md_table(o)
+    );
+    if let Some(h) = &o.calibrate_hint {
+        let _ = writeln!(s, "**Not judged:** {h}.\n");
+    }
+    if let Some(f) = &o.floors {
+        let _ = writeln!(s, "## The simulator's floor\n\n{}", floor_table_md(f));
+    }
     let _ = writeln!(s, "## All metrics\n\nModel on the simulated motion (no prefix), the same with the measured stance-foot motion (`mb_`), and the plan against the simulation (`plan_`).\n");
     let _ = writeln!(s, "| metric | value |\n|---|---|");
     for (k, v) in &o.metrics {
@@ -201,12 +229,14 @@ pub fn summary_markdown(o: &ScenarioOutcome, figures: &[PathBuf]) -> String {
             "impact_impulse_rel_err",
             "impact_impulse_moment_err_mm",
         ];
-        let _ = writeln!(s, "\n## Time-step convergence\n");
+        let _ = writeln!(s, "\n## Time-step convergence\n\nThe impact columns marked *fixed* are the same replay at a fixed step (`impact_dt = dt`), the others take the fine step inside the impact windows.\n");
+        let fixed = super::run::IMPACT_METRICS;
         let _ = writeln!(
             s,
-            "| dt (s) | {} |\n|---|{}",
+            "| dt (s) | {} | {} |\n|---|{}",
             keys.map(|k| format!("`{k}`")).join(" | "),
-            "---|".repeat(keys.len())
+            fixed.map(|k| format!("`{k}` fixed")).join(" | "),
+            "---|".repeat(keys.len() + fixed.len())
         );
         for r in &c.rows {
             let cells: Vec<String> = keys
@@ -219,7 +249,25 @@ pub fn summary_markdown(o: &ScenarioOutcome, figures: &[PathBuf]) -> String {
                         .map_or("—".into(), |x| format!("{x:.6}"))
                 })
                 .collect();
-            let _ = writeln!(s, "| {} | {} |", r.dt, cells.join(" | "));
+            let fixed_cells: Vec<String> = fixed
+                .iter()
+                .map(|k| {
+                    r.fixed_step
+                        .as_ref()
+                        .unwrap_or(&r.metrics)
+                        .get(*k)
+                        .copied()
+                        .flatten()
+                        .map_or("—".into(), |x| format!("{x:.6}"))
+                })
+                .collect();
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} |",
+                r.dt,
+                cells.join(" | "),
+                fixed_cells.join(" | ")
+            );
         }
         let _ = writeln!(
             s,
@@ -299,6 +347,60 @@ pub fn summary_markdown(o: &ScenarioOutcome, figures: &[PathBuf]) -> String {
             let name = f.file_name().unwrap_or_default().to_string_lossy();
             let _ = writeln!(s, "![{name}]({name})\n");
         }
+    }
+    s
+}
+
+/// Formats a metric value with its table unit (3 significant digits).
+pub fn fmt_value(x: f64) -> String {
+    if x == 0.0 {
+        "0".into()
+    } else if x.abs() >= 0.01 && x.abs() < 1e4 {
+        let digits = (2 - x.abs().log10().floor() as i32).max(0) as usize;
+        format!("{x:.digits$}")
+    } else {
+        format!("{x:.2e}")
+    }
+}
+
+/// What the floor says about a metric's model error, in words.
+pub fn resolution_text(m: &MetricFloor) -> String {
+    match m.resolution {
+        Resolution::Resolved => format!(
+            "resolved: the model is off by {} (floor {})",
+            fmt_value(m.value),
+            fmt_value(m.floor)
+        ),
+        Resolution::WithinFloor => format!("within the floor ({})", fmt_value(m.floor)),
+    }
+}
+
+/// The floor table (Markdown): per metric its value, the extrapolated value at a zero step,
+/// the observed order, the contact variants' changes, the floor and the verdict on the model's
+/// error (see [`super::floor`]).
+pub fn floor_table_md(f: &Floors) -> String {
+    let mut s = format!(
+        "Extra replays: {}. Floor = max(|value − extrapolated|, |value − value with the contact varied|); the model's error is *resolved* when the value exceeds {} floors (`src/validate/floor.rs`).\n\n",
+        f.jobs.join(", "),
+        f.resolve_factor
+    );
+    s += "| metric | unit | value | refined (dt/2, dt/4) | order | extrapolated | contact ×2 (freq, ζ) | floor | model's error |\n|---|---|---|---|---|---|---|---|---|\n";
+    for m in &f.metrics {
+        let unit = super::metric_table::info(&m.metric).map_or("", |i| i.unit);
+        let refined: Vec<String> = m.refined.iter().skip(1).map(|r| fmt_value(r.1)).collect();
+        let contact: Vec<String> = m.contact.iter().map(|c| fmt_value(c.1)).collect();
+        let _ = writeln!(
+            s,
+            "| `{}` | {unit} | {} | {} | {} | {} | {} | {} | {} |",
+            m.metric,
+            fmt_value(m.value),
+            refined.join(", "),
+            m.observed_order.map_or("—".into(), |p| format!("{p:.2}")),
+            m.extrapolated.map_or("—".into(), fmt_value),
+            contact.join(", "),
+            fmt_value(m.floor),
+            resolution_text(m)
+        );
     }
     s
 }

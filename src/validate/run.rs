@@ -3,7 +3,9 @@
 //! every metric against its tolerance. Also the studies some scenarios ask for: the time-step
 //! convergence of the model error, the smallest detectable mass error, and push recovery.
 
+use super::calibrate::Calibration;
 use super::drop::{drop_test, DropError, DropTest};
+use super::floor::{floor_jobs, floors, run_jobs, Floors};
 use super::sensitivity::{Quantity, Sensitivity, SensitivityRow};
 use super::{replay_and_compare, Validation};
 use crate::gait::half_step::HalfStep;
@@ -38,6 +40,10 @@ pub struct Verdict {
 pub struct ConvergenceRow {
     pub dt: f64,
     pub metrics: BTreeMap<String, Option<f64>>,
+    /// The impact metrics ([`IMPACT_METRICS`]) of the same replay at a fixed step (`impact_dt =
+    /// dt`, the replay before the fine impact windows), when the row's replay steps finer
+    /// inside them.
+    pub fixed_step: Option<BTreeMap<String, Option<f64>>>,
     pub half_steps_completed: usize,
 }
 
@@ -48,8 +54,9 @@ pub struct Convergence {
     pub observed_order: Option<f64>,
     /// Whether the error shrinks at every halving of the step.
     pub monotone: bool,
-    /// Whether the impact errors ([`IMPACT_METRICS`]) converge: at the finest step each is at
-    /// most half its value at the scenario's own time step, and no finer step exceeds that.
+    /// Whether the impact errors ([`IMPACT_METRICS`]) of the fixed-step replays converge: at
+    /// the finest step each is at most half its value at the scenario's own time step, and no
+    /// finer step exceeds that.
     pub impacts_converge: bool,
     pub note: String,
     /// What the impact errors do as the step shrinks.
@@ -117,6 +124,14 @@ pub struct ScenarioOutcome {
     pub sensitivity: Option<Sensitivity>,
     /// The drop test's states and errors (a `[drop]` scenario).
     pub drop_test: Option<DropTest>,
+    /// The simulator's floor per metric (walk scenarios; see [`super::floor`]).
+    pub floors: Option<Floors>,
+    /// The tolerances the verdicts used and where they came from (a calibration file, the
+    /// scenario file, or calibrated in memory from this run).
+    pub tolerances: BTreeMap<String, f64>,
+    pub tolerances_from: String,
+    /// Set when the scenario has no tolerances: how to calibrate it (it does not pass).
+    pub calibrate_hint: Option<String>,
     #[serde(skip)]
     pub replay: Option<Validation>,
     #[serde(skip)]
@@ -414,11 +429,64 @@ struct Setup {
     perturbation: Option<[f64; NJ]>,
 }
 
-/// Runs one scenario: its gait, its replay and verdicts, and the studies it asks for.
-/// `plans` caches planned gaits across scenarios.
+/// What [`run_scenario_with`] runs besides the scenario's replay.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RunOptions {
+    /// The studies the scenario asks for (convergence, detection, the detection table, push
+    /// recovery).
+    pub studies: bool,
+    /// The floor estimate's extra replays.
+    pub floors: bool,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        RunOptions {
+            studies: true,
+            floors: true,
+        }
+    }
+}
+
+/// Runs one scenario: its gait, its replay, its floors and verdicts, and the studies it asks
+/// for. `plans` caches planned gaits across scenarios.
 pub fn run_scenario(
     scn: &Scenario,
     plans: &mut PlanCache,
+    progress: &mut dyn FnMut(ScenarioProgress),
+) -> Result<ScenarioOutcome, ValidateError> {
+    run_scenario_with(scn, plans, RunOptions::default(), progress)
+}
+
+/// The tolerances a scenario is judged with and where they come from: calibrated in memory
+/// from this run (`self_calibrate`), else the calibration file and the scenario's own.
+fn tolerances_of(
+    scn: &Scenario,
+    metrics: &BTreeMap<String, Option<f64>>,
+    floors: Option<&Floors>,
+) -> (BTreeMap<String, f64>, String) {
+    if scn.self_calibrate {
+        let c = Calibration::from_run(&scn.spec.name, metrics, floors);
+        return (c.tolerances, "calibrated in memory from this run".into());
+    }
+    let from = match (
+        &scn.calibration,
+        &scn.calibration_path,
+        scn.spec.tolerances.is_empty(),
+    ) {
+        (Some(_), Some(p), true) => p.display().to_string(),
+        (Some(_), Some(p), false) => format!("{} and the scenario file", p.display()),
+        (_, _, false) => "the scenario file".into(),
+        _ => "none".into(),
+    };
+    (scn.tolerances(), from)
+}
+
+/// [`run_scenario`] with a choice of what runs besides the replay.
+pub fn run_scenario_with(
+    scn: &Scenario,
+    plans: &mut PlanCache,
+    options: RunOptions,
     progress: &mut dyn FnMut(ScenarioProgress),
 ) -> Result<ScenarioOutcome, ValidateError> {
     let setup = Setup::new(scn, plans, progress)?;
@@ -428,20 +496,44 @@ pub fn run_scenario(
     }
     let result = setup.run(&setup.settings, &setup.model_gait, "scenario run", progress)?;
     let metrics = metric_map(&result);
-    let verdicts = judge(&spec.tolerances, &metrics);
+    let floors = if options.floors {
+        Some(floor_study(
+            &setup,
+            &metrics,
+            result.replay.records.len(),
+            progress,
+        )?)
+    } else {
+        None
+    };
+    let (tolerances, tolerances_from) = tolerances_of(scn, &metrics, floors.as_ref());
+    let calibrate_hint = tolerances.is_empty().then(|| scn.calibrate_hint());
+    let verdicts = judge(&tolerances, &metrics);
     let passed = !result.replay.fell
         && result.replay.half_steps_completed >= setup.settings.half_steps
+        && !tolerances.is_empty()
         && verdicts.iter().all(|v| v.pass);
-    let convergence = convergence_study(scn, &setup, progress)?;
+    let studies = options.studies;
+    let convergence = if studies {
+        convergence_study(scn, &setup, progress)?
+    } else {
+        None
+    };
     let passed = passed
         && convergence
             .as_ref()
             .is_none_or(|c| c.monotone && c.impacts_converge);
-    let detection = detection_study(scn, &setup, progress)?;
-    let sensitivity = sensitivity_study(scn, &setup, progress)?;
+    let (detection, sensitivity) = if studies {
+        (
+            detection_study(scn, &setup, &tolerances, progress)?,
+            sensitivity_study(scn, &setup, &tolerances, progress)?,
+        )
+    } else {
+        (None, None)
+    };
     let recovery = match &spec.perturbation {
-        Some(_) => Some(recovery_study(&setup, &result, progress)?),
-        None => None,
+        Some(_) if studies => Some(recovery_study(&setup, &result, progress)?),
+        _ => None,
     };
     let as_expected = spec.expect.holds(passed);
     Ok(ScenarioOutcome {
@@ -466,6 +558,10 @@ pub fn run_scenario(
         recovery,
         sensitivity,
         drop_test: None,
+        floors,
+        tolerances,
+        tolerances_from,
+        calibrate_hint,
         replay: Some(result),
         planned: Some(setup.model_gait),
     })
@@ -492,8 +588,10 @@ fn drop_scenario(
         source,
     })?;
     let metrics: BTreeMap<_, _> = test.metrics().pairs().into_iter().collect();
-    let verdicts = judge(&scn.spec.tolerances, &metrics);
-    let passed = test.all_measured() && verdicts.iter().all(|v| v.pass);
+    let (tolerances, tolerances_from) = tolerances_of(scn, &metrics, None);
+    let calibrate_hint = tolerances.is_empty().then(|| scn.calibrate_hint());
+    let verdicts = judge(&tolerances, &metrics);
+    let passed = test.all_measured() && !tolerances.is_empty() && verdicts.iter().all(|v| v.pass);
     Ok(ScenarioOutcome {
         name: scn.spec.name.clone(),
         description: scn.spec.description.clone(),
@@ -516,6 +614,10 @@ fn drop_scenario(
         recovery: None,
         sensitivity: None,
         drop_test: Some(test),
+        floors: None,
+        tolerances,
+        tolerances_from,
+        calibrate_hint,
         replay: None,
         planned: Some(setup.model_gait),
     })
@@ -705,9 +807,28 @@ fn convergence_study(
     for &dt in &scn.spec.convergence {
         let st = setup.settings.clone().with_dt(dt);
         let r = setup.run(&st, &setup.model_gait, "convergence study", progress)?;
+        // The fixed-step column: the same replay without the fine impact windows.
+        let fixed_step = if st.fine_impacts() {
+            let f = setup.run(
+                &st.clone().fixed_step(),
+                &setup.model_gait,
+                "convergence study, fixed step",
+                progress,
+            )?;
+            let m = metric_map(&f);
+            Some(
+                IMPACT_METRICS
+                    .iter()
+                    .map(|k| (k.to_string(), m.get(*k).copied().flatten()))
+                    .collect(),
+            )
+        } else {
+            None
+        };
         rows.push(ConvergenceRow {
             dt,
             metrics: metric_map(&r),
+            fixed_step,
             half_steps_completed: r.replay.half_steps_completed,
         });
     }
@@ -719,6 +840,7 @@ fn convergence_study(
 fn detection_study(
     scn: &Scenario,
     setup: &Setup,
+    tolerances: &BTreeMap<String, f64>,
     progress: &mut dyn FnMut(ScenarioProgress),
 ) -> Result<Option<Detection>, ValidateError> {
     let (Some(m), Some(l)) = (&scn.spec.mismatch, setup.link) else {
@@ -739,7 +861,7 @@ fn detection_study(
                 file: setup.file.clone(),
                 source,
             })?;
-        let v = judge(&scn.spec.tolerances, &metric_map(&r));
+        let v = judge(tolerances, &metric_map(&r));
         let failing: Vec<String> = v
             .iter()
             .filter(|x| !x.pass)
@@ -768,6 +890,7 @@ fn detection_study(
 fn sensitivity_study(
     scn: &Scenario,
     setup: &Setup,
+    tolerances: &BTreeMap<String, f64>,
     progress: &mut dyn FnMut(ScenarioProgress),
 ) -> Result<Option<Sensitivity>, ValidateError> {
     let Some(spec) = &scn.spec.sensitivity else {
@@ -809,7 +932,7 @@ fn sensitivity_study(
                     source,
                 })?;
                 row.tried += 1;
-                let failing: Vec<String> = judge(&scn.spec.tolerances, &metric_map(&r))
+                let failing: Vec<String> = judge(tolerances, &metric_map(&r))
                     .into_iter()
                     .filter(|v| !v.pass)
                     .map(|v| v.metric)
@@ -824,6 +947,25 @@ fn sensitivity_study(
         }
     }
     Ok(Some(Sensitivity { rows }))
+}
+
+/// The floor estimate: the scenario's run repeated at the refined steps and the contact
+/// variants ([`floor_jobs`], one independent job each), then [`floors`].
+fn floor_study(
+    setup: &Setup,
+    metrics: &BTreeMap<String, Option<f64>>,
+    steps: usize,
+    progress: &mut dyn FnMut(ScenarioProgress),
+) -> Result<Floors, ValidateError> {
+    let jobs = floor_jobs(&setup.settings, steps as f64);
+    let results = run_jobs(jobs.clone(), |job| {
+        let what = format!("floor, {}", job.label);
+        setup
+            .run(&job.settings, &setup.model_gait, &what, progress)
+            .map(|r| metric_map(&r))
+    });
+    let job_metrics = results.into_iter().collect::<Result<Vec<_>, _>>()?;
+    Ok(floors(setup.settings.dt, metrics, &jobs, &job_metrics))
 }
 
 /// Push recovery: the pushed run against the same run without the push.
@@ -949,9 +1091,19 @@ fn impact_convergence(sorted: &[&ConvergenceRow], nominal_dt: f64) -> (bool, Str
     let mut ok = sorted.len() >= 2;
     let mut parts = Vec::new();
     for key in IMPACT_METRICS {
+        // The fixed-step values where the row has them: with fine impact windows the impact
+        // errors are those of the fine step at every dt.
         let vals: Vec<(f64, f64)> = sorted
             .iter()
-            .filter_map(|r| r.metrics.get(key).copied().flatten().map(|v| (r.dt, v)))
+            .filter_map(|r| {
+                r.fixed_step
+                    .as_ref()
+                    .unwrap_or(&r.metrics)
+                    .get(key)
+                    .copied()
+                    .flatten()
+                    .map(|v| (r.dt, v))
+            })
             .collect();
         let reference = vals.iter().copied().min_by(|a, b| {
             (a.0 - nominal_dt)
@@ -1019,4 +1171,119 @@ fn recovery_summary(result: &Validation, unperturbed: &Validation) -> Recovery {
         recovered,
         note,
     }
+}
+
+/// The scenarios `gaitlab validate --robot ROBOT.toml` runs on a robot with no scenario file,
+/// each calibrated in memory from its own clean run ([`Scenario::self_calibrate`]):
+///
+/// * `<name>_walk`: its gait planned at T_s (`ts`, or SPEJBL's 0.58 s × √(length ratio),
+///   rounded to 0.05 s and at most 1 s: the planner's own time scaling), ten half steps at the
+///   harness defaults scaled by its size, with its floors;
+/// * `<name>_drop`: the drop test (12 states) with SPEJBL's speeds and flight scaled by √length
+///   (the same Froude number) and joint rates by 1/√length;
+/// * `<name>_sensitivity`: three half steps and the detection table — each link's mass,
+///   inertia and centre of mass wrong in the model, judged against the tolerances calibrated
+///   on the clean run (its floors and errors), so the verdicts are not the clean run against
+///   itself. Centre-of-mass shifts scale with the leg length.
+pub fn robot_scenarios(
+    robot_path: &std::path::Path,
+    ts: Option<f64>,
+) -> Result<Vec<Scenario>, ValidateError> {
+    use crate::validate::scenario::{GaitSpec, ScenarioFile, SimSpec};
+    let file = robot_path.display().to_string();
+    let robot =
+        Robot::load_or_default(Some(robot_path)).map_err(|source| ValidateError::Robot {
+            file: file.clone(),
+            source,
+        })?;
+    let size = crate::kinematics::size::Size::of(&robot);
+    let ts = ts.unwrap_or_else(|| ((0.58 * size.time() / 0.05).round() * 0.05).clamp(0.4, 1.0));
+    let name: String = robot
+        .name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .take(60)
+        .collect();
+    let name = if name.is_empty() {
+        "robot".to_string()
+    } else {
+        name
+    };
+    let gait = GaitSpec {
+        file: None,
+        ts: Some(ts),
+        speed: None,
+        swing_clearance: None,
+        constraints: None,
+    };
+    let base = |suffix: &str, description: String, sim: SimSpec| ScenarioFile {
+        name: format!("{name}_{suffix}"),
+        description,
+        robot: None,
+        expect: Expect::Pass,
+        gait: gait.clone(),
+        sim,
+        mismatch: None,
+        perturbation: None,
+        tolerances: BTreeMap::new(),
+        calibration: None,
+        judge: None,
+        convergence: Vec::new(),
+        drop: None,
+        sensitivity: None,
+    };
+    let walk = base(
+        "walk",
+        format!("{} walking its own planned gait (T_s = {ts} s), ten half steps: the model's error per metric against the simulator's floor.", robot.name),
+        SimSpec { half_steps: Some(10), ..SimSpec::default() },
+    );
+    let r = size.time();
+    let drop = ScenarioFile {
+        drop: Some(DropSpec {
+            states: 12,
+            seed: 9,
+            approach_speed: [0.1 * r, 0.4 * r],
+            tangential_speed: 0.1 * r,
+            rise_speed: [0.2 * r, 0.5 * r],
+            joint_rate: 0.5 / r,
+            posture_spread: 0.02,
+            flight: 0.012 * r,
+        }),
+        ..base(
+            "drop",
+            format!("The drop test of {}'s impact map: 12 seeded landings, speeds scaled with its size.", robot.name),
+            SimSpec { dt: Some(1e-4), ..SimSpec::default() },
+        )
+    };
+    let l = size.length;
+    let sensitivity = ScenarioFile {
+        sensitivity: Some(crate::validate::sensitivity::SensitivitySpec {
+            mass: vec![0.01, 0.05, 0.2],
+            inertia: vec![0.2, 1.0],
+            com_mm: vec![2.0 * l, 5.0 * l, 20.0 * l],
+        }),
+        ..base(
+            "sensitivity",
+            format!("{}: three half steps and the detection table, judged against the tolerances calibrated on the clean run.", robot.name),
+            SimSpec { half_steps: Some(3), ..SimSpec::default() },
+        )
+    };
+    Ok([walk, drop, sensitivity]
+        .into_iter()
+        .map(|spec| Scenario {
+            path: robot_path.to_path_buf(),
+            robot_path: Some(robot_path.to_path_buf()),
+            gait_path: None,
+            calibration_path: None,
+            calibration: None,
+            self_calibrate: true,
+            spec,
+        })
+        .collect())
 }

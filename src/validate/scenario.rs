@@ -43,9 +43,16 @@ pub struct ScenarioFile {
     pub sim: SimSpec,
     pub mismatch: Option<Mismatch>,
     pub perturbation: Option<Perturbation>,
-    /// Metric name → largest acceptable value.
+    /// Metric name → largest acceptable value (hand-written; each overrides the calibration's
+    /// tolerance of that metric).
     #[serde(default)]
     pub tolerances: BTreeMap<String, f64>,
+    /// The calibration file (relative to this file) holding the scenario's tolerances, written
+    /// by `gaitlab calibrate` on the clean scenario whose `name` is the file's stem; a scenario
+    /// with a mismatch or a push names its clean scenario's file.
+    pub calibration: Option<PathBuf>,
+    /// Only these metrics of the calibration are judged (all of them when absent).
+    pub judge: Option<Vec<String>>,
     /// Time-step convergence study: the same run at each of these steps (s).
     #[serde(default)]
     pub convergence: Vec<f64>,
@@ -253,6 +260,25 @@ fn check_sections(spec: &ScenarioFile) -> Result<(), (String, String)> {
         }
     }
     let known = crate::validate::metrics::metric_names();
+    for (i, k) in spec.judge.iter().flatten().enumerate() {
+        if !known.iter().any(|m| m == k) {
+            return Err((
+                format!("judge[{i}]"),
+                format!(
+                    "unknown metric `{k}`; the metrics are: {}",
+                    known.join(", ")
+                ),
+            ));
+        }
+    }
+    if let Some(c) = &spec.calibration {
+        if c.extension().and_then(|e| e.to_str()) != Some("toml") {
+            return Err((
+                "calibration".into(),
+                format!("`{}` must name a .toml file", c.display()),
+            ));
+        }
+    }
     for (k, v) in &spec.tolerances {
         if !known.iter().any(|m| m == k) {
             return Err((
@@ -380,6 +406,13 @@ pub struct Scenario {
     pub spec: ScenarioFile,
     pub robot_path: Option<PathBuf>,
     pub gait_path: Option<PathBuf>,
+    /// The calibration file the scenario names, resolved against its file.
+    pub calibration_path: Option<PathBuf>,
+    /// Its contents (`None`: not written yet).
+    pub calibration: Option<super::calibrate::Calibration>,
+    /// Tolerances calibrated in memory from this run's clean model (`gaitlab validate
+    /// --robot`): the run sets them from its own metrics and floors before judging.
+    pub self_calibrate: bool,
 }
 
 impl Scenario {
@@ -508,10 +541,19 @@ impl Scenario {
             }
         }
         check_sections(&spec).map_err(|(key, problem)| bad(&key, problem))?;
+        let calibration_path = spec.calibration.as_ref().map(|c| base.join(c));
+        let calibration = match &calibration_path {
+            Some(c) => super::calibrate::Calibration::load(c)
+                .map_err(|e| bad("calibration", e.to_string()))?,
+            None => None,
+        };
         let scn = Scenario {
             path: path.to_path_buf(),
             robot_path: spec.robot.as_ref().map(|r| base.join(r)),
             gait_path: spec.gait.file.as_ref().map(|g| base.join(g)),
+            calibration_path,
+            calibration,
+            self_calibrate: false,
             spec,
         };
         // Every simulator bound (friction, gains, half steps, …) as the replay will check it,
@@ -545,6 +587,56 @@ impl Scenario {
         size: &crate::kinematics::size::Size,
     ) -> SimSettings {
         self.spec.sim.settings(plan_friction_ratio, size)
+    }
+
+    /// The tolerances the scenario is judged with: its calibration's (only the `judge` metrics
+    /// when it lists them), each overridden by a hand-written `[tolerances]` entry.
+    pub fn tolerances(&self) -> BTreeMap<String, f64> {
+        let mut t: BTreeMap<String, f64> = match &self.calibration {
+            Some(c) => c
+                .tolerances
+                .iter()
+                .filter(|(k, _)| self.spec.judge.as_ref().is_none_or(|j| j.contains(k)))
+                .map(|(k, v)| (k.clone(), *v))
+                .collect(),
+            None => BTreeMap::new(),
+        };
+        t.extend(self.spec.tolerances.iter().map(|(k, v)| (k.clone(), *v)));
+        t
+    }
+
+    /// Whether `gaitlab calibrate` writes this scenario's calibration file: it names one, and
+    /// it is the clean scenario of that file (its `name` is the file's stem; no mismatch, no
+    /// push).
+    pub fn is_calibration_source(&self) -> bool {
+        let stem = self
+            .calibration_path
+            .as_deref()
+            .and_then(|p| p.file_stem())
+            .and_then(|s| s.to_str());
+        stem == Some(self.spec.name.as_str())
+            && self.spec.mismatch.is_none()
+            && self.spec.perturbation.is_none()
+    }
+
+    /// How to calibrate the scenario (the hint `validate` prints when it has no tolerances).
+    pub fn calibrate_hint(&self) -> String {
+        let file = self.path.display();
+        match &self.calibration_path {
+            Some(c) if self.is_calibration_source() => format!(
+                "{file} has no tolerances: its calibration file {} does not exist yet; write it with `gaitlab calibrate {file}`",
+                c.display()
+            ),
+            Some(c) => format!(
+                "{file} has no tolerances: it is judged with {}, which does not exist yet; write it with `gaitlab calibrate` on the clean scenario named `{}`",
+                c.display(),
+                c.file_stem().and_then(|s| s.to_str()).unwrap_or("?")
+            ),
+            None => format!(
+                "{file} has no tolerances: add `calibration = \"calibration/{name}.toml\"` to it and run `gaitlab calibrate {file}` (tolerances from the simulator's floor and the clean model's error)",
+                name = self.spec.name
+            ),
+        }
     }
 
     /// Resolves the mismatch link to an index, checking it exists on `robot`.
