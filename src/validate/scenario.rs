@@ -110,6 +110,8 @@ pub struct GaitSpec {
 #[serde(deny_unknown_fields)]
 pub struct SimSpec {
     pub dt: Option<f64>,
+    /// The step inside impact windows (s; `SimSettings::impact_dt`); `= dt`: a fixed step.
+    pub impact_dt: Option<f64>,
     pub solver_iterations: Option<usize>,
     /// Ground friction coefficient μ.
     pub friction: Option<f64>,
@@ -135,6 +137,9 @@ impl SimSpec {
         let s = self;
         if let Some(v) = s.dt {
             settings = settings.with_dt(v);
+        }
+        if let Some(v) = s.impact_dt {
+            settings.impact_dt = v;
         }
         if let Some(v) = s.solver_iterations {
             settings.solver_iterations = v;
@@ -503,6 +508,7 @@ impl Scenario {
         }
         let s = &spec.sim;
         positive("sim.dt", s.dt)?;
+        positive("sim.impact_dt", s.impact_dt)?;
         positive("sim.friction", s.friction)?;
         positive("sim.friction_fraction_of_plan", s.friction_fraction_of_plan)?;
         positive("sim.kp", s.kp)?;
