@@ -69,8 +69,8 @@ fn fine_impact_windows_match_the_fine_fixed_step() {
 }
 
 /// calibrate writes a file (with its header) that the clean scenario passes and the torso
-/// +10 % mismatch fails; the measurement-consistency metric `cop_points_vs_wrench_rms_mm`
-/// (simulator only: no model in it) is classified within the floor; the check mode finds the
+/// +10 % mismatch fails; on the clean model the moving-base errors (all simulator: the model is
+/// exact) are classified within the floor and the mismatch's resolved; the check mode finds the
 /// file current; and a second validate without the file prints the calibrate hint.
 #[test]
 fn calibrate_then_validate_clean_and_mismatch() {
@@ -117,11 +117,11 @@ fn calibrate_then_validate_clean_and_mismatch() {
         serde_json::from_str(&std::fs::read_to_string(dir.join("rep/short/summary.json")).unwrap())
             .unwrap();
     let floors = json["floors"]["metrics"].as_array().expect("floors");
-    let cop = floors
-        .iter()
-        .find(|m| m["metric"] == "cop_points_vs_wrench_rms_mm")
-        .expect("cop consistency floor");
-    assert_eq!(cop["resolution"], "within_floor", "{cop}");
+    // On the clean model the moving-base errors are the simulator's alone: within the floor.
+    for key in ["mb_normal_force_rms_frac_weight", "mb_torque_rms_nm"] {
+        let m = floors.iter().find(|m| m["metric"] == key).expect("floor");
+        assert_eq!(m["resolution"], "within_floor", "{m}");
+    }
     // The torso error is resolved above the floor in the mismatch run.
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("rep/torso/summary.json")).unwrap())
