@@ -109,7 +109,7 @@ fn failing_with(name: &str, d: &ModelDynamics) -> Vec<String> {
             metric_map(&v)
         }
     };
-    let verdicts = judge(&scn.spec.tolerances, &metrics);
+    let verdicts = judge(&scn.tolerances(), &metrics);
     let mut ratios: Vec<(f64, &str)> = verdicts
         .iter()
         .filter_map(|v| Some((v.value? / v.tolerance, v.metric.as_str())))

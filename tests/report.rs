@@ -244,6 +244,15 @@ fn short_scenario(dir: &Path, name: &str) -> PathBuf {
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("scenarios/{name}.toml"));
     let text = std::fs::read_to_string(src).unwrap();
     let text = text.replace("half_steps = 10", "half_steps = 2");
+    // The scenario's tolerances: its calibration file, beside it as in scenarios/.
+    let cal = dir.join("calibration");
+    std::fs::create_dir_all(&cal).unwrap();
+    for c in ["nominal.toml"] {
+        let from = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("scenarios/calibration")
+            .join(c);
+        std::fs::copy(from, cal.join(c)).unwrap();
+    }
     assert!(
         text.contains("half_steps = 2"),
         "{name}: no half_steps key to shorten"
@@ -280,11 +289,17 @@ fn validate_writes_a_linked_site_with_plain_progress() {
             .any(|l| l.contains("planning the SPEJBL gait") && l.contains("SQP iterations")),
         "{err}"
     );
+    // One line per replay: each scenario's run, then its floor replays (dt/2, …).
     assert_eq!(
         err.lines()
-            .filter(|l| l.contains("half steps simulated"))
+            .filter(|l| l.contains("scenario run at") && l.contains("half steps simulated"))
             .count(),
         2,
+        "{err}"
+    );
+    assert!(
+        err.lines()
+            .any(|l| l.contains("floor, dt/2") && l.contains("half steps simulated")),
         "{err}"
     );
     let root = dir.join("report");
@@ -414,11 +429,17 @@ fn count(text: &str, marker: &str) -> usize {
 
 /// The value of the headline card `what` (`<b>value</b><span>what</span>`), every occurrence.
 fn cards(html: &str, what: &str) -> Vec<String> {
-    let key = format!("<span>{what}</span>");
+    // The label, alone or followed by the floor's verdict ("…: within the floor (…)").
+    let key = format!("<span>{what}");
     let mut out = Vec::new();
     let mut from = 0;
     while let Some(i) = html[from..].find(&key) {
         let at = from + i;
+        let next = html[at + key.len()..].chars().next();
+        if !matches!(next, Some('<') | Some(':')) {
+            from = at + key.len();
+            continue;
+        }
         let b = html[..at].rfind("<b>").unwrap() + 3;
         let e = html[..at].rfind("</b>").unwrap();
         out.push(html[b..e].to_string());

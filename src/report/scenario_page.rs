@@ -120,7 +120,10 @@ pub fn scenario_headline(o: &ScenarioOutcome, gait: bool) -> String {
             // With the floor measured, the card says whether this is the model's error (resolved
             // above the simulator's floor) or the simulator's own.
             let what = match o.floors.as_ref().and_then(|f| f.get(key)) {
-                Some(m) => format!("{what}: {}", crate::validate::report::resolution_text(m)),
+                Some(m) => format!(
+                    "{what}: {}",
+                    crate::validate::report::resolution_text(m, scale)
+                ),
                 None => what.to_string(),
             };
             items.push((num(Some(v * scale), digits), what));
@@ -145,7 +148,7 @@ fn floor_section(o: &ScenarioOutcome) -> String {
                 m.extrapolated.map_or("—".into(), fmt_value),
                 m.observed_order.map_or("—".into(), |p| format!("{p:.2}")),
                 fmt_value(m.floor),
-                esc(&resolution_text(m)),
+                esc(&resolution_text(m, 1.0)),
             ]
         })
         .collect();

@@ -126,7 +126,9 @@ pub fn run(
 }
 
 /// The base plan (for a study that plans, or replays the base gait), and that gait.
-pub(super) fn base_plan(study: &Study) -> Result<(Option<PlanOutcome>, Option<PlannedGait>), StudyError> {
+pub(super) fn base_plan(
+    study: &Study,
+) -> Result<(Option<PlanOutcome>, Option<PlannedGait>), StudyError> {
     let needs = study.action.plans() || study.gait.is_none();
     if !needs {
         return Ok((None, None));

@@ -363,15 +363,16 @@ pub fn fmt_value(x: f64) -> String {
     }
 }
 
-/// What the floor says about a metric's model error, in words.
-pub fn resolution_text(m: &MetricFloor) -> String {
+/// What the floor says about a metric's model error, in words, the numbers multiplied by
+/// `scale` (the display scale of the text around it: 100 for a percentage, 1 in tables).
+pub fn resolution_text(m: &MetricFloor, scale: f64) -> String {
     match m.resolution {
         Resolution::Resolved => format!(
             "resolved: the model is off by {} (floor {})",
-            fmt_value(m.value),
-            fmt_value(m.floor)
+            fmt_value(scale * m.value),
+            fmt_value(scale * m.floor)
         ),
-        Resolution::WithinFloor => format!("within the floor ({})", fmt_value(m.floor)),
+        Resolution::WithinFloor => format!("within the floor ({})", fmt_value(scale * m.floor)),
     }
 }
 
@@ -399,7 +400,7 @@ pub fn floor_table_md(f: &Floors) -> String {
             m.extrapolated.map_or("—".into(), fmt_value),
             contact.join(", "),
             fmt_value(m.floor),
-            resolution_text(m)
+            resolution_text(m, 1.0)
         );
     }
     s

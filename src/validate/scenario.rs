@@ -605,6 +605,24 @@ impl Scenario {
             self_calibrate: false,
             spec,
         };
+        // A verdict `expect_fail` names must exist: a tolerance in [tolerances] or in the
+        // calibration file (checked here once that file is read; a file not written yet leaves
+        // the scenario without tolerances, which fails with the calibrate hint).
+        if scn.calibration.is_some() {
+            let t = scn.tolerances();
+            if let Some((k, m)) = scn
+                .spec
+                .expect_fail
+                .iter()
+                .enumerate()
+                .find(|(_, m)| !t.contains_key(*m))
+            {
+                return Err(bad(
+                    &format!("expect_fail[{k}]"),
+                    format!("`{m}` has no tolerance in [tolerances] or the calibration file, so no verdict on it can fail"),
+                ));
+            }
+        }
         // Every simulator bound (friction, gains, half steps, …) as the replay will check it,
         // with the largest friction ratio a plan can need standing in for the plan's.
         // Gains at SPEJBL's size: the robot is not loaded yet; scaled defaults stay far inside the
