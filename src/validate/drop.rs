@@ -14,7 +14,7 @@
 //!
 //! Each state is dropped in rapier with no joint torque ([`crate::sim::drop`]), and its impact
 //! is measured ([`measure_impact`]) and compared with [`impact_map_moving`](crate::dynamics::impact_map_moving) on the measured
-//! pre-impact state ([`compare_impact`]): joint-velocity jump, base-twist jump, impulse force
+//! pre-impact state ([`compare_impact`](super::impact::compare_impact)): joint-velocity jump, base-twist jump, impulse force
 //! and impulse moment about O13.
 //!
 //! **Any robot.** The `[drop]` speeds, flight time and joint rates are given at SPEJBL's size

@@ -9,7 +9,7 @@
 //!
 //! * Records: `c` = the first step with a normal impulse on the landing foot, `p = c − 1` (its
 //!   end state is the pre-impact state), the window `c ..= p+w` found by
-//!   [`window_steps`] (through the last step of the force pulse, a grazing
+//!   [`window_steps`](crate::sim::impact_window::window_steps) (through the last step of the force pulse, a grazing
 //!   corner before it included).
 //! * Impact instant `t_c`: the normal-impulse-weighted mean time of the window's steps.
 //! * Steps are counted as durations (`impact_window_steps · dt`, `impact_fit_steps · dt`) over

@@ -3,9 +3,9 @@
 //! that a verdict catches it.
 //!
 //! Validation uses the model's dynamics in two places only: Newton–Euler, eq. (1) and (4), on
-//! the simulated motion ([`super::compare`]) and the impact map, eq. (11)–(12) with a moving
+//! the simulated motion ([`super::compare()`]) and the impact map, eq. (11)–(12) with a moving
 //! base, on the measured pre-impact state ([`super::impact`], and the drop test
-//! [`super::drop`]). [`ModelDynamics::EXACT`] holds [`newton_euler`] and [`impact_map_moving`];
+//! [`super::drop`]). [`ModelDynamics::EXACT`] holds [`newton_euler()`] and [`impact_map_moving`];
 //! every entry point that takes no `ModelDynamics` uses it, so the shipped tool always runs the
 //! exact dynamics. The planner, the feed-forward and the simulator never go through this seam:
 //! a replacement changes the model's *predictions* only, as a bug in the dynamics code under
@@ -36,7 +36,7 @@ use crate::dynamics::{
 use crate::model::{Robot, NJ};
 use nalgebra::Vector3;
 
-/// Newton–Euler with the signature of [`newton_euler`]: (robot, q, q̇, q̈, base motion,
+/// Newton–Euler with the signature of [`newton_euler()`]: (robot, q, q̇, q̈, base motion,
 /// gravity, wrench of the ground on the swing foot) → joint torques and stance reaction.
 pub type NewtonEulerFn = fn(
     &Robot,
