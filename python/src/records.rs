@@ -52,6 +52,8 @@ pub fn to_records<'py>(py: Python<'py>, r: &ReplayResult) -> PyResult<Bound<'py,
     d.set_item("dt", r.settings.dt)?;
     let col = |f: &dyn Fn(&StepRecord) -> f64| recs.iter().map(f).collect::<Vec<f64>>();
     put(&d, "t", col(&|x| x.t), &[n])?;
+    // Each record's own step: `dt`, or the fine step inside an impact window.
+    put(&d, "step_dt", col(&|x| x.dt), &[n])?;
     put(&d, "t_half", col(&|x| x.t_half), &[n])?;
     put(&d, "half_step", col(&|x| x.half_step as f64), &[n])?;
     put(
@@ -254,6 +256,11 @@ pub fn from_records(d: &Bound<'_, PyDict>) -> PyResult<(f64, Vec<StepRecord>, Ve
         g("passive", &[])?,
     );
     let (slip, tilt) = (g("stance_slip", &[])?, g("stance_tilt", &[])?);
+    // Optional: each record's step (records of a fixed-step simulator may leave it out).
+    let step_dt = match d.get_item("step_dt")? {
+        Some(_) => g("step_dt", &[])?,
+        None => vec![dt; n],
+    };
     let j = |k: &str| g(k, &[NJ]);
     let (q, dq, tau, tau_ff, q_ref, dq_ref) = (
         j("q")?,
@@ -305,6 +312,7 @@ pub fn from_records(d: &Bound<'_, PyDict>) -> PyResult<(f64, Vec<StepRecord>, Ve
         };
         recs.push(StepRecord {
             t: t[i],
+            dt: step_dt[i],
             half_step: whole(half[i], "half_step", i, 1 << 20)?,
             t_half: t_half[i],
             stance: side,
