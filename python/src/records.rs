@@ -388,7 +388,11 @@ pub fn compare<'py>(
     let robot = &plan.robot;
     let gait = &plan.gait;
     let c = crate::detached(py, || {
-        gaitlab::validate::compare(robot, gait, &settings, &recs, &tds, min_normal)
+        // The link-shape contacts too, as `validate::replay_and_compare` adds them.
+        let mut c = gaitlab::validate::compare(robot, gait, &settings, &recs, &tds, min_normal);
+        let contacts = gaitlab::sim::measure::link_contacts(robot, &recs);
+        c.metrics.set_link_contacts(&contacts);
+        c
     })?;
     let _ = chain;
     let d = PyDict::new(py);
