@@ -55,17 +55,7 @@ pub fn run(
 ) -> Result<StudyRun, StudyError> {
     let t0 = Instant::now();
     progress(StudyProgress::Base);
-    let (base, base_gait) = base_plan(study)?;
-    let warm_base = base
-        .as_ref()
-        .filter(|b| b.feasible)
-        .map(|b| std::array::from_fn::<f64, NP, _>(|k| b.params[k]));
-    // A `validate` study replays its gait (or the base plan) on every point.
-    let given = if study.action.plans() {
-        None
-    } else {
-        study.gait.clone().or(base_gait)
-    };
+    let (base, warm_base, given) = base_start(study)?;
     let mine: Vec<&Point> = points
         .iter()
         .filter(|p| shard.is_none_or(|s| s.owns(p.block)))
@@ -125,10 +115,27 @@ pub fn run(
     })
 }
 
-/// The base plan (for a study that plans, or replays the base gait), and that gait.
-pub(super) fn base_plan(
+/// The base plan, the warm start it gives the points (its parameters, when feasible) and the
+/// gait every point of a `validate` study replays (its own, or the base plan's).
+#[allow(clippy::type_complexity)]
+pub(super) fn base_start(
     study: &Study,
-) -> Result<(Option<PlanOutcome>, Option<PlannedGait>), StudyError> {
+) -> Result<(Option<PlanOutcome>, Option<[f64; NP]>, Option<PlannedGait>), StudyError> {
+    let (base, base_gait) = base_plan(study)?;
+    let warm_base = base
+        .as_ref()
+        .filter(|b| b.feasible)
+        .map(|b| std::array::from_fn::<f64, NP, _>(|k| b.params[k]));
+    let given = if study.action.plans() {
+        None
+    } else {
+        study.gait.clone().or(base_gait)
+    };
+    Ok((base, warm_base, given))
+}
+
+/// The base plan (for a study that plans, or replays the base gait), and that gait.
+fn base_plan(study: &Study) -> Result<(Option<PlanOutcome>, Option<PlannedGait>), StudyError> {
     let needs = study.action.plans() || study.gait.is_none();
     if !needs {
         return Ok((None, None));

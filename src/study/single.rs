@@ -11,9 +11,8 @@
 use super::file::Study;
 use super::points::Point;
 use super::run_point::{run_point, PlanOutcome, PointResult};
-use super::schedule::{base_plan, warm_start};
+use super::schedule::{base_start, warm_start};
 use super::StudyError;
-use crate::gait::NP;
 
 /// Runs point `index` of `points` (the study's point set) as [`super::run`] would: returns
 /// the base plan's outcome (`None` for a study that does not plan one) and the point's result.
@@ -29,16 +28,7 @@ pub fn run_single(
             problem: format!("no point {index}: the study has {} points", points.len()),
         });
     };
-    let (base, base_gait) = base_plan(study)?;
-    let warm_base = base
-        .as_ref()
-        .filter(|b| b.feasible)
-        .map(|b| std::array::from_fn::<f64, NP, _>(|k| b.params[k]));
-    let given = if study.action.plans() {
-        None
-    } else {
-        study.gait.clone().or(base_gait)
-    };
+    let (base, warm_base, given) = base_start(study)?;
     let mut solved = Vec::new();
     for p in points
         .iter()
