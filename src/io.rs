@@ -412,6 +412,24 @@ pub fn check_output_file(path: &Path) -> Result<(), WriteError> {
     Ok(())
 }
 
+/// Checks a single-file output (`-o FILE`) before any work: [`check_output_file`], and an
+/// existing file is refused unless `force`. A lone file carries no mark saying who wrote it, so
+/// gaitlab cannot tell its own earlier output from a user's file of the same name and replaces
+/// neither without being told.
+pub fn check_new_file(path: &Path, force: bool) -> Result<(), WriteError> {
+    check_output_file(path)?;
+    if !force && std::fs::symlink_metadata(path).is_ok() {
+        return Err(WriteError::location(
+            path,
+            ErrorKind::AlreadyExists,
+            "exists; gaitlab does not replace a file it cannot tell it wrote: choose another -o, \
+             move the file away, or pass --force to replace it"
+                .into(),
+        ));
+    }
+    Ok(())
+}
+
 /// Writes `bytes` to `path` atomically: a unique temporary file beside it, then a rename. Missing
 /// parent directories are created.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {

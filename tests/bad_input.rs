@@ -61,6 +61,9 @@ fn no_repetition(err: &str) {
 
 fn params_file(dir: &Path) -> PathBuf {
     let p = dir.join("p.toml");
+    if p.exists() {
+        return p;
+    }
     assert!(run(dir, &["params", "--initial", "-o", "p.toml"])
         .status
         .success());

@@ -296,7 +296,7 @@ fn fuzz_csv_states() {
 
 /// A few hundred mutated files through the binary: exit 0, or exit 2 naming the file; and on
 /// exit 2 nothing is written: the output is still absent (even cases) or still holds what was
-/// there before the run (odd cases), and the directory holds no other new entry (no temporary
+/// there before the run (odd cases, run with `--force`), and the directory holds no other new entry (no temporary
 /// file left behind). On exit 0 the output was written.
 #[test]
 fn fuzz_through_the_binary() {
@@ -323,8 +323,12 @@ fn fuzz_through_the_binary() {
             std::fs::write(&out_path, &sentinel).unwrap();
         }
         let before = listing(&dir);
+        // An existing output is replaced only with --force (a lone file carries no mark of
+        // who wrote it); a refused input must leave it as it was even then.
+        let force: &[&str] = if n % 2 == 1 { &["--force"] } else { &[] };
         let out = std::process::Command::new(env!("CARGO_BIN_EXE_gaitlab"))
             .current_dir(&dir)
+            .args(force)
             .args(args)
             .output()
             .unwrap();

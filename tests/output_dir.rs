@@ -579,3 +579,82 @@ fn home_repository_root_and_current_directory_are_never_replaced() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Every command that writes one file (`-o FILE`, `model --write FILE`) refuses a file that
+/// exists before any work (a lone file carries no mark of who wrote it), keeps it as it was,
+/// and replaces it with `--force`.
+#[test]
+fn every_single_file_command_refuses_an_existing_file_unless_forced() {
+    let dir = scratch("single");
+    let ok = |args: &[&str]| {
+        let out = gaitlab().current_dir(&dir).args(args).output().unwrap();
+        assert!(
+            out.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    };
+    ok(&["urdf", "-o", "robot.urdf"]);
+    let cols: Vec<String> = ["q", "dq", "ddq"]
+        .iter()
+        .flat_map(|p| (1..=12).map(move |j| format!("{p}{j}")))
+        .collect();
+    let row = vec!["0.1".to_string(); 36];
+    std::fs::write(
+        dir.join("s.csv"),
+        format!("{}\n{}\n", cols.join(","), row.join(",")),
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("pre.csv"),
+        format!("{}\n{}\n", cols[..24].join(","), row[..24].join(",")),
+    )
+    .unwrap();
+    let commands: [&[&str]; 7] = [
+        &["params", "--initial", "-o", "mine.txt"],
+        &["urdf", "-o", "mine.txt"],
+        &["mjcf", "-o", "mine.txt"],
+        &["model", "--write", "mine.txt"],
+        &["dynamics", "--input", "s.csv", "-o", "mine.txt"],
+        &["impact", "--input", "pre.csv", "-o", "mine.txt"],
+        &[
+            "import",
+            "robot.urdf",
+            "--right-foot",
+            "right_foot",
+            "--left-foot",
+            "left_foot",
+            "-o",
+            "mine.txt",
+        ],
+    ];
+    for args in commands {
+        std::fs::write(dir.join("mine.txt"), "my notes").unwrap();
+        let out = gaitlab()
+            .current_dir(&dir)
+            .arg("-q")
+            .args(args)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains("mine.txt") && err.contains("exists") && err.contains("--force"),
+            "{args:?}: {err}"
+        );
+        assert_eq!(
+            std::fs::read_to_string(dir.join("mine.txt")).unwrap(),
+            "my notes",
+            "{args:?}"
+        );
+        let mut forced = vec!["-q", "--force"];
+        forced.extend_from_slice(args);
+        ok(&forced);
+        assert_ne!(
+            std::fs::read_to_string(dir.join("mine.txt")).unwrap(),
+            "my notes",
+            "{args:?} --force"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -33,7 +33,9 @@ use gaitlab::plan::reference::PlannedGait;
 use gaitlab::validate::drop::drop_test_with;
 use gaitlab::validate::model_dynamics::ModelDynamics;
 use gaitlab::validate::replay_and_compare_with;
-use gaitlab::validate::run::{judge, metric_map, plan_friction_ratio, run_scenario, PlanCache};
+use gaitlab::validate::run::{
+    judge, metric_map, plan_friction_ratio, run_scenario_with, PlanCache, RunOptions,
+};
 use gaitlab::validate::scenario::Scenario;
 use nalgebra::{Matrix3, SVector, Vector3};
 use std::path::{Path, PathBuf};
@@ -58,6 +60,13 @@ fn text_without_table(name: &str) -> String {
     }
 }
 
+/// The verdicts judge with the scenarios' calibration files: the floor estimate's replays do
+/// not change them and are left out.
+const NO_FLOORS: RunOptions = RunOptions {
+    studies: true,
+    floors: false,
+};
+
 /// Plans shared by the tests of this file (each robot's gait is planned once).
 fn plans() -> &'static Mutex<PlanCache> {
     static P: OnceLock<Mutex<PlanCache>> = OnceLock::new();
@@ -69,7 +78,7 @@ fn run_text(name: &str, extra: &str) -> (bool, Vec<String>) {
     let text = format!("{}\n{extra}", text_without_table(name));
     let scn = Scenario::parse(&text, &file(name)).unwrap();
     let mut plans = plans().lock().unwrap_or_else(|e| e.into_inner());
-    let o = run_scenario(&scn, &mut plans, &mut |_| {}).unwrap();
+    let o = run_scenario_with(&scn, &mut plans, NO_FLOORS, &mut |_| {}).unwrap();
     let failing = o
         .verdicts
         .iter()
@@ -84,7 +93,7 @@ fn clean_gait(name: &str) -> PlannedGait {
     let text = text_without_table(name);
     let scn = Scenario::parse(&text, &file(name)).unwrap();
     let mut plans = plans().lock().unwrap_or_else(|e| e.into_inner());
-    let o = run_scenario(&scn, &mut plans, &mut |_| {}).unwrap();
+    let o = run_scenario_with(&scn, &mut plans, NO_FLOORS, &mut |_| {}).unwrap();
     assert!(o.passed, "{name} clean: {:?}", o.verdicts);
     o.planned.unwrap()
 }
@@ -440,7 +449,7 @@ fn each_known_bad_scenario_fails_on_its_named_verdicts() {
         let scn = Scenario::load(&file(name)).unwrap();
         assert!(!scn.spec.expect_fail.is_empty(), "{name}");
         let mut plans = plans().lock().unwrap_or_else(|e| e.into_inner());
-        let o = run_scenario(&scn, &mut plans, &mut |_| {}).unwrap();
+        let o = run_scenario_with(&scn, &mut plans, NO_FLOORS, &mut |_| {}).unwrap();
         assert!(o.as_expected && !o.passed, "{name}: {:?}", o.verdicts);
         for m in &scn.spec.expect_fail {
             assert!(

@@ -5,7 +5,9 @@
 //! the same report, and malformed scenarios are rejected with the file, key and reason.
 
 use gaitlab::validate::report::summary_markdown;
-use gaitlab::validate::run::{run_scenario, PlanCache, ScenarioOutcome};
+use gaitlab::validate::run::{
+    run_scenario, run_scenario_with, PlanCache, RunOptions, ScenarioOutcome,
+};
 use gaitlab::validate::scenario::{Expect, Scenario};
 use std::path::Path;
 use std::sync::{Mutex, OnceLock};
@@ -15,13 +17,26 @@ fn cache() -> &'static Mutex<PlanCache> {
     C.get_or_init(|| Mutex::new(PlanCache::default()))
 }
 
+/// A shipped scenario's verdicts, without the floor estimate's extra replays: the verdicts
+/// judge with the scenario's calibration file, which the floors do not change (the floors are
+/// tested in `tests/calibrate.rs`, and in `same_scenario_twice_gives_the_same_report`).
 fn run(name: &str) -> ScenarioOutcome {
+    run_with(
+        name,
+        RunOptions {
+            floors: false,
+            ..RunOptions::default()
+        },
+    )
+}
+
+fn run_with(name: &str, options: RunOptions) -> ScenarioOutcome {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("scenarios")
         .join(format!("{name}.toml"));
     let scn = Scenario::load(&path).unwrap();
     let mut plans = cache().lock().unwrap_or_else(|e| e.into_inner());
-    run_scenario(&scn, &mut plans, &mut |_| {}).unwrap()
+    run_scenario_with(&scn, &mut plans, options, &mut |_| {}).unwrap()
 }
 
 #[test]
@@ -165,8 +180,8 @@ fn model_error_shrinks_with_the_time_step() {
 
 #[test]
 fn same_scenario_twice_gives_the_same_report() {
-    let a = run("nominal");
-    let b = run("nominal");
+    let a = run_with("nominal", RunOptions::default());
+    let b = run_with("nominal", RunOptions::default());
     assert_eq!(
         serde_json::to_string(&a).unwrap(),
         serde_json::to_string(&b).unwrap()

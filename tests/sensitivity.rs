@@ -2,7 +2,7 @@
 //! that the nominal scenario (dt 1 ms, tolerances 2x) lets through: a 1 % torso mass error in the
 //! model fails the first and passes the second. The clean gait passes both.
 
-use gaitlab::validate::run::{run_scenario, PlanCache, ScenarioOutcome};
+use gaitlab::validate::run::{run_scenario_with, PlanCache, RunOptions, ScenarioOutcome};
 use gaitlab::validate::scenario::Scenario;
 use std::path::Path;
 
@@ -15,7 +15,13 @@ fn run(name: &str, extra: &str, plans: &mut PlanCache) -> ScenarioOutcome {
     }
     text.push_str(extra);
     let scn = Scenario::parse(&text, &path).unwrap();
-    run_scenario(&scn, plans, &mut |_| {}).unwrap()
+    // The verdicts judge with the calibration file; the floor estimate's replays (at dt/2, dt/4
+    // and the contact variants) do not change them.
+    let options = RunOptions {
+        floors: false,
+        ..RunOptions::default()
+    };
+    run_scenario_with(&scn, plans, options, &mut |_| {}).unwrap()
 }
 
 #[test]

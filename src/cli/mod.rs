@@ -721,7 +721,6 @@ fn parse_ts_or_free(s: &str) -> Result<String, String> {
 /// Checks a single-file output location before the work.
 fn check_file_output(path: &Option<PathBuf>, inputs: &[Option<&Path>]) -> Result<()> {
     if let Some(p) = path {
-        gaitlab::io::check_output_file(p)?;
         for i in inputs.iter().flatten() {
             if gaitlab::io::is_within(i, p) {
                 anyhow::bail!(
@@ -731,6 +730,7 @@ fn check_file_output(path: &Option<PathBuf>, inputs: &[Option<&Path>]) -> Result
                 );
             }
         }
+        gaitlab::io::check_new_file(p, force())?;
     }
     Ok(())
 }
