@@ -8,18 +8,14 @@ use std::path::Path;
 
 fn run(name: &str, extra: &str, plans: &mut PlanCache) -> ScenarioOutcome {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("scenarios/{name}.toml"));
-    let mut text = std::fs::read_to_string(&path).unwrap();
-    // The detection table (minutes of replays) is not what this test is about.
-    if let (Some(a), Some(b)) = (text.find("\n[sensitivity]"), text.find("\n[tolerances]")) {
-        text.replace_range(a..b, "");
-    }
-    text.push_str(extra);
+    let text = std::fs::read_to_string(&path).unwrap() + extra;
     let scn = Scenario::parse(&text, &path).unwrap();
-    // The verdicts judge with the calibration file; the floor estimate's replays (at dt/2, dt/4
-    // and the contact variants) do not change them.
+    // The verdicts judge with the calibration file; neither the detection table (minutes of
+    // replays) nor the floor estimate's replays (at dt/2, dt/4 and the contact variants) change
+    // them.
     let options = RunOptions {
+        studies: false,
         floors: false,
-        ..RunOptions::default()
     };
     run_scenario_with(&scn, plans, options, &mut |_| {}).unwrap()
 }
