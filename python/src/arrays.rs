@@ -5,12 +5,23 @@ use crate::input_err;
 use numpy::{PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 
-/// A batch of rows of `k` numbers read from a 1-D (one row) or 2-D (N rows) array.
-pub struct Rows {
-    pub data: Vec<f64>,
+/// A batch of rows of `k` numbers read from a 1-D (one row) or 2-D (N rows) array: the
+/// caller's array itself when it is C-contiguous float64 (read in place, no copy), else one
+/// converted copy.
+pub struct Rows<'py> {
+    array: PyReadonlyArrayDyn<'py, f64>,
     pub n: usize,
     /// Whether the input was one row (1-D): results are returned 1-D too.
     pub single: bool,
+}
+
+impl Rows<'_> {
+    /// The numbers, row after row.
+    pub fn data(&self) -> &[f64] {
+        self.array
+            .as_slice()
+            .expect("a C-contiguous array (checked in `rows`)")
+    }
 }
 
 /// Converts `obj` to a C-contiguous float64 array (no copy when it already is one).
@@ -26,7 +37,7 @@ pub fn as_f64<'py>(obj: &Bound<'py, PyAny>) -> PyResult<PyReadonlyArrayDyn<'py, 
 }
 
 /// Reads `obj` (named `name` in errors) as rows of `k` finite numbers.
-pub fn rows(obj: &Bound<'_, PyAny>, name: &str, k: usize) -> PyResult<Rows> {
+pub fn rows<'py>(obj: &Bound<'py, PyAny>, name: &str, k: usize) -> PyResult<Rows<'py>> {
     let a = as_f64(obj).map_err(|e| input_err(format!("{name}: not an array of numbers ({e})")))?;
     let shape = a.shape().to_vec();
     let (n, single) = match shape.as_slice() {
@@ -38,7 +49,7 @@ pub fn rows(obj: &Bound<'_, PyAny>, name: &str, k: usize) -> PyResult<Rows> {
             )))
         }
     };
-    let data = a.as_slice()?.to_vec();
+    let data = a.as_slice()?;
     if let Some(i) = data.iter().position(|x| !x.is_finite()) {
         return Err(input_err(format!(
             "{name}: row {}, column {}: not a finite number ({})",
@@ -47,7 +58,11 @@ pub fn rows(obj: &Bound<'_, PyAny>, name: &str, k: usize) -> PyResult<Rows> {
             data[i]
         )));
     }
-    Ok(Rows { data, n, single })
+    Ok(Rows {
+        array: a,
+        n,
+        single,
+    })
 }
 
 /// Checks that batches have the same number of rows.
@@ -65,8 +80,8 @@ pub fn same_rows(named: &[(&str, &Rows)]) -> PyResult<()> {
 }
 
 /// A fixed-size row.
-pub fn row<const K: usize>(r: &Rows, i: usize) -> [f64; K] {
-    std::array::from_fn(|j| r.data[i * K + j])
+pub fn row<const K: usize>(data: &[f64], i: usize) -> [f64; K] {
+    std::array::from_fn(|j| data[i * K + j])
 }
 
 /// A 1-D vector of exactly `k` numbers.
@@ -75,7 +90,7 @@ pub fn vector(obj: &Bound<'_, PyAny>, name: &str, k: usize) -> PyResult<Vec<f64>
     if !r.single {
         return Err(input_err(format!("{name}: expected shape ({k},)")));
     }
-    Ok(r.data)
+    Ok(r.data().to_vec())
 }
 
 /// A 1-D array of any length (finite numbers).

@@ -252,21 +252,12 @@ impl PyRobot {
         );
         same_rows(&[("q", &q), ("dq", &dq), ("ddq", &ddq)])?;
         let n = q.n;
+        let (qs, dqs, ddqs) = (q.data(), dq.data(), ddq.data());
         let mut tau = vec![0.0; n * NJ];
         let mut wrench = vec![0.0; n * 6];
         let mut cop = vec![0.0; n * 2];
         let robot = &self.robot;
-        let mut run = || {
-            id_loop(
-                robot,
-                &q.data,
-                &dq.data,
-                &ddq.data,
-                &mut tau,
-                &mut wrench,
-                &mut cop,
-            )
-        };
+        let mut run = || id_loop(robot, qs, dqs, ddqs, &mut tau, &mut wrench, &mut cop);
         if n > 64 {
             py.detach(run);
         } else {
@@ -290,11 +281,12 @@ impl PyRobot {
         q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let q = rows(q, "q", NJ)?;
+        let (qs, n) = (q.data(), q.n);
         let robot = &self.robot;
         let out = detached(py, || {
-            let mut out = vec![0.0; q.n * NJ * NJ];
-            for i in 0..q.n {
-                let m = crba(robot, &row::<NJ>(&q, i));
+            let mut out = vec![0.0; n * NJ * NJ];
+            for i in 0..n {
+                let m = crba(robot, &row::<NJ>(qs, i));
                 for a in 0..NJ {
                     for b in 0..NJ {
                         out[i * NJ * NJ + a * NJ + b] = m[(a, b)];
@@ -383,6 +375,7 @@ pub fn rust_loop_seconds(
     );
     same_rows(&[("q", &q), ("dq", &dq), ("ddq", &ddq)])?;
     let n = q.n;
+    let (qs, dqs, ddqs) = (q.data(), dq.data(), ddq.data());
     let robot = &robot.robot;
     Ok(py.detach(|| {
         let mut tau = vec![0.0; n * NJ];
@@ -391,15 +384,7 @@ pub fn rust_loop_seconds(
         let mut best = f64::INFINITY;
         for _ in 0..repeats.max(1) {
             let t = std::time::Instant::now();
-            id_loop(
-                robot,
-                &q.data,
-                &dq.data,
-                &ddq.data,
-                &mut tau,
-                &mut wrench,
-                &mut cop,
-            );
+            id_loop(robot, qs, dqs, ddqs, &mut tau, &mut wrench, &mut cop);
             std::hint::black_box(&tau);
             best = best.min(t.elapsed().as_secs_f64());
         }
