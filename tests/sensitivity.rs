@@ -37,3 +37,53 @@ fn the_sensitivity_scenario_catches_what_the_nominal_one_misses() {
         "the nominal scenario caught a 1 % torso mass error: the comparison would need another example"
     );
 }
+
+/// The detection table's explanation of an unseen inertia error (`inertia_visibility`: the
+/// Euler term e·(Iω̇ + ω×Iω) carried to the joints and the reaction) against Newton–Euler run
+/// twice, with the link's inertia tensor true and off by e: the RMS torque and reaction-moment
+/// changes agree for every link, and the stance foot, which the model holds at rest, neither
+/// turns nor changes anything.
+#[test]
+fn the_inertia_visibility_is_what_newton_euler_says_an_inertia_error_changes() {
+    use gaitlab::dynamics::inverse_dynamics;
+    use gaitlab::model::{Robot, NJ, NL};
+    use gaitlab::plan::reference::PlannedGait;
+    use gaitlab::plan::{optimize, PlanRequest};
+    use gaitlab::sim::Reference;
+    use gaitlab::validate::sensitivity::inertia_visibility;
+    let robot = Robot::spejbl();
+    let plan = optimize(&robot, &PlanRequest::default(), &mut |_| {}).unwrap();
+    let gait = PlannedGait::from_plan(&robot, &plan);
+    let (e, n) = (0.5, 40);
+    let vis = inertia_visibility(&robot, &gait, e, n);
+    assert_eq!(vis.len(), NL);
+    assert_eq!(vis[0].peak_rate, 0.0);
+    assert_eq!(vis[0].torque_change_rms, 0.0);
+    for (k, v) in vis.iter().enumerate().skip(1) {
+        let mut wrong = robot.clone();
+        wrong.links[k].inertia *= 1.0 + e;
+        let (mut t2, mut m2) = (0.0, 0.0);
+        for s in 0..n {
+            let r = gait.sample(gait.ts() * (s as f64 + 0.5) / n as f64);
+            let a = inverse_dynamics(&robot, &r.q, &r.dq, &r.ddq);
+            let b = inverse_dynamics(&wrong, &r.q, &r.dq, &r.ddq);
+            t2 += (0..NJ).map(|j| (a.tau[j] - b.tau[j]).powi(2)).sum::<f64>();
+            m2 += (a.reaction.moment - b.reaction.moment).norm_squared();
+        }
+        let torque = (t2 / (n * NJ) as f64).sqrt();
+        let moment = (m2 / n as f64).sqrt();
+        assert!(v.peak_rate > 0.0, "{}", v.link);
+        assert!(
+            (v.torque_change_rms - torque).abs() <= 1e-9 * torque.max(1e-12),
+            "{}: torques {} vs Newton–Euler {torque}",
+            v.link,
+            v.torque_change_rms
+        );
+        assert!(
+            (v.moment_change_rms - moment).abs() <= 1e-9 * moment.max(1e-12),
+            "{}: reaction moment {} vs Newton–Euler {moment}",
+            v.link,
+            v.moment_change_rms
+        );
+    }
+}

@@ -6,7 +6,7 @@
 use super::calibrate::Calibration;
 use super::drop::{drop_test, DropError, DropTest};
 use super::floor::{floor_jobs, floors, run_jobs, Floors};
-use super::sensitivity::{Quantity, Sensitivity, SensitivityRow};
+use super::sensitivity::{inertia_visibility, Quantity, Sensitivity, SensitivityRow};
 use super::{replay_and_compare, Validation};
 use crate::gait::half_step::HalfStep;
 use crate::gait::ConstraintSet;
@@ -963,7 +963,16 @@ fn sensitivity_study(
             Ok(row)
         }
     })?;
-    Ok(Some(Sensitivity { rows }))
+    let visibility = match spec.inertia.last() {
+        Some(&e) => inertia_visibility(&setup.robot, &setup.planned, e, 200),
+        None => Vec::new(),
+    };
+    Ok(Some(Sensitivity {
+        rows,
+        visibility,
+        torque_tolerance: tolerances.get("torque_rms_nm").copied(),
+        moment_tolerance: tolerances.get("moment_rms_nm").copied(),
+    }))
 }
 
 /// `task` on every item on the worker threads ([`crate::parallel::ordered_map`]): the results

@@ -14,7 +14,10 @@
 //! relabels the legs at each impact (eq. 14). The stance foot does not move in the model, so
 //! its inertia never enters the dynamics, and no error of it can be detected.
 
-use crate::model::Robot;
+use crate::kinematics::forward_kinematics;
+use crate::model::{Robot, NJ, NL};
+use crate::sim::Reference;
+use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
 /// What the detection table shows, for the reports that print it.
@@ -131,15 +134,139 @@ pub struct SensitivityRow {
     pub tried: usize,
 }
 
+/// Why a link's inertia error can go unseen: how the link turns in the planned gait, and how
+/// far an inertia error moves the model's predictions.
+///
+/// An inertia error enters the dynamics only through the link's inertial moment about its
+/// centre of mass, M_k = I_k ω̇_k + ω_k × (I_k ω_k) (the Euler term of Newton–Euler, eq. 4):
+/// the whole tensor off by e moves M_k by e·M_k, which reaches the torque of every joint j ≤ k
+/// as z_j·(e·M_k) and the stance reaction's moment whole. ω_k = Σ_{i≤k} z_i q̇_i and
+/// ω̇_k = Σ_{i≤k} (z_i q̈_i + ω_{i−1} × z_i q̇_i) along the plan (stance foot at rest).
+#[derive(Debug, Clone, Serialize)]
+pub struct InertiaVisibility {
+    pub link: String,
+    /// Largest |ω_k| over the half step (rad/s).
+    pub peak_rate: f64,
+    /// The link-frame axis (`x`, `y` or `z`) carrying the largest share of ∫|ω_k|² dt, and
+    /// that share.
+    pub main_axis: &'static str,
+    pub main_axis_share: f64,
+    /// Largest |I_k ω̇_k + ω_k × I_k ω_k| (N·m).
+    pub peak_inertial_moment: f64,
+    /// At the largest inertia error tried: the RMS change of the predicted joint torques (over
+    /// the twelve joints and the half step, as `torque_rms_nm` averages) and of the stance
+    /// reaction's moment (N·m).
+    pub torque_change_rms: f64,
+    pub moment_change_rms: f64,
+    /// The error the two changes are for (relative).
+    pub error: f64,
+}
+
+/// [`InertiaVisibility`] of every link over `samples` instants of one planned half step, for an
+/// inertia error of `error`.
+pub fn inertia_visibility(
+    robot: &Robot,
+    gait: &dyn Reference,
+    error: f64,
+    samples: usize,
+) -> Vec<InertiaVisibility> {
+    let ts = gait.ts();
+    let mut rate2 = [[0.0f64; 3]; NL];
+    let mut peak = [0.0f64; NL];
+    let mut peak_m = [0.0f64; NL];
+    let (mut dtau2, mut dm2) = ([0.0f64; NL], [0.0f64; NL]);
+    for s in 0..samples {
+        let t = ts * (s as f64 + 0.5) / samples as f64;
+        let r = gait.sample(t);
+        let f = forward_kinematics(robot, &r.q);
+        let z: Vec<Vector3<f64>> = (0..=NJ).map(|i| f[i].rot * Vector3::z()).collect();
+        let (mut w, mut dw) = (Vector3::zeros(), Vector3::zeros());
+        for k in 0..NL {
+            if k > 0 {
+                let (zi, qd, qdd) = (z[k], r.dq[k - 1], r.ddq[k - 1]);
+                dw += zi * qdd + w.cross(&zi) * qd;
+                w += zi * qd;
+            }
+            let rot: Matrix3<f64> = f[k].rot;
+            let i_w = rot * robot.links[k].inertia * rot.transpose();
+            let m = i_w * dw + w.cross(&(i_w * w));
+            let w_link = rot.transpose() * w;
+            for a in 0..3 {
+                rate2[k][a] += w_link[a] * w_link[a];
+            }
+            peak[k] = peak[k].max(w.norm());
+            peak_m[k] = peak_m[k].max(m.norm());
+            let dm = m * error;
+            dm2[k] += dm.norm_squared();
+            dtau2[k] += (1..=k.min(NJ)).map(|j| z[j].dot(&dm).powi(2)).sum::<f64>();
+        }
+    }
+    let n = samples as f64;
+    (0..NL)
+        .map(|k| {
+            let total: f64 = rate2[k].iter().sum();
+            let a = (0..3)
+                .max_by(|&a, &b| rate2[k][a].total_cmp(&rate2[k][b]))
+                .unwrap_or(0);
+            InertiaVisibility {
+                link: robot.links[k].name.clone(),
+                peak_rate: peak[k],
+                main_axis: ["x", "y", "z"][a],
+                main_axis_share: if total > 0.0 {
+                    rate2[k][a] / total
+                } else {
+                    0.0
+                },
+                peak_inertial_moment: peak_m[k],
+                torque_change_rms: (dtau2[k] / (n * NJ as f64)).sqrt(),
+                moment_change_rms: (dm2[k] / n).sqrt(),
+                error,
+            }
+        })
+        .collect()
+}
+
 /// The table.
 #[derive(Debug, Clone, Serialize)]
 pub struct Sensitivity {
     pub rows: Vec<SensitivityRow>,
+    /// Per link, how visible its inertia is in this gait (empty when no inertia error was
+    /// tried).
+    pub visibility: Vec<InertiaVisibility>,
+    /// The tolerances an undetected inertia error is set against: `torque_rms_nm` and
+    /// `moment_rms_nm` (N·m), when the scenario judges them.
+    pub torque_tolerance: Option<f64>,
+    pub moment_tolerance: Option<f64>,
 }
 
 impl Sensitivity {
+    /// "not detected", and why, for an inertia error of `link` that no verdict caught.
+    fn why_unseen(&self, link: &str) -> String {
+        let Some(v) = self.visibility.iter().find(|v| v.link == link) else {
+            return "not detected".into();
+        };
+        if v.peak_rate == 0.0 {
+            return "not detected: the link does not turn in the model (the stance foot)".into();
+        }
+        let against =
+            |tol: Option<f64>| tol.map_or(String::new(), |t| format!(", tolerance {t:.2e}"));
+        format!(
+            "not detected: it turns at most {:.2} rad/s, {:.0} % of it about its {} axis; \
+             +{:.0} % moves the model's torques by {:.2e} N·m RMS{} and its reaction moment by \
+             {:.2e} N·m RMS{}",
+            v.peak_rate,
+            100.0 * v.main_axis_share,
+            v.main_axis,
+            100.0 * v.error,
+            v.torque_change_rms,
+            against(self.torque_tolerance),
+            v.moment_change_rms,
+            against(self.moment_tolerance),
+        )
+    }
+
     /// Rows as text cells: link, then the smallest detected mass, inertia and centre-of-mass
-    /// errors (with the first failing metric).
+    /// errors (with the first failing metric; for an undetected inertia error, why).
     pub fn table(&self) -> ([&'static str; 4], Vec<[String; 4]>) {
         let mut links: Vec<&str> = Vec::new();
         for r in &self.rows {
@@ -157,6 +284,7 @@ impl Sensitivity {
                         q.format(e),
                         r.failing.first().map(String::as_str).unwrap_or("fell")
                     ),
+                    None if q == Quantity::Inertia => self.why_unseen(link),
                     None => "not detected".into(),
                 })
         };
