@@ -40,8 +40,8 @@ fn the_sensitivity_scenario_catches_what_the_nominal_one_misses() {
 
 /// The detection table's explanation of an unseen inertia error (`inertia_visibility`: the
 /// Euler term e·(Iω̇ + ω×Iω) carried to the joints and the reaction) against Newton–Euler run
-/// twice, with the link's inertia tensor true and off by e: the RMS torque and reaction-moment
-/// changes agree for every link, and the stance foot, which the model holds at rest, neither
+/// twice, with the link's inertia tensor true and off by e: the RMS torque, reaction-moment and
+/// centre-of-pressure changes agree for every link, and the stance foot, which the model holds at rest, neither
 /// turns nor changes anything.
 #[test]
 fn the_inertia_visibility_is_what_newton_euler_says_an_inertia_error_changes() {
@@ -62,16 +62,25 @@ fn the_inertia_visibility_is_what_newton_euler_says_an_inertia_error_changes() {
     for (k, v) in vis.iter().enumerate().skip(1) {
         let mut wrong = robot.clone();
         wrong.links[k].inertia *= 1.0 + e;
-        let (mut t2, mut m2) = (0.0, 0.0);
+        let (mut t2, mut m2, mut c2) = (0.0, 0.0, 0.0);
         for s in 0..n {
             let r = gait.sample(gait.ts() * (s as f64 + 0.5) / n as f64);
             let a = inverse_dynamics(&robot, &r.q, &r.dq, &r.ddq);
             let b = inverse_dynamics(&wrong, &r.q, &r.dq, &r.ddq);
             t2 += (0..NJ).map(|j| (a.tau[j] - b.tau[j]).powi(2)).sum::<f64>();
             m2 += (a.reaction.moment - b.reaction.moment).norm_squared();
+            let (ca, cb) = (a.reaction.cop(), b.reaction.cop());
+            c2 += ((ca.0 - cb.0).powi(2) + (ca.1 - cb.1).powi(2)) * 1e6;
         }
         let torque = (t2 / (n * NJ) as f64).sqrt();
         let moment = (m2 / n as f64).sqrt();
+        let cop = (c2 / n as f64).sqrt();
+        assert!(
+            (v.cop_change_rms_mm - cop).abs() <= 1e-9 * cop.max(1e-12),
+            "{}: CoP {} mm vs Newton–Euler {cop} mm",
+            v.link,
+            v.cop_change_rms_mm
+        );
         assert!(v.peak_rate > 0.0, "{}", v.link);
         assert!(
             (v.torque_change_rms - torque).abs() <= 1e-9 * torque.max(1e-12),

@@ -2,8 +2,9 @@
 //! later run's metrics compared with it, metric by metric, so that a developer sees "normal
 //! force error 0.13 % → 0.25 %" while the tolerances still pass.
 //!
-//! Errors (every metric but the counts) get worse when they grow; the counts
-//! ([`COUNT_METRICS`]) and the clearances ([`super::metrics::LOWER_BOUNDS`]) when they shrink. A change is flagged when it is worse by more than the
+//! Errors get worse when they grow; the counts and the clearances when they shrink (the
+//! direction is the metric's [`super::metric_table::Worse`]). A change is flagged when it is
+//! worse by more than the
 //! stated relative amount, or when a value appears or disappears.
 
 use super::run::ScenarioOutcome;
@@ -14,12 +15,6 @@ use std::path::{Path, PathBuf};
 
 /// The file a baseline directory holds.
 pub const BASELINE_FILE: &str = "baseline.json";
-/// Metrics that count things (more is better).
-pub const COUNT_METRICS: [&str; 3] = [
-    "half_steps_completed",
-    "compared_steps",
-    "drop_states_measured",
-];
 /// Default relative amount by which a metric may get worse before it is flagged.
 pub const DEFAULT_WORSE_BY: f64 = 0.1;
 
@@ -127,8 +122,7 @@ fn change(
     after: Option<f64>,
     worse_by: f64,
 ) -> Change {
-    let more_is_better =
-        COUNT_METRICS.contains(&metric) || super::metrics::LOWER_BOUNDS.contains(&metric);
+    let more_is_better = super::metric_table::worse_when_lower(metric);
     let (relative, worse) = match (before, after) {
         (Some(b), Some(a)) => {
             let rel = (b != 0.0).then(|| (a - b) / b.abs());

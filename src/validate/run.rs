@@ -345,11 +345,9 @@ pub fn judge(
                 metric: k.clone(),
                 value,
                 tolerance: *tol,
-                pass: value.is_some_and(|v| {
-                    match super::metrics::LOWER_BOUNDS.contains(&k.as_str()) {
-                        true => v >= *tol,
-                        false => v <= *tol,
-                    }
+                pass: value.is_some_and(|v| match super::metric_table::worse_when_lower(k) {
+                    true => v >= *tol,
+                    false => v <= *tol,
                 }),
             }
         })
@@ -970,8 +968,8 @@ fn sensitivity_study(
     Ok(Some(Sensitivity {
         rows,
         visibility,
-        torque_tolerance: tolerances.get("torque_rms_nm").copied(),
-        moment_tolerance: tolerances.get("moment_rms_nm").copied(),
+        torque_tolerance: tolerances.get("mb_torque_rms_nm").copied(),
+        cop_tolerance: tolerances.get("mb_cop_rms_mm").copied(),
     }))
 }
 

@@ -155,9 +155,11 @@ pub struct InertiaVisibility {
     pub peak_inertial_moment: f64,
     /// At the largest inertia error tried: the RMS change of the predicted joint torques (over
     /// the twelve joints and the half step, as `torque_rms_nm` averages) and of the stance
-    /// reaction's moment (N·m).
+    /// reaction's moment (N·m), and the RMS shift of the reaction's centre of pressure that
+    /// moment change gives at the planned normal force (mm).
     pub torque_change_rms: f64,
     pub moment_change_rms: f64,
+    pub cop_change_rms_mm: f64,
     /// The error the two changes are for (relative).
     pub error: f64,
 }
@@ -174,7 +176,7 @@ pub fn inertia_visibility(
     let mut rate2 = [[0.0f64; 3]; NL];
     let mut peak = [0.0f64; NL];
     let mut peak_m = [0.0f64; NL];
-    let (mut dtau2, mut dm2) = ([0.0f64; NL], [0.0f64; NL]);
+    let (mut dtau2, mut dm2, mut dcop2) = ([0.0f64; NL], [0.0f64; NL], [0.0f64; NL]);
     for s in 0..samples {
         let t = ts * (s as f64 + 0.5) / samples as f64;
         let r = gait.sample(t);
@@ -198,6 +200,11 @@ pub fn inertia_visibility(
             peak_m[k] = peak_m[k].max(m.norm());
             let dm = m * error;
             dm2[k] += dm.norm_squared();
+            // The CoP (y, z) = (−M_z, M_y)/F_x in R0: the moment's tangential part moves it.
+            let fx = r.reaction.force.x;
+            if fx > 0.0 {
+                dcop2[k] += (dm.y * dm.y + dm.z * dm.z) / (fx * fx) * 1e6;
+            }
             dtau2[k] += (1..=k.min(NJ)).map(|j| z[j].dot(&dm).powi(2)).sum::<f64>();
         }
     }
@@ -220,6 +227,7 @@ pub fn inertia_visibility(
                 peak_inertial_moment: peak_m[k],
                 torque_change_rms: (dtau2[k] / (n * NJ as f64)).sqrt(),
                 moment_change_rms: (dm2[k] / n).sqrt(),
+                cop_change_rms_mm: (dcop2[k] / n).sqrt(),
                 error,
             }
         })
@@ -233,10 +241,11 @@ pub struct Sensitivity {
     /// Per link, how visible its inertia is in this gait (empty when no inertia error was
     /// tried).
     pub visibility: Vec<InertiaVisibility>,
-    /// The tolerances an undetected inertia error is set against: `torque_rms_nm` and
-    /// `moment_rms_nm` (N·m), when the scenario judges them.
+    /// The tolerances an undetected inertia error is set against, when the scenario judges
+    /// them: the moving-base model's `mb_torque_rms_nm` (N·m) and `mb_cop_rms_mm` (mm), the
+    /// verdicts that catch most dynamics errors.
     pub torque_tolerance: Option<f64>,
-    pub moment_tolerance: Option<f64>,
+    pub cop_tolerance: Option<f64>,
 }
 
 impl Sensitivity {
@@ -249,19 +258,19 @@ impl Sensitivity {
             return "not detected: the link does not turn in the model (the stance foot)".into();
         }
         let against =
-            |tol: Option<f64>| tol.map_or(String::new(), |t| format!(", tolerance {t:.2e}"));
+            |tol: Option<f64>| tol.map_or(String::new(), |t| format!(" (tolerance {t:.2e})"));
         format!(
             "not detected: it turns at most {:.2} rad/s, {:.0} % of it about its {} axis; \
-             +{:.0} % moves the model's torques by {:.2e} N·m RMS{} and its reaction moment by \
-             {:.2e} N·m RMS{}",
+             +{:.0} % moves the model's torques by {:.2e} N·m RMS{} and its CoP by {:.2e} mm \
+             RMS{}",
             v.peak_rate,
             100.0 * v.main_axis_share,
             v.main_axis,
             100.0 * v.error,
             v.torque_change_rms,
             against(self.torque_tolerance),
-            v.moment_change_rms,
-            against(self.moment_tolerance),
+            v.cop_change_rms_mm,
+            against(self.cop_tolerance),
         )
     }
 
