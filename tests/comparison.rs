@@ -231,6 +231,28 @@ fn a_mirrored_centre_of_pressure_is_an_error_of_twice_its_distance() {
         expected,
         c.mb_cop_rms_mm,
     );
+    // The maxima: |max|2c + e| − max|2c|| ≤ max|e|.
+    let expected_max = included()
+        .filter_map(|s| {
+            s.measured
+                .unwrap()
+                .stance_cop
+                .map(|(y, z)| 2.0 * (y * y + z * z).sqrt() * 1e3)
+        })
+        .fold(0.0, f64::max);
+    // (The rigid-foot maximum is left out: its clean value, 50 mm, is not far enough below.)
+    within(
+        "plan CoP max",
+        m.plan_cop_max_mm,
+        expected_max,
+        c.plan_cop_max_mm,
+    );
+    within(
+        "moving-base CoP max",
+        m.mb_cop_max_mm,
+        expected_max,
+        c.mb_cop_max_mm,
+    );
 }
 
 /// Every applied torque reversed: each joint's error becomes −τ − τ_model.

@@ -352,6 +352,7 @@ fn metrics_of(
         torque_max_nm: torque.max_abs(),
         mb_normal_force_rms_frac_weight: mb_normal.rms(),
         mb_cop_rms_mm: mb_cop.rms(),
+        mb_cop_max_mm: mb_cop.max_abs(),
         mb_torque_rms_nm: mb_torque.rms(),
         plan_normal_force_rms_frac_weight: p_normal.rms(),
         plan_normal_force_max_frac_weight: p_normal.max_abs(),

@@ -81,6 +81,8 @@ metrics! {
     /// base): what remains is the model, not its fixed-foot assumption.
     mb_normal_force_rms_frac_weight: "of the weight", "normal force RMS, measured foot motion", Higher, MovingBase, floor true, k E;
     mb_cop_rms_mm: "mm", "CoP RMS, measured foot motion", Higher, MovingBase, floor true, k E;
+    /// Largest CoP distance (mm) of the moving-base model.
+    mb_cop_max_mm: "mm", "CoP max, measured foot motion", Higher, MovingBase, floor true, k None;
     mb_torque_rms_nm: "N·m", "joint torque RMS, measured foot motion", Higher, MovingBase, floor true, k E;
     plan_normal_force_rms_frac_weight: "of the weight", "plan: normal force RMS", Higher, Plan, floor true, k E;
     plan_normal_force_max_frac_weight: "of the weight", "plan: normal force max", Higher, Plan, floor true, k None;
