@@ -4,13 +4,11 @@
 //!
 //! # Embedding gaitlab
 //!
-//! Load a robot, plan its optimal gait, replay it in rapier and compare it with the model:
+//! Load a robot, plan its optimal gait, replay it in rapier and compare it with the model; the
+//! names come from [`prelude`]:
 //!
 //! ```no_run
-//! use gaitlab::model::Robot;
-//! use gaitlab::plan::{optimize, reference::PlannedGait, PlanRequest};
-//! use gaitlab::sim::SimSettings;
-//! use gaitlab::validate::replay_and_compare;
+//! use gaitlab::prelude::*;
 //!
 //! # fn main() -> Result<(), Box<dyn std::error::Error>> {
 //! let robot = Robot::load_or_default(None)?; // or Robot::load(path): a robot file (TOML)
@@ -55,6 +53,19 @@
 //! (a generic SQP on Clarabel), [`plot`] (figures), [`io`] (atomic file writes), [`parallel`] (the ordered parallel map of the validation studies), [`seeded`]
 //! (a portable seeded random stream). [`batch`]
 //! evaluates the dynamics over CSV files for the command line, [`bench`](mod@bench) times them.
+
+/// The names an embedding program needs (`use gaitlab::prelude::*;`): a robot, a plan and the
+/// simulator's reference made from it, a replay and its comparison with the model, a scenario
+/// run, a study.
+pub mod prelude {
+    pub use crate::model::Robot;
+    pub use crate::plan::{optimize, reference::PlannedGait, Plan, PlanRequest};
+    pub use crate::sim::{replay, SimSettings};
+    pub use crate::study::Study;
+    pub use crate::validate::run::{run_scenario, PlanCache};
+    pub use crate::validate::scenario::Scenario;
+    pub use crate::validate::{replay_and_compare, Validation};
+}
 
 pub mod batch;
 pub mod bench;
