@@ -70,20 +70,20 @@ pub fn validate_robot(
     validate_loaded(loaded, command, output, baselines, quiet)
 }
 
-fn validate_loaded(
-    loaded: Vec<Scenario>,
-    command: String,
-    output: &Path,
+/// The baselines, before anything runs: the one to compare with, read (with the scenarios run
+/// that it does not hold; none of them is bad input), and the location to save one checked (a
+/// `baseline.json` there that is not a gaitlab baseline is overwritten only with `--force`).
+fn check_baselines(
+    loaded: &[Scenario],
     baselines: &Baselines,
     quiet: bool,
-) -> Result<ExitCode> {
+) -> Result<(Option<Baseline>, Vec<String>)> {
     // A baseline to compare with is read before anything runs.
     let old = baselines
         .compare
         .as_deref()
         .map(Baseline::load)
         .transpose()?;
-    check_unique_names(&loaded)?;
     // The baseline to write is checked before the work too: a location that cannot take it,
     // or a baseline.json there that is not a gaitlab baseline (gaitlab overwrites only its own).
     if let Some(dir) = &baselines.save {
@@ -99,7 +99,7 @@ fn validate_loaded(
     }
     // Against a baseline: the scenarios it does not hold are listed now; with none of them
     // there is nothing to compare (bad input).
-    let mut not_in_baseline = Vec::new();
+    let mut not_in_baseline: Vec<String> = Vec::new();
     if let (Some(old), Some(dir)) = (&old, &baselines.compare) {
         not_in_baseline = loaded
             .iter()
@@ -126,6 +126,21 @@ fn validate_loaded(
             );
         }
     }
+    Ok((old, not_in_baseline))
+}
+
+/// Runs loaded scenarios: the checks before any work, each scenario with its report, the
+/// index, the baseline saved or compared; exit 1 when a verdict or a baseline comparison is not
+/// as expected.
+fn validate_loaded(
+    loaded: Vec<Scenario>,
+    command: String,
+    output: &Path,
+    baselines: &Baselines,
+    quiet: bool,
+) -> Result<ExitCode> {
+    check_unique_names(&loaded)?;
+    let (old, not_in_baseline) = check_baselines(&loaded, baselines, quiet)?;
     // The root's index.html and summary.md overwrite only files gaitlab wrote.
     gaitlab::io::check_shared_files(output, &ROOT_FILES, super::force())?;
     // Every input and every report location is checked before the first simulation; the
