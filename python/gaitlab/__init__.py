@@ -33,9 +33,28 @@ from ._gaitlab import (  # noqa: F401
     study_merge,
     study_points,
     sweep,
-    validate,
 )
-from ._gaitlab import harness_settings  # noqa: F401
+from ._gaitlab import harness_settings, metric_table  # noqa: F401
+from . import _gaitlab
+
+
+def validate(paths, out=None, progress=None, engines=("rapier",)):
+    """Validation scenarios (gaitlab validate): one dict per scenario, with its verdicts and
+    metrics; `out` writes each scenario's report there. `engines=("rapier", "mujoco")` also
+    replays each scenario's plan in MuJoCo and judges it with the same comparison (see
+    `gaitlab.mujoco.validate`; needs `pip install mujoco`): each dict gains `engines`, and
+    `gaitlab.mujoco.three_way_table(result)` sets the model against both simulators."""
+    engines = tuple(engines)
+    unknown = [e for e in engines if e not in ("rapier", "mujoco")]
+    if unknown or "rapier" not in engines:
+        raise InputError(f"engines: expected ('rapier',) or ('rapier', 'mujoco'), got {engines!r}")
+    paths = list(paths)
+    if "mujoco" in engines:
+        from . import mujoco
+
+        return mujoco.validate(paths, out=out, progress=progress)
+    return _gaitlab.validate(paths, out, progress)
+
 
 __all__ = [
     "InputError",
@@ -45,6 +64,7 @@ __all__ = [
     "SolverError",
     "compare",
     "harness_settings",
+    "metric_table",
     "optimize",
     "replay",
     "run_point",

@@ -54,6 +54,9 @@ class Plan:
     """A planned gait (gaitlab.optimize or Plan.load)."""
     @staticmethod
     def load(path: Path) -> "Plan": ...
+    @staticmethod
+    def for_scenario(path: Path) -> "Plan":
+        """The plan a validation scenario replays (its gait file, or its [gait] planned)."""
     criterion: float
     step_length: float
     speed: float
@@ -102,6 +105,9 @@ def replay(plan: Plan, half_steps: int = 10, dt: float = 1e-3, friction: Optiona
 def validate(paths: Sequence[Path], out: Optional[Path] = None,
              progress: Optional[Callable[[str], None]] = None) -> list[dict[str, Any]]:
     """Validation scenarios (gaitlab validate): one dict per scenario."""
+
+def metric_table() -> list[dict[str, Any]]:
+    """Every metric's facts: name, unit, label, worse, group, floor, k."""
 
 def compare(plan: Plan, records: dict[str, Any], half_steps: int = 10) -> dict[str, Optional[float]]:
     """Any simulator's records judged by gaitlab's comparison: the metrics."""

@@ -470,3 +470,75 @@ def replay(plan: "gaitlab.Plan", half_steps: int = 10, dt: float = 5e-5,
     return MujocoReplay(records=records, metrics=metrics, fell=reason is not None,
                         fall_reason=reason, half_steps_completed=len(w.touchdowns),
                         seconds=time.perf_counter() - t0)
+
+
+#: The metrics the three-way table shows by default: the plan and the model against each
+#: simulator, impacts, and how the controller behaved.
+THREE_WAY_METRICS = (
+    "half_steps_completed",
+    "plan_normal_force_rms_frac_weight",
+    "normal_force_rms_frac_weight",
+    "mb_normal_force_rms_frac_weight",
+    "tangential_force_rms_frac_weight",
+    "plan_cop_rms_mm",
+    "cop_rms_mm",
+    "mb_cop_rms_mm",
+    "mb_torque_rms_nm",
+    "impact_velocity_jump_rel_err",
+    "impact_impulse_rel_err",
+    "plan_impact_velocity_jump_rel_err",
+    "tracking_rms_rad",
+    "stance_slip_max_mm",
+    "stance_tilt_max_deg",
+)
+
+
+def validate(paths, out=None, progress=None, dt: float = 5e-5) -> list:
+    """Validation scenarios in rapier and in MuJoCo: `gaitlab.validate(paths, out)` (rapier, the
+    scenario's own settings, verdicts and report), and each scenario's plan
+    (`gaitlab.Plan.for_scenario`) replayed in MuJoCo at `dt` for the scenario's half steps and
+    judged by the same comparison (`gaitlab.compare`). Each result dict gains `engines`:
+    {"rapier": metrics, "mujoco": metrics} and `mujoco_fell`. `three_way_table(result)` renders
+    one as Markdown. A scenario that could not run keeps its `error` and gets no `engines`."""
+    results = gaitlab._gaitlab.validate(list(paths), out, progress)
+    for path, res in zip(paths, results):
+        if "error" in res:
+            continue
+        plan = gaitlab.Plan.for_scenario(path)
+        mj = replay(plan, half_steps=res["half_steps"], dt=dt)
+        res["engines"] = {"rapier": res["metrics"], "mujoco": mj.metrics}
+        res["mujoco_fell"] = mj.fell
+        res["mujoco_dt"] = dt
+    return results
+
+
+def three_way_table(result: dict, metrics=THREE_WAY_METRICS, agree: float = 2.0) -> str:
+    """One scenario of `validate(...)` as a Markdown table: per metric, the model's (or the
+    plan's) error in rapier and in MuJoCo, how far the two simulators differ, and what that
+    says. An error both simulators show, larger than `agree` × their difference, is the model's
+    (or the plan's) own; an error within that spread is the simulators' floor. Names, units and
+    labels come from `gaitlab.metric_table()`."""
+    info = {m["name"]: m for m in gaitlab._gaitlab.metric_table()}
+    r, m = result["engines"]["rapier"], result["engines"]["mujoco"]
+    lines = [
+        f"| metric ({result['name']}) | unit | rapier (dt {result['dt'] * 1e3:g} ms) "
+        f"| MuJoCo (dt {result['mujoco_dt'] * 1e3:g} ms) | simulators differ by | reading |",
+        "|---|---|---|---|---|---|",
+    ]
+    for key in metrics:
+        a, b = r.get(key), m.get(key)
+        facts = info[key]
+        cell = lambda v: "—" if v is None else f"{v:.3g}"  # noqa: E731
+        if a is None or b is None:
+            spread, reading = None, "not measured by both"
+        elif facts["worse"] == "lower":
+            spread, reading = abs(a - b), "a count"
+        else:
+            spread = abs(a - b)
+            what = "the plan's" if facts["group"] == "plan" else "the model's"
+            if min(a, b) > agree * spread:
+                reading = f"{what} error: both simulators see it"
+            else:
+                reading = "within the simulators' spread (their floor)"
+        lines.append(f"| {facts['label']} | {facts['unit']} | {cell(a)} | {cell(b)} | {cell(spread)} | {reading} |")
+    return "\n".join(lines) + "\n"

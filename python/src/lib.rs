@@ -110,6 +110,7 @@ fn _gaitlab(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(plan::sweep, m)?)?;
     m.add_function(wrap_pyfunction!(plan::replay, m)?)?;
     m.add_function(wrap_pyfunction!(plan::validate, m)?)?;
+    m.add_function(wrap_pyfunction!(plan::metric_table, m)?)?;
     m.add_function(wrap_pyfunction!(plan::harness_settings, m)?)?;
     m.add_function(wrap_pyfunction!(records::compare, m)?)?;
     m.add_function(wrap_pyfunction!(study::study_points, m)?)?;

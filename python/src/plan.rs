@@ -81,6 +81,52 @@ impl PyPlan {
         })
     }
 
+    /// The plan a validation scenario replays: its gait directory, or its `[gait]` planned for
+    /// its robot as `gaitlab validate` plans it (raises SolverError if that plan is not
+    /// feasible, as the scenario's run fails). For replaying a scenario in another simulator
+    /// (`gaitlab.mujoco.validate`).
+    #[staticmethod]
+    fn for_scenario(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
+        use gaitlab::validate::run::{plan_request, plan_spec, scenario_robot};
+        use gaitlab::validate::scenario::Scenario;
+        let scn = Scenario::load(&path).map_err(|e| input_err(chain(&e)))?;
+        if let Some(gait) = &scn.gait_path {
+            return Self::load(gait.clone());
+        }
+        let robot = scenario_robot(&scn).map_err(|e| input_err(chain(&e)))?;
+        let Some(spec) = plan_spec(&scn) else {
+            return Err(input_err(format!(
+                "{}: [gait]: give `file` (a gait directory) or `ts` (plan it)",
+                path.display()
+            )));
+        };
+        let req = plan_request(&robot, &spec);
+        let rr = &robot;
+        let plan = detached(py, || plan_optimize(rr, &req, &mut |_| {}))?.map_err(|e| {
+            input_err(format!("{}: planning failed: {}", path.display(), chain(&e)))
+        })?;
+        let p = PyPlan {
+            gait: PlannedGait::from_plan(&robot, &plan),
+            robot,
+            record: plan.record.clone(),
+            evaluation: plan.evaluation.clone(),
+            status: plan.status.to_string(),
+            exit_code: plan.status.exit_code(),
+        };
+        if !plan.evaluation.is_feasible() {
+            let err = SolverError::new_err(format!(
+                "{}: the scenario's plan is not feasible ({})",
+                path.display(),
+                plan.status
+            ));
+            let v = err.value(py);
+            v.setattr("status", plan.status.to_string())?;
+            v.setattr("exit_code", p.exit_code)?;
+            return Err(err);
+        }
+        Ok(p)
+    }
+
     /// J = (1/d)∫ΓᵀΓ dt (N²·m·s, eq. 27).
     #[getter]
     fn criterion(&self) -> f64 {
@@ -647,6 +693,15 @@ pub fn validate<'py>(
         }
     }
     Ok(list)
+}
+
+/// Every metric's facts, from the one table the reports and the calibration read: a list of
+/// dicts with `name` (the key of every metrics dict), `unit`, `label`, `worse` (`higher` or
+/// `lower`), `group`, `floor` (whether the simulator's floor applies) and `k` (the calibration
+/// factor, or None).
+#[pyfunction]
+pub fn metric_table(py: Python<'_>) -> PyResult<Bound<'_, PyAny>> {
+    to_py(py, &gaitlab::validate::metric_table::METRICS)
 }
 
 /// The harness settings a replay of `plan` uses at time step `dt` (the defaults scaled to the

@@ -227,12 +227,7 @@ impl PlanCache {
         file: &str,
         progress: &mut dyn FnMut(ScenarioProgress),
     ) -> Result<PlannedGait, ValidateError> {
-        let PlanSpec {
-            ts,
-            speed,
-            clearance,
-            constraints,
-        } = spec;
+        let PlanSpec { ts, speed, .. } = spec;
         let key = Self::key(robot, &spec);
         if let Some(p) = self.plans.get(&key) {
             return Ok(p.clone());
@@ -242,15 +237,7 @@ impl PlanCache {
             ts,
             speed,
         });
-        let mut req = PlanRequest {
-            speed,
-            ..PlanRequest::for_robot(robot)
-        };
-        req.settings.ts = ts;
-        req.settings.constraints = constraints;
-        if let Some(c) = clearance {
-            req.settings.swing_clearance = c;
-        }
+        let req = plan_request(robot, &spec);
         let limit = req.sqp.max_iter;
         let plan = optimize(robot, &req, &mut |log| {
             progress(ScenarioProgress::Iteration { log, limit })
@@ -289,6 +276,35 @@ impl PlanCache {
     /// Seeds the cache with an already planned gait (the main job plans once, with progress).
     pub fn insert(&mut self, robot: &Robot, spec: PlanSpec, planned: PlannedGait) {
         self.plans.insert(Self::key(robot, &spec), planned);
+    }
+}
+
+/// The planner's request for a scenario's plan: the robot's defaults with the spec's T_s, speed,
+/// clearance and constraint set.
+pub fn plan_request(robot: &Robot, spec: &PlanSpec) -> PlanRequest {
+    let mut req = PlanRequest {
+        speed: spec.speed,
+        ..PlanRequest::for_robot(robot)
+    };
+    req.settings.ts = spec.ts;
+    req.settings.constraints = spec.constraints;
+    if let Some(c) = spec.clearance {
+        req.settings.swing_clearance = c;
+    }
+    req
+}
+
+/// What a scenario plans (`None` when it replays a gait file, or names neither: its run says
+/// which).
+pub fn plan_spec(scn: &Scenario) -> Option<PlanSpec> {
+    match (&scn.gait_path, scn.spec.gait.ts) {
+        (None, Some(ts)) => Some(PlanSpec {
+            ts,
+            speed: scn.spec.gait.speed,
+            clearance: scn.spec.gait.swing_clearance,
+            constraints: scn.spec.gait.constraints.unwrap_or_default(),
+        }),
+        _ => None,
     }
 }
 
@@ -755,7 +771,7 @@ fn replay_with_progress(
 }
 
 /// The scenario's robot (its `robot` file, or SPEJBL).
-fn scenario_robot(scn: &Scenario) -> Result<Robot, ValidateError> {
+pub fn scenario_robot(scn: &Scenario) -> Result<Robot, ValidateError> {
     Robot::load_or_default(scn.robot_path.as_deref()).map_err(|source| ValidateError::Robot {
         file: scn.path.display().to_string(),
         source,
@@ -770,21 +786,11 @@ fn scenario_gait(
     progress: &mut dyn FnMut(ScenarioProgress),
 ) -> Result<PlannedGait, ValidateError> {
     let file = scn.path.display().to_string();
-    match (&scn.gait_path, scn.spec.gait.ts) {
+    match (&scn.gait_path, plan_spec(scn)) {
         (Some(p), _) => Ok(PlannedGait::load(p)
             .map_err(|source| ValidateError::Gait { file, source })?
             .0),
-        (None, Some(ts)) => plans.get(
-            robot,
-            PlanSpec {
-                ts,
-                speed: scn.spec.gait.speed,
-                clearance: scn.spec.gait.swing_clearance,
-                constraints: scn.spec.gait.constraints.unwrap_or_default(),
-            },
-            &file,
-            progress,
-        ),
+        (None, Some(spec)) => plans.get(robot, spec, &file, progress),
         (None, None) => Err(ScenarioError::Invalid {
             file,
             key: "gait".into(),
