@@ -533,6 +533,8 @@ def three_way_table(result: dict, metrics=THREE_WAY_METRICS, agree: float = 2.0)
             spread, reading = None, "not measured by both"
         elif facts["worse"] == "lower":
             spread, reading = abs(a - b), "a count"
+        elif facts["group"] == "behaviour":
+            spread, reading = abs(a - b), "how the walk went (not a model error)"
         else:
             spread = abs(a - b)
             what = "the plan's" if facts["group"] == "plan" else "the model's"

@@ -40,9 +40,11 @@ def test_the_three_way_table_has_a_row_per_metric_and_reads_it(result):
     # A reading follows from the numbers: an error much larger than the two simulators' spread
     # is the model's (or the plan's); recomputed here from the result.
     rap, mj = result["engines"]["rapier"], result["engines"]["mujoco"]
+    groups = {m["name"]: m["group"] for m in gaitlab.metric_table()}
     for key, row in zip(gm.THREE_WAY_METRICS, rows):
         a, b = rap[key], mj[key]
-        if a is None or b is None or key == "half_steps_completed":
+        if a is None or b is None or groups[key] in ("count", "behaviour"):
+            assert "both simulators see it" not in row, row
             continue
         seen = min(a, b) > 2 * abs(a - b)
         assert ("both simulators see it" in row) == seen, row
