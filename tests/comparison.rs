@@ -481,3 +481,38 @@ fn impact_errors_are_vector_differences() {
         "reversed base velocity jump: {e}, expected {expected}"
     );
 }
+
+/// The verdict itself: an error passes at or below its tolerance and fails above it, a
+/// worse-when-lower metric (a clearance, a count) the other way round, and a metric with
+/// nothing measured fails (a comparison that measured nothing cannot pass).
+#[test]
+fn a_verdict_fails_a_larger_error_a_smaller_clearance_and_a_missing_value() {
+    use gaitlab::validate::run::judge;
+    use std::collections::BTreeMap;
+    let tol: BTreeMap<String, f64> = [
+        ("normal_force_rms_frac_weight", 0.01),
+        ("shape_clearance_min_mm", 5.0),
+        ("half_steps_completed", 10.0),
+        ("impact_impulse_rel_err", 0.1),
+    ]
+    .into_iter()
+    .map(|(k, v)| (k.to_string(), v))
+    .collect();
+    let verdicts = |values: [Option<f64>; 4]| {
+        let m: BTreeMap<String, Option<f64>> = tol.keys().cloned().zip(values).collect();
+        judge(&tol, &m)
+            .into_iter()
+            .map(|v| (v.metric, v.pass))
+            .collect::<BTreeMap<_, _>>()
+    };
+    // Keys in sorted order: half_steps_completed, impact_impulse_rel_err,
+    // normal_force_rms_frac_weight, shape_clearance_min_mm.
+    let at = verdicts([Some(10.0), Some(0.1), Some(0.01), Some(5.0)]);
+    assert!(at.values().all(|&p| p), "{at:?}");
+    let worse = verdicts([Some(9.0), Some(0.1001), Some(0.0101), Some(4.9)]);
+    assert!(worse.values().all(|&p| !p), "{worse:?}");
+    let better = verdicts([Some(11.0), Some(0.0), Some(-0.0), Some(50.0)]);
+    assert!(better.values().all(|&p| p), "{better:?}");
+    let missing = verdicts([None, None, None, None]);
+    assert!(missing.values().all(|&p| !p), "{missing:?}");
+}

@@ -288,10 +288,15 @@ fn scenario_names_metrics_and_bounds_are_checked() {
         with_name("x")
     );
     let err = Scenario::parse(&text, path).unwrap_err().to_string();
-    let known = gaitlab::validate::metrics::metric_names();
-    assert!(known.len() >= gaitlab::validate::metrics::FIELDS.len());
-    for m in gaitlab::validate::metrics::FIELDS {
-        assert!(err.contains(m), "{m} missing from: {err}");
+    // The names: the JSON keys of the Metrics type as serde writes them into summary.json.
+    let keys = match serde_json::to_value(gaitlab::validate::Metrics::default()).unwrap() {
+        serde_json::Value::Object(map) => map.keys().cloned().collect::<Vec<_>>(),
+        other => panic!("{other}"),
+    };
+    assert!(keys.len() > 40);
+    assert_eq!(keys, gaitlab::validate::metrics::metric_names());
+    for m in &keys {
+        assert!(err.contains(m.as_str()), "{m} missing from: {err}");
     }
     assert!(
         err.contains("tolerances.normal_force_rms_frac_weigth"),

@@ -103,7 +103,11 @@ impl PyPlan {
         let req = plan_request(&robot, &spec);
         let rr = &robot;
         let plan = detached(py, || plan_optimize(rr, &req, &mut |_| {}))?.map_err(|e| {
-            input_err(format!("{}: planning failed: {}", path.display(), chain(&e)))
+            input_err(format!(
+                "{}: planning failed: {}",
+                path.display(),
+                chain(&e)
+            ))
         })?;
         let p = PyPlan {
             gait: PlannedGait::from_plan(&robot, &plan),
