@@ -366,9 +366,16 @@ pub fn fmt_value(x: f64) -> String {
 /// What the floor says about a metric's model error, in words, the numbers multiplied by
 /// `scale` (the display scale of the text around it: 100 for a percentage, 1 in tables).
 pub fn resolution_text(m: &MetricFloor, scale: f64) -> String {
+    use super::metric_table::{info, Group};
+    // Who is off: the model, the plan, or (a consistency check) the measurement itself.
+    let who = match info(&m.metric).map(|i| i.group) {
+        Some(Group::Plan) => "the plan",
+        Some(Group::Measurement) => "the measurement's consistency check",
+        _ => "the model",
+    };
     match m.resolution {
         Resolution::Resolved => format!(
-            "resolved: the model is off by {} (floor {})",
+            "resolved: {who} is off by {} (floor {})",
             fmt_value(scale * m.value),
             fmt_value(scale * m.floor)
         ),
