@@ -26,6 +26,19 @@ fn gaitlab() -> Command {
     Command::new(env!("CARGO_BIN_EXE_gaitlab"))
 }
 
+/// Runs `gaitlab -q ARGS` in `dir`, expects exit status 2 (refused), returns its message.
+fn refused(dir: &Path, args: &[&str]) -> String {
+    let out = gaitlab()
+        .current_dir(dir)
+        .arg("-q")
+        .args(args)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+    err
+}
+
 /// Marks `dir` as gaitlab's, listing `names` (as an earlier run would have).
 fn mark(dir: &Path, names: &[&str]) {
     let mut text = String::from("# Written by gaitlab (a test)\n");
@@ -401,14 +414,7 @@ fn every_command_refuses_a_directory_holding_a_file_it_did_not_write() {
         std::fs::write(t.join("zz-notes.txt"), "notes").unwrap();
         std::fs::write(t.join("thesis.tex"), "\\chapter{mine}").unwrap();
         let started = Instant::now();
-        let out = gaitlab()
-            .current_dir(&dir)
-            .arg("-q")
-            .args(args)
-            .output()
-            .unwrap();
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        let err = refused(&dir, args);
         assert!(
             err.contains(&format!("{target}: ")) && err.contains(&format!("{target}/thesis.tex")),
             "{args:?}: {err}"
@@ -630,14 +636,7 @@ fn every_single_file_command_refuses_an_existing_file_unless_forced() {
     ];
     for args in commands {
         std::fs::write(dir.join("mine.txt"), "my notes").unwrap();
-        let out = gaitlab()
-            .current_dir(&dir)
-            .arg("-q")
-            .args(args)
-            .output()
-            .unwrap();
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        let err = refused(&dir, args);
         assert!(
             err.contains("mine.txt") && err.contains("exists") && err.contains("--force"),
             "{args:?}: {err}"
