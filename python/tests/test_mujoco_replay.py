@@ -2,7 +2,7 @@
 impact windows) agrees with the plan, judged by gaitlab's own comparison (gaitlab.compare, the
 code path of the rapier replay). One half step (and its impact) keeps it within CI's budget; the
 README's three-way table (python/bench/three_way.py) runs ten, where the normal force against the
-plan is 1.5 % of the weight RMS — above the issue's 1 %, which the first half step meets."""
+plan is 1.4 % of the weight RMS — above the issue's 1 %, which the first half step meets."""
 
 import numpy as np
 import pytest
@@ -29,13 +29,17 @@ def test_mujoco_walks_the_plan_and_agrees_with_it(mj, robot):
     # The model on MuJoCo's own motion (the stance foot's measured motion as base): the
     # simulator and the Newton–Euler model agree far below the plan tolerance.
     assert m["mb_normal_force_rms_frac_weight"] <= 1e-3 and m["mb_cop_rms_mm"] <= 0.1
-    # Impacts: the issue asks ≤ 10 %; MuJoCo's compliant contact measures 16 % against the impact
-    # map (rapier 22 %, its nominal tolerance 43 %): held at the nominal scenario's 43 %.
-    assert m["impact_velocity_jump_rel_err"] <= 0.43
-    # The records are physical: over the compared steps the feet carry the weight on average.
+    # Impacts: the issue asks ≤ 10 % against the impact map; with the MJCF's contact (solref
+    # 0.5 ms, ζ = 2) MuJoCo measures 4.1 % over ten half steps (16 % at 2 ms, ζ = 1).
+    assert m["impact_velocity_jump_rel_err"] <= 0.10
+    # The records are physical: the ground's vertical impulse on the feet less the weight's is
+    # the robot's change of vertical momentum (both recorded at the end of each step; measured
+    # 2e-5 of W·T, the bound 1e-3 leaves room for the integrator).
     rec = mj.records
     total = rec["foot_force"][:, :, 2].sum(axis=1)
-    assert abs(np.median(total) / robot.weight - 1) < 0.05
+    dt, p = rec["dt"], rec["momentum"][:, 2]
+    impulse = ((total[1:] - robot.weight) * dt).sum()
+    assert abs(impulse - (p[-1] - p[0])) <= 1e-3 * robot.weight * dt * (len(total) - 1)
 
 
 def test_mujoco_records_are_judged_like_rapiers(mj, plan):

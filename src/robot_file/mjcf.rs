@@ -34,7 +34,13 @@ pub struct MjcfOptions {
     /// MuJoCo's time step (s).
     pub timestep: f64,
     /// Contact `solref` (time constant (s), damping ratio) of the soles: MuJoCo's soft contact;
-    /// the time constant must be at least twice the time step.
+    /// the time constant must be at least twice the time step. Default (0.5 ms, ζ = 2),
+    /// measured on the nominal gait, ten half steps at 0.05 ms (`gaitlab.mujoco.replay` with
+    /// `contact={"solref": …}`), against the impact map / the plan: impact jump 4.1 %, impulse
+    /// 4.3 %, plan CoP 1.21 mm, plan normal force 1.43 % of the weight RMS; at (2 ms, ζ = 1):
+    /// 16 %, 20 %, 1.59 mm, 1.50 %; (1 ms, ζ = 1): 9.9 %, 15.7 %, 1.54 mm, 1.55 %; (1 ms, ζ = 2):
+    /// 5.6 %, 11.6 %, 1.79 mm, 1.21 %; stiffer or more damped, the CoP drifts (2 ms, ζ = 3:
+    /// 5.2 mm).
     pub solref: (f64, f64),
 }
 
@@ -44,7 +50,7 @@ impl Default for MjcfOptions {
             fixed_base: false,
             friction: 0.7,
             timestep: 5e-5,
-            solref: (0.002, 1.0),
+            solref: (0.0005, 2.0),
         }
     }
 }
