@@ -647,8 +647,9 @@ fn a_random_study_without_a_seed_says_which_it_used() {
 #[test]
 fn checking_many_study_points_shows_progress_and_names_the_first_bad_point() {
     let dir = scratch("many-points");
-    // 2·10⁴ points (a few seconds of checking): the check reports its progress; the bad point
-    // (a torso of a microgram at index 12345) stops it, named by its index.
+    // 2·10⁴ points (at least `MANY_POINTS` of src/cli/study.rs, so not a matter of time): the
+    // check reports its progress; the bad point (a torso of a microgram at index 12345) stops
+    // it, named by its index.
     let mut values: Vec<String> = (0..20_000).map(|_| "1.0".to_string()).collect();
     values[12_345] = "1e-9".into();
     std::fs::write(

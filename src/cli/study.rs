@@ -14,13 +14,17 @@ fn default_output(name: &str, shard: Option<Shard>) -> PathBuf {
     }
 }
 
+/// A point check of this many points shows its progress from the start (seconds on a slow
+/// machine); a smaller one only once it has taken half a second.
+const MANY_POINTS: usize = 10_000;
+
 /// Loads a study file, showing the progress of the point check on standard error (unless
-/// `quiet`) when it takes more than a moment.
+/// `quiet`) when it is long: [`MANY_POINTS`] or more, or more than a moment.
 fn load(file: &Path, quiet: bool) -> Result<Study> {
     let started = std::time::Instant::now();
     let shown = std::cell::Cell::new(false);
     let study = Study::load_with_progress(file, &|done, total| {
-        if quiet || started.elapsed().as_secs_f64() < 0.5 {
+        if quiet || (total < MANY_POINTS && started.elapsed().as_secs_f64() < 0.5) {
             return;
         }
         shown.set(true);
