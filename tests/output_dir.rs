@@ -26,6 +26,16 @@ fn gaitlab() -> Command {
     Command::new(env!("CARGO_BIN_EXE_gaitlab"))
 }
 
+/// Runs `gaitlab ARGS` in `dir` and expects it to succeed.
+fn succeeds(dir: &Path, args: &[&str]) {
+    let out = gaitlab().current_dir(dir).args(args).output().unwrap();
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
 /// Runs `gaitlab -q ARGS` in `dir`, expects exit status 2 (refused), returns its message.
 fn refused(dir: &Path, args: &[&str]) -> String {
     let out = gaitlab()
@@ -367,14 +377,7 @@ fn concurrent_and_repeated_runs_into_one_directory() {
 /// `s.toml` (a one-point study).
 fn inputs(name: &str) -> PathBuf {
     let dir = scratch(name);
-    let ok = |args: &[&str]| {
-        let out = gaitlab().current_dir(&dir).args(args).output().unwrap();
-        assert!(
-            out.status.success(),
-            "{args:?}: {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-    };
+    let ok = |args: &[&str]| succeeds(&dir, args);
     ok(&["-q", "params", "--initial", "-o", "p.toml"]);
     ok(&["-q", "evaluate", "--params", "p.toml", "-o", "g"]);
     std::fs::write(
@@ -592,14 +595,7 @@ fn home_repository_root_and_current_directory_are_never_replaced() {
 #[test]
 fn every_single_file_command_refuses_an_existing_file_unless_forced() {
     let dir = scratch("single");
-    let ok = |args: &[&str]| {
-        let out = gaitlab().current_dir(&dir).args(args).output().unwrap();
-        assert!(
-            out.status.success(),
-            "{args:?}: {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-    };
+    let ok = |args: &[&str]| succeeds(&dir, args);
     ok(&["urdf", "-o", "robot.urdf"]);
     let cols: Vec<String> = ["q", "dq", "ddq"]
         .iter()

@@ -45,6 +45,20 @@ fn arr<'py>(py: Python<'py>, v: Vec<f64>, shape: &[usize]) -> PyResult<Bound<'py
         .into_any())
 }
 
+impl PyPlan {
+    /// The planner's result for `robot` as a Python plan (its record, evaluation and status).
+    fn of_plan(robot: Robot, plan: &gaitlab::plan::Plan) -> Self {
+        PyPlan {
+            gait: PlannedGait::from_plan(&robot, plan),
+            robot,
+            record: plan.record.clone(),
+            evaluation: plan.evaluation.clone(),
+            status: plan.status.to_string(),
+            exit_code: plan.status.exit_code(),
+        }
+    }
+}
+
 #[pymethods]
 impl PyPlan {
     /// Reads a gait directory (or its gait.json) as `gaitlab replay --gait` does: the record
@@ -109,14 +123,7 @@ impl PyPlan {
                 chain(&e)
             ))
         })?;
-        let p = PyPlan {
-            gait: PlannedGait::from_plan(&robot, &plan),
-            robot,
-            record: plan.record.clone(),
-            evaluation: plan.evaluation.clone(),
-            status: plan.status.to_string(),
-            exit_code: plan.status.exit_code(),
-        };
+        let p = PyPlan::of_plan(robot, &plan);
         if !plan.evaluation.is_feasible() {
             let err = SolverError::new_err(format!(
                 "{}: the scenario's plan is not feasible ({})",
@@ -338,15 +345,7 @@ pub fn optimize(
         let label = "<robot>: planning failed";
         input_err(format!("{label}: {}", chain(&e)))
     })?;
-    let gait = PlannedGait::from_plan(&r, &plan);
-    let p = PyPlan {
-        robot: r,
-        gait,
-        record: plan.record.clone(),
-        evaluation: plan.evaluation.clone(),
-        status: plan.status.to_string(),
-        exit_code: plan.status.exit_code(),
-    };
+    let p = PyPlan::of_plan(r, &plan);
     if check && !plan.status.is_feasible() {
         let msg = format!(
             "planning ended {} ({}), exit status {}: {}",
@@ -651,11 +650,7 @@ pub fn validate<'py>(
 ) -> PyResult<Bound<'py, PyList>> {
     use gaitlab::validate::run::{check_inputs, run_scenario, PlanCache};
     use gaitlab::validate::scenario::{check_unique_names, Scenario};
-    let loaded = paths
-        .iter()
-        .map(|p| Scenario::load(p))
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(|e| input_err(chain(&e)))?;
+    let loaded = Scenario::load_all(&paths).map_err(|e| input_err(chain(&e)))?;
     check_unique_names(&loaded).map_err(|e| input_err(chain(&e)))?;
     for s in &loaded {
         check_inputs(s).map_err(|e| input_err(chain(&e)))?;

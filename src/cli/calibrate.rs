@@ -33,10 +33,7 @@ pub fn calibrate(
     check: bool,
     quiet: bool,
 ) -> Result<ExitCode> {
-    let loaded = scenarios
-        .iter()
-        .map(|p| Scenario::load(p))
-        .collect::<Result<Vec<_>, _>>()?;
+    let loaded = Scenario::load_all(scenarios)?;
     // Which scenarios write a file, checked before any work: their inputs, and that no file
     // in the way was written by someone else.
     let mut jobs = Vec::new();

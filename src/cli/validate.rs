@@ -39,10 +39,7 @@ pub fn validate(
     baselines: &Baselines,
     quiet: bool,
 ) -> Result<ExitCode> {
-    let loaded = scenarios
-        .iter()
-        .map(|p| Scenario::load(p))
-        .collect::<Result<Vec<_>, _>>()?;
+    let loaded = Scenario::load_all(scenarios)?;
     let command = std::iter::once("gaitlab validate".to_string())
         .chain(scenarios.iter().map(|p| p.display().to_string()))
         .collect::<Vec<_>>()

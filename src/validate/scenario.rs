@@ -464,6 +464,11 @@ pub struct Scenario {
 }
 
 impl Scenario {
+    /// Every file of `paths` loaded, in order; the first that cannot be is the error.
+    pub fn load_all(paths: &[PathBuf]) -> Result<Vec<Scenario>, ScenarioError> {
+        paths.iter().map(|p| Scenario::load(p)).collect()
+    }
+
     pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
         let file = path.display().to_string();
         let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
