@@ -46,7 +46,9 @@
 //!    scenarios, verdicts, reports.
 //! 8. [`report`] — the report site: HTML pages with the walk player, `summary.md`, stick
 //!    diagrams.
-//! 9. [`study`] — design and robustness studies: many plans and replays over a grid, one value
+//! 9. [`suite`] — `gaitlab validate` as a library call ([`suite::run_all`]): scenarios
+//!    checked, run and reported, the index, the baselines.
+//! 10. [`study`] — design and robustness studies: many plans and replays over a grid, one value
 //!    at a time, or seeded samples; warm starts, threads, shards and their merge.
 //!
 //! Below them, with no gaitlab dependencies but [`seeded`]: [`scalar`] (f64 or dual numbers), [`optim`]
@@ -62,6 +64,7 @@ pub mod prelude {
     pub use crate::plan::{optimize, reference::PlannedGait, Plan, PlanRequest};
     pub use crate::sim::{replay, SimSettings};
     pub use crate::study::Study;
+    pub use crate::suite::{run_all, SuiteOptions};
     pub use crate::validate::run::{run_scenario, PlanCache};
     pub use crate::validate::scenario::Scenario;
     pub use crate::validate::{replay_and_compare, Validation};
@@ -85,4 +88,5 @@ pub mod seeded;
 pub mod shapes;
 pub mod sim;
 pub mod study;
+pub mod suite;
 pub mod validate;

@@ -208,3 +208,57 @@ fn worse_by_needs_a_baseline() {
     assert!(!dir.join("out").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn the_suite_runs_from_the_library_and_writes_nothing_without_an_output() {
+    use gaitlab::suite::{run_all, Baselines, ScenarioResult, SuiteError, SuiteOptions};
+    let dir = scratch("library");
+    scenario(&dir, "one");
+    // The same walk with a tracking tolerance it cannot meet: judged, not as expected.
+    std::fs::write(
+        dir.join("two.toml"),
+        "name = \"two\"\nexpect = \"pass\"\n[gait]\nts = 0.58\n[sim]\nhalf_steps = 2\n\
+         [tolerances]\ntracking_rms_rad = 1e-12\n",
+    )
+    .unwrap();
+    let paths = [dir.join("one.toml"), dir.join("two.toml")];
+    let options = SuiteOptions {
+        output: None,
+        baselines: Baselines::default(),
+        force: false,
+        command: "test".into(),
+    };
+    let suite = run_all(&paths, &options, &mut ()).unwrap();
+    assert_eq!(suite.scenarios.len(), 2);
+    match &suite.scenarios[0] {
+        ScenarioResult::Ran { outcome, report } => {
+            assert!(outcome.passed && outcome.as_expected && report.is_none());
+        }
+        ScenarioResult::Failed { error, .. } => panic!("{error}"),
+    }
+    assert_eq!(suite.unexpected(), vec!["two"]);
+    assert!(!suite.succeeded());
+    let mut left: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    left.sort();
+    assert_eq!(
+        left,
+        ["one.toml", "two.toml"],
+        "nothing written without an output"
+    );
+
+    // A baseline that cannot be read is a typed error before any work.
+    let missing = SuiteOptions {
+        baselines: Baselines {
+            compare: Some(dir.join("no-such-baseline")),
+            ..Baselines::default()
+        },
+        ..options
+    };
+    let err = run_all(&paths, &missing, &mut ()).unwrap_err();
+    assert!(matches!(err, SuiteError::Baseline(_)), "{err}");
+    assert!(err.to_string().contains("no-such-baseline"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

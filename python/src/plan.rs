@@ -637,9 +637,10 @@ pub fn replay(
     })
 }
 
-/// Runs validation scenarios (scenarios/*.toml) as `gaitlab validate` does: a list of dicts
-/// (name, passed, as_expected, expect, metrics, verdicts, fell, …). With `out`, each
-/// scenario's report directory `out/<name>/` is written (whole) as the CLI writes it.
+/// Runs validation scenarios (scenarios/*.toml) as `gaitlab validate` does
+/// ([`gaitlab::suite::run_loaded`]): a list of dicts (name, passed, as_expected, expect,
+/// metrics, verdicts, fell, …). With `out`, the report is written there as the CLI writes it
+/// (a directory per scenario, `index.html`, `summary.md`).
 #[pyfunction]
 #[pyo3(signature = (paths, out = None, progress = None))]
 pub fn validate<'py>(
@@ -648,47 +649,57 @@ pub fn validate<'py>(
     out: Option<PathBuf>,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyList>> {
-    use gaitlab::validate::run::{check_inputs, run_scenario, PlanCache};
-    use gaitlab::validate::scenario::{check_unique_names, Scenario};
-    let loaded = Scenario::load_all(&paths).map_err(|e| input_err(chain(&e)))?;
-    check_unique_names(&loaded).map_err(|e| input_err(chain(&e)))?;
-    for s in &loaded {
-        check_inputs(s).map_err(|e| input_err(chain(&e)))?;
-    }
-    let cb = progress.as_ref();
-    let outcomes = detached(py, || {
-        let mut plans = PlanCache::default();
-        let mut res = Vec::new();
-        for s in &loaded {
-            let name = s.spec.name.clone();
-            callback(cb, |_py| Ok((name.clone(),)));
-            let r = run_scenario(s, &mut plans, &mut |_| callback(None, |_py| Ok(())));
-            res.push(r);
+    use gaitlab::suite::{run_loaded, ScenarioResult, SuiteOptions, SuiteSink};
+    use gaitlab::validate::run::ScenarioProgress;
+    use gaitlab::validate::scenario::Scenario;
+    /// The user's callback with each scenario's name; Ctrl-C checked at every event.
+    struct Callback<'c>(Option<&'c Py<PyAny>>);
+    impl SuiteSink for Callback<'_> {
+        fn scenario_start(&mut self, scn: &Scenario) {
+            let name = scn.spec.name.clone();
+            callback(self.0, |_py| Ok((name,)));
         }
-        res
-    })?;
+        fn scenario_progress<'a>(
+            &'a mut self,
+            _: &'a str,
+        ) -> Box<dyn FnMut(ScenarioProgress) + 'a> {
+            Box::new(|_| callback(None, |_py| Ok(())))
+        }
+    }
+    let loaded = Scenario::load_all(&paths).map_err(|e| input_err(chain(&e)))?;
+    let options = SuiteOptions {
+        output: out,
+        baselines: Default::default(),
+        force: false,
+        command: format!(
+            "gaitlab.validate({})",
+            paths
+                .iter()
+                .map(|p| format!("{:?}", p.display().to_string()))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    };
+    let cb = progress.as_ref();
+    let suite = detached(py, || run_loaded(loaded, &options, &mut Callback(cb)))?
+        .map_err(|e| input_err(chain(&e)))?;
     let list = PyList::empty(py);
-    for (s, r) in loaded.iter().zip(outcomes) {
+    for r in &suite.scenarios {
         match r {
-            Ok(o) => {
-                if let Some(dir) = &out {
-                    let dir = dir.join(&o.name);
-                    let od = OutputDir::begin(&dir).map_err(|e| input_err(chain(&e)))?;
-                    gaitlab::validate::report::write_report(od.path(), &o)
-                        .map_err(|e| input_err(chain(&e)))?;
-                    od.commit().map_err(|e| input_err(chain(&e)))?;
-                }
-                list.append(to_py(py, &o)?)?;
-            }
-            Err(e) if e.is_scenario_failure() => {
+            ScenarioResult::Ran { outcome, .. } => list.append(to_py(py, outcome)?)?,
+            ScenarioResult::Failed {
+                name,
+                error,
+                as_expected,
+                ..
+            } => {
                 let d = PyDict::new(py);
-                d.set_item("name", &s.spec.name)?;
+                d.set_item("name", name)?;
                 d.set_item("passed", false)?;
-                d.set_item("as_expected", s.spec.expect.holds(false))?;
-                d.set_item("error", chain(&e))?;
+                d.set_item("as_expected", *as_expected)?;
+                d.set_item("error", chain(error))?;
                 list.append(d)?;
             }
-            Err(e) => return Err(input_err(chain(&e))),
         }
     }
     Ok(list)

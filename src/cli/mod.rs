@@ -574,7 +574,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             threads,
         } => {
             gaitlab::parallel::set_threads(threads.unwrap_or(0));
-            let baselines = validate::Baselines {
+            let baselines = gaitlab::suite::Baselines {
                 save: save_baseline,
                 compare: baseline,
                 worse_by: worse_by.unwrap_or(gaitlab::validate::baseline::DEFAULT_WORSE_BY),

@@ -8,27 +8,16 @@ use gaitlab::kinematics::size::Size;
 use gaitlab::model::Robot;
 use gaitlab::plan::reference::PlannedGait;
 use gaitlab::plan::PlanRequest;
-use gaitlab::report::{write_index, write_scenario_pages, write_site, GaitRun, ScenarioRun, Site};
+use gaitlab::report::{write_site, GaitRun, ScenarioRun, Site};
 use gaitlab::sim::SimSettings;
-use gaitlab::validate::baseline::{change_table, Baseline, BASELINE_FILE};
+use gaitlab::suite::{run_loaded, Baselines, ScenarioResult, SuiteOptions, SuiteSink};
+use gaitlab::validate::baseline::change_table;
 use gaitlab::validate::replay_and_compare;
 use gaitlab::validate::report::{verdict_table, write_report};
-use gaitlab::validate::run::{check_inputs, run_scenario, PlanCache, PlanSpec};
-use gaitlab::validate::scenario::{check_unique_names, Scenario};
+use gaitlab::validate::run::{run_scenario, PlanCache, PlanSpec, ScenarioProgress};
+use gaitlab::validate::scenario::Scenario;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-
-/// What `validate` does with baselines.
-pub struct Baselines {
-    /// Store this run's metrics here.
-    pub save: Option<PathBuf>,
-    /// Compare this run's metrics with the baseline stored here.
-    pub compare: Option<PathBuf>,
-    pub worse_by: f64,
-}
-
-/// The single files `validate` writes into its report root.
-const ROOT_FILES: [&str; 2] = ["index.html", "summary.md"];
 
 /// `gaitlab validate`: every scenario, its verdict table and report directory; exit 0 when
 /// every scenario's verdict is the one its `expect` says (and, against a baseline, no metric got
@@ -67,67 +56,66 @@ pub fn validate_robot(
     validate_loaded(loaded, command, output, baselines, quiet)
 }
 
-/// The baselines, before anything runs: the one to compare with, read (with the scenarios run
-/// that it does not hold; none of them is bad input), and the location to save one checked (a
-/// `baseline.json` there that is not a gaitlab baseline is overwritten only with `--force`).
-fn check_baselines(
-    loaded: &[Scenario],
-    baselines: &Baselines,
+/// The command line's [`SuiteSink`]: progress on stderr, each scenario's verdict table on
+/// stdout as it ends.
+struct Printer {
+    progress: Progress,
     quiet: bool,
-) -> Result<(Option<Baseline>, Vec<String>)> {
-    // A baseline to compare with is read before anything runs.
-    let old = baselines
-        .compare
-        .as_deref()
-        .map(Baseline::load)
-        .transpose()?;
-    // The baseline to write is checked before the work too: a location that cannot take it,
-    // or a baseline.json there that is not a gaitlab baseline (gaitlab overwrites only its own).
-    if let Some(dir) = &baselines.save {
-        let file = dir.join(BASELINE_FILE);
-        gaitlab::io::check_output_file(&file)?;
-        if file.exists() && !super::force() && Baseline::load(&file).is_err() {
-            anyhow::bail!(
-                "{}: --save-baseline would overwrite this file, which is not a gaitlab baseline: \
-                 choose another directory, or pass --force to overwrite it",
-                file.display()
-            );
-        }
-    }
-    // Against a baseline: the scenarios it does not hold are listed now; with none of them
-    // there is nothing to compare (bad input).
-    let mut not_in_baseline: Vec<String> = Vec::new();
-    if let (Some(old), Some(dir)) = (&old, &baselines.compare) {
-        not_in_baseline = loaded
-            .iter()
-            .map(|s| s.spec.name.clone())
-            .filter(|n| !old.scenarios.contains_key(n))
-            .collect();
-        if not_in_baseline.len() == loaded.len() {
-            anyhow::bail!(
-                "{}: the baseline holds none of the scenarios run ({}); it holds: {}",
-                dir.display(),
-                not_in_baseline.join(", "),
-                if old.scenarios.is_empty() {
-                    "no scenario".to_string()
-                } else {
-                    old.scenarios.keys().cloned().collect::<Vec<_>>().join(", ")
-                }
-            );
-        }
-        if !not_in_baseline.is_empty() && !quiet {
-            eprintln!(
-                "note: the baseline {} holds no scenario {}: not compared (exit status 1)",
-                dir.display(),
-                not_in_baseline.join(", ")
-            );
-        }
-    }
-    Ok((old, not_in_baseline))
 }
 
-/// Runs loaded scenarios: the checks before any work, each scenario with its report, the
-/// index, the baseline saved or compared; exit 1 when a verdict or a baseline comparison is not
+impl SuiteSink for Printer {
+    fn note(&mut self, text: &str) {
+        if !self.quiet {
+            eprintln!("{text}");
+        }
+    }
+
+    fn scenario_start(&mut self, scn: &Scenario) {
+        self.progress.line(&format!(
+            "scenario {} ({})",
+            scn.spec.name,
+            scn.path.display()
+        ));
+    }
+
+    fn scenario_progress<'a>(&'a mut self, name: &'a str) -> Box<dyn FnMut(ScenarioProgress) + 'a> {
+        Box::new(self.progress.scenario(name))
+    }
+
+    fn scenario_end(&mut self, result: &ScenarioResult) {
+        self.progress.finish();
+        match result {
+            ScenarioResult::Ran { outcome, report } => {
+                print!("{}", verdict_table(outcome));
+                if let Some(hint) = &outcome.calibrate_hint {
+                    println!("  NOT JUDGED: {hint}");
+                }
+                if let Some(report) = report {
+                    println!(
+                        "  report: {0}/index.html, {0}/summary.md\n",
+                        report.display()
+                    );
+                }
+            }
+            ScenarioResult::Failed {
+                name,
+                error,
+                expect,
+                as_expected,
+            } => {
+                let verdict = if *as_expected {
+                    "as expected"
+                } else {
+                    "NOT AS EXPECTED"
+                };
+                println!("scenario {name}: FAIL (expected {expect:?}: {verdict}): {error}\n");
+            }
+        }
+    }
+}
+
+/// Runs loaded scenarios through [`gaitlab::suite::run_loaded`] and prints the index, the
+/// baseline's changes and the summary; exit 1 when a verdict or a baseline comparison is not
 /// as expected.
 fn validate_loaded(
     loaded: Vec<Scenario>,
@@ -136,126 +124,40 @@ fn validate_loaded(
     baselines: &Baselines,
     quiet: bool,
 ) -> Result<ExitCode> {
-    check_unique_names(&loaded)?;
-    let (old, not_in_baseline) = check_baselines(&loaded, baselines, quiet)?;
-    // The root's index.html and summary.md overwrite only files gaitlab wrote.
-    gaitlab::io::check_shared_files(output, &ROOT_FILES, super::force())?;
-    // Every input and every report location is checked before the first simulation; the
-    // reports are committed together once every scenario has run.
-    let mut dirs = Vec::with_capacity(loaded.len());
-    for scn in &loaded {
-        check_inputs(scn)?;
-        let dir = output.join(&scn.spec.name);
-        let mut inputs = vec![scn.path.as_path()];
-        inputs.extend(scn.robot_path.as_deref());
-        inputs.extend(scn.gait_path.as_deref());
-        inputs_outside(&dir, &inputs)?;
-        dirs.push(output_dir(&dir, "validate")?);
-    }
-    let mut plans = PlanCache::default();
-    let mut unexpected = Vec::new();
-    let mut progress = Progress::new(quiet);
-    let mut done = Vec::with_capacity(loaded.len());
-    for (k, (scn, out)) in loaded.iter().zip(&dirs).enumerate() {
-        progress.line(&format!(
-            "scenario {} ({})",
-            scn.spec.name,
-            scn.path.display()
-        ));
-        let result = run_scenario(scn, &mut plans, &mut progress.scenario(&scn.spec.name));
-        let outcome = match result {
-            Ok(o) => o,
-            // A scenario that cannot run (its gait cannot be planned, the simulation fails)
-            // fails; the others still run.
-            Err(e) if e.is_scenario_failure() => {
-                progress.finish();
-                let as_expected = scn.spec.as_expected(false, &[]);
-                println!(
-                    "scenario {}: FAIL (expected {:?}: {}): {e}\n",
-                    scn.spec.name,
-                    scn.spec.expect,
-                    if as_expected {
-                        "as expected"
-                    } else {
-                        "NOT AS EXPECTED"
-                    }
-                );
-                let text = format!(
-                    "# Scenario `{}`: FAIL\n\nThe scenario could not run: {e}\n",
-                    scn.spec.name
-                );
-                gaitlab::io::write_atomic(&out.path().join("summary.md"), text.as_bytes())?;
-                if !as_expected {
-                    unexpected.push(scn.spec.name.clone());
-                }
-                continue;
-            }
-            Err(e) => return Err(e.into()),
-        };
-        progress.finish();
-        let files = write_report(out.path(), &outcome)?;
-        print!("{}", verdict_table(&outcome));
-        if let Some(hint) = &outcome.calibrate_hint {
-            println!("  NOT JUDGED: {hint}");
-        }
-        println!(
-            "  report: {0}/index.html, {0}/summary.md\n",
-            out.target().display()
-        );
-        if !outcome.as_expected {
-            unexpected.push(outcome.name.clone());
-        }
-        done.push((outcome, files, k));
-    }
-    // The scenario pages go into the directories before they are committed; the index, which
-    // links them, after.
-    let site = Site {
+    let options = SuiteOptions {
+        output: Some(output.to_path_buf()),
+        baselines: baselines.clone(),
+        force: super::force(),
         command,
-        gait: None,
-        scenarios: done
-            .iter()
-            .map(|(outcome, files, k)| ScenarioRun {
-                outcome,
-                dir: dirs[*k].path().to_path_buf(),
-                href: PathBuf::from(&outcome.name),
-                files: files.clone(),
-            })
-            .collect(),
     };
-    let pages = write_scenario_pages(&site)?;
-    for out in dirs {
-        out.commit()?;
-    }
-    write_index(output, &site, &pages)?;
-    let mut names: Vec<&str> = ROOT_FILES.to_vec();
-    names.extend(loaded.iter().map(|s| s.spec.name.as_str()));
-    gaitlab::io::mark_shared_files(output, &names, "validate")?;
+    let mut printer = Printer {
+        progress: Progress::new(quiet),
+        quiet,
+    };
+    let suite = run_loaded(loaded, &options, &mut printer)?;
     println!(
         "report index: {0}/index.html, {0}/summary.md",
         output.display()
     );
-    let now = Baseline::of(&done.iter().map(|(o, _, _)| o).collect::<Vec<_>>());
-    if let Some(dir) = &baselines.save {
-        let path = now.save(dir)?;
+    if let Some(path) = &suite.baseline_saved {
         println!("baseline saved: {}", path.display());
     }
-    let mut worse = Vec::new();
-    if let Some(old) = &old {
-        let changes = old.compare(&now, baselines.worse_by);
-        print!("{}", change_table(&changes, baselines.worse_by));
-        worse = changes.into_iter().filter(|c| c.worse).collect();
+    if let Some(changes) = &suite.changes {
+        print!("{}", change_table(changes, baselines.worse_by));
     }
+    let unexpected = suite.unexpected();
+    let n = suite.scenarios.len();
     if unexpected.is_empty() {
-        println!("{} scenario(s): every verdict as expected", loaded.len());
+        println!("{n} scenario(s): every verdict as expected");
     } else {
         println!(
-            "{} scenario(s): NOT as expected: {}",
-            loaded.len(),
+            "{n} scenario(s): NOT as expected: {}",
             unexpected.join(", ")
         );
     }
     if let Some(dir) = &baselines.compare {
-        let list: Vec<String> = worse
+        let list: Vec<String> = suite
+            .worse()
             .iter()
             .map(|c| format!("{}.{}", c.scenario, c.metric))
             .collect();
@@ -276,20 +178,18 @@ fn validate_loaded(
                 )
             }
         );
-        if !not_in_baseline.is_empty() {
+        if !suite.not_in_baseline.is_empty() {
             println!(
                 "not in the baseline (not compared): {}",
-                not_in_baseline.join(", ")
+                suite.not_in_baseline.join(", ")
             );
         }
     }
-    Ok(
-        if unexpected.is_empty() && worse.is_empty() && not_in_baseline.is_empty() {
-            ExitCode::SUCCESS
-        } else {
-            ExitCode::from(1)
-        },
-    )
+    Ok(if suite.succeeded() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
 }
 
 /// `gaitlab replay`: a gait directory replayed in rapier and compared with the model.

@@ -73,7 +73,12 @@ impl<'s> Sqp<'s> {
 
     /// Reporting phase, iteration k ≥ 1: the new point, the step (`alpha` = 0 for a null
     /// step) and the QP's row count.
-    pub(super) fn report_step(&mut self, alpha: f64, qp_rows: usize, progress: &mut dyn FnMut(&IterationLog)) {
+    pub(super) fn report_step(
+        &mut self,
+        alpha: f64,
+        qp_rows: usize,
+        progress: &mut dyn FnMut(&IterationLog),
+    ) {
         let cur = &self.pts.cur;
         let step_norm = self.hess.s.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         let entry = IterationLog {

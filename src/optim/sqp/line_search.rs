@@ -33,7 +33,6 @@ pub(super) enum Move {
     Null,
 }
 
-
 impl<'s> Sqp<'s> {
     /// Line-search phase on the ℓ1 merit: a null step if d ≈ 0; a short step whose Dφ lost
     /// its sign to the QP's round-off is accepted if the merit does not rise beyond round-off;
@@ -62,7 +61,11 @@ impl<'s> Sqp<'s> {
 
     /// A short step with `Dφ ≥ 0` from round-off: x + d accepted if
     /// `φ(x+d) ≤ φ(x) + 1e-12(1 + |φ(x)|)`, else a null step.
-    pub(super) fn round_off_step<P: Problem + ?Sized>(&mut self, p: &mut P, d: &[f64]) -> LineSearch {
+    pub(super) fn round_off_step<P: Problem + ?Sized>(
+        &mut self,
+        p: &mut P,
+        d: &[f64],
+    ) -> LineSearch {
         let cur = &self.pts.cur;
         let phi0 = self.merit.value(cur.f, &cur.c, &cur.h);
         self.pts.set_trial(&self.data, d, 1.0);
@@ -215,7 +218,12 @@ impl<'s> Sqp<'s> {
     /// Gives up on this attempt's step: resets B and retries (`None`; at most twice per
     /// iteration, and only if B holds updates), else ends the solve — locally infeasible in
     /// elastic mode at an infeasible x_k, a numerical failure otherwise.
-    pub(super) fn give_up(&mut self, it: &mut Iteration, elastic: bool, why: Failure) -> Option<Outcome> {
+    pub(super) fn give_up(
+        &mut self,
+        it: &mut Iteration,
+        elastic: bool,
+        why: Failure,
+    ) -> Option<Outcome> {
         if !self.hess.bfgs.is_fresh() && it.resets < 2 {
             it.resets += 1;
             self.hess.reset();
@@ -241,7 +249,6 @@ impl<'s> Sqp<'s> {
             ),
         })
     }
-
 }
 
 /// Safeguarded quadratic interpolation for backtracking (NW §3.5): the minimiser of the

@@ -22,7 +22,6 @@ pub(super) struct Step {
     pub(super) dphi: f64,
 }
 
-
 impl<'s> Sqp<'s> {
     /// Starts iteration k: the working set (row screening: rows with `c_i ≥ −screen_margin`
     /// and those active at the last QP), the step box (bounds ∩ trust region
@@ -266,5 +265,4 @@ impl<'s> Sqp<'s> {
         }
         dphi
     }
-
 }
