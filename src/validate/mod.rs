@@ -9,7 +9,9 @@
 //!   facts about each (unit, label, worse direction, group, floor, calibration factor).
 //! * [`floor`] — the simulator's own share of each metric (refined and contact-varied replays).
 //! * [`calibrate`] — tolerances from the floor and the clean model's error.
-//! * [`run`] — a validation scenario: gait, simulator, model mismatch, verdicts and studies.
+//! * [`run`] — a validation scenario: gait, simulator, model mismatch, verdicts; its plan cache,
+//!   its sub-studies (convergence, detection, sensitivity, floors, recovery) and the scenarios of
+//!   a robot with no scenario file.
 //! * [`output`] — the time series (CSV) and summary (JSON) of a validated replay.
 //! * [`report`] — the report directory of a scenario.
 //! * [`scenario`] — scenario files.

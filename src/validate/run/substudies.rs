@@ -1,0 +1,464 @@
+//! The studies a scenario asks for beside its replay, each a set of replays on the scenario's
+//! setup run on the worker threads: the time-step convergence of the model error, the
+//! smallest detectable mismatch, the detection table, the simulator's floor and push recovery.
+
+use super::*;
+
+/// The convergence study: the scenario rerun at each of its `convergence` time steps.
+pub(super) fn convergence_study(
+    scn: &Scenario,
+    setup: &Setup,
+    progress: &mut dyn FnMut(ScenarioProgress),
+) -> Result<Option<Convergence>, ValidateError> {
+    if scn.spec.convergence.is_empty() {
+        return Ok(None);
+    }
+    let rows = in_parallel(&scn.spec.convergence, progress, |&dt, progress| {
+        let st = setup.settings.clone().with_dt(dt);
+        let r = setup.run(&st, &setup.model_gait, "convergence study", progress)?;
+        // The fixed-step column: the same replay without the fine impact windows.
+        let fixed_step = if st.fine_impacts() {
+            let f = setup.run(
+                &st.clone().fixed_step(),
+                &setup.model_gait,
+                "convergence study, fixed step",
+                progress,
+            )?;
+            let m = metric_map(&f);
+            Some(
+                IMPACT_METRICS
+                    .iter()
+                    .map(|k| (k.to_string(), m.get(*k).copied().flatten()))
+                    .collect(),
+            )
+        } else {
+            None
+        };
+        Ok(ConvergenceRow {
+            dt,
+            metrics: metric_map(&r),
+            fixed_step,
+            half_steps_completed: r.replay.half_steps_completed,
+        })
+    })?;
+    Ok(Some(convergence_summary(rows, setup.settings.dt)))
+}
+
+/// The detection study: the mismatch at each `detect` factor; the smallest one that fails a
+/// tolerance.
+pub(super) fn detection_study(
+    scn: &Scenario,
+    setup: &Setup,
+    tolerances: &BTreeMap<String, f64>,
+    progress: &mut dyn FnMut(ScenarioProgress),
+) -> Result<Option<Detection>, ValidateError> {
+    let (Some(m), Some(l)) = (&scn.spec.mismatch, setup.link) else {
+        return Ok(None);
+    };
+    if m.detect.is_empty() {
+        return Ok(None);
+    }
+    let rows = in_parallel(&m.detect, progress, |&factor, progress| {
+        let (sim_r, model_r) = mismatched(&setup.robot, l, m, factor);
+        // The model drives the feed-forward as well as the predictions, so each factor is
+        // simulated anew.
+        let g = model_view(&model_r, &setup.planned, &setup.file)?;
+        let what = format!("detection, mass ×{factor}");
+        let r = replay_with_progress(&sim_r, &g.robot, &g, &setup.settings, &what, progress)
+            .map_err(|source| ValidateError::Sim {
+                file: setup.file.clone(),
+                source,
+            })?;
+        let v = judge(tolerances, &metric_map(&r));
+        let failing: Vec<String> = v
+            .iter()
+            .filter(|x| !x.pass)
+            .map(|x| x.metric.clone())
+            .collect();
+        Ok(DetectionRow {
+            factor,
+            detected: !failing.is_empty() || r.replay.fell,
+            failing,
+        })
+    })?;
+    let smallest = rows
+        .iter()
+        .filter(|r| r.detected)
+        .map(|r| (r.factor - 1.0).abs())
+        .fold(None, |a: Option<f64>, b| Some(a.map_or(b, |a| a.min(b))));
+    Ok(Some(Detection {
+        link: setup.robot.links[l].name.clone(),
+        rows,
+        smallest_detected: smallest,
+    }))
+}
+
+/// The detection table: each link's mass, inertia and centre-of-mass error in the model, tried
+/// smallest first until a verdict fails (see [`super::sensitivity`]).
+pub(super) fn sensitivity_study(
+    scn: &Scenario,
+    setup: &Setup,
+    tolerances: &BTreeMap<String, f64>,
+    progress: &mut dyn FnMut(ScenarioProgress),
+) -> Result<Option<Sensitivity>, ValidateError> {
+    let Some(spec) = &scn.spec.sensitivity else {
+        return Ok(None);
+    };
+    // One task per (link, quantity) row: its errors are tried in order, up to the first
+    // detected one.
+    let cells: Vec<(usize, Quantity)> = (0..setup.robot.links.len())
+        .flat_map(|l| Quantity::ALL.map(|q| (l, q)))
+        .filter(|(_, q)| !q.errors(spec).is_empty())
+        .collect();
+    let rows = in_parallel(&cells, progress, |&(l, q), progress| {
+        let link = &setup.robot.links[l];
+        let errors = q.errors(spec);
+        {
+            let mut row = SensitivityRow {
+                link: link.name.clone(),
+                quantity: q,
+                smallest_detected: None,
+                failing: Vec::new(),
+                tried: 0,
+            };
+            for &e in errors {
+                let model_r = q.apply(&setup.robot, l, e);
+                let g = model_view(&model_r, &setup.planned, &setup.file)?;
+                let what = format!(
+                    "detection table, {} {} {}",
+                    link.name,
+                    q.name(),
+                    q.format(e)
+                );
+                let r = replay_with_progress(
+                    &setup.sim_robot,
+                    &g.robot,
+                    &g,
+                    &setup.settings,
+                    &what,
+                    progress,
+                )
+                .map_err(|source| ValidateError::Sim {
+                    file: setup.file.clone(),
+                    source,
+                })?;
+                row.tried += 1;
+                let failing: Vec<String> = judge(tolerances, &metric_map(&r))
+                    .into_iter()
+                    .filter(|v| !v.pass)
+                    .map(|v| v.metric)
+                    .collect();
+                if !failing.is_empty() || r.replay.fell {
+                    row.smallest_detected = Some(e);
+                    row.failing = failing;
+                    break;
+                }
+            }
+            Ok(row)
+        }
+    })?;
+    let visibility = match spec.inertia.last() {
+        Some(&e) => inertia_visibility(&setup.robot, &setup.planned, e, 200),
+        None => Vec::new(),
+    };
+    Ok(Some(Sensitivity {
+        rows,
+        visibility,
+        torque_tolerance: tolerances.get("mb_torque_rms_nm").copied(),
+        cop_tolerance: tolerances.get("mb_cop_rms_mm").copied(),
+    }))
+}
+
+/// `task` on every item on the worker threads ([`crate::parallel::ordered_map`]): the results
+/// in the order of `items`, the first error (in that order) if any, and the progress events in
+/// the order a sequential run gives them.
+fn in_parallel<T: Sync, R: Send>(
+    items: &[T],
+    progress: &mut dyn FnMut(ScenarioProgress),
+    task: impl Fn(&T, &mut dyn FnMut(ScenarioProgress)) -> Result<R, ValidateError> + Sync,
+) -> Result<Vec<R>, ValidateError> {
+    crate::parallel::ordered_map(
+        items,
+        |_, item, emit: &mut dyn FnMut(Event)| task(item, &mut |e| emit(Event::of(e))),
+        &mut |e: Event| e.emit(progress),
+    )
+    .into_iter()
+    .collect()
+}
+
+/// A replay's [`ScenarioProgress`] event, owned (to cross threads).
+enum Event {
+    Replay {
+        what: String,
+        half_steps: usize,
+        ts: f64,
+        dt: f64,
+    },
+    Step {
+        half_step: usize,
+        t_half: f64,
+    },
+    ReplayDone {
+        half_steps_completed: usize,
+        fell: bool,
+    },
+    /// Planning events do not occur inside the parallel studies; they are not forwarded.
+    Other,
+}
+
+impl Event {
+    fn of(e: ScenarioProgress) -> Event {
+        match e {
+            ScenarioProgress::Replay {
+                what,
+                half_steps,
+                ts,
+                dt,
+            } => Event::Replay {
+                what: what.to_string(),
+                half_steps,
+                ts,
+                dt,
+            },
+            ScenarioProgress::Step { half_step, t_half } => Event::Step { half_step, t_half },
+            ScenarioProgress::ReplayDone {
+                half_steps_completed,
+                fell,
+            } => Event::ReplayDone {
+                half_steps_completed,
+                fell,
+            },
+            _ => Event::Other,
+        }
+    }
+
+    fn emit(&self, progress: &mut dyn FnMut(ScenarioProgress)) {
+        match self {
+            Event::Replay {
+                what,
+                half_steps,
+                ts,
+                dt,
+            } => progress(ScenarioProgress::Replay {
+                what,
+                half_steps: *half_steps,
+                ts: *ts,
+                dt: *dt,
+            }),
+            &Event::Step { half_step, t_half } => {
+                progress(ScenarioProgress::Step { half_step, t_half })
+            }
+            &Event::ReplayDone {
+                half_steps_completed,
+                fell,
+            } => progress(ScenarioProgress::ReplayDone {
+                half_steps_completed,
+                fell,
+            }),
+            Event::Other => {}
+        }
+    }
+}
+
+impl crate::parallel::Coalesce for Event {
+    fn replaced_by(&self, next: &Event) -> bool {
+        matches!((self, next), (Event::Step { .. }, Event::Step { .. }))
+    }
+}
+
+/// The floor estimate: the scenario's run repeated at the refined steps and the contact
+/// variants ([`floor_jobs`], one independent job each), then [`floors`].
+pub(super) fn floor_study(
+    setup: &Setup,
+    metrics: &BTreeMap<String, Option<f64>>,
+    steps: usize,
+    progress: &mut dyn FnMut(ScenarioProgress),
+) -> Result<Floors, ValidateError> {
+    let jobs = floor_jobs(&setup.settings, steps as f64);
+    let results = run_jobs(jobs.clone(), |job| {
+        let what = format!("floor, {}", job.label);
+        setup
+            .run(&job.settings, &setup.model_gait, &what, progress)
+            .map(|r| metric_map(&r))
+    });
+    let job_metrics = results.into_iter().collect::<Result<Vec<_>, _>>()?;
+    Ok(floors(setup.settings.dt, metrics, &jobs, &job_metrics))
+}
+
+/// Push recovery: the pushed run against the same run without the push.
+pub(super) fn recovery_study(
+    setup: &Setup,
+    result: &Validation,
+    progress: &mut dyn FnMut(ScenarioProgress),
+) -> Result<Recovery, ValidateError> {
+    // The same run without the push sets the level the tracking must come back to.
+    let g = &setup.model_gait;
+    let unperturbed = replay_with_progress(
+        &setup.sim_robot,
+        &g.robot,
+        g,
+        &setup.settings,
+        "the run without the push",
+        progress,
+    )
+    .map_err(|source| ValidateError::Sim {
+        file: setup.file.clone(),
+        source,
+    })?;
+    Ok(recovery_summary(result, &unperturbed))
+}
+
+pub(super) fn convergence_summary(rows: Vec<ConvergenceRow>, nominal_dt: f64) -> Convergence {
+    let pts: Vec<(f64, f64)> = rows
+        .iter()
+        .filter_map(|r| {
+            r.metrics
+                .get(CENTRAL_METRIC)
+                .copied()
+                .flatten()
+                .filter(|v| *v > 0.0)
+                .map(|v| (r.dt.ln(), v.ln()))
+        })
+        .collect();
+    let order = if pts.len() >= 2 {
+        let n = pts.len() as f64;
+        let (mx, my) = (
+            pts.iter().map(|p| p.0).sum::<f64>() / n,
+            pts.iter().map(|p| p.1).sum::<f64>() / n,
+        );
+        let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
+        let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+        Some(sxy / sxx)
+    } else {
+        None
+    };
+    let mut sorted: Vec<&ConvergenceRow> = rows.iter().collect();
+    sorted.sort_by(|a, b| b.dt.total_cmp(&a.dt));
+    let vals: Vec<Option<f64>> = sorted
+        .iter()
+        .map(|r| r.metrics.get(CENTRAL_METRIC).copied().flatten())
+        .collect();
+    let monotone = vals
+        .windows(2)
+        .all(|w| matches!((w[0], w[1]), (Some(a), Some(b)) if b < a));
+    let last_gain = match (
+        vals.len() >= 2,
+        vals.last().copied().flatten(),
+        vals.get(vals.len().saturating_sub(2)).copied().flatten(),
+    ) {
+        (true, Some(b), Some(a)) if a > 0.0 => 1.0 - b / a,
+        _ => 0.0,
+    };
+    let note = if last_gain < 0.2 {
+        format!(
+            "the error plateaus (last halving of dt gained {:.0} %): what remains is not the time step but the \
+             contact model — rapier's compliant contact (the stance foot rocks and sinks by a fraction of a mm, \
+             which the fixed-foot model cannot see; the moving-base `mb_` metrics show how much of it that is) \
+             and impacts spread over several steps instead of an instantaneous jump",
+            100.0 * last_gain
+        )
+    } else {
+        format!(
+            "the error is still shrinking at the smallest step (last halving gained {:.0} %)",
+            100.0 * last_gain
+        )
+    };
+    let (impacts_converge, impact_note) = impact_convergence(&sorted, nominal_dt);
+    Convergence {
+        observed_order: order,
+        monotone,
+        impacts_converge,
+        note,
+        impact_note,
+        rows,
+    }
+}
+
+/// The impact errors across the time steps (`sorted` coarsest first): at the finest step at
+/// most half their value at the scenario's own step `nominal_dt`, and at no finer step above
+/// it; and where they stop improving.
+pub(super) fn impact_convergence(sorted: &[&ConvergenceRow], nominal_dt: f64) -> (bool, String) {
+    let mut ok = sorted.len() >= 2;
+    let mut parts = Vec::new();
+    for key in IMPACT_METRICS {
+        // The fixed-step values where the row has them: with fine impact windows the impact
+        // errors are those of the fine step at every dt.
+        let vals: Vec<(f64, f64)> = sorted
+            .iter()
+            .filter_map(|r| {
+                r.fixed_step
+                    .as_ref()
+                    .unwrap_or(&r.metrics)
+                    .get(key)
+                    .copied()
+                    .flatten()
+                    .map(|v| (r.dt, v))
+            })
+            .collect();
+        let reference = vals.iter().copied().min_by(|a, b| {
+            (a.0 - nominal_dt)
+                .abs()
+                .total_cmp(&(b.0 - nominal_dt).abs())
+        });
+        let (Some(r), Some(last)) = (reference, vals.last()) else {
+            ok = false;
+            continue;
+        };
+        let finer: Vec<&(f64, f64)> = vals.iter().filter(|v| v.0 < r.0).collect();
+        let best = vals
+            .iter()
+            .copied()
+            .fold(r, |a, b| if b.1 < a.1 { b } else { a });
+        ok &= !finer.is_empty() && last.1 <= 0.5 * r.1 && finer.iter().all(|v| v.1 <= r.1);
+        parts.push(format!(
+            "`{key}` {:.3} at {} s → {:.3} at {} s (smallest {:.3} at {} s)",
+            r.1, r.0, last.1, last.0, best.1, best.0
+        ));
+    }
+    (ok, parts.join("; "))
+}
+
+/// RMS joint tracking error of each half step (rad).
+pub(super) fn tracking_per_half_step(result: &Validation) -> Vec<f64> {
+    let mut per: BTreeMap<usize, (f64, usize)> = BTreeMap::new();
+    for r in &result.replay.records {
+        if r.holding {
+            continue;
+        }
+        let e = per.entry(r.half_step).or_insert((0.0, 0));
+        for j in 0..NJ {
+            e.0 += (r.q[j] - r.q_ref[j]).powi(2);
+        }
+        e.1 += NJ;
+    }
+    per.values().map(|(s, n)| (s / *n as f64).sqrt()).collect()
+}
+
+/// Recovered: the robot did not fall, and in the last half step the tracking error is back
+/// within 10 % of the unperturbed run's.
+pub(super) fn recovery_summary(result: &Validation, unperturbed: &Validation) -> Recovery {
+    let rms = tracking_per_half_step(result);
+    let base = tracking_per_half_step(unperturbed);
+    let (last, base_last) = (
+        rms.last().copied(),
+        base.get(rms.len().saturating_sub(1)).copied(),
+    );
+    let recovered = !result.replay.fell
+        && matches!((last, base_last), (Some(l), Some(b)) if l <= 1.1 * b + 1e-6);
+    let note = match (result.replay.fell, last, base_last) {
+        (true, _, _) => format!("the robot fell: {}", result.replay.fall_reason.as_deref().unwrap_or("unknown")),
+        (false, Some(l), Some(b)) => format!(
+            "{}: the last half step tracks to {:.3} mrad RMS against {:.3} mrad without the push (first half step {:.3} mrad)",
+            if recovered { "recovered" } else { "not recovered within the run" },
+            l * 1e3,
+            b * 1e3,
+            rms[0] * 1e3
+        ),
+        _ => "not enough half steps to judge".into(),
+    };
+    Recovery {
+        tracking_rms_per_half_step: rms,
+        recovered,
+        note,
+    }
+}
