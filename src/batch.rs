@@ -187,21 +187,6 @@ fn finite_row(file: &str, line: usize, header: &[String], row: &[f64]) -> Result
     }
 }
 
-fn format_rows(header: &[String], rows: &[Vec<f64>]) -> String {
-    let mut s = header.join(",");
-    s.push('\n');
-    for r in rows {
-        s.push_str(
-            &r.iter()
-                .map(|v| format!("{v:.17e}"))
-                .collect::<Vec<_>>()
-                .join(","),
-        );
-        s.push('\n');
-    }
-    s
-}
-
 /// `gaitlab dynamics`: columns `q1..q12,dq1..dq12,ddq1..ddq12` in; out
 /// `tau1..tau12,fx,fy,fz,mx,my,mz,cop_y,cop_z` (stance reaction, R0 axes, moment about O0).
 pub fn dynamics_csv(robot: &Robot, text: &str, file: &str) -> Result<String, CsvError> {
@@ -221,7 +206,7 @@ pub fn dynamics_csv(robot: &Robot, text: &str, file: &str) -> Result<String, Csv
         finite_row(file, line, &header, &o)?;
         out.push(o);
     }
-    Ok(format_rows(&header, &out))
+    Ok(crate::io::float_csv(&header, &out))
 }
 
 /// `gaitlab impact`: columns `q1..q12,dq1..dq12` in; out `dq1..dq12` (after impact, before
@@ -265,5 +250,5 @@ pub fn impact_csv(robot: &Robot, text: &str, file: &str) -> Result<String, CsvEr
         finite_row(file, line, &header, &o)?;
         out.push(o);
     }
-    Ok(format_rows(&header, &out))
+    Ok(crate::io::float_csv(&header, &out))
 }

@@ -32,6 +32,7 @@
 //! ```
 
 use std::ffi::OsString;
+use std::fmt::Write as _;
 use std::io::ErrorKind;
 use std::path::{Component, Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -675,4 +676,23 @@ pub fn check_csv_finite(text: &str) -> Result<(), (usize, String)> {
         }
     }
     Ok(())
+}
+
+/// A CSV text of numbers: the header, then one record per row, every value with 17
+/// significant digits in exponent notation (`{:.17e}`: reads back as the same `f64`), written
+/// by `csv::Writer`.
+pub fn float_csv<R: AsRef<[f64]>>(header: &[String], rows: impl IntoIterator<Item = R>) -> String {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let mut field = String::with_capacity(32);
+    // Writing into a Vec cannot fail; the fields are numbers and plain names (never quoted).
+    let _ = w.write_record(header);
+    for row in rows {
+        for v in row.as_ref() {
+            field.clear();
+            let _ = write!(field, "{v:.17e}");
+            let _ = w.write_field(&field);
+        }
+        let _ = w.write_record(None::<&[u8]>);
+    }
+    String::from_utf8(w.into_inner().unwrap_or_default()).unwrap_or_default()
 }

@@ -403,9 +403,7 @@ pub fn sample_header() -> Vec<String> {
 pub fn samples_csv(robot: &Robot, ev: &Evaluation) -> String {
     let hs = &ev.half_step;
     let ts = hs.spline.duration();
-    let mut s = sample_header().join(",");
-    s.push('\n');
-    for k in 0..=SAMPLES {
+    let rows = (0..=SAMPLES).map(|k| {
         let t = ts * k as f64 / SAMPLES as f64;
         let ins = Instant::at(robot, hs, t);
         let r = &ins.dynamics.reaction;
@@ -417,15 +415,9 @@ pub fn samples_csv(robot: &Robot, ev: &Evaluation) -> String {
         row.extend_from_slice(&ins.dynamics.tau);
         row.extend_from_slice(&r.to_array());
         row.extend([cy, cz]);
-        s.push_str(
-            &row.iter()
-                .map(|v| format!("{v:.17e}"))
-                .collect::<Vec<_>>()
-                .join(","),
-        );
-        s.push('\n');
-    }
-    s
+        row
+    });
+    crate::io::float_csv(&sample_header(), rows)
 }
 
 /// Writes gait.json, samples.csv and robot.toml into `dir`; returns the paths. A record or a
