@@ -1,8 +1,10 @@
 """The nominal gait replayed in MuJoCo (dt = 0.05 ms, the harness's controller and passive
 impact windows) agrees with the plan, judged by gaitlab's own comparison (gaitlab.compare, the
-code path of the rapier replay). One half step (and its impact) keeps it within CI's budget; the
-README's three-way table (python/bench/three_way.py) runs ten, where the normal force against the
-plan is 1.4 % of the weight RMS — above the issue's 1 %, which the first half step meets."""
+code path of the rapier replay). Three half steps (about 5 s) hold both stances after an impact:
+the left stance, whose foot is the end of MuJoCo's chain, is where MuJoCo's default contact
+impedance (solimp d0 = 0.9) let the sole's corners drop in and out (1.2 % of the weight RMS over
+these three half steps, 1.4 % over ten); with the MJCF's d0 = 0.85, 0.62 % here and 0.61 % over
+the ten half steps of the README's three-way table (python/bench/three_way.py)."""
 
 import numpy as np
 import pytest
@@ -12,17 +14,19 @@ pytest.importorskip("mujoco")
 import gaitlab  # noqa: E402
 import gaitlab.mujoco as gm  # noqa: E402
 
+HALF_STEPS = 3
+
 
 @pytest.fixture(scope="module")
 def mj(plan):
-    return gm.replay(plan, half_steps=1, dt=5e-5)
+    return gm.replay(plan, half_steps=HALF_STEPS, dt=5e-5)
 
 
 def test_mujoco_walks_the_plan_and_agrees_with_it(mj, robot):
     m = mj.metrics
     print({k: m[k] for k in ("plan_normal_force_rms_frac_weight", "plan_cop_rms_mm", "mb_cop_rms_mm",
                              "impact_velocity_jump_rel_err", "stance_slip_max_mm")})
-    assert not mj.fell and mj.half_steps_completed == 1
+    assert not mj.fell and mj.half_steps_completed == HALF_STEPS
     # The issue's tolerances: normal force RMS ≤ 1 % of the weight, CoP ≤ 2 mm (sim vs plan).
     assert m["plan_normal_force_rms_frac_weight"] <= 0.01
     assert m["plan_cop_rms_mm"] <= 2.0
@@ -30,7 +34,8 @@ def test_mujoco_walks_the_plan_and_agrees_with_it(mj, robot):
     # simulator and the Newton–Euler model agree far below the plan tolerance.
     assert m["mb_normal_force_rms_frac_weight"] <= 1e-3 and m["mb_cop_rms_mm"] <= 0.1
     # Impacts: the issue asks ≤ 10 % against the impact map; with the MJCF's contact (solref
-    # 0.5 ms, ζ = 2) MuJoCo measures 4.1 % over ten half steps (16 % at 2 ms, ζ = 1).
+    # 0.5 ms, ζ = 2; solimp 0.85, 0.95, 1 mm) MuJoCo measures 4.0 % over ten half steps (16 % at
+    # 2 ms, ζ = 1).
     assert m["impact_velocity_jump_rel_err"] <= 0.10
     # The records are physical: the ground's vertical impulse on the feet less the weight's is
     # the robot's change of vertical momentum (both recorded at the end of each step; measured
@@ -45,9 +50,9 @@ def test_mujoco_walks_the_plan_and_agrees_with_it(mj, robot):
 def test_mujoco_records_are_judged_like_rapiers(mj, plan):
     # The same metric names, the same comparison: compare() on MuJoCo's records gives the
     # replay's metrics, and a 5 % error injected in the stance force shows as ≈ 5 %.
-    assert gaitlab.compare(plan, mj.records, half_steps=1) == mj.metrics
+    assert gaitlab.compare(plan, mj.records, half_steps=HALF_STEPS) == mj.metrics
     rec = dict(mj.records)
     rec["foot_force"] = rec["foot_force"] * 1.05
     rec["foot_moment"] = rec["foot_moment"] * 1.05
-    worse = gaitlab.compare(plan, rec, half_steps=1)["plan_normal_force_rms_frac_weight"]
+    worse = gaitlab.compare(plan, rec, half_steps=HALF_STEPS)["plan_normal_force_rms_frac_weight"]
     assert 0.03 < worse < 0.08

@@ -13,7 +13,7 @@
 //! * Sites `sole0` (R0 on link 0) and `sole13` (R13 on link 12); each foot has its sole box
 //!   (width × length × plate thickness, the plate above the sole plane), the only geometry that
 //!   collides, with the floor plane only (not with each other: rapier's feet do not either),
-//!   friction μ.
+//!   friction μ, and the contact softness `solref` / `solimp` of [`MjcfOptions`].
 //! * `fixed_base`: link 0 welded to the world with R0 as the world frame and gravity
 //!   (−g, 0, 0) — gaitlab's own frame, for dynamics checks — and no floor. Otherwise link 0
 //!   gets a free joint and its sole lies at the origin of a z-up world (R0's x up → world z,
@@ -36,12 +36,24 @@ pub struct MjcfOptions {
     /// Contact `solref` (time constant (s), damping ratio) of the soles: MuJoCo's soft contact;
     /// the time constant must be at least twice the time step. Default (0.5 ms, ζ = 2),
     /// measured on the nominal gait, ten half steps at 0.05 ms (`gaitlab.mujoco.replay` with
-    /// `contact={"solref": …}`), against the impact map / the plan: impact jump 4.1 %, impulse
-    /// 4.3 %, plan CoP 1.21 mm, plan normal force 1.43 % of the weight RMS; at (2 ms, ζ = 1):
-    /// 16 %, 20 %, 1.59 mm, 1.50 %; (1 ms, ζ = 1): 9.9 %, 15.7 %, 1.54 mm, 1.55 %; (1 ms, ζ = 2):
-    /// 5.6 %, 11.6 %, 1.79 mm, 1.21 %; stiffer or more damped, the CoP drifts (2 ms, ζ = 3:
-    /// 5.2 mm).
+    /// `contact={"solref": …}`, MuJoCo's default `solimp` then), against the impact map / the
+    /// plan: impact jump 4.1 %, impulse 4.3 %, plan CoP 1.21 mm, plan normal force 1.43 % of the
+    /// weight RMS; at (2 ms, ζ = 1): 16 %, 20 %, 1.59 mm, 1.50 %; (1 ms, ζ = 1): 9.9 %, 15.7 %,
+    /// 1.54 mm, 1.55 %; (1 ms, ζ = 2): 5.6 %, 11.6 %, 1.79 mm, 1.21 %; stiffer or more damped,
+    /// the CoP drifts (2 ms, ζ = 3: 5.2 mm).
     pub solref: (f64, f64),
+    /// Contact `solimp` (d0, dmax, width (m)) of the soles: the impedance d rises from d0 at
+    /// zero penetration to dmax at `width` (MuJoCo's midpoint 0.5 and power 2). Default
+    /// (0.85, 0.95, 1 mm); MuJoCo's own (0.9, 0.95, 1 mm) holds a sole at rest only ~1 µm deep,
+    /// and a stance foot at the end of the chain (the left one: the free joint is the right
+    /// foot's) rises between steps by the joint integration's second-order term, which the
+    /// contact takes back with the sole resting ~0.8 µm shallower: its corners then drop in and
+    /// out (1.9 % of the weight RMS against the plan over the left stances, 0.6 % over the
+    /// right; README, Python). With d0 = 0.85 the resting depth is 1.7× larger and, on the
+    /// nominal gait's ten half steps at 0.05 ms: impact jump 4.0 %, impulse 4.3 %, plan CoP
+    /// 1.00 mm, plan normal force 0.61 % of the weight RMS (d0 = 0.87: 4.1 %, 4.3 %, 1.00 mm,
+    /// 0.62 %; d0 = 0.8: 4.6 %, 10.6 %, 1.50 mm, 0.65 %).
+    pub solimp: (f64, f64, f64),
 }
 
 impl Default for MjcfOptions {
@@ -51,6 +63,7 @@ impl Default for MjcfOptions {
             friction: 0.7,
             timestep: 5e-5,
             solref: (0.0005, 2.0),
+            solimp: (0.85, 0.95, 0.001),
         }
     }
 }
@@ -73,6 +86,13 @@ impl MjcfOptions {
         let (tc, z) = self.solref;
         if !(tc.is_finite() && z.is_finite() && tc > 0.0 && z > 0.0) {
             return Err(format!("solref: both must be > 0, got ({tc}, {z})"));
+        }
+        let (d0, dmax, width) = self.solimp;
+        let unit = |d: f64| d.is_finite() && d > 0.0 && d < 1.0;
+        if !(unit(d0) && unit(dmax) && width.is_finite() && width > 0.0) {
+            return Err(format!(
+                "solimp: d0 and dmax must be in (0, 1) and the width > 0, got ({d0}, {dmax}, {width})"
+            ));
         }
         Ok(())
     }
@@ -114,10 +134,13 @@ pub fn to_mjcf(robot: &Robot, o: &MjcfOptions) -> String {
     let _ = writeln!(s, "  <default>");
     let _ = writeln!(
         s,
-        r#"    <geom contype="0" conaffinity="0" condim="3" friction="{} 0.005 0.0001" solref="{} {}"/>"#,
+        r#"    <geom contype="0" conaffinity="0" condim="3" friction="{} 0.005 0.0001" solref="{} {}" solimp="{} {} {}"/>"#,
         num(o.friction),
         num(o.solref.0),
-        num(o.solref.1)
+        num(o.solref.1),
+        num(o.solimp.0),
+        num(o.solimp.1),
+        num(o.solimp.2)
     );
     let _ = writeln!(s, "  </default>");
     let _ = writeln!(s, "  <worldbody>");
