@@ -659,6 +659,12 @@ pub fn is_within(inner: &Path, outer: &Path) -> bool {
 /// them (`NaN`, `inf`, `-inf`); empty and non-numeric fields are fine. The error is the
 /// (1-based) line and the column's header name.
 pub fn check_csv_finite(text: &str) -> Result<(), (usize, String)> {
+    // Every non-finite spelling has an `n` or an `i`; a body without either letter is finite
+    // (one pass over the bytes, where splitting into fields is several times slower).
+    let body = text.find('\n').map_or("", |k| &text[k..]);
+    if !body.bytes().any(|b| matches!(b | 0x20, b'n' | b'i')) {
+        return Ok(());
+    }
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
     for (n, line) in lines.enumerate() {

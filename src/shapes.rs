@@ -236,6 +236,13 @@ impl RobotShapes {
             link2: None,
         };
         for &k in links {
+            // The bounding sphere's lowest point bounds the distance from below: a link whose
+            // sphere is above the nearest so far (with a margin far above round-off) cannot be
+            // nearer, and is skipped without changing the result.
+            let g = &self.links[k];
+            if up.dot(&frames[k].apply(&g.bound_centre)) - g.bound_radius - 1e-9 > best.distance {
+                continue;
+            }
             let d = self.ground_distance(frames, k, up);
             if d < best.distance {
                 best = Nearest {
