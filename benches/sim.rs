@@ -6,7 +6,8 @@
 //! (rapier's default); `sim/step` is one bare rapier step of the standing robot.
 //! `sim/walk_fine_impacts` and `sim/walk_fixed_step` replay four half steps of the optimal gait
 //! with the impact windows at the fine step (the default) and at the fixed 1 ms step: their
-//! ratio is the cost of resolving the impacts.
+//! ratio is the cost of resolving the impacts; `sim/link_contacts` is the link-shape distances
+//! measured on those four half steps' records.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use gaitlab::model::{Robot, NJ};
@@ -60,6 +61,15 @@ fn bench(c: &mut Criterion) {
             })
         });
     }
+    // The link-shape distances over the records of four half steps (the replay measures them
+    // on every record).
+    let records = replay_and_compare(&robot, &robot, &gait, &walk, &mut |_, _| {})
+        .expect("replay")
+        .replay
+        .records;
+    g.bench_function("link_contacts", |b| {
+        b.iter(|| black_box(gaitlab::sim::measure::link_contacts(&robot, &records).min_clearance))
+    });
     g.bench_function("half_step", |b| {
         b.iter(|| {
             let r = replay_and_compare(&robot, &robot, &gait, &settings, &mut |_, _| {})

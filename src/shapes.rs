@@ -106,7 +106,15 @@ pub struct LinkGeometry {
     pub in_link: Frame<f64>,
     pub bound_centre: Vector3<f64>,
     pub bound_radius: f64,
+    /// A capsule's or ball's bone: the segment from the link origin to this point (link frame),
+    /// swept by the capsules' radius; `None` for a box.
+    pub bone: Option<Vector3<f64>>,
 }
+
+/// How far above round-off a lower bound must lie above the nearest distance so far for a pair
+/// to be skipped (m): the bounds are closed forms exact to about 1e-15 m, parry's distances
+/// agree with them to GJK's tolerance, far below this.
+const CULL_MARGIN: f64 = 1e-6;
 
 /// Every link's shape.
 #[derive(Debug, Clone)]
@@ -139,6 +147,7 @@ impl RobotShapes {
                     bound_centre: in_link.pos,
                     bound_radius: b.half_extents.norm(),
                     in_link,
+                    bone: None,
                 }
             } else {
                 let end = dh_transform::<f64>(robot.dh(k), 0.0).pos;
@@ -153,6 +162,11 @@ impl RobotShapes {
                     in_link: Frame::identity(),
                     bound_centre: 0.5 * end,
                     bound_radius: 0.5 * len + radius,
+                    bone: Some(if len < MIN_BONE {
+                        Vector3::zeros()
+                    } else {
+                        end
+                    }),
                 }
             }
         });
@@ -165,7 +179,8 @@ impl RobotShapes {
     }
 
     /// The signed distance between links `a` and `b` at link frames `frames` (any common
-    /// frame), `None` when their bounding spheres are farther apart than `cull`.
+    /// frame), `None` when a lower bound of it (see [`RobotShapes::pair_bound`]) is above
+    /// `cull`.
     pub fn link_distance(
         &self,
         frames: &[Frame<f64>],
@@ -173,18 +188,53 @@ impl RobotShapes {
         b: usize,
         cull: f64,
     ) -> Option<f64> {
-        let (ga, gb) = (&self.links[a], &self.links[b]);
-        let ca = frames[a].apply(&ga.bound_centre);
-        let cb = frames[b].apply(&gb.bound_centre);
-        if (ca - cb).norm() - ga.bound_radius - gb.bound_radius > cull {
+        if self.pair_bound(frames, a, b) > cull {
             return None;
         }
+        let (ga, gb) = (&self.links[a], &self.links[b]);
         Some(signed_distance(
             &self.pose(a, &frames[a]),
             ga.shape.shape(),
             &self.pose(b, &frames[b]),
             gb.shape.shape(),
         ))
+    }
+
+    /// Link k's bone in the frames' coordinates (its two ends), for a capsule or a ball.
+    fn bone(&self, frames: &[Frame<f64>], k: usize) -> Option<(Vector3<f64>, Vector3<f64>)> {
+        self.links[k]
+            .bone
+            .map(|end| (frames[k].pos, frames[k].apply(&end)))
+    }
+
+    /// A lower bound of the signed distance between links `a` and `b`, less [`CULL_MARGIN`]:
+    /// for two capsules (or balls) the closed form, the distance between the bones less both
+    /// radii; otherwise that of the bounding spheres.
+    fn pair_bound(&self, frames: &[Frame<f64>], a: usize, b: usize) -> f64 {
+        match (self.bone(frames, a), self.bone(frames, b)) {
+            (Some((p1, q1)), Some((p2, q2))) => {
+                segment_distance(&p1, &q1, &p2, &q2) - 2.0 * self.radius - CULL_MARGIN
+            }
+            _ => {
+                let (ga, gb) = (&self.links[a], &self.links[b]);
+                let ca = frames[a].apply(&ga.bound_centre);
+                let cb = frames[b].apply(&gb.bound_centre);
+                (ca - cb).norm() - ga.bound_radius - gb.bound_radius
+            }
+        }
+    }
+
+    /// A lower bound of link k's signed distance to the ground plane (through the origin, unit
+    /// normal `up`), less [`CULL_MARGIN`]: a capsule's lower bone end less its radius, or the
+    /// bounding sphere's lowest point.
+    fn ground_bound(&self, frames: &[Frame<f64>], k: usize, up: &Vector3<f64>) -> f64 {
+        match self.bone(frames, k) {
+            Some((p, q)) => up.dot(&p).min(up.dot(&q)) - self.radius - CULL_MARGIN,
+            None => {
+                let g = &self.links[k];
+                up.dot(&frames[k].apply(&g.bound_centre)) - g.bound_radius
+            }
+        }
     }
 
     /// The signed distance from link `k` to the ground plane through the origin with upward
@@ -236,11 +286,9 @@ impl RobotShapes {
             link2: None,
         };
         for &k in links {
-            // The bounding sphere's lowest point bounds the distance from below: a link whose
-            // sphere is above the nearest so far (with a margin far above round-off) cannot be
-            // nearer, and is skipped without changing the result.
-            let g = &self.links[k];
-            if up.dot(&frames[k].apply(&g.bound_centre)) - g.bound_radius - 1e-9 > best.distance {
+            // A link whose lower bound is above the nearest so far cannot be nearer: skipped
+            // without changing the result.
+            if self.ground_bound(frames, k, up) > best.distance {
                 continue;
             }
             let d = self.ground_distance(frames, k, up);
@@ -254,6 +302,47 @@ impl RobotShapes {
         }
         best
     }
+}
+
+/// The distance between segments p1q1 and p2q2 (Ericson, Real-Time Collision Detection §5.1.9:
+/// the closest points' parameters clamped to the segments; a segment may be a point).
+fn segment_distance(
+    p1: &Vector3<f64>,
+    q1: &Vector3<f64>,
+    p2: &Vector3<f64>,
+    q2: &Vector3<f64>,
+) -> f64 {
+    const EPS: f64 = 1e-24;
+    let (d1, d2, r) = (q1 - p1, q2 - p2, p1 - p2);
+    let (a, e, f) = (d1.norm_squared(), d2.norm_squared(), d2.dot(&r));
+    let (s, t) = if a <= EPS && e <= EPS {
+        (0.0, 0.0)
+    } else if a <= EPS {
+        (0.0, (f / e).clamp(0.0, 1.0))
+    } else {
+        let c = d1.dot(&r);
+        if e <= EPS {
+            ((-c / a).clamp(0.0, 1.0), 0.0)
+        } else {
+            let b = d1.dot(&d2);
+            let denom = a * e - b * b;
+            let mut s = if denom > 0.0 {
+                ((b * f - c * e) / denom).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let mut t = (b * s + f) / e;
+            if t < 0.0 {
+                t = 0.0;
+                s = (-c / a).clamp(0.0, 1.0);
+            } else if t > 1.0 {
+                t = 1.0;
+                s = ((b - c) / a).clamp(0.0, 1.0);
+            }
+            (s, t)
+        }
+    };
+    ((p1 + d1 * s) - (p2 + d2 * t)).norm()
 }
 
 /// parry's distance, or minus the penetration depth when the shapes overlap.

@@ -316,3 +316,65 @@ fn replay_reports_link_contacts() {
     assert_eq!(all.steps, crossed.len());
     assert_eq!(all.first.unwrap().0, crossed[0].t);
 }
+
+/// The nearest pair and the nearest link to the ground skip pairs by a lower bound (the bones'
+/// closed-form distance for capsules, bounding spheres for the feet): on random postures,
+/// legs crossed and links in the ground included, they give exactly the minimum over every
+/// pair computed with parry, and the same pair.
+#[test]
+fn culled_nearest_pairs_are_the_brute_force_minimum() {
+    let r = Robot::spejbl();
+    let shapes = RobotShapes::of(&r);
+    let up = Vector3::x();
+    let mut rng = gaitlab::seeded::SplitMix64(7);
+    let brute = |frames: &[Frame<f64>], a: &[usize], b: &[usize]| {
+        let mut best = (f64::INFINITY, 0, 0);
+        for &i in a {
+            for &j in b {
+                let d = signed_distance(
+                    &to_pose(&frames[i].compose(&shapes.links[i].in_link)),
+                    &*shape_of(&shapes, i),
+                    &to_pose(&frames[j].compose(&shapes.links[j].in_link)),
+                    &*shape_of(&shapes, j),
+                );
+                if d < best.0 {
+                    best = (d, i, j);
+                }
+            }
+        }
+        best
+    };
+    let mut touching = 0;
+    for _ in 0..400 {
+        let q: [f64; NJ] = std::array::from_fn(|_| rng.uniform(-1.2, 1.2));
+        let frames = placed_frames(&r, &q, &Frame::identity());
+        let n = shapes.nearest_between(&frames, &LEFT_LEG, &RIGHT_LEG);
+        let b = brute(&frames, &LEFT_LEG, &RIGHT_LEG);
+        assert_eq!(
+            (n.distance, n.link1, n.link2),
+            (b.0, b.1, Some(b.2)),
+            "{q:?}"
+        );
+        touching += usize::from(n.distance <= 0.0);
+        let links = [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11];
+        let g = shapes.nearest_ground(&frames, &links, &up);
+        let mut gb = (f64::INFINITY, 0);
+        for &k in &links {
+            let d = shapes.ground_distance(&frames, k, &up);
+            if d < gb.0 {
+                gb = (d, k);
+            }
+        }
+        assert_eq!((g.distance, g.link1), gb, "{q:?}");
+    }
+    assert!(touching > 0, "no posture crossed the legs");
+}
+
+fn shape_of(shapes: &RobotShapes, k: usize) -> Box<dyn parry3d_f64::shape::Shape> {
+    use gaitlab::shapes::LinkShape;
+    match shapes.links[k].shape {
+        LinkShape::Box(s) => Box::new(s),
+        LinkShape::Capsule(s) => Box::new(s),
+        LinkShape::Ball(s) => Box::new(s),
+    }
+}
