@@ -4,7 +4,7 @@
 use super::progress::Progress;
 use super::{
     check_file_output, committed, emit, file_list, inputs_outside, output_dir, plan_settings,
-    robot, robot_label, settings, start_params, PlannerArgs,
+    robot, robot_label, settings, start_params, PlannerOptions,
 };
 use anyhow::{Context, Result};
 use gaitlab::gait::evaluation::{evaluate as evaluate_params, GaitModel};
@@ -76,13 +76,13 @@ pub fn evaluate(
 
 /// `gaitlab optimize`: the optimal gait; the exit status tells the solver's outcome.
 pub fn optimize(
-    path: &Option<PathBuf>,
-    planner: &PlannerArgs,
+    planner: &PlannerOptions,
     (speed, refinement_rounds): (Option<f64>, usize),
     from: Option<&Path>,
     output: &Path,
     quiet: bool,
 ) -> Result<ExitCode> {
+    let path = &planner.robot;
     let r = robot(path)?;
     let (settings, ts_bounds) = plan_settings(&r, planner)?;
     let start = from.map(start_params).transpose()?;
@@ -178,13 +178,8 @@ pub fn plan_gait(
 }
 
 /// `gaitlab sweep`: optimal gaits at imposed speeds, the table, the figure and the top speed.
-pub fn sweep(
-    path: &Option<PathBuf>,
-    planner: &PlannerArgs,
-    speeds: &str,
-    output: &Path,
-    quiet: bool,
-) -> Result<()> {
+pub fn sweep(planner: &PlannerOptions, speeds: &str, output: &Path, quiet: bool) -> Result<()> {
+    let path = &planner.robot;
     let r = robot(path)?;
     let speeds = parse_speeds(speeds)?;
     let (settings, ts_bounds) = plan_settings(&r, planner)?;

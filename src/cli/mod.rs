@@ -161,30 +161,14 @@ pub enum Command {
     },
     /// Plan the optimal gait by SQP; writes the gait directory and figures.
     Optimize {
-        #[arg(long)]
-        robot: Option<PathBuf>,
-        /// Half-step duration T_s (s), or `free` to optimise it with the parameters.
-        #[arg(long, default_value = "0.58", allow_hyphen_values = true, value_parser = parse_ts_or_free)]
-        ts: String,
-        /// Bounds of T_s when it is free, LOWER:UPPER (s).
-        #[arg(long, allow_hyphen_values = true)]
-        ts_bounds: Option<String>,
-        /// Constraint set: full (every family) or paper (eq. 16–25 as the paper lists them).
-        #[arg(long, default_value = "full")]
-        constraints: String,
+        #[command(flatten)]
+        planner: PlannerOptions,
         /// Largest number of dense-check refinement rounds (0: the uniform grid only).
         #[arg(long, default_value_t = gaitlab::plan::REFINEMENT_ROUNDS)]
         refinement_rounds: usize,
-        /// Eq. (19): hip–ankle distance in double support at most this fraction of the reach.
-        #[arg(long, allow_hyphen_values = true)]
-        hip_reach: Option<f64>,
         /// Impose this average speed (m/s).
         #[arg(long, allow_hyphen_values = true, value_parser = parse_speed)]
         speed: Option<f64>,
-        /// Least height of the swing sole in single support (m; default 0 for SPEJBL, 15 mm per
-        /// metre of leg beyond SPEJBL's for larger robots).
-        #[arg(long, allow_hyphen_values = true)]
-        swing_clearance: Option<f64>,
         /// Start from a parameter file (TOML) or a gait directory / gait.json.
         #[arg(long)]
         from: Option<PathBuf>,
@@ -193,17 +177,8 @@ pub enum Command {
     },
     /// Optimal gaits at imposed speeds (paper Fig. 6): J against v, and the top speed.
     Sweep {
-        #[arg(long)]
-        robot: Option<PathBuf>,
-        /// Half-step duration T_s (s), or `free` to optimise it at every speed.
-        #[arg(long, default_value = "0.58", allow_hyphen_values = true, value_parser = parse_ts_or_free)]
-        ts: String,
-        /// Bounds of T_s when it is free, LOWER:UPPER (s).
-        #[arg(long, allow_hyphen_values = true)]
-        ts_bounds: Option<String>,
-        /// Constraint set: full or paper.
-        #[arg(long, default_value = "full")]
-        constraints: String,
+        #[command(flatten)]
+        planner: PlannerOptions,
         /// Speeds as FROM:TO:STEP (inclusive) or a comma-separated list (m/s).
         #[arg(long, default_value = "0.30:0.75:0.05", allow_hyphen_values = true)]
         speeds: String,
@@ -519,26 +494,13 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             output,
         } => gait::evaluate(&robot, &params, ts, &constraints, &output, quiet)?,
         Command::Optimize {
-            robot,
-            ts,
-            ts_bounds,
-            constraints,
+            planner,
             refinement_rounds,
-            hip_reach,
             speed,
-            swing_clearance,
             from,
             output,
         } => {
-            let planner = PlannerArgs {
-                ts: &ts,
-                ts_bounds: ts_bounds.as_deref(),
-                constraints: &constraints,
-                hip_reach,
-                swing_clearance,
-            };
             return gait::optimize(
-                &robot,
                 &planner,
                 (speed, refinement_rounds),
                 from.as_deref(),
@@ -547,22 +509,10 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             );
         }
         Command::Sweep {
-            robot,
-            ts,
-            ts_bounds,
-            constraints,
+            planner,
             speeds,
             output,
-        } => {
-            let planner = PlannerArgs {
-                ts: &ts,
-                ts_bounds: ts_bounds.as_deref(),
-                constraints: &constraints,
-                hip_reach: None,
-                swing_clearance: None,
-            };
-            gait::sweep(&robot, &planner, &speeds, &output, quiet)?
-        }
+        } => gait::sweep(&planner, &speeds, &output, quiet)?,
         Command::Validate {
             scenarios,
             robot,
@@ -641,17 +591,14 @@ fn settings(robot: &Robot, ts: f64) -> Result<GaitSettings> {
 /// Default bounds of a free T_s (s).
 const TS_BOUNDS: (f64, f64) = (0.3, 1.0);
 
-/// Gait settings and T_s bounds from `--ts` (a number, or `free`), `--ts-bounds` and
-/// `--constraints`.
-fn plan_settings(robot: &Robot, args: &PlannerArgs) -> Result<(GaitSettings, Option<(f64, f64)>)> {
-    let PlannerArgs {
-        ts,
-        ts_bounds,
-        constraints,
-        ..
-    } = *args;
-    let set =
-        ConstraintSet::parse(constraints).map_err(|e| anyhow::anyhow!("--constraints: {e}"))?;
+/// Gait settings and T_s bounds from `--ts` (a number, or `free`), `--ts-bounds`,
+/// `--constraints`, `--hip-reach` and `--swing-clearance`.
+fn plan_settings(
+    robot: &Robot,
+    args: &PlannerOptions,
+) -> Result<(GaitSettings, Option<(f64, f64)>)> {
+    let ts = args.ts.as_str();
+    let ts_bounds = args.ts_bounds.as_deref();
     let bounds = match ts_bounds {
         None => None,
         Some(text) => {
@@ -687,7 +634,7 @@ fn plan_settings(robot: &Robot, args: &PlannerArgs) -> Result<(GaitSettings, Opt
         (v, None)
     };
     let mut s = settings(robot, value)?;
-    s.constraints = set;
+    s.constraints = args.constraints;
     if let Some(r) = args.hip_reach {
         s.hip_reach = r;
     }
@@ -698,13 +645,28 @@ fn plan_settings(robot: &Robot, args: &PlannerArgs) -> Result<(GaitSettings, Opt
     Ok((s, bounds))
 }
 
-/// The planner's command-line options (`optimize`, `sweep`).
-pub(crate) struct PlannerArgs<'a> {
-    /// `--ts`: a duration (s) or `free`.
-    pub ts: &'a str,
-    pub ts_bounds: Option<&'a str>,
-    pub constraints: &'a str,
+/// The planner's command-line options, shared by `optimize` and `sweep`.
+#[derive(Debug, Clone, clap::Args)]
+pub(crate) struct PlannerOptions {
+    /// Robot file (TOML; default: the embedded SPEJBL).
+    #[arg(long)]
+    pub robot: Option<PathBuf>,
+    /// Half-step duration T_s (s), or `free` to optimise it with the parameters (at every speed
+    /// of a sweep).
+    #[arg(long, default_value = "0.58", allow_hyphen_values = true, value_parser = parse_ts_or_free)]
+    pub ts: String,
+    /// Bounds of T_s when it is free, LOWER:UPPER (s).
+    #[arg(long, allow_hyphen_values = true)]
+    pub ts_bounds: Option<String>,
+    /// Constraint set: full (every family) or paper (eq. 16–25 as the paper lists them).
+    #[arg(long, default_value = "full", value_parser = ConstraintSet::parse)]
+    pub constraints: ConstraintSet,
+    /// Eq. (19): hip–ankle distance in double support at most this fraction of the reach.
+    #[arg(long, allow_hyphen_values = true)]
     pub hip_reach: Option<f64>,
+    /// Least height of the swing sole in single support (m; default 0 for SPEJBL, 15 mm per
+    /// metre of leg beyond SPEJBL's for larger robots).
+    #[arg(long, allow_hyphen_values = true)]
     pub swing_clearance: Option<f64>,
 }
 
