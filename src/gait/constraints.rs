@@ -141,8 +141,8 @@ pub const PATH_FAMILIES: [(Family, usize); 9] = [
     (Family::SwingClearance, 4),
 ];
 
-/// Path rows at one time (all families).
-pub const NPATH: usize = 3 * NJ + 1 + 1 + 2 + 4 + 2 + 4;
+/// Path rows at one time (all families): the sum over [`PATH_FAMILIES`].
+pub const NPATH: usize = rows(&PATH_FAMILIES);
 
 /// The once-per-half-step families and their number of rows, in evaluation order.
 pub const ONCE_FAMILIES: [(Family, usize); 6] = [
@@ -154,8 +154,21 @@ pub const ONCE_FAMILIES: [(Family, usize); 6] = [
     (Family::Touchdown, 4),
 ];
 
-/// Once-per-half-step rows (all families).
-pub const NONCE: usize = 14;
+/// Once-per-half-step rows (all families): the sum over [`ONCE_FAMILIES`].
+pub const NONCE: usize = rows(&ONCE_FAMILIES);
+
+/// The number of rows of a family list.
+const fn rows(table: &[(Family, usize)]) -> usize {
+    let (mut i, mut n) = (0, 0);
+    while i < table.len() {
+        n += table[i].1;
+        i += 1;
+    }
+    n
+}
+
+// The slot bit masks (`path_mask`, `once_mask`) are u64.
+const _: () = assert!(NPATH <= 64 && NONCE <= 64);
 
 /// Family and 1-based index of path slot `k` (0..NPATH), the order of [`path_values`].
 pub fn path_slot(k: usize) -> (Family, usize) {
@@ -428,9 +441,43 @@ fn cop_band<T: Real>(m: T, fn_: T, c: f64, h: f64, scale: f64) -> T {
 }
 
 /// Path slots that need the Newton–Euler pass (torques, stance reaction).
-const DYNAMIC_SLOTS: u64 = ((1u64 << NJ) - 1) | (0b1111u64 << (3 * NJ));
+const DYNAMIC_SLOTS: u64 = slot_mask(&[
+    Family::Torque,
+    Family::StanceFriction,
+    Family::StanceUnilateral,
+    Family::CenterOfPressure,
+]);
 /// Path slots that need forward kinematics (clearances).
-const GEOMETRIC_SLOTS: u64 = ((1u64 << 10) - 1) << (3 * NJ + 4);
+const GEOMETRIC_SLOTS: u64 = slot_mask(&[
+    Family::LateralClearance,
+    Family::LegClearance,
+    Family::SwingClearance,
+]);
+
+/// Bit mask of the path slots of `families`, from [`PATH_FAMILIES`] (a `const` form of
+/// [`path_mask`]).
+const fn slot_mask(families: &[Family]) -> u64 {
+    let (mut i, mut k, mut mask) = (0, 0, 0u64);
+    while i < PATH_FAMILIES.len() {
+        let (f, n) = PATH_FAMILIES[i];
+        let mut hit = false;
+        let mut j = 0;
+        while j < families.len() {
+            hit |= families[j] as usize == f as usize;
+            j += 1;
+        }
+        let mut r = 0;
+        while r < n {
+            if hit {
+                mask |= 1 << k;
+            }
+            k += 1;
+            r += 1;
+        }
+        i += 1;
+    }
+    mask
+}
 
 /// Every path row (eq. 16–18, 20, 21, 23, 25, the leg and swing-sole clearances) at one
 /// instant, in slot order ([`path_slot`]).
