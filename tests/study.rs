@@ -596,3 +596,52 @@ fn a_validate_study_replays_the_given_gait_with_each_points_settings() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Gait settings are addressed by typed keys: every one of them can be varied, the swing
+/// clearance from SPEJBL's zero included (a key the gait file leaves out when it is 0), the
+/// constraint set by name; a count must be whole, and a key that is not a setting is named.
+#[test]
+fn every_gait_setting_can_be_varied_by_its_key() {
+    let s = study(
+        r#"
+name = "keys"
+action = "plan"
+[[vary]]
+path = "gait.swing_clearance"
+values = [0.0, 0.004]
+[[vary]]
+path = "gait.constraints"
+values = ["paper"]
+[[vary]]
+path = "gait.grid"
+scale = [0.5]
+"#,
+    );
+    let pts = s.points().unwrap();
+    let built: Vec<_> = pts.iter().map(|p| s.build(p).unwrap()).collect();
+    let clearance: Vec<f64> = built.iter().map(|b| b.settings.swing_clearance).collect();
+    assert!(clearance.contains(&0.004), "{clearance:?}");
+    assert!(built
+        .iter()
+        .any(|b| b.settings.constraints == gaitlab::gait::ConstraintSet::Paper));
+    assert!(built.iter().any(|b| b.settings.grid == 12));
+    // 24 × 0.3 = 7.2 intervals: not a count.
+    // 24 × 0.3 = 7.2 intervals: not a count, refused when the file is read.
+    let err = Study::parse(
+        "name = \"k\"\naction = \"plan\"\n[[vary]]\npath = \"gait.grid\"\nscale = [0.3]\n",
+        Path::new("k.toml"),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(err.contains("gait.grid") && err.contains("whole"), "{err}");
+    let unknown = Study::parse(
+        "name = \"k\"\naction = \"plan\"\n[[vary]]\npath = \"gait.speedy\"\nvalues = [1.0]\n",
+        Path::new("k.toml"),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        unknown.contains("gait.speedy") && unknown.contains("swing_clearance"),
+        "{unknown}"
+    );
+}

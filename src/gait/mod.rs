@@ -66,6 +66,130 @@ pub struct GaitSettings {
     pub swing_clearance: f64,
 }
 
+/// A planner setting by name: the fields of [`GaitSettings`] (their TOML keys), as a study
+/// varies or pins them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum GaitKey {
+    Ts,
+    Grid,
+    Quadrature,
+    Knots,
+    Friction,
+    FootGap,
+    LegGap,
+    HipReach,
+    Constraints,
+    SwingClearance,
+}
+
+/// The value of a planner setting: a number, the constraint set's name, or the two knots.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Setting {
+    Num(f64),
+    Text(String),
+    Pair([f64; 2]),
+}
+
+impl GaitKey {
+    /// Every key, in [`GaitSettings`]' field order.
+    pub const ALL: [GaitKey; 10] = [
+        GaitKey::Ts,
+        GaitKey::Grid,
+        GaitKey::Quadrature,
+        GaitKey::Knots,
+        GaitKey::Friction,
+        GaitKey::FootGap,
+        GaitKey::LegGap,
+        GaitKey::HipReach,
+        GaitKey::Constraints,
+        GaitKey::SwingClearance,
+    ];
+
+    /// The TOML key.
+    pub fn name(self) -> &'static str {
+        match self {
+            GaitKey::Ts => "ts",
+            GaitKey::Grid => "grid",
+            GaitKey::Quadrature => "quadrature",
+            GaitKey::Knots => "knots",
+            GaitKey::Friction => "friction",
+            GaitKey::FootGap => "foot_gap",
+            GaitKey::LegGap => "leg_gap",
+            GaitKey::HipReach => "hip_reach",
+            GaitKey::Constraints => "constraints",
+            GaitKey::SwingClearance => "swing_clearance",
+        }
+    }
+
+    /// The key named `name`.
+    pub fn parse(name: &str) -> Option<GaitKey> {
+        GaitKey::ALL.into_iter().find(|k| k.name() == name)
+    }
+}
+
+impl GaitSettings {
+    /// The setting `key`.
+    pub fn get(&self, key: GaitKey) -> Setting {
+        let n = |x: f64| Setting::Num(x);
+        match key {
+            GaitKey::Ts => n(self.ts),
+            GaitKey::Grid => n(self.grid as f64),
+            GaitKey::Quadrature => n(self.quadrature as f64),
+            GaitKey::Knots => Setting::Pair(self.knots),
+            GaitKey::Friction => n(self.friction),
+            GaitKey::FootGap => n(self.foot_gap),
+            GaitKey::LegGap => n(self.leg_gap),
+            GaitKey::HipReach => n(self.hip_reach),
+            GaitKey::Constraints => Setting::Text(self.constraints.key().to_string()),
+            GaitKey::SwingClearance => n(self.swing_clearance),
+        }
+    }
+
+    /// Sets `key` to `value` (a count must be a whole non-negative number, the constraint set
+    /// one of its names); the ranges are [`GaitSettings::validate`]'s.
+    pub fn set(&mut self, key: GaitKey, value: &Setting) -> Result<(), String> {
+        let count = |x: f64| {
+            (x.fract() == 0.0 && (0.0..9.0e15).contains(&x))
+                .then_some(x as usize)
+                .ok_or_else(|| format!("gait setting `{}`: {x} is not a whole number", key.name()))
+        };
+        match (key, value) {
+            (GaitKey::Constraints, Setting::Text(t)) => {
+                self.constraints = ConstraintSet::parse(t)
+                    .map_err(|e| format!("gait setting `constraints`: {e}"))?
+            }
+            (GaitKey::Constraints, _) => {
+                return Err("gait setting `constraints`: full or paper".to_string())
+            }
+            (GaitKey::Knots, Setting::Pair(k)) => self.knots = *k,
+            (GaitKey::Knots, _) => {
+                return Err("gait setting `knots`: two fractions of T_s, [a, b]".to_string())
+            }
+            (_, Setting::Text(t)) => {
+                return Err(format!(
+                    "gait setting `{}`: `{t}` is not a number",
+                    key.name()
+                ))
+            }
+            (_, Setting::Pair(p)) => {
+                return Err(format!(
+                    "gait setting `{}`: {p:?} is not a number",
+                    key.name()
+                ))
+            }
+            (GaitKey::Ts, Setting::Num(x)) => self.ts = *x,
+            (GaitKey::Grid, Setting::Num(x)) => self.grid = count(*x)?,
+            (GaitKey::Quadrature, Setting::Num(x)) => self.quadrature = count(*x)?,
+            (GaitKey::Friction, Setting::Num(x)) => self.friction = *x,
+            (GaitKey::FootGap, Setting::Num(x)) => self.foot_gap = *x,
+            (GaitKey::LegGap, Setting::Num(x)) => self.leg_gap = *x,
+            (GaitKey::HipReach, Setting::Num(x)) => self.hip_reach = *x,
+            (GaitKey::SwingClearance, Setting::Num(x)) => self.swing_clearance = *x,
+        }
+        Ok(())
+    }
+}
+
 /// Default swing clearance per metre of leg reach beyond SPEJBL's (see
 /// [`GaitSettings::for_robot`]).
 pub const SWING_CLEARANCE_PER_METRE: f64 = 0.015;

@@ -10,7 +10,7 @@
 //! (limits through the exchange signs), DH row j and row 14 − j. `[*]` (or `.*`) addresses every
 //! link or joint at once.
 
-use crate::gait::GaitSettings;
+use crate::gait::{GaitKey, GaitSettings, Setting};
 use crate::kinematics::chain_frames;
 use crate::kinematics::mirror::mirror_inertial;
 use crate::model::{Dh, Robot, NJ, NL};
@@ -144,7 +144,7 @@ pub enum Target {
     /// DH row 0..12 (12 = frame 13) or all of them.
     Dh(Sel, DhField),
     /// A field of [`GaitSettings`], by its key.
-    Gait(String),
+    Gait(GaitKey),
     Speed,
     Sim(SimField),
     Mismatch(MismatchField),
@@ -266,8 +266,8 @@ impl Target {
                 if f.0 == "speed" {
                     return Ok(Target::Speed);
                 }
-                if gait_keys().iter().any(|k| k == f.0) {
-                    Ok(Target::Gait(f.0.to_string()))
+                if let Some(k) = GaitKey::parse(f.0) {
+                    Ok(Target::Gait(k))
                 } else {
                     unknown("gait setting", &gait_keys().join(", "))
                 }
@@ -363,16 +363,14 @@ impl Target {
                 })
             }
             Target::Dh(s, f) => n(*dh_value(&mut r.clone(), first(*s), *f)),
-            Target::Gait(key) => {
-                let v = serde_json::to_value(&c.settings).map_err(|e| e.to_string())?;
-                match &v[key.as_str()] {
-                    serde_json::Value::Number(x) => n(x.as_f64().unwrap_or(f64::NAN)),
-                    serde_json::Value::String(s) => Ok(Value::Text(s.clone())),
-                    other => Err(format!(
-                        "gait setting `{key}` is {other}, not a single value"
-                    )),
-                }
-            }
+            Target::Gait(key) => match c.settings.get(*key) {
+                Setting::Num(x) => n(x),
+                Setting::Text(t) => Ok(Value::Text(t)),
+                Setting::Pair(p) => Err(format!(
+                    "gait setting `{}` is {p:?}, not a single value",
+                    key.name()
+                )),
+            },
             Target::Speed => c
                 .speed
                 .map(Value::Num)
@@ -415,7 +413,7 @@ impl Target {
             Target::Link(s, f) => apply_link(&mut c.robot, *s, *f, change),
             Target::Limit(s, f) => apply_limit(&mut c.robot, *s, *f, change, signs),
             Target::Dh(s, f) => apply_dh(&mut c.robot, *s, *f, change),
-            Target::Gait(key) => apply_gait(&mut c.settings, key, change),
+            Target::Gait(key) => apply_gait(&mut c.settings, *key, change),
             Target::Speed => {
                 let mut v = c.speed.unwrap_or(f64::NAN);
                 if let (Change::Scale(_), None) = (change, c.speed) {
@@ -552,12 +550,9 @@ fn joint_target(path: &str, sel: Sel, field: &str) -> Result<Target, String> {
     }
 }
 
-/// The keys of [`GaitSettings`] (its serialised fields), plus `speed`.
+/// The keys of [`GaitSettings`] ([`GaitKey`]), plus `speed`.
 pub fn gait_keys() -> Vec<String> {
-    let mut keys: Vec<String> = match serde_json::to_value(GaitSettings::default()) {
-        Ok(serde_json::Value::Object(m)) => m.keys().cloned().collect(),
-        _ => Vec::new(),
-    };
+    let mut keys: Vec<String> = GaitKey::ALL.iter().map(|k| k.name().to_string()).collect();
     keys.push("speed".into());
     keys
 }
@@ -784,44 +779,25 @@ fn apply_dh(r: &mut RobotFile, s: Sel, f: DhField, change: &Change) -> Result<()
     ))
 }
 
-fn apply_gait(settings: &mut GaitSettings, key: &str, change: &Change) -> Result<(), String> {
-    let mut v = serde_json::to_value(&*settings).map_err(|e| e.to_string())?;
-    let slot = v
-        .get_mut(key)
-        .ok_or_else(|| format!("unknown gait setting `{key}`"))?;
-    let new = match (change, &*slot) {
-        (Change::Scale(f), serde_json::Value::Number(x)) => {
-            json_number(x.as_f64().unwrap_or(f64::NAN) * f)
-        }
-        (Change::Scale(_), other) => return Err(format!("`{other}` cannot be scaled")),
-        (Change::Set(Value::Num(x)), _) => json_number(*x),
-        (Change::Set(Value::Text(s)), _) => serde_json::Value::String(s.clone()),
+fn apply_gait(settings: &mut GaitSettings, key: GaitKey, change: &Change) -> Result<(), String> {
+    let new = match (change, settings.get(key)) {
+        (Change::Scale(f), Setting::Num(x)) => Setting::Num(x * f),
+        (Change::Scale(_), Setting::Text(t)) => return Err(format!("`{t}` cannot be scaled")),
+        (Change::Scale(_), Setting::Pair(p)) => return Err(format!("`{p:?}` cannot be scaled")),
+        (Change::Set(Value::Num(x)), _) => Setting::Num(*x),
+        (Change::Set(Value::Text(t)), _) => Setting::Text(t.clone()),
     };
-    *slot = new;
-    *settings = serde_json::from_value(v).map_err(|e| format!("gait setting `{key}`: {e}"))?;
-    Ok(())
+    settings.set(key, &new)
 }
 
 /// `defaults` with the `keys` of `given` (the settings a study sets; the others follow the robot).
-pub fn pin(defaults: &GaitSettings, given: &GaitSettings, keys: &[String]) -> GaitSettings {
-    let (Ok(mut d), Ok(g)) = (serde_json::to_value(defaults), serde_json::to_value(given)) else {
-        return given.clone();
-    };
-    for k in keys {
-        if let (Some(slot), Some(v)) = (d.get_mut(k.as_str()), g.get(k.as_str())) {
-            *slot = v.clone();
-        }
+pub fn pin(defaults: &GaitSettings, given: &GaitSettings, keys: &[GaitKey]) -> GaitSettings {
+    let mut out = defaults.clone();
+    for &k in keys {
+        // A value read from valid settings is valid for the same key.
+        let _ = out.set(k, &given.get(k));
     }
-    serde_json::from_value(d).unwrap_or_else(|_| given.clone())
-}
-
-/// A whole number as an integer (so integer settings accept it), anything else as a float.
-fn json_number(x: f64) -> serde_json::Value {
-    if x.fract() == 0.0 && x.abs() < 9.0e15 {
-        serde_json::Value::from(x as i64)
-    } else {
-        serde_json::Value::from(x)
-    }
+    out
 }
 
 /// A `[sim]` value, or the harness default when the study does not set it.

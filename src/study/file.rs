@@ -7,7 +7,7 @@ use super::apply::{gait_keys, pin, Change, Config, Kind, MismatchSpec, PushSpec,
 use super::fingerprint::Fingerprint;
 use super::points::{point_set, Design, Point, Spec, Variable};
 use super::StudyError;
-use crate::gait::GaitSettings;
+use crate::gait::{GaitKey, GaitSettings};
 use crate::model::{Robot, NJ};
 use crate::plan::reference::PlannedGait;
 use crate::robot_file::RobotFile;
@@ -128,7 +128,7 @@ pub struct Study {
     pub max_iter: usize,
     /// The planner settings the study sets (`[gait]` keys, varied ones): the others follow the
     /// point's robot ([`GaitSettings::for_robot`]).
-    pub pinned: Vec<String>,
+    pub pinned: Vec<GaitKey>,
     /// Push in a random direction per point.
     pub random_push: bool,
     pub tolerances: BTreeMap<String, f64>,
@@ -202,7 +202,7 @@ impl Study {
         let (base_robot, robot_label, planned, gait_label) =
             base_robot(&gait, &raw.robot, dir, &file)?;
         // The planner's defaults for this robot, with the `[gait]` keys over them.
-        let mut pinned: Vec<String> = gait.keys.keys().cloned().collect();
+        let mut pinned: Vec<GaitKey> = gait.keys.keys().filter_map(|k| GaitKey::parse(k)).collect();
         let mut settings = pin(
             &GaitSettings::for_robot(&base_robot),
             &gait.settings,
@@ -210,7 +210,7 @@ impl Study {
         );
         if let Some(g) = &planned {
             settings.ts = crate::sim::Reference::ts(g);
-            pinned.push("ts".into());
+            pinned.push(GaitKey::Ts);
         }
         settings
             .validate()
@@ -286,7 +286,7 @@ impl Study {
                 pinned: {
                     pinned.extend(variables.iter().flat_map(|v| &v.targets).filter_map(
                         |t| match t {
-                            Target::Gait(k) => Some(k.clone()),
+                            Target::Gait(k) => Some(*k),
                             _ => None,
                         },
                     ));
