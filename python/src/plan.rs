@@ -265,7 +265,7 @@ impl PyPlan {
             let out = OutputDir::begin(&dir).map_err(|e| chain(&e))?;
             let mut files = write_gait_dir(out.path(), robot, record, ev).map_err(|e| chain(&e))?;
             files.extend(
-                gaitlab::gait::figures::gait_figures(out.path(), robot, ev)
+                gaitlab::report::gait_figures::gait_figures(out.path(), robot, ev)
                     .map_err(|e| chain(&e))?,
             );
             let tmp = out.path().to_path_buf();

@@ -8,7 +8,6 @@ use super::{
 };
 use anyhow::{Context, Result};
 use gaitlab::gait::evaluation::{evaluate as evaluate_params, GaitModel};
-use gaitlab::gait::figures::{criterion_vs_speed, gait_figures, ts_vs_speed};
 use gaitlab::gait::file::{write_gait_dir, GaitFile};
 use gaitlab::gait::initial::initial_guess;
 use gaitlab::gait::report::constraint_report;
@@ -18,6 +17,7 @@ use gaitlab::model::Robot;
 use gaitlab::plan::speed_edge::edge_report;
 use gaitlab::plan::sweep::{parse_speeds, SweepPoint};
 use gaitlab::plan::{optimize as plan, Plan, PlanRequest};
+use gaitlab::report::gait_figures::{criterion_vs_speed, gait_figures, ts_vs_speed};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 

@@ -6,7 +6,6 @@ pub mod constraints;
 pub mod criterion;
 pub mod dense;
 pub mod evaluation;
-pub mod figures;
 pub mod file;
 pub mod half_step;
 pub mod initial;

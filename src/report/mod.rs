@@ -13,6 +13,7 @@
 //! * [`index`] — `index.html` and `summary.md`.
 
 pub mod body;
+pub mod gait_figures;
 pub mod html;
 pub mod index;
 pub mod player_data;

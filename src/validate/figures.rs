@@ -4,12 +4,21 @@
 
 use super::run::{Convergence, ScenarioOutcome, CENTRAL_METRIC};
 use super::{ImpactComparison, Validation};
-use crate::gait::figures::sole_outline_mm;
 use crate::io::WriteError;
-use crate::model::NJ;
+use crate::model::{Robot, NJ};
 use crate::plan::reference::PlannedGait;
 use crate::plot::{save, save_grid, Figure, PlotError};
 use std::path::{Path, PathBuf};
+
+/// The sole outline (z, y) in mm, for CoP plots with z (forward) along the horizontal axis.
+pub fn sole_outline_mm(robot: &Robot) -> Vec<(f64, f64)> {
+    robot
+        .foot
+        .corners()
+        .iter()
+        .map(|[y, z]| (z * 1e3, y * 1e3))
+        .collect()
+}
 
 fn to_write_error(dir: &Path, e: PlotError) -> WriteError {
     WriteError {

@@ -1,9 +1,10 @@
 //! Figures of a planned gait (the paper's Fig. 3–6 and the torques against their limits).
 
-use super::constraints::Instant;
-use super::evaluation::Evaluation;
+use crate::gait::constraints::Instant;
+use crate::gait::evaluation::Evaluation;
 use crate::model::{Robot, NJ};
 use crate::plot::{save, save_grid, Figure, PlotError};
+use crate::validate::figures::sole_outline_mm;
 use std::path::{Path, PathBuf};
 
 /// Samples per half step in the figures.
@@ -37,16 +38,6 @@ fn curves(robot: &Robot, ev: &Evaluation) -> Curves {
         c.cop.push(ins.dynamics.reaction.cop());
     }
     c
-}
-
-/// The sole outline (z, y) in mm, for CoP plots with z (forward) along the horizontal axis.
-pub fn sole_outline_mm(robot: &Robot) -> Vec<(f64, f64)> {
-    robot
-        .foot
-        .corners()
-        .iter()
-        .map(|[y, z]| (z * 1e3, y * 1e3))
-        .collect()
 }
 
 /// Writes the gait figures into `dir`; returns the files.
