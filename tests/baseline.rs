@@ -4,6 +4,9 @@
 use std::path::Path;
 use std::process::{Command, Output};
 
+mod support;
+use support::scratch;
+
 fn validate(dir: &Path, extra: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_gaitlab"))
         .arg("-q")
@@ -77,13 +80,6 @@ fn scenario(dir: &Path, name: &str) {
         ),
     )
     .unwrap();
-}
-
-fn scratch(name: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("gaitlab-baseline-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
 }
 
 fn run(dir: &Path, args: &[&str]) -> Output {

@@ -15,6 +15,9 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+mod support;
+use support::scratch;
+
 fn find_browser() -> Option<PathBuf> {
     if let Some(p) = std::env::var_os("GAITLAB_BROWSER") {
         return Some(PathBuf::from(p));
@@ -50,13 +53,6 @@ fn browser_or_skip(test: &str) -> Option<PathBuf> {
              set GAITLAB_SKIP_BROWSER=1 to skip this test"
         )
     }))
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("gaitlab-browser-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
 }
 
 /// Runs headless Chromium on `url` with `args` and a fresh profile; returns its standard

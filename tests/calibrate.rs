@@ -5,19 +5,10 @@ use gaitlab::plan::reference::PlannedGait;
 use gaitlab::plan::{optimize, PlanRequest};
 use gaitlab::sim::SimSettings;
 use gaitlab::validate::replay_and_compare;
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::path::Path;
 
-fn gaitlab() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_gaitlab"))
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("gaitlab_calibrate_{name}_{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+mod support;
+use support::{gaitlab, scratch};
 
 /// A clean three-half-step SPEJBL scenario naming its calibration, and the torso +10 % model
 /// mismatch judged with it.

@@ -1,18 +1,9 @@
 //! The command line's contract: names, columns, exit statuses and error messages.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::path::Path;
 
-fn gaitlab() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_gaitlab"))
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("gaitlab-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+mod support;
+use support::{gaitlab, scratch};
 
 fn header(text: &str) -> Vec<String> {
     text.lines()

@@ -18,6 +18,9 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
 
+mod support;
+use support::scratch;
+
 /// The optimal SPEJBL gait and its ten-half-step replay, computed once.
 fn run() -> &'static (PlannedGait, Validation) {
     static R: OnceLock<(PlannedGait, Validation)> = OnceLock::new();
@@ -201,13 +204,6 @@ fn stick_diagrams_sit_in_the_half_steps_model_frame() {
     assert!(files
         .iter()
         .all(|f| std::fs::metadata(f).unwrap().len() > 1000));
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("gaitlab-report-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
 }
 
 /// Every `href="…"` and `src="…"` of an HTML page.

@@ -6,15 +6,11 @@ use gaitlab::study::apply::Value;
 use gaitlab::study::points::{point_set, Design, Spec};
 use gaitlab::study::run_point::{plan_point, WarmStart};
 use gaitlab::study::{merge::merge, run, write_outputs, Shard, Study, StudyOutput};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("gaitlab-study-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+mod support;
+use support::scratch;
 
 fn study(text: &str) -> Study {
     Study::parse(text, Path::new("test.toml")).unwrap_or_else(|e| panic!("{e}"))
