@@ -179,8 +179,8 @@ impl RobotShapes {
     }
 
     /// The signed distance between links `a` and `b` at link frames `frames` (any common
-    /// frame), `None` when a lower bound of it (see [`RobotShapes::pair_bound`]) is above
-    /// `cull`.
+    /// frame), `None` when a lower bound of it (the bones' closed-form distance for two
+    /// capsules, the bounding spheres' otherwise) is above `cull`.
     pub fn link_distance(
         &self,
         frames: &[Frame<f64>],
