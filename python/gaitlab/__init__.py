@@ -40,7 +40,8 @@ from . import _gaitlab
 
 def validate(paths, out=None, progress=None, engines=("rapier",)):
     """Validation scenarios (gaitlab validate): one dict per scenario, with its verdicts and
-    metrics; `out` writes each scenario's report there. `engines=("rapier", "mujoco")` also
+    metrics; `out` writes the report there as the CLI writes it (a directory per scenario,
+    `index.html`, `summary.md`; the same library call, `gaitlab::suite::run_loaded`). `engines=("rapier", "mujoco")` also
     replays each scenario's plan in MuJoCo and judges it with the same comparison (see
     `gaitlab.mujoco.validate`; needs `pip install mujoco`): each dict gains `engines`, and
     `gaitlab.mujoco.three_way_table(result)` sets the model against both simulators."""

@@ -104,7 +104,8 @@ def replay(plan: Plan, half_steps: int = 10, dt: float = 1e-3, friction: Optiona
 
 def validate(paths: Sequence[Path], out: Optional[Path] = None,
              progress: Optional[Callable[[str], None]] = None) -> list[dict[str, Any]]:
-    """Validation scenarios (gaitlab validate): one dict per scenario."""
+    """Validation scenarios (gaitlab validate, the same library call): one dict per scenario;
+    with `out`, the CLI's report (a directory per scenario, index.html, summary.md)."""
 
 def metric_table() -> list[dict[str, Any]]:
     """Every metric's facts: name, unit, label, worse, group, floor, k."""
