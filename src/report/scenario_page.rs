@@ -217,10 +217,7 @@ fn studies(o: &ScenarioOutcome) -> String {
             .iter()
             .map(|r| {
                 std::iter::once(format!("{}", r.dt))
-                    .chain(
-                        keys.iter()
-                            .map(|k| num(r.metrics.get(*k).copied().flatten(), 6)),
-                    )
+                    .chain(keys.iter().map(|k| num(r.value(k), 6)))
                     .collect()
             })
             .collect();

@@ -254,7 +254,7 @@ fn convergence(o: &ScenarioOutcome, c: &Convergence) -> Figure {
         let pts: Vec<(f64, f64)> = c
             .rows
             .iter()
-            .filter_map(|r| r.metrics.get(key).copied().flatten().map(|v| (r.dt, v)))
+            .filter_map(|r| r.value(key).map(|v| (r.dt, v)))
             .collect();
         if !pts.is_empty() {
             fig = fig.line_points(
@@ -268,13 +268,7 @@ fn convergence(o: &ScenarioOutcome, c: &Convergence) -> Figure {
     if let Some((dt0, e0)) = c
         .rows
         .iter()
-        .filter_map(|r| {
-            r.metrics
-                .get(CENTRAL_METRIC)
-                .copied()
-                .flatten()
-                .map(|v| (r.dt, v))
-        })
+        .filter_map(|r| r.value(CENTRAL_METRIC).map(|v| (r.dt, v)))
         .min_by(|a, b| a.0.total_cmp(&b.0))
     {
         let dts: Vec<f64> = c.rows.iter().map(|r| r.dt).collect();

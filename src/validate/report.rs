@@ -76,7 +76,7 @@ pub fn verdict_table(o: &ScenarioOutcome) -> String {
             }
         );
         for r in &c.rows {
-            let v = r.metrics.get(CENTRAL_METRIC).copied().flatten();
+            let v = r.value(CENTRAL_METRIC);
             let _ = writeln!(
                 s,
                 "    dt {:>9.6} s  {}",
@@ -241,13 +241,7 @@ pub fn summary_markdown(o: &ScenarioOutcome, figures: &[PathBuf]) -> String {
         for r in &c.rows {
             let cells: Vec<String> = keys
                 .iter()
-                .map(|k| {
-                    r.metrics
-                        .get(*k)
-                        .copied()
-                        .flatten()
-                        .map_or("—".into(), |x| format!("{x:.6}"))
-                })
+                .map(|k| r.value(k).map_or("—".into(), |x| format!("{x:.6}")))
                 .collect();
             let fixed_cells: Vec<String> = fixed
                 .iter()

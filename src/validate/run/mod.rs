@@ -55,6 +55,13 @@ pub struct ConvergenceRow {
     pub half_steps_completed: usize,
 }
 
+impl ConvergenceRow {
+    /// The value of metric `key` at this row's time step (`None` when not measured).
+    pub fn value(&self, key: &str) -> Option<f64> {
+        self.metrics.get(key).copied().flatten()
+    }
+}
+
 #[derive(Debug, Clone, Serialize)]
 pub struct Convergence {
     pub rows: Vec<ConvergenceRow>,

@@ -312,10 +312,7 @@ pub(super) fn convergence_summary(rows: Vec<ConvergenceRow>, nominal_dt: f64) ->
     let pts: Vec<(f64, f64)> = rows
         .iter()
         .filter_map(|r| {
-            r.metrics
-                .get(CENTRAL_METRIC)
-                .copied()
-                .flatten()
+            r.value(CENTRAL_METRIC)
                 .filter(|v| *v > 0.0)
                 .map(|v| (r.dt.ln(), v.ln()))
         })
@@ -334,10 +331,7 @@ pub(super) fn convergence_summary(rows: Vec<ConvergenceRow>, nominal_dt: f64) ->
     };
     let mut sorted: Vec<&ConvergenceRow> = rows.iter().collect();
     sorted.sort_by(|a, b| b.dt.total_cmp(&a.dt));
-    let vals: Vec<Option<f64>> = sorted
-        .iter()
-        .map(|r| r.metrics.get(CENTRAL_METRIC).copied().flatten())
-        .collect();
+    let vals: Vec<Option<f64>> = sorted.iter().map(|r| r.value(CENTRAL_METRIC)).collect();
     let monotone = vals
         .windows(2)
         .all(|w| matches!((w[0], w[1]), (Some(a), Some(b)) if b < a));
