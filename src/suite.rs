@@ -255,7 +255,7 @@ pub fn run_loaded(
         .collect();
     let now = Baseline::of(&outcomes);
     if let (Some(output), Some(dirs)) = (&options.output, dirs) {
-        write_site(&loaded, &results, dirs, files, output, &options.command)?;
+        write_pages_and_index(&loaded, &results, dirs, files, output, &options.command)?;
     }
     let baseline_saved = match &options.baselines.save {
         Some(dir) => Some(now.save(dir)?),
@@ -304,8 +304,9 @@ fn report_dirs(
 }
 
 /// The scenario pages into the report directories, the directories put in place, then the
-/// index that links them (and the root's marks).
-fn write_site(
+/// index that links them (and the root's marks): [`crate::report::write_site`]'s two steps
+/// with the directories committed between them.
+fn write_pages_and_index(
     loaded: &[Scenario],
     results: &[ScenarioResult],
     dirs: Vec<OutputDir>,
