@@ -11,7 +11,7 @@
 //! the sequential run, with the held tasks' intermediate steps left out.
 
 use std::collections::BTreeMap;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::mpsc;
 use std::sync::Mutex;
 
@@ -39,6 +39,20 @@ pub trait Coalesce {
     fn replaced_by(&self, next: &Self) -> bool;
 }
 
+/// Sets its flag when dropped during a panic.
+struct StopOnUnwind<'a>(&'a AtomicBool);
+
+impl Drop for StopOnUnwind<'_> {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            self.0.store(true, Ordering::Relaxed);
+        }
+    }
+}
+
+/// The payload a worker unwinds with when the calling thread has stopped.
+struct Cancelled;
+
 enum Msg<E> {
     Event(usize, E),
     Done(usize),
@@ -54,25 +68,55 @@ where
     E: Send + Coalesce,
     W: Fn(usize, &T, &mut dyn FnMut(E)) -> R + Sync,
 {
+    ordered_map_with_done(items, work, sink, &mut |_, _| {})
+}
+
+/// [`ordered_map`], and `done(i, &result)` on the calling thread for every task in order, right
+/// after its last event (so a sink sees each task's end where a sequential run would show it).
+pub fn ordered_map_with_done<T, R, E, W>(
+    items: &[T],
+    work: W,
+    sink: &mut dyn FnMut(E),
+    done: &mut dyn FnMut(usize, &R),
+) -> Vec<R>
+where
+    T: Sync,
+    R: Send,
+    E: Send + Coalesce,
+    W: Fn(usize, &T, &mut dyn FnMut(E)) -> R + Sync,
+{
     let threads = threads().min(items.len());
     if threads <= 1 {
         return items
             .iter()
             .enumerate()
-            .map(|(i, t)| work(i, t, &mut *sink))
+            .map(|(i, t)| {
+                let r = work(i, t, &mut *sink);
+                done(i, &r);
+                r
+            })
             .collect();
     }
     let next = AtomicUsize::new(0);
+    // Set when the calling thread unwinds (its sink panicked, e.g. Python's Ctrl-C): the workers
+    // then stop at their next event instead of running every remaining task.
+    let stop = AtomicBool::new(false);
     let results: Mutex<Vec<Option<R>>> = Mutex::new((0..items.len()).map(|_| None).collect());
     let (tx, rx) = mpsc::channel::<Msg<E>>();
     std::thread::scope(|s| {
         for _ in 0..threads {
             let tx = tx.clone();
-            let (next, results, work) = (&next, &results, &work);
+            let (next, results, work, stop) = (&next, &results, &work, &stop);
             s.spawn(move || loop {
                 let i = next.fetch_add(1, Ordering::Relaxed);
                 let Some(item) = items.get(i) else { break };
+                if stop.load(Ordering::Relaxed) {
+                    break;
+                }
                 let r = work(i, item, &mut |e| {
+                    if stop.load(Ordering::Relaxed) {
+                        std::panic::resume_unwind(Box::new(Cancelled));
+                    }
                     let _ = tx.send(Msg::Event(i, e));
                 });
                 results.lock().unwrap_or_else(|e| e.into_inner())[i] = Some(r);
@@ -80,10 +124,11 @@ where
             });
         }
         drop(tx);
+        let _stop_on_unwind = StopOnUnwind(&stop);
         // The calling thread forwards the events in order until every worker has hung up.
         let mut head = 0;
         let mut held: BTreeMap<usize, Vec<E>> = BTreeMap::new();
-        let mut done = vec![false; items.len()];
+        let mut finished = vec![false; items.len()];
         for msg in rx {
             match msg {
                 Msg::Event(i, e) if i == head => sink(e),
@@ -95,8 +140,14 @@ where
                     buf.push(e);
                 }
                 Msg::Done(i) => {
-                    done[i] = true;
-                    while head < done.len() && done[head] {
+                    finished[i] = true;
+                    while head < finished.len() && finished[head] {
+                        {
+                            let results = results.lock().unwrap_or_else(|e| e.into_inner());
+                            if let Some(r) = &results[head] {
+                                done(head, r);
+                            }
+                        }
                         head += 1;
                         for e in held.remove(&head).unwrap_or_default() {
                             sink(e);

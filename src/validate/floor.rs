@@ -1,7 +1,7 @@
 //! The simulator's floor per metric: how much of a metric is the simulator's own error.
 //!
-//! Every walk scenario's run is repeated as a list of independent jobs ([`floor_jobs`], run by
-//! [`run_jobs`]): at `dt/2` and, where cheap, `dt/4` (both the step and the impact windows'
+//! Every walk scenario's run is repeated as a list of independent jobs ([`floor_jobs`], run on
+//! the worker threads with the scenario's other replays): at `dt/2` and, where cheap, `dt/4` (both the step and the impact windows'
 //! fine step refined, [`crate::sim::SimSettings::refined`]), and with rapier's contact stiffer
 //! (natural frequency ×2) and more damped (damping ratio ×2) — a compliant-contact error that
 //! refining the step cannot see. From these, for each metric with a floor (the metric table's
@@ -67,13 +67,6 @@ pub fn floor_jobs(settings: &SimSettings, steps: f64) -> Vec<FloorJob> {
         }
     }
     jobs
-}
-
-/// Runs independent jobs in order and returns their results in the same order. Sequential
-/// today; the results depend only on each job, so a deterministic thread pool can replace the
-/// loop without changing a bit.
-pub fn run_jobs<J, T>(jobs: Vec<J>, mut run: impl FnMut(J) -> T) -> Vec<T> {
-    jobs.into_iter().map(&mut run).collect()
 }
 
 /// Whether the model's error stands above the simulator's floor.

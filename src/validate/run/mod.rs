@@ -5,7 +5,7 @@
 
 use super::calibrate::Calibration;
 use super::drop::{drop_test, DropError, DropTest};
-use super::floor::{floor_jobs, floors, run_jobs, Floors};
+use super::floor::{floor_jobs, floors, FloorJob, Floors};
 use super::sensitivity::{inertia_visibility, Quantity, Sensitivity, SensitivityRow};
 use super::{replay_and_compare, Validation};
 use crate::gait::half_step::HalfStep;
@@ -21,10 +21,12 @@ use serde::Serialize;
 use std::collections::BTreeMap;
 
 mod plan_cache;
+mod replays;
 mod robot_scenarios;
 mod substudies;
 
 pub use plan_cache::{plan_request, plan_spec, PlanCache, PlanSpec};
+use replays::{ReplayJob, Replays};
 pub use robot_scenarios::robot_scenarios;
 use substudies::*;
 
@@ -341,6 +343,130 @@ pub enum ScenarioProgress<'a> {
     Drops { done: usize, states: usize, dt: f64 },
 }
 
+/// A [`ScenarioProgress`] event, owned: to cross threads, or to be held until the events before
+/// it have been shown.
+#[derive(Debug, Clone)]
+pub enum OwnedProgress {
+    Planning {
+        robot: String,
+        ts: f64,
+        speed: Option<f64>,
+    },
+    Iteration {
+        log: Box<IterationLog>,
+        limit: usize,
+    },
+    Replay {
+        what: String,
+        half_steps: usize,
+        ts: f64,
+        dt: f64,
+    },
+    Step {
+        half_step: usize,
+        t_half: f64,
+    },
+    ReplayDone {
+        half_steps_completed: usize,
+        fell: bool,
+    },
+    Drops {
+        done: usize,
+        states: usize,
+        dt: f64,
+    },
+}
+
+impl OwnedProgress {
+    /// The event, owned.
+    pub fn of(e: ScenarioProgress) -> OwnedProgress {
+        match e {
+            ScenarioProgress::Planning { robot, ts, speed } => OwnedProgress::Planning {
+                robot: robot.to_string(),
+                ts,
+                speed,
+            },
+            ScenarioProgress::Iteration { log, limit } => OwnedProgress::Iteration {
+                log: Box::new(log.clone()),
+                limit,
+            },
+            ScenarioProgress::Replay {
+                what,
+                half_steps,
+                ts,
+                dt,
+            } => OwnedProgress::Replay {
+                what: what.to_string(),
+                half_steps,
+                ts,
+                dt,
+            },
+            ScenarioProgress::Step { half_step, t_half } => {
+                OwnedProgress::Step { half_step, t_half }
+            }
+            ScenarioProgress::ReplayDone {
+                half_steps_completed,
+                fell,
+            } => OwnedProgress::ReplayDone {
+                half_steps_completed,
+                fell,
+            },
+            ScenarioProgress::Drops { done, states, dt } => {
+                OwnedProgress::Drops { done, states, dt }
+            }
+        }
+    }
+
+    /// The event as the progress sinks take it.
+    pub fn as_progress(&self) -> ScenarioProgress<'_> {
+        match self {
+            OwnedProgress::Planning { robot, ts, speed } => ScenarioProgress::Planning {
+                robot,
+                ts: *ts,
+                speed: *speed,
+            },
+            OwnedProgress::Iteration { log, limit } => ScenarioProgress::Iteration {
+                log,
+                limit: *limit,
+            },
+            OwnedProgress::Replay {
+                what,
+                half_steps,
+                ts,
+                dt,
+            } => ScenarioProgress::Replay {
+                what,
+                half_steps: *half_steps,
+                ts: *ts,
+                dt: *dt,
+            },
+            &OwnedProgress::Step { half_step, t_half } => {
+                ScenarioProgress::Step { half_step, t_half }
+            }
+            &OwnedProgress::ReplayDone {
+                half_steps_completed,
+                fell,
+            } => ScenarioProgress::ReplayDone {
+                half_steps_completed,
+                fell,
+            },
+            &OwnedProgress::Drops { done, states, dt } => {
+                ScenarioProgress::Drops { done, states, dt }
+            }
+        }
+    }
+}
+
+/// A held simulated step is replaced by the next one (the bar shows only the latest).
+impl crate::parallel::Coalesce for OwnedProgress {
+    fn replaced_by(&self, next: &OwnedProgress) -> bool {
+        matches!(
+            (self, next),
+            (OwnedProgress::Step { .. }, OwnedProgress::Step { .. })
+        )
+    }
+}
+
 /// Everything a scenario replays: the gait, the simulated robot and the analytic model's view
 /// of the gait, the settings, the push.
 struct Setup {
@@ -422,13 +548,37 @@ pub fn run_scenario_with(
     if let Some(d) = &spec.drop {
         return drop_scenario(scn, setup, d, progress);
     }
-    let result = setup.run(&setup.settings, &setup.model_gait, "scenario run", progress)?;
+    let studies = options.studies;
+    // Every replay that depends on nothing but the setup, run together: the scenario's own
+    // run (and the unpushed one) kept whole, the floor's and the convergence study's.
+    let main = ReplayJob::new(setup.settings.clone(), "scenario run").kept();
+    let unpushed = (studies && spec.perturbation.is_some()).then(|| {
+        ReplayJob::new(setup.settings.clone(), "the run without the push")
+            .unpushed()
+            .kept()
+    });
+    let mut jobs: Vec<ReplayJob> = std::iter::once(main.clone())
+        .chain(unpushed.clone())
+        .collect();
+    if options.floors {
+        jobs.extend(floor_replay_jobs(&floor_jobs(
+            &setup.settings,
+            setup.planned_steps() as f64,
+        )));
+    }
+    if studies {
+        jobs.extend(convergence_jobs(scn, &setup));
+    }
+    let mut replays = Replays::default();
+    replays.run(&setup, jobs, progress)?;
+    let result = replays.take(&main);
     let metrics = metric_map(&result);
     let floors = if options.floors {
         Some(floor_study(
             &setup,
             &metrics,
             result.replay.records.len(),
+            &mut replays,
             progress,
         )?)
     } else {
@@ -441,9 +591,8 @@ pub fn run_scenario_with(
         && result.replay.half_steps_completed >= setup.settings.half_steps
         && !tolerances.is_empty()
         && verdicts.iter().all(|v| v.pass);
-    let studies = options.studies;
     let convergence = if studies {
-        convergence_study(scn, &setup, progress)?
+        convergence_study(scn, &setup, &replays)
     } else {
         None
     };
@@ -459,10 +608,7 @@ pub fn run_scenario_with(
     } else {
         (None, None)
     };
-    let recovery = match &spec.perturbation {
-        Some(_) if studies => Some(recovery_study(&setup, &result, progress)?),
-        _ => None,
-    };
+    let recovery = unpushed.map(|job| recovery_summary(&result, &replays.take(&job)));
     let failed: Vec<&str> = verdicts
         .iter()
         .filter(|v| !v.pass)
@@ -563,6 +709,12 @@ fn drop_scenario(
 }
 
 impl Setup {
+    /// The steps of the scenario's run at its own time step, its impact windows' finer steps
+    /// left out (a lower bound, known before the run).
+    fn planned_steps(&self) -> usize {
+        self.settings.half_steps * (self.model_gait.ts() / self.settings.dt).round() as usize
+    }
+
     fn new(
         scn: &Scenario,
         plans: &mut PlanCache,
@@ -615,16 +767,18 @@ impl Setup {
         })
     }
 
-    /// Replays the scenario's gait (pushed if the scenario says so) at `settings` on the
-    /// simulated robot, with predictions from the analytic model (not from the simulated robot).
+    /// Replays the scenario's gait at `settings` on the simulated robot (pushed if `pushed` and
+    /// the scenario pushes), with predictions from the analytic model (not from the simulated
+    /// robot).
     fn run(
         &self,
         settings: &SimSettings,
-        model: &PlannedGait,
+        pushed: bool,
         what: &str,
         progress: &mut dyn FnMut(ScenarioProgress),
     ) -> Result<Validation, ValidateError> {
-        let result = match self.perturbation {
+        let model = &self.model_gait;
+        let result = match self.perturbation.filter(|_| pushed) {
             Some(dq) => replay_with_progress(
                 &self.sim_robot,
                 &model.robot,
@@ -649,7 +803,11 @@ impl Setup {
     }
 }
 
-/// One replay, its start, steps and end reported to `progress`.
+/// The progress marks per half step at which a replay's step is reported.
+const PROGRESS_MARKS: f64 = 100.0;
+
+/// One replay, its start, steps (one per hundredth of a half step) and end reported to
+/// `progress`.
 fn replay_with_progress(
     sim_robot: &Robot,
     model: &Robot,
@@ -664,11 +822,20 @@ fn replay_with_progress(
         ts: reference.ts(),
         dt: settings.dt,
     });
+    // A step is reported when it enters a new hundredth of its half step: the bar moves as
+    // smoothly, and a replay on a worker thread sends 100 events per half step to the
+    // progress thread instead of one per step (at dt 0.1 ms, 58 times fewer wake-ups).
+    let ts = reference.ts();
+    let mut shown = None;
     let result = replay_and_compare(sim_robot, model, reference, settings, &mut |k, t| {
-        progress(ScenarioProgress::Step {
-            half_step: k,
-            t_half: t,
-        })
+        let mark = (k, (t / ts * PROGRESS_MARKS) as u64);
+        if shown != Some(mark) {
+            shown = Some(mark);
+            progress(ScenarioProgress::Step {
+                half_step: k,
+                t_half: t,
+            })
+        }
     });
     if let Ok(v) = &result {
         progress(ScenarioProgress::ReplayDone {

@@ -4,44 +4,57 @@
 
 use super::*;
 
-/// The convergence study: the scenario rerun at each of its `convergence` time steps.
+/// The convergence study's replays: the scenario at each of its `convergence` time steps, and
+/// beside each one that steps finer inside the impact windows the same replay at a fixed step.
+pub(super) fn convergence_jobs(scn: &Scenario, setup: &Setup) -> Vec<ReplayJob> {
+    let mut jobs = Vec::new();
+    for &dt in &scn.spec.convergence {
+        let st = setup.settings.clone().with_dt(dt);
+        if st.fine_impacts() {
+            jobs.push(ReplayJob::new(
+                st.clone().fixed_step(),
+                "convergence study, fixed step",
+            ));
+        }
+        jobs.push(ReplayJob::new(st, "convergence study"));
+    }
+    jobs
+}
+
+/// The convergence study: the scenario rerun at each of its `convergence` time steps (the
+/// replays of [`convergence_jobs`], run).
 pub(super) fn convergence_study(
     scn: &Scenario,
     setup: &Setup,
-    progress: &mut dyn FnMut(ScenarioProgress),
-) -> Result<Option<Convergence>, ValidateError> {
+    replays: &Replays,
+) -> Option<Convergence> {
     if scn.spec.convergence.is_empty() {
-        return Ok(None);
+        return None;
     }
-    let rows = in_parallel(&scn.spec.convergence, progress, |&dt, progress| {
-        let st = setup.settings.clone().with_dt(dt);
-        let r = setup.run(&st, &setup.model_gait, "convergence study", progress)?;
-        // The fixed-step column: the same replay without the fine impact windows.
-        let fixed_step = if st.fine_impacts() {
-            let f = setup.run(
-                &st.clone().fixed_step(),
-                &setup.model_gait,
-                "convergence study, fixed step",
-                progress,
-            )?;
-            let m = metric_map(&f);
-            Some(
+    let rows = scn
+        .spec
+        .convergence
+        .iter()
+        .map(|&dt| {
+            let st = setup.settings.clone().with_dt(dt);
+            let r = replays.get(&ReplayJob::new(st.clone(), ""));
+            // The fixed-step column: the same replay without the fine impact windows.
+            let fixed_step = st.fine_impacts().then(|| {
+                let m = &replays.get(&ReplayJob::new(st.fixed_step(), "")).metrics;
                 IMPACT_METRICS
                     .iter()
                     .map(|k| (k.to_string(), m.get(*k).copied().flatten()))
-                    .collect(),
-            )
-        } else {
-            None
-        };
-        Ok(ConvergenceRow {
-            dt,
-            metrics: metric_map(&r),
-            fixed_step,
-            half_steps_completed: r.replay.half_steps_completed,
+                    .collect()
+            });
+            ConvergenceRow {
+                dt,
+                metrics: r.metrics.clone(),
+                fixed_step,
+                half_steps_completed: r.half_steps_completed,
+            }
         })
-    })?;
-    Ok(Some(convergence_summary(rows, setup.settings.dt)))
+        .collect();
+    Some(convergence_summary(rows, setup.settings.dt))
 }
 
 /// The detection study: the mismatch at each `detect` factor; the smallest one that fails a
@@ -172,140 +185,47 @@ pub(super) fn sensitivity_study(
 /// `task` on every item on the worker threads ([`crate::parallel::ordered_map`]): the results
 /// in the order of `items`, the first error (in that order) if any, and the progress events in
 /// the order a sequential run gives them.
-fn in_parallel<T: Sync, R: Send>(
+pub(super) fn in_parallel<T: Sync, R: Send>(
     items: &[T],
     progress: &mut dyn FnMut(ScenarioProgress),
     task: impl Fn(&T, &mut dyn FnMut(ScenarioProgress)) -> Result<R, ValidateError> + Sync,
 ) -> Result<Vec<R>, ValidateError> {
     crate::parallel::ordered_map(
         items,
-        |_, item, emit: &mut dyn FnMut(Event)| task(item, &mut |e| emit(Event::of(e))),
-        &mut |e: Event| e.emit(progress),
+        |_, item, emit: &mut dyn FnMut(OwnedProgress)| {
+            task(item, &mut |e| emit(OwnedProgress::of(e)))
+        },
+        &mut |e: OwnedProgress| progress(e.as_progress()),
     )
     .into_iter()
     .collect()
 }
 
-/// A replay's [`ScenarioProgress`] event, owned (to cross threads).
-enum Event {
-    Replay {
-        what: String,
-        half_steps: usize,
-        ts: f64,
-        dt: f64,
-    },
-    Step {
-        half_step: usize,
-        t_half: f64,
-    },
-    ReplayDone {
-        half_steps_completed: usize,
-        fell: bool,
-    },
-    /// Planning events do not occur inside the parallel studies; they are not forwarded.
-    Other,
+/// The replays of the floor's jobs.
+pub(super) fn floor_replay_jobs(jobs: &[FloorJob]) -> Vec<ReplayJob> {
+    jobs.iter()
+        .map(|job| ReplayJob::new(job.settings.clone(), format!("floor, {}", job.label)))
+        .collect()
 }
 
-impl Event {
-    fn of(e: ScenarioProgress) -> Event {
-        match e {
-            ScenarioProgress::Replay {
-                what,
-                half_steps,
-                ts,
-                dt,
-            } => Event::Replay {
-                what: what.to_string(),
-                half_steps,
-                ts,
-                dt,
-            },
-            ScenarioProgress::Step { half_step, t_half } => Event::Step { half_step, t_half },
-            ScenarioProgress::ReplayDone {
-                half_steps_completed,
-                fell,
-            } => Event::ReplayDone {
-                half_steps_completed,
-                fell,
-            },
-            _ => Event::Other,
-        }
-    }
-
-    fn emit(&self, progress: &mut dyn FnMut(ScenarioProgress)) {
-        match self {
-            Event::Replay {
-                what,
-                half_steps,
-                ts,
-                dt,
-            } => progress(ScenarioProgress::Replay {
-                what,
-                half_steps: *half_steps,
-                ts: *ts,
-                dt: *dt,
-            }),
-            &Event::Step { half_step, t_half } => {
-                progress(ScenarioProgress::Step { half_step, t_half })
-            }
-            &Event::ReplayDone {
-                half_steps_completed,
-                fell,
-            } => progress(ScenarioProgress::ReplayDone {
-                half_steps_completed,
-                fell,
-            }),
-            Event::Other => {}
-        }
-    }
-}
-
-impl crate::parallel::Coalesce for Event {
-    fn replaced_by(&self, next: &Event) -> bool {
-        matches!((self, next), (Event::Step { .. }, Event::Step { .. }))
-    }
-}
-
-/// The floor estimate: the scenario's run repeated at the refined steps and the contact
-/// variants ([`floor_jobs`], one independent job each), then [`floors`].
+/// The floor estimate: the scenario's run of `steps` steps repeated at the refined steps and
+/// the contact variants ([`floor_jobs`]; those not among `replays` yet are run), then
+/// [`floors`].
 pub(super) fn floor_study(
     setup: &Setup,
     metrics: &BTreeMap<String, Option<f64>>,
     steps: usize,
+    replays: &mut Replays,
     progress: &mut dyn FnMut(ScenarioProgress),
 ) -> Result<Floors, ValidateError> {
     let jobs = floor_jobs(&setup.settings, steps as f64);
-    let results = run_jobs(jobs.clone(), |job| {
-        let what = format!("floor, {}", job.label);
-        setup
-            .run(&job.settings, &setup.model_gait, &what, progress)
-            .map(|r| metric_map(&r))
-    });
-    let job_metrics = results.into_iter().collect::<Result<Vec<_>, _>>()?;
+    let wanted = floor_replay_jobs(&jobs);
+    replays.run(setup, wanted.clone(), progress)?;
+    let job_metrics: Vec<_> = wanted
+        .iter()
+        .map(|job| replays.get(job).metrics.clone())
+        .collect();
     Ok(floors(setup.settings.dt, metrics, &jobs, &job_metrics))
-}
-
-/// Push recovery: the pushed run against the same run without the push.
-pub(super) fn recovery_study(
-    setup: &Setup,
-    result: &Validation,
-    progress: &mut dyn FnMut(ScenarioProgress),
-) -> Result<Recovery, ValidateError> {
-    // The same run without the push sets the level the tracking must come back to.
-    let g = &setup.model_gait;
-    let unperturbed = replay_with_progress(
-        &setup.sim_robot,
-        &g.robot,
-        g,
-        &setup.settings,
-        "the run without the push",
-        progress,
-    )
-    .map_err(|source| ValidateError::Sim {
-        file: setup.file.clone(),
-        source,
-    })?;
-    Ok(recovery_summary(result, &unperturbed))
 }
 
 pub(super) fn convergence_summary(rows: Vec<ConvergenceRow>, nominal_dt: f64) -> Convergence {
