@@ -9,11 +9,16 @@
 //! every earlier task has finished (consecutive events that [`Coalesce`] says replace each other,
 //! e.g. simulated steps, are held as the last one only). The sink thus sees the event stream of
 //! the sequential run, with the held tasks' intermediate steps left out.
+//!
+//! Maps nest (the suite's scenarios, each one's replays): however deep, at most [`threads`]
+//! tasks compute at once (a worker takes a turn per task; a worker waiting for the map it called
+//! lends its turn), so nesting never oversubscribes the cores.
 
+use std::cell::Cell;
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::mpsc;
-use std::sync::Mutex;
+use std::sync::{Condvar, Mutex};
 
 /// The worker threads [`ordered_map`] uses: 0 means the machine's cores (the default).
 static THREADS: AtomicUsize = AtomicUsize::new(0);
@@ -37,6 +42,73 @@ pub fn threads() -> usize {
 pub trait Coalesce {
     /// True if `self` may be dropped when `next` follows it directly.
     fn replaced_by(&self, next: &Self) -> bool;
+}
+
+/// The tasks running now, on the worker threads of every [`ordered_map`] (nested ones too): at
+/// most [`threads`] of them compute at once, however deep the maps nest (a scenario on one
+/// worker, its replays on others), so the cores are not oversubscribed.
+static RUNNING: Mutex<usize> = Mutex::new(0);
+static TURN_FREED: Condvar = Condvar::new();
+
+thread_local! {
+    /// Whether this thread holds one of the [`RUNNING`] turns.
+    static HOLDS_TURN: Cell<bool> = const { Cell::new(false) };
+}
+
+/// Takes one of the [`RUNNING`] turns for this thread, waiting for one to be free.
+fn take_turn() {
+    let mut running = RUNNING.lock().unwrap_or_else(|e| e.into_inner());
+    while *running >= threads() {
+        running = TURN_FREED.wait(running).unwrap_or_else(|e| e.into_inner());
+    }
+    *running += 1;
+    HOLDS_TURN.with(|h| h.set(true));
+}
+
+/// Gives this thread's turn back.
+fn give_turn() {
+    HOLDS_TURN.with(|h| h.set(false));
+    let mut running = RUNNING.lock().unwrap_or_else(|e| e.into_inner());
+    *running -= 1;
+    TURN_FREED.notify_one();
+}
+
+/// A worker's turn to run a task: taken when made, given back when dropped.
+struct Turn;
+
+impl Turn {
+    fn take() -> Turn {
+        take_turn();
+        Turn
+    }
+}
+
+impl Drop for Turn {
+    fn drop(&mut self) {
+        give_turn();
+    }
+}
+
+/// A worker waiting for the map it called: its turn given back while it waits (if it holds
+/// one), taken again when dropped.
+struct Lend(bool);
+
+impl Lend {
+    fn turn() -> Lend {
+        let holds = HOLDS_TURN.with(|h| h.get());
+        if holds {
+            give_turn();
+        }
+        Lend(holds)
+    }
+}
+
+impl Drop for Lend {
+    fn drop(&mut self) {
+        if self.0 {
+            take_turn();
+        }
+    }
 }
 
 /// Sets its flag when dropped during a panic.
@@ -98,6 +170,8 @@ where
             .collect();
     }
     let next = AtomicUsize::new(0);
+    // While its workers run, a calling thread that is itself a worker gives its turn back.
+    let _turn_lent = Lend::turn();
     // Set when the calling thread unwinds (its sink panicked, e.g. Python's Ctrl-C): the workers
     // then stop at their next event instead of running every remaining task.
     let stop = AtomicBool::new(false);
@@ -110,6 +184,7 @@ where
             s.spawn(move || loop {
                 let i = next.fetch_add(1, Ordering::Relaxed);
                 let Some(item) = items.get(i) else { break };
+                let _turn = Turn::take();
                 if stop.load(Ordering::Relaxed) {
                     break;
                 }
@@ -163,4 +238,57 @@ where
         .into_iter()
         .map(|r| r.expect("every task ran (a panicking task panics the scope first)"))
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::time::Duration;
+
+    struct Tick;
+
+    impl Coalesce for Tick {
+        fn replaced_by(&self, _: &Tick) -> bool {
+            true
+        }
+    }
+
+    /// A scenario's replays inside a suite's scenarios: maps nested two deep on two threads
+    /// each would compute four tasks at once on two cores; the turns keep it to two, and the
+    /// results stay in order.
+    #[test]
+    fn nested_maps_compute_at_most_threads_tasks_at_once() {
+        set_threads(2);
+        let running = AtomicUsize::new(0);
+        let peak = AtomicUsize::new(0);
+        let outer: Vec<usize> = (0..4).collect();
+        let results = ordered_map(
+            &outer,
+            |i, _, _: &mut dyn FnMut(Tick)| {
+                let inner: Vec<usize> = (0..3).collect();
+                ordered_map(
+                    &inner,
+                    |j, _, emit: &mut dyn FnMut(Tick)| {
+                        let now = running.fetch_add(1, Ordering::SeqCst) + 1;
+                        peak.fetch_max(now, Ordering::SeqCst);
+                        std::thread::sleep(Duration::from_millis(20));
+                        emit(Tick);
+                        running.fetch_sub(1, Ordering::SeqCst);
+                        10 * i + j
+                    },
+                    &mut |_| {},
+                )
+            },
+            &mut |_| {},
+        );
+        let expected: Vec<Vec<usize>> = (0..4)
+            .map(|i| (0..3).map(|j| 10 * i + j).collect())
+            .collect();
+        assert_eq!(results, expected);
+        let peak = peak.load(Ordering::SeqCst);
+        assert!(
+            (1..=2).contains(&peak),
+            "{peak} tasks computed at once on 2 threads"
+        );
+    }
 }

@@ -11,7 +11,8 @@ use crate::report::{write_index, write_scenario_pages, ReportError, ScenarioRun,
 use crate::validate::baseline::{Baseline, BaselineError, Change, BASELINE_FILE};
 use crate::validate::report::write_report;
 use crate::validate::run::{
-    check_inputs, run_scenario, PlanCache, ScenarioOutcome, ScenarioProgress, ValidateError,
+    check_inputs, run_scenario, OwnedProgress, PlanCache, ScenarioOutcome, ScenarioProgress,
+    ValidateError,
 };
 use crate::validate::scenario::{check_unique_names, Expect, Scenario, ScenarioError};
 use std::path::{Path, PathBuf};
@@ -154,20 +155,16 @@ pub enum SuiteError {
     InputInsideOutput { output: PathBuf, input: PathBuf },
 }
 
-/// Where a suite run's events go. Every method does nothing by default; `()` is the silent
-/// sink.
+/// Where a suite run's events go, on the thread that called [`run_all`], in the order a run
+/// of one scenario after the other gives them (however many run at once). Every method does
+/// nothing by default; `()` is the silent sink.
 pub trait SuiteSink {
     /// A remark before the work (the scenarios a baseline does not hold).
     fn note(&mut self, _text: &str) {}
     /// A scenario begins.
     fn scenario_start(&mut self, _scenario: &Scenario) {}
-    /// The progress sink of the scenario that runs now.
-    fn scenario_progress<'a>(
-        &'a mut self,
-        _name: &'a str,
-    ) -> Box<dyn FnMut(ScenarioProgress) + 'a> {
-        Box::new(|_| {})
-    }
+    /// One progress event of the scenario `name` (the one begun last).
+    fn scenario_event(&mut self, _name: &str, _event: ScenarioProgress) {}
     /// A scenario has finished: judged (its report, if reports are written, in the directory
     /// of [`ScenarioResult::Ran`], put in place once every scenario has run) or failed.
     fn scenario_end(&mut self, _result: &ScenarioResult) {}
@@ -208,43 +205,38 @@ pub fn run_loaded(
         Some(output) => Some(report_dirs(&loaded, output, options.force)?),
         None => None,
     };
-    let mut plans = PlanCache::default();
+    // The scenarios run on the worker threads (each one's replays too); the sink sees them
+    // one after the other, each one's events between its start and its end.
+    let plans = PlanCache::default();
+    let sink = std::cell::RefCell::new(sink);
+    let runs = crate::parallel::ordered_map_with_done(
+        &loaded,
+        |k, scn, emit: &mut dyn FnMut(SuiteEvent)| {
+            emit(SuiteEvent::Start(k));
+            let out = dirs.as_ref().map(|d| &d[k]);
+            let run = run_scenario(scn, &plans, &mut |e| {
+                emit(SuiteEvent::Progress(k, OwnedProgress::of(e)))
+            });
+            scenario_result(scn, run, out)
+        },
+        &mut |e| match e {
+            SuiteEvent::Start(k) => sink.borrow_mut().scenario_start(&loaded[k]),
+            SuiteEvent::Progress(k, e) => sink
+                .borrow_mut()
+                .scenario_event(&loaded[k].spec.name, e.as_progress()),
+        },
+        &mut |_, run| {
+            if let Ok((result, _)) = run {
+                sink.borrow_mut().scenario_end(result);
+            }
+        },
+    );
     let mut results = Vec::with_capacity(loaded.len());
     let mut files = Vec::with_capacity(loaded.len());
-    for (k, scn) in loaded.iter().enumerate() {
-        sink.scenario_start(scn);
-        let out = dirs.as_ref().map(|d| &d[k]);
-        let run = run_scenario(scn, &mut plans, &mut sink.scenario_progress(&scn.spec.name));
-        let result = match run {
-            Ok(outcome) => {
-                if let Some(out) = out {
-                    files.push(write_report(out.path(), &outcome)?);
-                }
-                ScenarioResult::Ran {
-                    outcome: Box::new(outcome),
-                    report: out.map(|o| o.target().to_path_buf()),
-                }
-            }
-            Err(error) if error.is_scenario_failure() => {
-                if let Some(out) = out {
-                    let text = format!(
-                        "# Scenario `{}`: FAIL\n\nThe scenario could not run: {error}\n",
-                        scn.spec.name
-                    );
-                    crate::io::write_atomic(&out.path().join("summary.md"), text.as_bytes())?;
-                    files.push(Vec::new());
-                }
-                ScenarioResult::Failed {
-                    name: scn.spec.name.clone(),
-                    expect: scn.spec.expect,
-                    as_expected: scn.spec.as_expected(false, &[]),
-                    error,
-                }
-            }
-            Err(e) => return Err(e.into()),
-        };
-        sink.scenario_end(&result);
+    for run in runs {
+        let (result, written) = run?;
         results.push(result);
+        files.push(written);
     }
     let outcomes: Vec<&ScenarioOutcome> = results
         .iter()
@@ -269,6 +261,61 @@ pub fn run_loaded(
         changes,
         not_in_baseline,
     })
+}
+
+/// A suite's progress event: scenario `k` begins, or one of its events.
+enum SuiteEvent {
+    Start(usize),
+    Progress(usize, OwnedProgress),
+}
+
+impl crate::parallel::Coalesce for SuiteEvent {
+    fn replaced_by(&self, next: &SuiteEvent) -> bool {
+        match (self, next) {
+            (SuiteEvent::Progress(i, a), SuiteEvent::Progress(j, b)) => i == j && a.replaced_by(b),
+            _ => false,
+        }
+    }
+}
+
+/// One scenario's run as the suite keeps it: judged (its report written into `out`, with the
+/// files written), or failed (a page saying why); an error that is not the scenario's failure
+/// stops the suite.
+fn scenario_result(
+    scn: &Scenario,
+    run: Result<ScenarioOutcome, ValidateError>,
+    out: Option<&OutputDir>,
+) -> Result<(ScenarioResult, Vec<PathBuf>), SuiteError> {
+    match run {
+        Ok(outcome) => {
+            let files = match out {
+                Some(out) => write_report(out.path(), &outcome)?,
+                None => Vec::new(),
+            };
+            let result = ScenarioResult::Ran {
+                outcome: Box::new(outcome),
+                report: out.map(|o| o.target().to_path_buf()),
+            };
+            Ok((result, files))
+        }
+        Err(error) if error.is_scenario_failure() => {
+            if let Some(out) = out {
+                let text = format!(
+                    "# Scenario `{}`: FAIL\n\nThe scenario could not run: {error}\n",
+                    scn.spec.name
+                );
+                crate::io::write_atomic(&out.path().join("summary.md"), text.as_bytes())?;
+            }
+            let result = ScenarioResult::Failed {
+                name: scn.spec.name.clone(),
+                expect: scn.spec.expect,
+                as_expected: scn.spec.as_expected(false, &[]),
+                error,
+            };
+            Ok((result, Vec::new()))
+        }
+        Err(e) => Err(e.into()),
+    }
 }
 
 /// Every scenario's report directory begun (checked) under `output`, before any work: the

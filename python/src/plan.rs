@@ -659,11 +659,8 @@ pub fn validate<'py>(
             let name = scn.spec.name.clone();
             callback(self.0, |_py| Ok((name,)));
         }
-        fn scenario_progress<'a>(
-            &'a mut self,
-            _: &'a str,
-        ) -> Box<dyn FnMut(ScenarioProgress) + 'a> {
-            Box::new(|_| callback(None, |_py| Ok(())))
+        fn scenario_event(&mut self, _: &str, _: ScenarioProgress) {
+            callback(None, |_py| Ok(()));
         }
     }
     let loaded = Scenario::load_all(&paths).map_err(|e| input_err(chain(&e)))?;

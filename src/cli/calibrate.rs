@@ -66,7 +66,7 @@ pub fn calibrate(
         }
         jobs.push((scn, path));
     }
-    let mut plans = PlanCache::default();
+    let plans = PlanCache::default();
     let mut progress = Progress::new(quiet);
     let mut stale = Vec::new();
     let options = RunOptions {
@@ -81,7 +81,7 @@ pub fn calibrate(
         ));
         let outcome = run_scenario_with(
             scn,
-            &mut plans,
+            &plans,
             options,
             &mut progress.scenario(&scn.spec.name),
         )?;

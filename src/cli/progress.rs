@@ -24,12 +24,16 @@ pub struct Progress {
     bar: Option<ProgressBar>,
     /// The stage on the bar (or, in line mode, the one to report when it ends).
     stage: Option<Stage>,
+    /// The time step of the scenario replay on the bar (its steps are counted in it).
+    replay_dt: f64,
 }
 
 /// What the current stage is doing, for its closing line.
 struct Stage {
     label: String,
     started: Instant,
+    /// The stage's own duration, when the work reported it (s): a stage shown after it ran.
+    seconds: Option<f64>,
     /// Last iteration seen (plans) or half steps done (replays).
     last_iteration: Option<IterationLog>,
     /// SQP iterations of the solves before the current one (a plan's dense-check refinement
@@ -51,6 +55,7 @@ impl Stage {
         Stage {
             label: label.to_string(),
             started: Instant::now(),
+            seconds: None,
             last_iteration: None,
             earlier_iterations: 0,
             first_solve_iterations: None,
@@ -96,6 +101,7 @@ impl Progress {
             mode,
             bar: None,
             stage: None,
+            replay_dt: 1e-3,
         }
     }
 
@@ -122,7 +128,7 @@ impl Progress {
             bar.finish_and_clear();
         }
         if let Some(st) = self.stage.take() {
-            let secs = st.started.elapsed().as_secs_f64();
+            let secs = st.seconds.unwrap_or_else(|| st.started.elapsed().as_secs_f64());
             let text = match (&st.last_iteration, st.steps_per_half) {
                 (Some(l), _) => {
                     // All solves counted, as gait.json's `solver.iterations`.
@@ -258,8 +264,12 @@ impl Progress {
 
     /// The events of a scenario run (for `validate::run::run_scenario`), under `name`.
     pub fn scenario<'a>(&'a mut self, name: &'a str) -> impl FnMut(ScenarioProgress) + 'a {
-        let mut dt = 1e-3;
-        move |e| match e {
+        move |e| self.scenario_event(name, e)
+    }
+
+    /// One event of scenario `name`'s run.
+    pub fn scenario_event(&mut self, name: &str, e: ScenarioProgress) {
+        match e {
             ScenarioProgress::Planning { robot, ts, speed } => self.plan_start(
                 &format!(
                     "  planning the {robot} gait (T_s = {ts} s{})",
@@ -277,16 +287,24 @@ impl Progress {
                 what,
                 half_steps,
                 ts,
-                dt: d,
+                dt,
             } => {
-                dt = d;
-                self.replay_start(&format!("  {name}: {what} at dt {d} s"), half_steps, ts, d)
+                self.replay_dt = dt;
+                self.replay_start(&format!("  {name}: {what} at dt {dt} s"), half_steps, ts, dt)
             }
-            ScenarioProgress::Step { half_step, t_half } => self.step(half_step, t_half, dt),
+            ScenarioProgress::Step { half_step, t_half } => {
+                self.step(half_step, t_half, self.replay_dt)
+            }
             ScenarioProgress::ReplayDone {
                 half_steps_completed,
                 fell,
-            } => self.replay_end(half_steps_completed, fell),
+                seconds,
+            } => {
+                if let Some(st) = &mut self.stage {
+                    st.seconds = Some(seconds);
+                }
+                self.replay_end(half_steps_completed, fell)
+            }
             ScenarioProgress::Drops { done, states, dt } => {
                 if done == 0 {
                     let label = format!("  {name}: drop test, {states} states at dt {dt} s");

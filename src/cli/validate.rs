@@ -78,8 +78,8 @@ impl SuiteSink for Printer {
         ));
     }
 
-    fn scenario_progress<'a>(&'a mut self, name: &'a str) -> Box<dyn FnMut(ScenarioProgress) + 'a> {
-        Box::new(self.progress.scenario(name))
+    fn scenario_event(&mut self, name: &str, event: ScenarioProgress) {
+        self.progress.scenario_event(name, event);
     }
 
     fn scenario_end(&mut self, result: &ScenarioResult) {
@@ -269,7 +269,7 @@ pub fn main_job(quiet: bool) -> Result<ExitCode> {
             "scenarios/calibration/nominal.toml",
         )?);
     }
-    let mut plans = PlanCache::default();
+    let plans = PlanCache::default();
     plans.insert(
         &r,
         PlanSpec {
@@ -281,7 +281,7 @@ pub fn main_job(quiet: bool) -> Result<ExitCode> {
         PlannedGait::from_plan(&r, &plan),
     );
     progress.line(&format!("validating in rapier: scenario {}", scn.spec.name));
-    let outcome = run_scenario(&scn, &mut plans, &mut progress.scenario(&scn.spec.name))?;
+    let outcome = run_scenario(&scn, &plans, &mut progress.scenario(&scn.spec.name))?;
     progress.finish();
     let dir = root.join(&outcome.name);
     let scn_dir = out.path().join(&outcome.name);

@@ -334,10 +334,12 @@ pub enum ScenarioProgress<'a> {
     },
     /// One simulated step of that replay: the half step (0-based) and the time within it.
     Step { half_step: usize, t_half: f64 },
-    /// That replay ended.
+    /// That replay ended, after `seconds` of wall-clock time (its own: a replay whose events
+    /// were held while earlier ones ran is timed where it ran).
     ReplayDone {
         half_steps_completed: usize,
         fell: bool,
+        seconds: f64,
     },
     /// Drop test: `done` of its `states` dropped, at time step `dt`.
     Drops { done: usize, states: usize, dt: f64 },
@@ -369,6 +371,7 @@ pub enum OwnedProgress {
     ReplayDone {
         half_steps_completed: usize,
         fell: bool,
+        seconds: f64,
     },
     Drops {
         done: usize,
@@ -407,9 +410,11 @@ impl OwnedProgress {
             ScenarioProgress::ReplayDone {
                 half_steps_completed,
                 fell,
+                seconds,
             } => OwnedProgress::ReplayDone {
                 half_steps_completed,
                 fell,
+                seconds,
             },
             ScenarioProgress::Drops { done, states, dt } => {
                 OwnedProgress::Drops { done, states, dt }
@@ -446,9 +451,11 @@ impl OwnedProgress {
             &OwnedProgress::ReplayDone {
                 half_steps_completed,
                 fell,
+                seconds,
             } => ScenarioProgress::ReplayDone {
                 half_steps_completed,
                 fell,
+                seconds,
             },
             &OwnedProgress::Drops { done, states, dt } => {
                 ScenarioProgress::Drops { done, states, dt }
@@ -506,7 +513,7 @@ impl Default for RunOptions {
 /// for. `plans` caches planned gaits across scenarios.
 pub fn run_scenario(
     scn: &Scenario,
-    plans: &mut PlanCache,
+    plans: &PlanCache,
     progress: &mut dyn FnMut(ScenarioProgress),
 ) -> Result<ScenarioOutcome, ValidateError> {
     run_scenario_with(scn, plans, RunOptions::default(), progress)
@@ -539,7 +546,7 @@ fn tolerances_of(
 /// [`run_scenario`] with a choice of what runs besides the replay.
 pub fn run_scenario_with(
     scn: &Scenario,
-    plans: &mut PlanCache,
+    plans: &PlanCache,
     options: RunOptions,
     progress: &mut dyn FnMut(ScenarioProgress),
 ) -> Result<ScenarioOutcome, ValidateError> {
@@ -717,7 +724,7 @@ impl Setup {
 
     fn new(
         scn: &Scenario,
-        plans: &mut PlanCache,
+        plans: &PlanCache,
         progress: &mut dyn FnMut(ScenarioProgress),
     ) -> Result<Setup, ValidateError> {
         let file = scn.path.display().to_string();
@@ -827,6 +834,7 @@ fn replay_with_progress(
     // progress thread instead of one per step (at dt 0.1 ms, 58 times fewer wake-ups).
     let ts = reference.ts();
     let mut shown = None;
+    let started = std::time::Instant::now();
     let result = replay_and_compare(sim_robot, model, reference, settings, &mut |k, t| {
         let mark = (k, (t / ts * PROGRESS_MARKS) as u64);
         if shown != Some(mark) {
@@ -841,6 +849,7 @@ fn replay_with_progress(
         progress(ScenarioProgress::ReplayDone {
             half_steps_completed: v.replay.half_steps_completed,
             fell: v.replay.fell,
+            seconds: started.elapsed().as_secs_f64(),
         });
     }
     result
@@ -858,7 +867,7 @@ pub fn scenario_robot(scn: &Scenario) -> Result<Robot, ValidateError> {
 fn scenario_gait(
     scn: &Scenario,
     robot: &Robot,
-    plans: &mut PlanCache,
+    plans: &PlanCache,
     progress: &mut dyn FnMut(ScenarioProgress),
 ) -> Result<PlannedGait, ValidateError> {
     let file = scn.path.display().to_string();

@@ -1,6 +1,7 @@
 //! Plans reused across the scenarios of one run, and what a scenario asks the planner for.
 
 use super::*;
+use std::sync::{Arc, Mutex};
 
 /// What a scenario's `[gait]` asks to plan (beside the robot).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -13,23 +14,26 @@ pub struct PlanSpec {
 }
 
 /// Plans are reused across the scenarios of one run (keyed by robot, T_s, speed, swing
-/// clearance and constraint set).
+/// clearance and constraint set). Shared by scenarios running on several threads: the first
+/// to ask for a plan plans it, the others asking for the same one wait for it (a plan that
+/// fails is not kept: the next scenario asking tries again and reports its own failure).
 #[derive(Default)]
 pub struct PlanCache {
-    plans: BTreeMap<String, PlannedGait>,
+    plans: Mutex<BTreeMap<String, Arc<Mutex<Option<PlannedGait>>>>>,
 }
 
 impl PlanCache {
     pub(super) fn get(
-        &mut self,
+        &self,
         robot: &Robot,
         spec: PlanSpec,
         file: &str,
         progress: &mut dyn FnMut(ScenarioProgress),
     ) -> Result<PlannedGait, ValidateError> {
         let PlanSpec { ts, speed, .. } = spec;
-        let key = Self::key(robot, &spec);
-        if let Some(p) = self.plans.get(&key) {
+        let slot = self.slot(Self::key(robot, &spec));
+        let mut slot = slot.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(p) = &*slot {
             return Ok(p.clone());
         }
         progress(ScenarioProgress::Planning {
@@ -57,7 +61,7 @@ impl PlanCache {
             });
         }
         let planned = PlannedGait::from_plan(robot, &plan);
-        self.plans.insert(key, planned.clone());
+        *slot = Some(planned.clone());
         Ok(planned)
     }
 
@@ -74,8 +78,15 @@ impl PlanCache {
     }
 
     /// Seeds the cache with an already planned gait (the main job plans once, with progress).
-    pub fn insert(&mut self, robot: &Robot, spec: PlanSpec, planned: PlannedGait) {
-        self.plans.insert(Self::key(robot, &spec), planned);
+    pub fn insert(&self, robot: &Robot, spec: PlanSpec, planned: PlannedGait) {
+        let slot = self.slot(Self::key(robot, &spec));
+        *slot.lock().unwrap_or_else(|e| e.into_inner()) = Some(planned);
+    }
+
+    /// The slot of plan `key`, made empty if new.
+    fn slot(&self, key: String) -> Arc<Mutex<Option<PlannedGait>>> {
+        let mut plans = self.plans.lock().unwrap_or_else(|e| e.into_inner());
+        plans.entry(key).or_default().clone()
     }
 }
 
