@@ -304,6 +304,85 @@ impl RobotShapes {
     }
 }
 
+/// The nearest pair between two legs along a motion, step after step: each pair's last exact
+/// distance, less how far its links may have moved since, is a lower bound carried forward, so
+/// a pair that was far is not measured again until it may have come near. A link's points move
+/// by at most |Δp| + ‖ΔR‖_F·ρ between two poses, ρ the farthest of its shape's points from its
+/// origin (its bounding sphere's), and a distance between two shapes changes by at most the
+/// sum of their points' moves. The nearest pair is exact whenever it is at or below the
+/// caller's threshold; above it the step is reported as out of reach.
+#[derive(Debug, Clone)]
+pub struct LegsAlongMotion {
+    a: [usize; 6],
+    b: [usize; 6],
+    /// Each pair's last measured distance less the moves since (a lower bound, m).
+    bound: [[f64; 6]; 6],
+    prev: Option<[Frame<f64>; NL]>,
+    reach: [f64; NL],
+}
+
+impl LegsAlongMotion {
+    /// Pairs of `a`'s links with `b`'s, nothing measured yet.
+    pub fn new(shapes: &RobotShapes, a: [usize; 6], b: [usize; 6]) -> Self {
+        LegsAlongMotion {
+            a,
+            b,
+            bound: [[f64::NEG_INFINITY; 6]; 6],
+            prev: None,
+            reach: shapes.links.map(|g| g.bound_centre.norm() + g.bound_radius),
+        }
+    }
+
+    /// [`RobotShapes::nearest_between`] at `frames`, the next pose of the motion, when it is at
+    /// or below `threshold` (the same pair and distance); `None` when every pair is provably
+    /// above it.
+    pub fn nearest(
+        &mut self,
+        shapes: &RobotShapes,
+        frames: &[Frame<f64>; NL],
+        threshold: f64,
+    ) -> Option<Nearest> {
+        if let Some(prev) = &self.prev {
+            let moved: [f64; NL] = std::array::from_fn(|k| {
+                (frames[k].pos - prev[k].pos).norm()
+                    + (frames[k].rot - prev[k].rot).norm() * self.reach[k]
+            });
+            for (i, &la) in self.a.iter().enumerate() {
+                for (j, &lb) in self.b.iter().enumerate() {
+                    self.bound[i][j] -= moved[la] + moved[lb];
+                }
+            }
+        }
+        self.prev = Some(*frames);
+        let mut best = Nearest {
+            distance: f64::INFINITY,
+            link1: self.a[0],
+            link2: Some(self.b[0]),
+        };
+        for (i, &la) in self.a.iter().enumerate() {
+            for (j, &lb) in self.b.iter().enumerate() {
+                // Skipped pairs lie above min(best, threshold) by CULL_MARGIN: the nearest pair,
+                // if at or below the threshold, is the one nearest_between finds.
+                let cut = best.distance.min(threshold);
+                if self.bound[i][j] - CULL_MARGIN > cut {
+                    continue;
+                }
+                if let Some(d) = shapes.link_distance(frames, la, lb, cut) {
+                    self.bound[i][j] = d;
+                    if d < best.distance {
+                        best = Nearest {
+                            distance: d,
+                            link1: la,
+                            link2: Some(lb),
+                        };
+                    }
+                }
+            }
+        }
+        (best.distance <= threshold).then_some(best)
+    }
+}
+
 /// The distance between segments p1q1 and p2q2 (Ericson, Real-Time Collision Detection §5.1.9:
 /// the closest points' parameters clamped to the segments; a segment may be a point).
 fn segment_distance(

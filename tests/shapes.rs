@@ -378,3 +378,54 @@ fn shape_of(shapes: &RobotShapes, k: usize) -> Box<dyn parry3d_f64::shape::Shape
         LinkShape::Ball(s) => Box::new(s),
     }
 }
+
+/// Along a smooth motion (every joint on its own sinusoid, the base turning and moving), the
+/// nearest pair carried forward with motion bounds is the brute-force nearest pair at every
+/// step where it is at or below the threshold (the clearance so far, as the replay's link
+/// contacts use it, or a fixed 3 cm), and out of reach exactly where the brute force is above.
+#[test]
+fn nearest_legs_along_a_motion_are_the_brute_force_minimum() {
+    use gaitlab::shapes::LegsAlongMotion;
+    let r = Robot::spejbl();
+    let shapes = RobotShapes::of(&r);
+    let mut rng = gaitlab::seeded::SplitMix64(11);
+    let amp: [f64; NJ] = std::array::from_fn(|_| rng.uniform(0.2, 1.2));
+    let freq: [f64; NJ] = std::array::from_fn(|_| rng.uniform(0.5, 3.0));
+    let phase: [f64; NJ] = std::array::from_fn(|_| rng.uniform(0.0, 6.3));
+    let mut running = LegsAlongMotion::new(&shapes, LEFT_LEG, RIGHT_LEG);
+    let mut fixed = LegsAlongMotion::new(&shapes, LEFT_LEG, RIGHT_LEG);
+    let mut min_so_far = f64::INFINITY;
+    let (mut reached, mut out_of_reach) = (0, 0);
+    for step in 0..3000 {
+        let t = step as f64 * 1e-3;
+        let q: [f64; NJ] = std::array::from_fn(|j| {
+            amp[j] * (std::f64::consts::TAU * freq[j] * t + phase[j]).sin()
+        });
+        let base = Frame {
+            rot: *nalgebra::Rotation3::from_euler_angles(0.3 * t, -0.2 * t, 0.5 * t).matrix(),
+            pos: Vector3::new(0.1 * t, -0.05 * t, 0.02 * t),
+        };
+        let frames = placed_frames(&r, &q, &base);
+        let brute = shapes.nearest_between(&frames, &LEFT_LEG, &RIGHT_LEG);
+        let threshold = min_so_far.max(0.0);
+        let expect = (brute.distance <= threshold).then_some(brute);
+        assert_eq!(
+            running.nearest(&shapes, &frames, threshold),
+            expect,
+            "step {step}"
+        );
+        let expect = (brute.distance <= 0.03).then_some(brute);
+        let got = fixed.nearest(&shapes, &frames, 0.03);
+        assert_eq!(got, expect, "step {step}, fixed threshold");
+        if got.is_some() {
+            reached += 1;
+        } else {
+            out_of_reach += 1;
+        }
+        min_so_far = min_so_far.min(brute.distance);
+    }
+    assert!(
+        reached > 0 && out_of_reach > 0,
+        "{reached} steps within 3 cm, {out_of_reach} beyond"
+    );
+}

@@ -271,7 +271,9 @@ const NON_FEET: [usize; NL - 2] = [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11];
 /// (the multibody's links are placed by its coordinates, so forward kinematics from the right
 /// sole gives every link's pose).
 pub fn link_contacts(robot: &Robot, records: &[StepRecord]) -> LinkContacts {
-    use crate::shapes::{placed_frames, RobotShapes, LEFT_LEG, RIGHT_LEG};
+    use crate::shapes::{
+        placed_frames, LegsAlongMotion, Nearest, RobotShapes, LEFT_LEG, RIGHT_LEG,
+    };
     let shapes = RobotShapes::of(robot);
     let up = super::frame::WorldFrame::new(robot.gravity).up();
     let name = |k: Option<usize>| k.map_or("ground".to_string(), |k| robot.links[k].name.clone());
@@ -280,9 +282,18 @@ pub fn link_contacts(robot: &Robot, records: &[StepRecord]) -> LinkContacts {
         first: None,
         min_clearance: f64::INFINITY,
     };
+    let mut between_legs = LegsAlongMotion::new(&shapes, LEFT_LEG, RIGHT_LEG);
     for rec in records {
         let frames = placed_frames(robot, &rec.q, &rec.soles[RIGHT]);
-        let legs = shapes.nearest_between(&frames, &LEFT_LEG, &RIGHT_LEG);
+        // Between the legs only a pair at or below both the clearance so far and zero can
+        // change the result: farther steps are skipped.
+        let legs = between_legs
+            .nearest(&shapes, &frames, out.min_clearance.max(0.0))
+            .unwrap_or(Nearest {
+                distance: f64::INFINITY,
+                link1: LEFT_LEG[0],
+                link2: Some(RIGHT_LEG[0]),
+            });
         let swing: &[usize] = match rec.stance {
             Side::Right => &LEFT_LEG[..5],
             Side::Left => &RIGHT_LEG[1..],
