@@ -11,8 +11,7 @@ use crate::report::{write_index, write_scenario_pages, ReportError, ScenarioRun,
 use crate::validate::baseline::{Baseline, BaselineError, Change, BASELINE_FILE};
 use crate::validate::report::write_report;
 use crate::validate::run::{
-    check_inputs, run_scenario, OwnedProgress, PlanCache, ScenarioOutcome, ScenarioProgress,
-    ValidateError,
+    check_inputs, run_scenario, PlanCache, ScenarioOutcome, ScenarioProgress, ValidateError,
 };
 use crate::validate::scenario::{check_unique_names, Expect, Scenario, ScenarioError};
 use std::path::{Path, PathBuf};
@@ -214,16 +213,12 @@ pub fn run_loaded(
         |k, scn, emit: &mut dyn FnMut(SuiteEvent)| {
             emit(SuiteEvent::Start(k));
             let out = dirs.as_ref().map(|d| &d[k]);
-            let run = run_scenario(scn, &plans, &mut |e| {
-                emit(SuiteEvent::Progress(k, OwnedProgress::of(e)))
-            });
+            let run = run_scenario(scn, &plans, &mut |e| emit(SuiteEvent::Progress(k, e)));
             scenario_result(scn, run, out)
         },
         &mut |e| match e {
             SuiteEvent::Start(k) => sink.borrow_mut().scenario_start(&loaded[k]),
-            SuiteEvent::Progress(k, e) => sink
-                .borrow_mut()
-                .scenario_event(&loaded[k].spec.name, e.as_progress()),
+            SuiteEvent::Progress(k, e) => sink.borrow_mut().scenario_event(&loaded[k].spec.name, e),
         },
         &mut |_, run| {
             if let Ok((result, _)) = run {
@@ -266,7 +261,7 @@ pub fn run_loaded(
 /// A suite's progress event: scenario `k` begins, or one of its events.
 enum SuiteEvent {
     Start(usize),
-    Progress(usize, OwnedProgress),
+    Progress(usize, ScenarioProgress),
 }
 
 impl crate::parallel::Coalesce for SuiteEvent {

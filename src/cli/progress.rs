@@ -128,7 +128,9 @@ impl Progress {
             bar.finish_and_clear();
         }
         if let Some(st) = self.stage.take() {
-            let secs = st.seconds.unwrap_or_else(|| st.started.elapsed().as_secs_f64());
+            let secs = st
+                .seconds
+                .unwrap_or_else(|| st.started.elapsed().as_secs_f64());
             let text = match (&st.last_iteration, st.steps_per_half) {
                 (Some(l), _) => {
                     // All solves counted, as gait.json's `solver.iterations`.
@@ -281,7 +283,7 @@ impl Progress {
                 if let Some(bar) = &self.bar {
                     bar.set_length(limit as u64);
                 }
-                self.iteration(log)
+                self.iteration(&log)
             }
             ScenarioProgress::Replay {
                 what,
@@ -290,7 +292,12 @@ impl Progress {
                 dt,
             } => {
                 self.replay_dt = dt;
-                self.replay_start(&format!("  {name}: {what} at dt {dt} s"), half_steps, ts, dt)
+                self.replay_start(
+                    &format!("  {name}: {what} at dt {dt} s"),
+                    half_steps,
+                    ts,
+                    dt,
+                )
             }
             ScenarioProgress::Step { half_step, t_half } => {
                 self.step(half_step, t_half, self.replay_dt)

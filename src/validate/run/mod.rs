@@ -313,21 +313,25 @@ pub fn check_inputs(scn: &Scenario) -> Result<(), ValidateError> {
 }
 
 /// What [`run_scenario`] reports while it works; the caller renders it (the library prints
-/// nothing).
-#[derive(Debug, Clone, Copy)]
-pub enum ScenarioProgress<'a> {
+/// nothing). Owned, so that it can cross threads and be held until the events before it are
+/// shown.
+#[derive(Debug, Clone)]
+pub enum ScenarioProgress {
     /// A gait is being planned (it was not in the cache).
     Planning {
-        robot: &'a str,
+        robot: String,
         ts: f64,
         speed: Option<f64>,
     },
     /// One SQP iteration of that plan, against the iteration limit.
-    Iteration { log: &'a IterationLog, limit: usize },
+    Iteration {
+        log: Box<IterationLog>,
+        limit: usize,
+    },
     /// A replay starts: what it is for (`scenario run`, `convergence study`, `detection, mass
     /// ×1.05`, `the run without the push`), its half steps of duration `ts`, at time step `dt`.
     Replay {
-        what: &'a str,
+        what: String,
         half_steps: usize,
         ts: f64,
         dt: f64,
@@ -345,131 +349,12 @@ pub enum ScenarioProgress<'a> {
     Drops { done: usize, states: usize, dt: f64 },
 }
 
-/// A [`ScenarioProgress`] event, owned: to cross threads, or to be held until the events before
-/// it have been shown.
-#[derive(Debug, Clone)]
-pub enum OwnedProgress {
-    Planning {
-        robot: String,
-        ts: f64,
-        speed: Option<f64>,
-    },
-    Iteration {
-        log: Box<IterationLog>,
-        limit: usize,
-    },
-    Replay {
-        what: String,
-        half_steps: usize,
-        ts: f64,
-        dt: f64,
-    },
-    Step {
-        half_step: usize,
-        t_half: f64,
-    },
-    ReplayDone {
-        half_steps_completed: usize,
-        fell: bool,
-        seconds: f64,
-    },
-    Drops {
-        done: usize,
-        states: usize,
-        dt: f64,
-    },
-}
-
-impl OwnedProgress {
-    /// The event, owned.
-    pub fn of(e: ScenarioProgress) -> OwnedProgress {
-        match e {
-            ScenarioProgress::Planning { robot, ts, speed } => OwnedProgress::Planning {
-                robot: robot.to_string(),
-                ts,
-                speed,
-            },
-            ScenarioProgress::Iteration { log, limit } => OwnedProgress::Iteration {
-                log: Box::new(log.clone()),
-                limit,
-            },
-            ScenarioProgress::Replay {
-                what,
-                half_steps,
-                ts,
-                dt,
-            } => OwnedProgress::Replay {
-                what: what.to_string(),
-                half_steps,
-                ts,
-                dt,
-            },
-            ScenarioProgress::Step { half_step, t_half } => {
-                OwnedProgress::Step { half_step, t_half }
-            }
-            ScenarioProgress::ReplayDone {
-                half_steps_completed,
-                fell,
-                seconds,
-            } => OwnedProgress::ReplayDone {
-                half_steps_completed,
-                fell,
-                seconds,
-            },
-            ScenarioProgress::Drops { done, states, dt } => {
-                OwnedProgress::Drops { done, states, dt }
-            }
-        }
-    }
-
-    /// The event as the progress sinks take it.
-    pub fn as_progress(&self) -> ScenarioProgress<'_> {
-        match self {
-            OwnedProgress::Planning { robot, ts, speed } => ScenarioProgress::Planning {
-                robot,
-                ts: *ts,
-                speed: *speed,
-            },
-            OwnedProgress::Iteration { log, limit } => ScenarioProgress::Iteration {
-                log,
-                limit: *limit,
-            },
-            OwnedProgress::Replay {
-                what,
-                half_steps,
-                ts,
-                dt,
-            } => ScenarioProgress::Replay {
-                what,
-                half_steps: *half_steps,
-                ts: *ts,
-                dt: *dt,
-            },
-            &OwnedProgress::Step { half_step, t_half } => {
-                ScenarioProgress::Step { half_step, t_half }
-            }
-            &OwnedProgress::ReplayDone {
-                half_steps_completed,
-                fell,
-                seconds,
-            } => ScenarioProgress::ReplayDone {
-                half_steps_completed,
-                fell,
-                seconds,
-            },
-            &OwnedProgress::Drops { done, states, dt } => {
-                ScenarioProgress::Drops { done, states, dt }
-            }
-        }
-    }
-}
-
 /// A held simulated step is replaced by the next one (the bar shows only the latest).
-impl crate::parallel::Coalesce for OwnedProgress {
-    fn replaced_by(&self, next: &OwnedProgress) -> bool {
+impl crate::parallel::Coalesce for ScenarioProgress {
+    fn replaced_by(&self, next: &ScenarioProgress) -> bool {
         matches!(
             (self, next),
-            (OwnedProgress::Step { .. }, OwnedProgress::Step { .. })
+            (ScenarioProgress::Step { .. }, ScenarioProgress::Step { .. })
         )
     }
 }
@@ -824,7 +709,7 @@ fn replay_with_progress(
     progress: &mut dyn FnMut(ScenarioProgress),
 ) -> Result<Validation, crate::sim::SimError> {
     progress(ScenarioProgress::Replay {
-        what,
+        what: what.to_string(),
         half_steps: settings.half_steps,
         ts: reference.ts(),
         dt: settings.dt,

@@ -37,14 +37,17 @@ impl PlanCache {
             return Ok(p.clone());
         }
         progress(ScenarioProgress::Planning {
-            robot: &robot.name,
+            robot: robot.name.clone(),
             ts,
             speed,
         });
         let req = plan_request(robot, &spec);
         let limit = req.sqp.max_iter;
         let plan = optimize(robot, &req, &mut |log| {
-            progress(ScenarioProgress::Iteration { log, limit })
+            progress(ScenarioProgress::Iteration {
+                log: Box::new(log.clone()),
+                limit,
+            })
         })
         .map_err(|source| ValidateError::Plan {
             file: file.into(),

@@ -192,10 +192,8 @@ pub(super) fn in_parallel<T: Sync, R: Send>(
 ) -> Result<Vec<R>, ValidateError> {
     crate::parallel::ordered_map(
         items,
-        |_, item, emit: &mut dyn FnMut(OwnedProgress)| {
-            task(item, &mut |e| emit(OwnedProgress::of(e)))
-        },
-        &mut |e: OwnedProgress| progress(e.as_progress()),
+        |_, item, emit: &mut dyn FnMut(ScenarioProgress)| task(item, emit),
+        progress,
     )
     .into_iter()
     .collect()
