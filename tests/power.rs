@@ -333,26 +333,13 @@ fn spejbl_impact_map_1_3x_wrong() {
     caught_by_dynamics("impact map 1.3x", "impact_drop.toml", WRONG_MAP);
 }
 
-/// Not caught on SPEJBL (a gap, measured): its light base makes the base rows' share of the
-/// Schur complement small, so the bug moves the drop test's worst joint-jump error from 1.37 %
-/// to 1.75 % only, inside the 2x tolerance (2.8 %); the walk's impact errors stay at 0.77 of
-/// theirs. What this test holds is the signal a tighter, floor-derived tolerance can catch:
-/// the drop test's joint-jump error grows by more than 20 % over the clean run's. (On the
-/// humanoid the same bug fails every drop verdict: `humanoid_schur_…`.)
+/// SPEJBL's light base gives the base rows a small share of the Schur complement, so the bug is
+/// small: the drop test's worst joint-jump error goes from 0.65 % to 1.25 % at its dt of
+/// 0.025 ms. At 0.1 ms rapier's own error there (1.37 %) hid it (1.75 %, inside the calibrated
+/// 2.07 %); the scenario's step was refined for this.
 #[test]
-fn spejbl_schur_complement_from_the_joint_rows_moves_the_drop_error() {
-    let metric = |d: &ModelDynamics| {
-        let text = text_without_table("impact_drop.toml");
-        let scn = Scenario::parse(&text, &file("impact_drop.toml")).unwrap();
-        let gait = clean_gait("impact_drop.toml");
-        let settings = scn.sim_settings(plan_friction_ratio(&gait), &Size::of(&gait.robot));
-        let spec = scn.spec.drop.as_ref().unwrap();
-        let t = drop_test_with(d, &gait.robot, &gait, spec, &settings, &mut |_, _| {}).unwrap();
-        t.metrics().drop_velocity_jump_rel_err.unwrap()
-    };
-    let (clean, bug) = (metric(&ModelDynamics::EXACT), metric(&SCHUR));
-    eprintln!("drop joint-jump error: clean {clean}, Schur from joint rows {bug}");
-    assert!(bug > 1.2 * clean, "clean {clean}, bug {bug}");
+fn spejbl_schur_complement_from_the_joint_rows() {
+    caught_by_dynamics("Schur from joint rows", "impact_drop.toml", SCHUR);
 }
 
 #[test]
