@@ -79,12 +79,8 @@ pub fn calibrate(
             scn.spec.name,
             scn.path.display()
         ));
-        let outcome = run_scenario_with(
-            scn,
-            &plans,
-            options,
-            &mut progress.scenario(&scn.spec.name),
-        )?;
+        let outcome =
+            run_scenario_with(scn, &plans, options, &mut progress.scenario(&scn.spec.name))?;
         progress.finish();
         let file_name = scn
             .path
