@@ -4,19 +4,23 @@
 
 use super::*;
 
-/// The convergence study's replays: the scenario at each of its `convergence` time steps, and
-/// beside each one that steps finer inside the impact windows the same replay at a fixed step.
+/// The convergence study's replays at time step `dt`: the scenario's settings at `dt`, and
+/// when that steps finer inside the impact windows, the same replay at a fixed step.
+fn convergence_row_jobs(setup: &Setup, dt: f64) -> (ReplayJob, Option<ReplayJob>) {
+    let st = setup.settings.clone().with_dt(dt);
+    let fixed = st
+        .fine_impacts()
+        .then(|| ReplayJob::new(st.clone().fixed_step(), "convergence study, fixed step"));
+    (ReplayJob::new(st, "convergence study"), fixed)
+}
+
+/// Every replay of the convergence study ([`convergence_row_jobs`] at each of its time steps).
 pub(super) fn convergence_jobs(scn: &Scenario, setup: &Setup) -> Vec<ReplayJob> {
     let mut jobs = Vec::new();
     for &dt in &scn.spec.convergence {
-        let st = setup.settings.clone().with_dt(dt);
-        if st.fine_impacts() {
-            jobs.push(ReplayJob::new(
-                st.clone().fixed_step(),
-                "convergence study, fixed step",
-            ));
-        }
-        jobs.push(ReplayJob::new(st, "convergence study"));
+        let (variable, fixed) = convergence_row_jobs(setup, dt);
+        jobs.extend(fixed);
+        jobs.push(variable);
     }
     jobs
 }
@@ -36,11 +40,11 @@ pub(super) fn convergence_study(
         .convergence
         .iter()
         .map(|&dt| {
-            let st = setup.settings.clone().with_dt(dt);
-            let r = replays.get(&ReplayJob::new(st.clone(), ""));
+            let (variable, fixed) = convergence_row_jobs(setup, dt);
+            let r = replays.get(&variable);
             // The fixed-step column: the same replay without the fine impact windows.
-            let fixed_step = st.fine_impacts().then(|| {
-                let m = &replays.get(&ReplayJob::new(st.fixed_step(), "")).metrics;
+            let fixed_step = fixed.map(|job| {
+                let m = &replays.get(&job).metrics;
                 IMPACT_METRICS
                     .iter()
                     .map(|k| (k.to_string(), m.get(*k).copied().flatten()))
