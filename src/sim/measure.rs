@@ -271,9 +271,7 @@ const NON_FEET: [usize; NL - 2] = [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11];
 /// (the multibody's links are placed by its coordinates, so forward kinematics from the right
 /// sole gives every link's pose).
 pub fn link_contacts(robot: &Robot, records: &[StepRecord]) -> LinkContacts {
-    use crate::shapes::{
-        placed_frames, LegsAlongMotion, Nearest, RobotShapes, LEFT_LEG, RIGHT_LEG,
-    };
+    use crate::shapes::{placed_frames, LegsAlongMotion, RobotShapes, LEFT_LEG, RIGHT_LEG};
     let shapes = RobotShapes::of(robot);
     let up = super::frame::WorldFrame::new(robot.gravity).up();
     let name = |k: Option<usize>| k.map_or("ground".to_string(), |k| robot.links[k].name.clone());
@@ -287,13 +285,7 @@ pub fn link_contacts(robot: &Robot, records: &[StepRecord]) -> LinkContacts {
         let frames = placed_frames(robot, &rec.q, &rec.soles[RIGHT]);
         // Between the legs only a pair at or below both the clearance so far and zero can
         // change the result: farther steps are skipped.
-        let legs = between_legs
-            .nearest(&shapes, &frames, out.min_clearance.max(0.0))
-            .unwrap_or(Nearest {
-                distance: f64::INFINITY,
-                link1: LEFT_LEG[0],
-                link2: Some(RIGHT_LEG[0]),
-            });
+        let legs = between_legs.nearest(&shapes, &frames, out.min_clearance.max(0.0));
         let swing: &[usize] = match rec.stance {
             Side::Right => &LEFT_LEG[..5],
             Side::Left => &RIGHT_LEG[1..],
@@ -302,9 +294,9 @@ pub fn link_contacts(robot: &Robot, records: &[StepRecord]) -> LinkContacts {
         let ground = shapes.nearest_ground(&frames, &NON_FEET, &up);
         out.min_clearance = out
             .min_clearance
-            .min(legs.distance)
+            .min(legs.map_or(f64::INFINITY, |n| n.distance))
             .min(swing_ground.distance);
-        let touch = [legs, ground].into_iter().find(|n| n.distance <= 0.0);
+        let touch = legs.into_iter().chain([ground]).find(|n| n.distance <= 0.0);
         if let Some(n) = touch {
             out.steps += 1;
             if out.first.is_none() {
