@@ -24,8 +24,6 @@ pub struct Progress {
     bar: Option<ProgressBar>,
     /// The stage on the bar (or, in line mode, the one to report when it ends).
     stage: Option<Stage>,
-    /// The time step of the scenario replay on the bar (its steps are counted in it).
-    replay_dt: f64,
 }
 
 /// What the current stage is doing, for its closing line.
@@ -44,6 +42,8 @@ struct Stage {
     resolves: usize,
     half_steps: usize,
     steps_per_half: u64,
+    /// A replay's time step (s): its steps are counted in it.
+    dt: f64,
     /// Half steps of the replay, and the one on the bar's message.
     total_half: usize,
     shown: Option<usize>,
@@ -62,6 +62,7 @@ impl Stage {
             resolves: 0,
             half_steps: 0,
             steps_per_half,
+            dt: 0.0,
             total_half,
             shown: None,
         }
@@ -101,7 +102,6 @@ impl Progress {
             mode,
             bar: None,
             stage: None,
-            replay_dt: 1e-3,
         }
     }
 
@@ -222,17 +222,20 @@ impl Progress {
         let per = (ts / dt).round().max(1.0) as u64;
         let t = "{prefix} [{bar:28}] {msg} · {rate} · {eta} left";
         self.start_bar(half_steps as u64 * per, label, style(t, "steps", Some(dt)));
-        self.stage = Some(Stage::new(label, per, half_steps));
-        self.step(0, 0.0, dt);
+        self.stage = Some(Stage {
+            dt,
+            ..Stage::new(label, per, half_steps)
+        });
+        self.step(0, 0.0);
     }
 
     /// A simulated step: `k` is the half step, `t` the time within it.
-    pub fn step(&mut self, k: usize, t: f64, dt: f64) {
+    pub fn step(&mut self, k: usize, t: f64) {
         let (Some(st), Some(bar)) = (&mut self.stage, &self.bar) else {
             return;
         };
         let total = st.total_half as u64 * st.steps_per_half;
-        bar.set_position((k as u64 * st.steps_per_half + (t / dt).round() as u64).min(total));
+        bar.set_position((k as u64 * st.steps_per_half + (t / st.dt).round() as u64).min(total));
         if st.shown != Some(k) {
             st.shown = Some(k);
             bar.set_message(format!(
@@ -260,8 +263,8 @@ impl Progress {
     }
 
     /// Half steps of a replay (for `sim::replay`); call [`Progress::replay_start`] first.
-    pub fn half_steps(&mut self, dt: f64) -> impl FnMut(usize, f64) + '_ {
-        move |k, t| self.step(k, t, dt)
+    pub fn half_steps(&mut self) -> impl FnMut(usize, f64) + '_ {
+        move |k, t| self.step(k, t)
     }
 
     /// The events of a scenario run (for `validate::run::run_scenario`), under `name`.
@@ -290,18 +293,13 @@ impl Progress {
                 half_steps,
                 ts,
                 dt,
-            } => {
-                self.replay_dt = dt;
-                self.replay_start(
-                    &format!("  {name}: {what} at dt {dt} s"),
-                    half_steps,
-                    ts,
-                    dt,
-                )
-            }
-            ScenarioProgress::Step { half_step, t_half } => {
-                self.step(half_step, t_half, self.replay_dt)
-            }
+            } => self.replay_start(
+                &format!("  {name}: {what} at dt {dt} s"),
+                half_steps,
+                ts,
+                dt,
+            ),
+            ScenarioProgress::Step { half_step, t_half } => self.step(half_step, t_half),
             ScenarioProgress::ReplayDone {
                 half_steps_completed,
                 fell,

@@ -223,7 +223,7 @@ pub fn replay(
         &planned.robot,
         &planned,
         &settings,
-        &mut progress.half_steps(settings.dt),
+        &mut progress.half_steps(),
     )
     .with_context(|| format!("{}: simulation", gait.display()))?;
     progress.replay_end(result.replay.half_steps_completed, result.replay.fell);
