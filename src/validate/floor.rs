@@ -1,8 +1,9 @@
 //! The simulator's floor per metric: how much of a metric is the simulator's own error.
 //!
 //! Every walk scenario's run is repeated as a list of independent jobs ([`floor_jobs`], run on
-//! the worker threads with the scenario's other replays): at `dt/2` and, where cheap, `dt/4` (both the step and the impact windows'
-//! fine step refined, [`crate::sim::SimSettings::refined`]), and with rapier's contact stiffer
+//! the worker threads with the scenario's other replays): at `dt/2` and, where cheap, `dt/4`
+//! (both the step and the impact windows' fine step refined,
+//! [`crate::sim::SimSettings::refined`]), and with rapier's contact stiffer
 //! (natural frequency ×2) and more damped (damping ratio ×2) — a compliant-contact error that
 //! refining the step cannot see. From these, for each metric with a floor (the metric table's
 //! `floor`), with v₀ the scenario's value and v₁, v₂ the values at dt/2, dt/4:
