@@ -96,3 +96,61 @@ fn the_inertia_visibility_is_what_newton_euler_says_an_inertia_error_changes() {
         );
     }
 }
+
+/// The detection table's centre-of-mass shifts go along the axis the gait sees best
+/// (`com_visibility`). Checked on the one link with a closed form: the stance foot rests on the
+/// ground, so a shift δ of its centre of mass changes no joint torque and moves the reaction's
+/// CoP by exactly m₀|g|δ/F_x (the gravity moment of its own weight, eq. 4); along its x, the
+/// sole normal, parallel to gravity, it changes nothing, and that axis is never the one chosen.
+#[test]
+fn a_stance_foot_shift_moves_the_cop_by_its_weights_moment() {
+    use gaitlab::model::{Robot, NL};
+    use gaitlab::plan::reference::PlannedGait;
+    use gaitlab::plan::{optimize, PlanRequest};
+    use gaitlab::sim::Reference;
+    use gaitlab::validate::sensitivity::com_visibility;
+    let robot = Robot::spejbl();
+    let plan = optimize(&robot, &PlanRequest::default(), &mut |_| {}).unwrap();
+    let gait = PlannedGait::from_plan(&robot, &plan);
+    let n = 40;
+    let vis = com_visibility(&robot, &gait, n, Some(9.3e-4), Some(0.078));
+    assert_eq!(vis.len(), NL);
+    let foot = &vis[0];
+    let weight = robot.links[0].mass * robot.gravity.abs();
+    let mut c2 = 0.0;
+    for s in 0..n {
+        let fx = gait
+            .sample(gait.ts() * (s as f64 + 0.5) / n as f64)
+            .reaction
+            .force
+            .x;
+        assert!(
+            fx > 0.0,
+            "the stance foot carries the robot at every sample"
+        );
+        c2 += (weight * 1e-3 / fx * 1e3).powi(2);
+    }
+    let expected = (c2 / n as f64).sqrt();
+    assert_eq!(foot.torque_per_mm, [0.0; 3], "{}", foot.link);
+    assert!(
+        foot.cop_per_mm[0].abs() <= 1e-9 * expected,
+        "{:?}",
+        foot.cop_per_mm
+    );
+    for a in 1..3 {
+        assert!(
+            (foot.cop_per_mm[a] - expected).abs() <= 1e-6 * expected,
+            "axis {a}: {} mm per mm against m₀|g|/F_x = {expected}",
+            foot.cop_per_mm[a]
+        );
+    }
+    assert_ne!(foot.axis, 0, "the vertical axis was chosen");
+    // Every other link moves something along its chosen axis.
+    for v in &vis[1..] {
+        assert!(
+            v.torque_per_mm[v.axis] > 0.0 || v.cop_per_mm[v.axis] > 0.0,
+            "{}",
+            v.link
+        );
+    }
+}

@@ -37,7 +37,10 @@ fn shard_matches_the_shipped_output(name: &str, count: usize) {
     let shard = Shard { index: 1, count };
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     let r = run(&study, &points, Some(shard), threads, &|_| {}).unwrap();
-    assert!(!r.results.is_empty(), "{name}: shard 1/{count} has no points");
+    assert!(
+        !r.results.is_empty(),
+        "{name}: shard 1/{count} has no points"
+    );
     let base = without_seconds(serde_json::to_value(&r.base).unwrap());
     assert!(
         base == without_seconds(shipped["base"].clone()),
@@ -45,7 +48,11 @@ fn shard_matches_the_shipped_output(name: &str, count: usize) {
          `gaitlab study studies/{name}.toml` and re-measure the README's figures"
     );
     let shipped_points = shipped["points"].as_array().unwrap();
-    assert_eq!(shipped_points.len(), points.len(), "{name}: number of points");
+    assert_eq!(
+        shipped_points.len(),
+        points.len(),
+        "{name}: number of points"
+    );
     for p in &r.results {
         let now = without_seconds(serde_json::to_value(p).unwrap());
         let then = without_seconds(shipped_points[p.index].clone());

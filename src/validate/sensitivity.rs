@@ -7,7 +7,11 @@
 //! tried from the smallest up, and the first one that fails a tolerance (or makes the robot
 //! fall) is the link's detection threshold for that quantity. Mass and inertia errors are
 //! relative (+1 % = ×1.01, the whole inertia tensor for the inertia); a centre-of-mass error is
-//! a shift of the link's centre of mass along its frame's x axis (mm).
+//! a shift of the link's centre of mass (mm) along the axis of its frame that the gait sees
+//! best ([`com_visibility`]: the axis along which a shift moves the model's torques and
+//! reaction's CoP most, measured against the scenario's tolerances). Along a vertical axis of a
+//! link at rest a shift changes nothing (gravity is parallel to it), so a fixed axis would
+//! report such links as unseen for no other reason.
 //!
 //! Links are named in the model's labelling, in which link 0 (`right_foot` in SPEJBL's file) is
 //! the stance foot of every half step and link 12 (`left_foot`) the swing foot: the model
@@ -22,9 +26,9 @@ use serde::{Deserialize, Serialize};
 
 /// What the detection table shows, for the reports that print it.
 pub const TABLE_NOTE: &str = "The smallest error of each link's mass, inertia and centre of mass \
-(shift along the link's x axis) in the model that fails a verdict, and the first metric that \
-fails. Links in the model's labelling: link 0 is the stance foot of every half step, link 12 the \
-swing foot.";
+(shift along the axis of the link's frame the gait sees best) in the model that fails a verdict, \
+and the first metric that fails. Links in the model's labelling: link 0 is the stance foot of \
+every half step, link 12 the swing foot.";
 
 /// The `[sensitivity]` section of a scenario: the errors to try, smallest first.
 #[derive(Debug, Clone, Deserialize)]
@@ -36,7 +40,7 @@ pub struct SensitivitySpec {
     /// Relative inertia-tensor errors.
     #[serde(default)]
     pub inertia: Vec<f64>,
-    /// Centre-of-mass shifts along the link's x axis (mm).
+    /// Centre-of-mass shifts (mm), along each link's best-seen axis ([`com_visibility`]).
     #[serde(default)]
     pub com_mm: Vec<f64>,
 }
@@ -78,14 +82,15 @@ impl Quantity {
         }
     }
 
-    /// The robot with `link`'s quantity off by `e`.
-    pub fn apply(self, robot: &Robot, link: usize, e: f64) -> Robot {
+    /// The robot with `link`'s quantity off by `e`; a centre-of-mass shift along the link
+    /// frame's `axis` (0, 1, 2 = x, y, z).
+    pub fn apply(self, robot: &Robot, link: usize, e: f64, axis: usize) -> Robot {
         let mut r = robot.clone();
         let l = &mut r.links[link];
         match self {
             Quantity::Mass => l.mass *= 1.0 + e,
             Quantity::Inertia => l.inertia *= 1.0 + e,
-            Quantity::Com => l.com.x += e * 1e-3,
+            Quantity::Com => l.com[axis] += e * 1e-3,
         }
         r
     }
@@ -132,6 +137,91 @@ pub struct SensitivityRow {
     pub failing: Vec<String>,
     /// Replays run for this row.
     pub tried: usize,
+    /// For a centre-of-mass row, the link-frame axis of the shift (`x`, `y` or `z`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub axis: Option<&'static str>,
+    /// The largest error tried (the last of the list when none was detected).
+    #[serde(skip)]
+    pub largest_tried: Option<f64>,
+}
+
+/// How a centre-of-mass shift of a link shows in the model's predictions along the plan: per
+/// mm of shift along each axis of the link's frame, the RMS change of the twelve joint torques
+/// (N·m, as `torque_rms_nm` averages) and of the stance reaction's CoP (mm), by Newton–Euler
+/// (eq. 1, 4) on the shifted model. Both are linear in the shift.
+#[derive(Debug, Clone, Serialize)]
+pub struct ComVisibility {
+    pub link: String,
+    /// Per axis x, y, z: torque change RMS (N·m per mm) and CoP change RMS (mm per mm).
+    pub torque_per_mm: [f64; 3],
+    pub cop_per_mm: [f64; 3],
+    /// The axis the gait sees best: the largest of torque change / torque tolerance and CoP
+    /// change / CoP tolerance (a tolerance of 1 where the scenario judges none); x on a tie.
+    pub axis: usize,
+}
+
+impl ComVisibility {
+    pub fn axis_name(&self) -> &'static str {
+        ["x", "y", "z"][self.axis]
+    }
+}
+
+/// [`ComVisibility`] of every link over `samples` instants of one planned half step, its best
+/// axis chosen against the tolerances `torque_tol` (N·m) and `cop_tol` (mm).
+pub fn com_visibility(
+    robot: &Robot,
+    gait: &dyn Reference,
+    samples: usize,
+    torque_tol: Option<f64>,
+    cop_tol: Option<f64>,
+) -> Vec<ComVisibility> {
+    use crate::dynamics::newton_euler::inverse_dynamics;
+    let ts = gait.ts();
+    let states: Vec<_> = (0..samples)
+        .map(|s| gait.sample(ts * (s as f64 + 0.5) / samples as f64))
+        .collect();
+    let predict = |r: &Robot| -> Vec<([f64; NJ], Option<(f64, f64)>)> {
+        states
+            .iter()
+            .map(|st| {
+                let id = inverse_dynamics(r, &st.q, &st.dq, &st.ddq);
+                let loaded = id.reaction.force.x > 0.0;
+                (id.tau, loaded.then(|| id.reaction.cop()))
+            })
+            .collect()
+    };
+    let base = predict(robot);
+    let (tt, ct) = (torque_tol.unwrap_or(1.0), cop_tol.unwrap_or(1.0));
+    (0..NL)
+        .map(|k| {
+            let (mut torque_per_mm, mut cop_per_mm) = ([0.0; 3], [0.0; 3]);
+            for a in 0..3 {
+                let shifted = predict(&Quantity::Com.apply(robot, k, 1.0, a));
+                let (mut dt2, mut dc2, mut nc) = (0.0, 0.0, 0usize);
+                for ((t0, c0), (t1, c1)) in base.iter().zip(&shifted) {
+                    dt2 += t0.iter().zip(t1).map(|(x, y)| (y - x).powi(2)).sum::<f64>();
+                    if let (Some(c0), Some(c1)) = (c0, c1) {
+                        dc2 += ((c1.0 - c0.0).powi(2) + (c1.1 - c0.1).powi(2)) * 1e6;
+                        nc += 1;
+                    }
+                }
+                torque_per_mm[a] = (dt2 / (samples * NJ) as f64).sqrt();
+                cop_per_mm[a] = if nc > 0 {
+                    (dc2 / nc as f64).sqrt()
+                } else {
+                    0.0
+                };
+            }
+            let score = |a: usize| (torque_per_mm[a] / tt).max(cop_per_mm[a] / ct);
+            let axis = (0..3).fold(0, |best, a| if score(a) > score(best) { a } else { best });
+            ComVisibility {
+                link: robot.links[k].name.clone(),
+                torque_per_mm,
+                cop_per_mm,
+                axis,
+            }
+        })
+        .collect()
 }
 
 /// Why a link's inertia error can go unseen: how the link turns in the planned gait, and how
@@ -241,6 +331,9 @@ pub struct Sensitivity {
     /// Per link, how visible its inertia is in this gait (empty when no inertia error was
     /// tried).
     pub visibility: Vec<InertiaVisibility>,
+    /// Per link, how visible a centre-of-mass shift is, and the axis it was tried along (empty
+    /// when no shift was tried).
+    pub com_visibility: Vec<ComVisibility>,
     /// The tolerances an undetected inertia error is set against, when the scenario judges
     /// them: the moving-base model's `mb_torque_rms_nm` (N·m) and `mb_cop_rms_mm` (mm), the
     /// verdicts that catch most dynamics errors.
@@ -274,8 +367,30 @@ impl Sensitivity {
         )
     }
 
+    /// "not detected", and how little the largest shift tried moves the model, for a
+    /// centre-of-mass shift of `link` that no verdict caught.
+    fn com_unseen(&self, link: &str, largest: Option<f64>) -> String {
+        let (Some(v), Some(e)) = (self.com_visibility.iter().find(|v| v.link == link), largest)
+        else {
+            return "not detected".into();
+        };
+        let a = v.axis;
+        let against =
+            |tol: Option<f64>| tol.map_or(String::new(), |t| format!(" (tolerance {t:.2e})"));
+        format!(
+            "not detected along {} up to {e} mm: {e} mm moves the model's torques by {:.2e} N·m \
+             RMS{} and its CoP by {:.2e} mm RMS{}",
+            v.axis_name(),
+            v.torque_per_mm[a] * e,
+            against(self.torque_tolerance),
+            v.cop_per_mm[a] * e,
+            against(self.cop_tolerance),
+        )
+    }
+
     /// Rows as text cells: link, then the smallest detected mass, inertia and centre-of-mass
-    /// errors (with the first failing metric; for an undetected inertia error, why).
+    /// errors (with the first failing metric and, for a shift, its axis; for an undetected
+    /// inertia error or shift, why).
     pub fn table(&self) -> ([&'static str; 4], Vec<[String; 4]>) {
         let mut links: Vec<&str> = Vec::new();
         for r in &self.rows {
@@ -289,11 +404,13 @@ impl Sensitivity {
                 .find(|r| r.link == link && r.quantity == q)
                 .map_or("—".to_string(), |r| match r.smallest_detected {
                     Some(e) => format!(
-                        "{} ({})",
+                        "{}{} ({})",
                         q.format(e),
+                        r.axis.map_or(String::new(), |a| format!(" along {a}")),
                         r.failing.first().map(String::as_str).unwrap_or("fell")
                     ),
                     None if q == Quantity::Inertia => self.why_unseen(link),
+                    None if q == Quantity::Com => self.com_unseen(link, r.largest_tried),
                     None => "not detected".into(),
                 })
         };

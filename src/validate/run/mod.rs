@@ -6,7 +6,9 @@
 use super::calibrate::Calibration;
 use super::drop::{drop_test, DropError, DropTest};
 use super::floor::{floor_jobs, floors, FloorJob, Floors};
-use super::sensitivity::{inertia_visibility, Quantity, Sensitivity, SensitivityRow};
+use super::sensitivity::{
+    com_visibility, inertia_visibility, Quantity, Sensitivity, SensitivityRow,
+};
 use super::{replay_and_compare, Validation};
 use crate::gait::half_step::HalfStep;
 use crate::gait::ConstraintSet;

@@ -127,9 +127,19 @@ pub(super) fn sensitivity_study(
         .flat_map(|l| Quantity::ALL.map(|q| (l, q)))
         .filter(|(_, q)| !q.errors(spec).is_empty())
         .collect();
+    let (torque_tol, cop_tol) = (
+        tolerances.get("mb_torque_rms_nm").copied(),
+        tolerances.get("mb_cop_rms_mm").copied(),
+    );
+    let com_visibility = if spec.com_mm.is_empty() {
+        Vec::new()
+    } else {
+        com_visibility(&setup.robot, &setup.planned, 200, torque_tol, cop_tol)
+    };
     let rows = in_parallel(&cells, progress, |&(l, q), progress| {
         let link = &setup.robot.links[l];
         let errors = q.errors(spec);
+        let seen = com_visibility.get(l).filter(|_| q == Quantity::Com);
         {
             let mut row = SensitivityRow {
                 link: link.name.clone(),
@@ -137,9 +147,12 @@ pub(super) fn sensitivity_study(
                 smallest_detected: None,
                 failing: Vec::new(),
                 tried: 0,
+                axis: seen.map(|v| v.axis_name()),
+                largest_tried: None,
             };
             for &e in errors {
-                let model_r = q.apply(&setup.robot, l, e);
+                row.largest_tried = Some(e);
+                let model_r = q.apply(&setup.robot, l, e, seen.map_or(0, |v| v.axis));
                 let g = model_view(&model_r, &setup.planned, &setup.file)?;
                 let what = format!(
                     "detection table, {} {} {}",
@@ -181,8 +194,9 @@ pub(super) fn sensitivity_study(
     Ok(Some(Sensitivity {
         rows,
         visibility,
-        torque_tolerance: tolerances.get("mb_torque_rms_nm").copied(),
-        cop_tolerance: tolerances.get("mb_cop_rms_mm").copied(),
+        com_visibility,
+        torque_tolerance: torque_tol,
+        cop_tolerance: cop_tol,
     }))
 }
 
