@@ -341,6 +341,11 @@ pub struct Sensitivity {
     pub cop_tolerance: Option<f64>,
 }
 
+/// " (tolerance T)" for a tolerance the scenario judges, else nothing.
+fn against(tol: Option<f64>) -> String {
+    tol.map_or(String::new(), |t| format!(" (tolerance {t:.2e})"))
+}
+
 impl Sensitivity {
     /// "not detected", and why, for an inertia error of `link` that no verdict caught.
     fn why_unseen(&self, link: &str) -> String {
@@ -350,8 +355,6 @@ impl Sensitivity {
         if v.peak_rate == 0.0 {
             return "not detected: the link does not turn in the model (the stance foot)".into();
         }
-        let against =
-            |tol: Option<f64>| tol.map_or(String::new(), |t| format!(" (tolerance {t:.2e})"));
         format!(
             "not detected: it turns at most {:.2} rad/s, {:.0} % of it about its {} axis; \
              +{:.0} % moves the model's torques by {:.2e} N·m RMS{} and its CoP by {:.2e} mm \
@@ -375,8 +378,6 @@ impl Sensitivity {
             return "not detected".into();
         };
         let a = v.axis;
-        let against =
-            |tol: Option<f64>| tol.map_or(String::new(), |t| format!(" (tolerance {t:.2e})"));
         format!(
             "not detected along {} up to {e} mm: {e} mm moves the model's torques by {:.2e} N·m \
              RMS{} and its CoP by {:.2e} mm RMS{}",
