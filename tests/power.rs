@@ -432,6 +432,10 @@ fn each_known_bad_scenario_fails_on_its_named_verdicts() {
         "stance_foot_mass_plus_20pct.toml",
         "swing_shin_mass_plus_10pct.toml",
         "weak_pd_gains.toml",
+        "humanoid_landing_shin_mass_plus_20pct.toml",
+        "humanoid_stance_foot_mass_plus_20pct.toml",
+        "humanoid_swing_shin_mass_plus_10pct.toml",
+        "humanoid_weak_pd_gains.toml",
     ] {
         let scn = Scenario::load(&file(name)).unwrap();
         assert!(!scn.spec.expect_fail.is_empty(), "{name}");
