@@ -1,8 +1,9 @@
 //! Python bindings of gaitlab (module `gaitlab._gaitlab`; the package `gaitlab` re-exports it).
 //!
 //! Thin: every computation is the Rust library's. Arrays are float64 NumPy arrays; long calls
-//! release the GIL and call their progress callback with it re-acquired, checking for signals
-//! there (a KeyboardInterrupt stops the call: the library is unwound out of, nothing is written).
+//! release the GIL, the calling thread checks for signals while they run, and they call their
+//! progress callback with the GIL re-acquired (a KeyboardInterrupt stops the call at its next
+//! callback: the library is unwound out of, nothing is written).
 
 mod arrays;
 mod plan;
@@ -59,12 +60,39 @@ fn pending() -> std::sync::MutexGuard<'static, Option<PyErr>> {
     PENDING.lock().unwrap_or_else(|e| e.into_inner())
 }
 
+/// How often the calling thread looks for a signal while a detached computation runs.
+const SIGNAL_POLL: std::time::Duration = std::time::Duration::from_millis(20);
+
 /// Runs `f` with the GIL released; an unwind from inside after a Python exception (see
 /// [`callback`]) becomes that exception.
+///
+/// `f` runs on a thread of its own while the calling thread waits for it, looking for signals
+/// every [`SIGNAL_POLL`]: Python handles signals on the main thread only, and the library may
+/// compute on worker threads alone (a sweep's chains), whose callbacks could never see a
+/// Ctrl-C. A signal's exception waits in [`PENDING`], and the computation unwinds at its next
+/// [`callback`].
 pub(crate) fn detached<T: Send>(py: Python<'_>, f: impl FnOnce() -> T + Send) -> PyResult<T> {
-    let r = py.detach(|| std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)));
+    let r = py.detach(|| {
+        std::thread::scope(|s| {
+            let (done, finished) = std::sync::mpsc::channel::<()>();
+            let worker = s.spawn(move || {
+                let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(f));
+                let _ = done.send(());
+                r
+            });
+            while let Err(std::sync::mpsc::RecvTimeoutError::Timeout) =
+                finished.recv_timeout(SIGNAL_POLL)
+            {
+                if let Err(e) = Python::attach(|py| py.check_signals()) {
+                    pending().get_or_insert(e);
+                }
+            }
+            worker.join().unwrap_or_else(Err)
+        })
+    });
     match r {
-        Ok(v) => Ok(v),
+        // A signal seen after the computation's last callback still stops the call.
+        Ok(v) => pending().take().map_or(Ok(v), Err),
         Err(payload) => match pending().take() {
             Some(e) => Err(e),
             None => std::panic::resume_unwind(payload),

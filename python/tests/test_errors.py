@@ -2,6 +2,7 @@
 
 import _thread
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -63,4 +64,20 @@ def test_keyboard_interrupt_stops_a_long_call(robot):
     finally:
         timer.cancel()
     # The extension is still usable afterwards.
+    assert gaitlab.optimize(robot).status == "optimal"
+
+
+def test_keyboard_interrupt_reaches_a_sweeps_worker_threads(robot):
+    # Ctrl-C half way through a sweep (5 s here), while its two chains plan on worker threads
+    # and the calling thread only waits: Python sees signals on the main thread alone, so the
+    # call must look for them there, not only in the workers' callbacks.
+    timer = threading.Timer(2.5, _thread.interrupt_main)
+    timer.start()
+    t0 = time.monotonic()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            gaitlab.sweep(robot, [0.3, 0.35, 0.4, 0.45, 0.5])
+    finally:
+        timer.cancel()
+    assert time.monotonic() - t0 < 4.5, "the interrupt waited for the sweep to end"
     assert gaitlab.optimize(robot).status == "optimal"
