@@ -1,6 +1,7 @@
 """Errors as Python exceptions with the CLI's messages; progress callbacks; Ctrl-C."""
 
 import _thread
+import signal
 import threading
 import time
 
@@ -54,6 +55,17 @@ def test_progress_is_called_and_its_exception_stops_the_solve(robot):
         gaitlab.optimize(robot, progress=stop)
 
 
+@pytest.fixture
+def sigint_handled():
+    # A process started in the background of a non-interactive shell (a CI job) inherits
+    # SIGINT ignored, and `_thread.interrupt_main` then does nothing: put Python's own handler
+    # back for the test.
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, old)
+
+
+@pytest.mark.usefixtures("sigint_handled")
 def test_keyboard_interrupt_stops_a_long_call(robot):
     # Ctrl-C while the solve runs without the GIL: the signal is seen at the next iteration.
     timer = threading.Timer(0.3, _thread.interrupt_main)
@@ -67,6 +79,7 @@ def test_keyboard_interrupt_stops_a_long_call(robot):
     assert gaitlab.optimize(robot).status == "optimal"
 
 
+@pytest.mark.usefixtures("sigint_handled")
 def test_keyboard_interrupt_reaches_a_sweeps_worker_threads(robot):
     # Ctrl-C half way through a sweep (5 s here), while its two chains plan on worker threads
     # and the calling thread only waits: Python sees signals on the main thread alone, so the
