@@ -9,21 +9,8 @@ use gaitlab::study::{run, Shard, Study};
 use serde_json::Value;
 use std::path::Path;
 
-/// `v` without its `seconds` fields (wall-clock time, the one thing a re-run may change).
-fn without_seconds(mut v: Value) -> Value {
-    fn strip(v: &mut Value) {
-        match v {
-            Value::Object(m) => {
-                m.remove("seconds");
-                m.values_mut().for_each(strip);
-            }
-            Value::Array(a) => a.iter_mut().for_each(strip),
-            _ => {}
-        }
-    }
-    strip(&mut v);
-    v
-}
+mod support;
+use support::without_seconds;
 
 /// Runs shard `1/count` of `studies/NAME.toml` and compares it with `study/NAME/study.json`.
 fn shard_matches_the_shipped_output(name: &str, count: usize) {

@@ -258,20 +258,9 @@ fn run_into(s: &Study, shard: Option<Shard>, threads: usize, dir: &Path) -> Stud
 
 /// study.json without its wall-clock `seconds` fields.
 fn without_seconds(dir: &Path) -> serde_json::Value {
-    fn strip(v: &mut serde_json::Value) {
-        match v {
-            serde_json::Value::Object(m) => {
-                m.remove("seconds");
-                m.values_mut().for_each(strip);
-            }
-            serde_json::Value::Array(a) => a.iter_mut().for_each(strip),
-            _ => {}
-        }
-    }
-    let mut v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("study.json")).unwrap()).unwrap();
-    strip(&mut v);
-    v
+    support::without_seconds(
+        serde_json::from_str(&std::fs::read_to_string(dir.join("study.json")).unwrap()).unwrap(),
+    )
 }
 
 fn files(dir: &Path) -> Vec<String> {
