@@ -436,6 +436,10 @@ fn each_known_bad_scenario_fails_on_its_named_verdicts() {
         "humanoid_stance_foot_mass_plus_20pct.toml",
         "humanoid_swing_shin_mass_plus_10pct.toml",
         "humanoid_weak_pd_gains.toml",
+        "humanoid_low_friction.toml",
+        "humanoid_swing_thigh_inertia_plus_150pct.toml",
+        "humanoid_landing_thigh_inertia_plus_150pct.toml",
+        "humanoid_simulated_pelvis_com_x1_2.toml",
     ] {
         let scn = Scenario::load(&file(name)).unwrap();
         assert!(!scn.spec.expect_fail.is_empty(), "{name}");
