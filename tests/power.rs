@@ -438,7 +438,7 @@ fn each_known_bad_scenario_fails_on_its_named_verdicts() {
         "humanoid_weak_pd_gains.toml",
         "humanoid_low_friction.toml",
         "humanoid_swing_thigh_inertia_plus_150pct.toml",
-        "humanoid_landing_thigh_inertia_plus_150pct.toml",
+        "humanoid_landing_thigh_inertia_plus_50pct.toml",
         "humanoid_simulated_pelvis_com_x1_2.toml",
     ] {
         let scn = Scenario::load(&file(name)).unwrap();

@@ -103,6 +103,19 @@ impl DropTest {
         self.rows.iter().filter_map(f).reduce(f64::max)
     }
 
+    /// The median of a row field over the measured states (the mean of the two middle values
+    /// when their number is even).
+    pub fn median(&self, f: impl Fn(&DropRow) -> Option<f64>) -> Option<f64> {
+        let mut v: Vec<f64> = self.rows.iter().filter_map(f).collect();
+        v.sort_by(f64::total_cmp);
+        let n = v.len();
+        match n {
+            0 => None,
+            _ if n % 2 == 1 => Some(v[n / 2]),
+            _ => Some(0.5 * (v[n / 2 - 1] + v[n / 2])),
+        }
+    }
+
     /// The drop metrics (the rest of [`Metrics`] stays `None`).
     pub fn metrics(&self) -> Metrics {
         Metrics {
@@ -111,6 +124,8 @@ impl DropTest {
             drop_base_angular_jump_err_frac: self.worst(|r| r.base_angular_jump_err_frac),
             drop_impulse_rel_err: self.worst(|r| r.impulse_rel_err),
             drop_impulse_moment_err_mm: self.worst(|r| r.impulse_moment_err_mm),
+            drop_velocity_jump_rel_err_median: self.median(|r| r.velocity_jump_rel_err),
+            drop_impulse_rel_err_median: self.median(|r| r.impulse_rel_err),
             drop_states_measured: Some(self.rows.iter().filter(|r| r.note.is_none()).count() as f64),
             ..Metrics::default()
         }
@@ -158,7 +173,8 @@ impl DropTest {
         let pct = |x: Option<f64>| x.map_or("—".into(), |v| format!("{:.2} %", 100.0 * v));
         format!(
             "{} of {} states measured (dt {} s); worst joint-velocity jump error {}, base velocity \
-             jump {} of the landing speed, impulse force {}, impulse moment {} mm",
+             jump {} of the landing speed, impulse force {}, impulse moment {} mm; median \
+             joint-velocity jump error {}, impulse force {}",
             self.rows.iter().filter(|r| r.note.is_none()).count(),
             self.rows.len(),
             self.dt,
@@ -167,6 +183,8 @@ impl DropTest {
             pct(m.drop_impulse_rel_err),
             m.drop_impulse_moment_err_mm
                 .map_or("—".into(), |v| format!("{v:.3}")),
+            pct(m.drop_velocity_jump_rel_err_median),
+            pct(m.drop_impulse_rel_err_median),
         )
     }
 

@@ -135,6 +135,13 @@ metrics! {
     drop_base_angular_jump_err_frac: "of the landing speed", "drop: base angular jump", Higher, Drop, floor false, k E;
     drop_impulse_rel_err: "relative", "drop: impulse force", Higher, Drop, floor false, k E;
     drop_impulse_moment_err_mm: "mm", "drop: impulse moment about O13", Higher, Drop, floor false, k E;
+    /// The median over the drop's measured states of the joint-jump and impulse errors: the
+    /// model's error in a typical landing. The worst state is the simulator's outlier more
+    /// than the model's (on the humanoid it is a different state at every time step, 4.7–8 %,
+    /// while the median stays 0.4–0.8 %), so a model error too small to move the worst state
+    /// moves the median.
+    drop_velocity_jump_rel_err_median: "relative", "drop: joint-velocity jump, median state", Higher, Drop, floor false, k E;
+    drop_impulse_rel_err_median: "relative", "drop: impulse force, median state", Higher, Drop, floor false, k E;
     drop_states_measured: "", "drop: states measured", Lower, Count, floor false, k None;
     /// The links' shapes over the replay ([`crate::sim::measure::link_contacts`]): the smallest
     /// signed distance (mm) between the swing and the stance leg and between the swing leg's
