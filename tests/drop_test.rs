@@ -39,6 +39,26 @@ fn the_drop_test_agrees_with_the_impact_map_and_a_wrong_map_fails() {
             r.state
         );
     }
+    // The median metrics are the middle of the per-state errors (24 states: the mean of the
+    // 12th and 13th), and the worst metrics their largest.
+    for (metric, worst, field) in [
+        (
+            "drop_velocity_jump_rel_err_median",
+            "drop_velocity_jump_rel_err",
+            (|r: &gaitlab::validate::drop::DropRow| r.velocity_jump_rel_err)
+                as fn(&gaitlab::validate::drop::DropRow) -> Option<f64>,
+        ),
+        ("drop_impulse_rel_err_median", "drop_impulse_rel_err", |r| {
+            r.impulse_rel_err
+        }),
+    ] {
+        let mut v: Vec<f64> = d.rows.iter().map(|r| field(r).unwrap()).collect();
+        v.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        assert_eq!(v.len(), 24);
+        let median = clean.metrics[metric].unwrap();
+        assert_eq!(median, 0.5 * (v[11] + v[12]), "{metric}");
+        assert_eq!(clean.metrics[worst].unwrap(), v[23], "{worst}");
+    }
     let tol = |k: &str| {
         clean
             .verdicts
@@ -58,6 +78,12 @@ fn the_drop_test_agrees_with_the_impact_map_and_a_wrong_map_fails() {
         "impulse error {} (clean {})",
         err(&wrong),
         err(&clean)
+    );
+    // A wrong landing-foot mass moves every landing's impulse, so the median landing fails too.
+    let median = wrong.metrics["drop_impulse_rel_err_median"].unwrap();
+    assert!(
+        median > 2.0 * tol("drop_impulse_rel_err_median"),
+        "median impulse error {median}"
     );
 }
 
