@@ -346,3 +346,63 @@ fn imported_humanoid_walks_and_passes() {
     assert_eq!(o.half_steps_completed, 10);
     assert!(o.passed && o.as_expected, "{:?}", o.verdicts);
 }
+
+/// A scenario judged with another scenario's calibration (a known-bad one, the friction and
+/// push checks) is that clean scenario with one thing perturbed: apart from its name, its
+/// expectation, its `[mismatch]`/`[perturbation]` and the gains and friction of `[sim]`, every
+/// setting is the clean scenario's. Otherwise its verdicts would also measure the difference
+/// (the known-bad drops ran at 0.1 ms against tolerances calibrated at 0.025 ms once).
+#[test]
+fn every_perturbed_scenario_keeps_its_clean_scenarios_settings() {
+    const OWN: [&str; 9] = [
+        "name",
+        "description",
+        "expect",
+        "expect_fail",
+        "judge",
+        "mismatch",
+        "perturbation",
+        "sensitivity",
+        "convergence",
+    ];
+    const OWN_SIM: [&str; 4] = ["kp", "kd", "friction", "friction_fraction_of_plan"];
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let read =
+        |p: &Path| -> toml::Table { toml::from_str(&std::fs::read_to_string(p).unwrap()).unwrap() };
+    let shared = |mut t: toml::Table| {
+        t.retain(|k, _| !OWN.iter().any(|o| *o == &k[..]));
+        if let Some(toml::Value::Table(sim)) = t.get_mut("sim") {
+            sim.retain(|k, _| !OWN_SIM.iter().any(|o| *o == &k[..]));
+        }
+        t
+    };
+    let mut checked = 0;
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let path = e.unwrap().path();
+        if path.extension().is_none_or(|x| x != "toml") {
+            continue;
+        }
+        let t = read(&path);
+        let Some(toml::Value::String(cal)) = t.get("calibration") else {
+            continue;
+        };
+        let clean = Path::new(cal)
+            .file_stem()
+            .unwrap()
+            .to_str()
+            .unwrap()
+            .to_owned();
+        if t.get("name").and_then(|n| n.as_str()) == Some(clean.as_str()) {
+            continue;
+        }
+        let base = read(&dir.join(format!("{clean}.toml")));
+        assert_eq!(
+            shared(t),
+            shared(base),
+            "{} differs from `{clean}.toml` beyond what it perturbs",
+            path.display()
+        );
+        checked += 1;
+    }
+    assert!(checked >= 17, "{checked} perturbed scenarios");
+}
