@@ -370,9 +370,9 @@ fn every_perturbed_scenario_keeps_its_clean_scenarios_settings() {
     let read =
         |p: &Path| -> toml::Table { toml::from_str(&std::fs::read_to_string(p).unwrap()).unwrap() };
     let shared = |mut t: toml::Table| {
-        t.retain(|k, _| !OWN.iter().any(|o| *o == &k[..]));
+        t.retain(|k, _| !OWN.contains(&k));
         if let Some(toml::Value::Table(sim)) = t.get_mut("sim") {
-            sim.retain(|k, _| !OWN_SIM.iter().any(|o| *o == &k[..]));
+            sim.retain(|k, _| !OWN_SIM.contains(&k));
         }
         t
     };
