@@ -7,9 +7,9 @@
 //! the baseline's changes and whether everything went as expected.
 
 use crate::io::{OutputDir, WriteError};
+use crate::report::scenario::write_report;
 use crate::report::{write_index, write_scenario_pages, ReportError, ScenarioRun, Site};
 use crate::validate::baseline::{Baseline, BaselineError, Change, BASELINE_FILE};
-use crate::validate::report::write_report;
 use crate::validate::run::{
     check_inputs, run_scenario, PlanCache, ScenarioOutcome, ScenarioProgress, ValidateError,
 };

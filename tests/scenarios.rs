@@ -4,7 +4,7 @@
 //! model-on-simulated-motion error shrinks with the time step. Also: the same run twice gives
 //! the same report, and malformed scenarios are rejected with the file, key and reason.
 
-use gaitlab::validate::report::summary_markdown;
+use gaitlab::report::scenario::summary_markdown;
 use gaitlab::validate::run::{
     run_scenario, run_scenario_with, PlanCache, RunOptions, ScenarioOutcome,
 };

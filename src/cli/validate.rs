@@ -8,12 +8,12 @@ use gaitlab::kinematics::size::Size;
 use gaitlab::model::Robot;
 use gaitlab::plan::reference::PlannedGait;
 use gaitlab::plan::PlanRequest;
+use gaitlab::report::scenario::{terminal_summary, write_report};
 use gaitlab::report::{write_site, GaitRun, ScenarioRun, Site};
 use gaitlab::sim::SimSettings;
 use gaitlab::suite::{run_loaded, Baselines, ScenarioResult, SuiteOptions, SuiteSink};
 use gaitlab::validate::baseline::change_table;
 use gaitlab::validate::replay_and_compare;
-use gaitlab::validate::report::{verdict_table, write_report};
 use gaitlab::validate::run::{run_scenario, PlanCache, PlanSpec, ScenarioProgress};
 use gaitlab::validate::scenario::Scenario;
 use std::path::{Path, PathBuf};
@@ -86,7 +86,7 @@ impl SuiteSink for Printer {
         self.progress.finish();
         match result {
             ScenarioResult::Ran { outcome, report } => {
-                print!("{}", verdict_table(outcome));
+                print!("{}", terminal_summary(outcome));
                 if let Some(hint) = &outcome.calibrate_hint {
                     println!("  NOT JUDGED: {hint}");
                 }
@@ -303,7 +303,7 @@ pub fn main_job(quiet: bool) -> Result<ExitCode> {
     };
     write_site(out.path(), &site)?;
     out.commit()?;
-    print!("\n{}", verdict_table(&outcome));
+    print!("\n{}", terminal_summary(&outcome));
     println!("\nfigures and data: {}/ (gait: stance_normal_reaction, joint_trajectories, cop_in_foot, torques)", root.join("gait").display());
     println!("validation report: {}/summary.md (normal_force, moments, cop_paths, impact_velocity_jumps, tracking_error, stick_plan, stick_simulation)", dir.display());
     println!(

@@ -9,14 +9,20 @@
 //! * [`player_data`] — the motion data of the player: plan (chained half steps) and simulation.
 //! * [`stick`] — stick diagrams of one half step (PNG + SVG).
 //! * [`html`] — the page skeleton and its builders; `player.js` and `report.css` beside it.
+//! * [`document`] — the document model (headings, paragraphs, tables, figures) and its three
+//!   renderers: terminal, Markdown, HTML.
+//! * [`scenario`] — a scenario's outcome as one document; its report directory (`summary.md`,
+//!   `summary.json`, `timeseries.csv`, the figures).
 //! * [`scenario_page`] — a scenario's page.
 //! * [`index`] — `index.html` and `summary.md`.
 
 pub mod body;
+pub mod document;
 pub mod gait_figures;
 pub mod html;
 pub mod index;
 pub mod player_data;
+pub mod scenario;
 pub mod scenario_page;
 pub mod stick;
 
@@ -60,7 +66,7 @@ pub struct ScenarioRun<'a> {
     pub dir: PathBuf,
     /// Where that directory is relative to the report root once in place (e.g. `nominal`).
     pub href: PathBuf,
-    /// The files [`crate::validate::report::write_report`] wrote in `dir`.
+    /// The files [`scenario::write_report`] wrote in `dir`.
     pub files: Vec<PathBuf>,
 }
 

@@ -2,11 +2,12 @@
 //! the verdict table, the stick diagrams and every figure, the studies, all metrics, and links
 //! to the scenario's data files and back to the index.
 
-use super::html::{badge, esc, figure, headline, href, num, page, player_section, table};
+use super::document::{Block, Document, Figure};
+use super::html::{badge, headline, href, num, page, player_section};
+use super::scenario::{scenario_document, Detail};
 use super::{GaitNumbers, ScenarioRun};
 use crate::validate::run::{ScenarioOutcome, CENTRAL_METRIC};
 use crate::validate::scenario::Expect;
-use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
 /// What a figure shows, by its file stem.
@@ -42,7 +43,7 @@ pub fn pngs(files: &[PathBuf]) -> Vec<&Path> {
         .collect()
 }
 
-fn stem(p: &Path) -> String {
+pub(crate) fn stem(p: &Path) -> String {
     p.file_stem()
         .unwrap_or_default()
         .to_string_lossy()
@@ -120,65 +121,13 @@ pub fn scenario_headline(o: &ScenarioOutcome, gait: bool) -> String {
             // With the floor measured, the card says whether this is the model's error (resolved
             // above the simulator's floor) or the simulator's own.
             let what = match o.floors.as_ref().and_then(|f| f.get(key)) {
-                Some(m) => format!(
-                    "{what}: {}",
-                    crate::validate::report::resolution_text(m, scale)
-                ),
+                Some(m) => format!("{what}: {}", super::scenario::resolution_text(m, scale)),
                 None => what.to_string(),
             };
             items.push((num(Some(v * scale), digits), what));
         }
     }
     headline(&items)
-}
-
-/// The simulator's floor per metric (see [`crate::validate::floor`]).
-fn floor_section(o: &ScenarioOutcome) -> String {
-    use crate::validate::report::{fmt_value, resolution_text};
-    let Some(f) = &o.floors else {
-        return String::new();
-    };
-    let rows: Vec<Vec<String>> = f
-        .metrics
-        .iter()
-        .map(|m| {
-            vec![
-                format!("<code>{}</code>", esc(&m.metric)),
-                fmt_value(m.value),
-                m.extrapolated.map_or("—".into(), fmt_value),
-                m.observed_order.map_or("—".into(), |p| format!("{p:.2}")),
-                fmt_value(m.floor),
-                esc(&resolution_text(m, 1.0)),
-            ]
-        })
-        .collect();
-    format!(
-        "<h2>The simulator's floor</h2>\n<p class=\"lead\">Extra replays: {}. Floor = max(|value − extrapolated to a zero step|, |value − value with the contact ×2|); the model's error is resolved when the value exceeds {} floors.</p>\n{}",
-        esc(&f.jobs.join(", ")),
-        f.resolve_factor,
-        table(
-            &["metric", "value", "extrapolated", "order", "floor", "model's error"],
-            &rows
-        )
-    )
-}
-
-fn verdict_rows(o: &ScenarioOutcome) -> Vec<Vec<String>> {
-    o.verdicts
-        .iter()
-        .map(|v| {
-            vec![
-                format!("<code>{}</code>", esc(&v.metric)),
-                num(v.value, 5),
-                num(Some(v.tolerance), 5),
-                if v.pass {
-                    "<span class=\"pass\">pass</span>".into()
-                } else {
-                    "<span class=\"fail\">FAIL</span>".into()
-                },
-            ]
-        })
-        .collect()
 }
 
 /// The verdict line: PASS/FAIL and whether that is what the scenario expects.
@@ -199,115 +148,21 @@ pub fn verdict_line(o: &ScenarioOutcome) -> String {
     )
 }
 
-fn studies(o: &ScenarioOutcome) -> String {
-    let mut s = String::new();
-    if let Some(c) = &o.convergence {
-        let keys = [
-            CENTRAL_METRIC,
-            "mb_cop_rms_mm",
-            "normal_force_rms_frac_weight",
-            "impact_velocity_jump_rel_err",
-            "impact_impulse_rel_err",
-        ];
-        let head: Vec<String> = std::iter::once("dt (s)".to_string())
-            .chain(keys.iter().map(|k| format!("<code>{k}</code>")))
-            .collect();
-        let rows: Vec<Vec<String>> = c
-            .rows
-            .iter()
-            .map(|r| {
-                std::iter::once(format!("{}", r.dt))
-                    .chain(keys.iter().map(|k| num(r.value(k), 6)))
-                    .collect()
-            })
-            .collect();
-        let head: Vec<&str> = head.iter().map(String::as_str).collect();
-        let _ = write!(
-            s,
-            "<h2>Time-step convergence</h2>\n{}<p>Observed order {} ({}); {}.</p>\n",
-            table(&head, &rows),
-            num(c.observed_order, 2),
-            if c.monotone {
-                "the error shrinks at every halving"
-            } else {
-                "the error does NOT shrink at every halving"
-            },
-            esc(&c.note)
-        );
-    }
-    if let Some(d) = &o.detection {
-        let rows: Vec<Vec<String>> = d
-            .rows
-            .iter()
-            .map(|r| {
-                vec![
-                    format!("{}", r.factor),
-                    if r.detected { "yes" } else { "no" }.into(),
-                    esc(&r.failing.join(", ")),
-                ]
-            })
-            .collect();
-        let _ = write!(
-            s,
-            "<h2>Smallest detectable mass error ({})</h2>\n{}<p>Smallest detected: {}.</p>\n",
-            esc(&d.link),
-            table(&["mass factor", "detected", "failing metrics"], &rows),
-            d.smallest_detected
-                .map_or("none of the factors tried".into(), |x| format!(
-                    "{:.1} %",
-                    100.0 * x
-                ))
-        );
-    }
-    if let Some(r) = &o.recovery {
-        let per: Vec<String> = r
-            .tracking_rms_per_half_step
-            .iter()
-            .map(|x| format!("{:.2}", x * 1e3))
-            .collect();
-        let _ = write!(
-            s,
-            "<h2>Push recovery</h2>\n<p>RMS tracking error per half step (mrad): {}.</p><p>{}.</p>\n",
-            per.join(", "),
-            esc(&r.note)
-        );
-    }
-    if let Some(t) = &o.sensitivity {
-        let (head, rows) = t.table();
-        let _ = write!(
-            s,
-            "<h2>Detection table</h2>\n<p>{}</p>\n{}",
-            esc(crate::validate::sensitivity::TABLE_NOTE),
-            text_table(&head, &rows)
-        );
-    }
-    if let Some(d) = &o.drop_test {
-        let (head, rows) = d.table();
-        let _ = write!(
-            s,
-            "<h2>Drop test</h2>\n<p>{}.</p>\n{}",
-            esc(&d.summary_line()),
-            text_table(&head, &rows)
-        );
-    }
-    s
-}
-
-/// A table of plain-text cells (escaped here).
-fn text_table<const N: usize>(head: &[&str; N], rows: &[[String; N]]) -> String {
-    let rows: Vec<Vec<String>> = rows
-        .iter()
-        .map(|r| r.iter().map(|c| esc(c)).collect())
-        .collect();
-    table(head, &rows)
-}
-
-/// The page's HTML. `sticks` are the stick diagrams written beside it; `player` the player's
-/// JSON.
+/// The page's HTML: the scenario's document (see [`super::scenario`]) with the headline cards
+/// and the walk player after its opening facts, its figures the stick diagrams `sticks` written
+/// beside it and the report's figures; `player` is the player's JSON.
 pub fn scenario_page(run: &ScenarioRun, sticks: &[PathBuf], player: Option<&str>) -> String {
     let o = run.outcome;
-    let name_in_dir = |p: &Path| href(&super::relative(&run.dir, p));
-    let mut b = String::new();
+    let figures = pngs(sticks)
+        .into_iter()
+        .chain(pngs(&run.files))
+        .map(|p| Figure {
+            href: href(&super::relative(&run.dir, p)),
+            name: stem(p),
+            caption: caption(&stem(p)),
+        })
+        .collect();
+    let doc = scenario_document(o, figures, Detail::Full);
     let data_links: Vec<String> = ["summary.md", "summary.json", "timeseries.csv"]
         .iter()
         .filter(|n| {
@@ -317,34 +172,26 @@ pub fn scenario_page(run: &ScenarioRun, sticks: &[PathBuf], player: Option<&str>
         })
         .map(|n| format!("<a href=\"{n}\">{n}</a>"))
         .collect();
-    let _ = write!(
-        b,
-        "<header class=\"top\"><h1>Scenario <code>{}</code></h1><nav class=\"crumbs\"><a href=\"../index.html\">← report index</a>{}</nav></header>\n",
-        esc(&o.name),
+    let mut b = format!(
+        "<header class=\"top\"><h1>{}</h1><nav class=\"crumbs\"><a href=\"../index.html\">← report index</a>{}</nav></header>\n",
+        doc.title.html(),
         data_links.join(" ")
     );
-    let _ = write!(b, "<p>{}</p>\n", verdict_line(o));
-    if !o.description.is_empty() {
-        let _ = write!(b, "<p class=\"lead\">{}</p>\n", esc(o.description.trim()));
-    }
-    let _ = write!(
-        b,
-        "<p>Robot {}; gait: {}. Simulator: dt = {} s, ground friction μ = {:.3} (the plan needs {:.3}), {} half steps requested.{}</p>\n",
-        esc(&o.robot),
-        esc(&o.gait),
-        o.dt,
-        o.friction,
-        o.plan_friction_ratio,
-        o.half_steps,
-        if o.fell {
-            format!(
-                " <span class=\"fail\">The robot fell: {}.</span>",
-                esc(o.fall_reason.as_deref().unwrap_or("unknown"))
-            )
-        } else {
-            String::new()
+    // The opening facts (everything before the first heading), then the cards and the player.
+    let split = doc
+        .blocks
+        .iter()
+        .position(|b| matches!(b, Block::Heading(_)))
+        .unwrap_or(doc.blocks.len());
+    let (intro, rest) = doc.blocks.split_at(split);
+    let part = |blocks: &[Block]| {
+        Document {
+            blocks: blocks.to_vec(),
+            ..Document::default()
         }
-    );
+        .html()
+    };
+    b.push_str(&part(intro));
     b.push_str(&scenario_headline(o, true));
     if player.is_some() {
         b.push_str("<h2>The walk</h2>\n<p class=\"lead\">The simulated robot (solid) and the plan chained over the same half steps (orange wireframe), both from the stance sole at the world origin. Arrows: the ground reaction on each loaded foot at its centre of pressure.</p>\n");
@@ -353,40 +200,7 @@ pub fn scenario_page(run: &ScenarioRun, sticks: &[PathBuf], player: Option<&str>
             ("plan", "plan"),
         ]));
     }
-    let _ = write!(
-        b,
-        "<h2>Verdicts</h2>\n{}",
-        table(
-            &["metric", "value", "tolerance", "verdict"],
-            &verdict_rows(o)
-        )
-    );
-    b.push_str(&floor_section(o));
-    if !sticks.is_empty() {
-        b.push_str("<h2>Stick diagrams</h2>\n");
-        for p in pngs(sticks) {
-            b.push_str(&figure(&name_in_dir(p), &caption(&stem(p))));
-        }
-    }
-    let figs = pngs(&run.files);
-    if !figs.is_empty() {
-        b.push_str("<h2>Figures</h2>\n");
-        for p in figs {
-            b.push_str(&figure(&name_in_dir(p), &caption(&stem(p))));
-        }
-    }
-    b.push_str(&studies(o));
-    let rows: Vec<Vec<String>> = o
-        .metrics
-        .iter()
-        .map(|(k, v)| vec![format!("<code>{}</code>", esc(k)), num(*v, 6)])
-        .collect();
-    let _ = write!(
-        b,
-        "<h2>All metrics</h2>\n<p class=\"lead\">The model on the simulated motion (no prefix), the same with the measured stance-foot motion (<code>mb_</code>), the plan against the simulation (<code>plan_</code>).</p>\n<details><summary>{} metrics</summary>\n{}</details>\n",
-        rows.len(),
-        table(&["metric", "value"], &rows)
-    );
+    b.push_str(&part(rest));
     page(
         &format!(
             "{}: {} — gaitlab",

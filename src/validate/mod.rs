@@ -13,7 +13,6 @@
 //!   its sub-studies (convergence, detection, sensitivity, floors, recovery) and the scenarios of
 //!   a robot with no scenario file.
 //! * [`output`] — the time series (CSV) and summary (JSON) of a validated replay.
-//! * [`report`] — the report directory of a scenario.
 //! * [`scenario`] — scenario files.
 
 pub mod baseline;
@@ -27,7 +26,6 @@ pub mod metric_table;
 pub mod metrics;
 pub mod model_dynamics;
 pub mod output;
-pub mod report;
 pub mod run;
 pub mod scenario;
 pub mod sensitivity;
