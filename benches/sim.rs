@@ -22,7 +22,7 @@ fn two_leg_posture(robot: &Robot) -> [f64; NJ] {
     q[2] = -0.4;
     q[3] = 0.2;
     for k in 0..6 {
-        q[NJ - 1 - k] = robot.exchange_signs[NJ - 1 - k] * q[k];
+        q[NJ - 1 - k] = robot.exchange_signs()[NJ - 1 - k] * q[k];
     }
     q
 }
@@ -32,7 +32,7 @@ fn bench(c: &mut Criterion) {
     let q = two_leg_posture(&robot);
     let mut amp = [0.0; NJ];
     amp[2] = -0.1;
-    amp[NJ - 3] = robot.exchange_signs[NJ - 3] * -0.1;
+    amp[NJ - 3] = robot.exchange_signs()[NJ - 3] * -0.1;
     let reference = Sway::new(&robot, q, amp, 0.58);
     let settings = SimSettings {
         half_steps: 1,

@@ -373,7 +373,7 @@ fn leg_exchange_is_an_involution_and_a_mirror() {
     let expect = [
         1.0, -1.0, -1.0, -1.0, 1.0, 1.0, 1.0, 1.0, -1.0, -1.0, -1.0, 1.0,
     ];
-    assert_eq!(robot.exchange_signs, expect);
+    assert_eq!(*robot.exchange_signs(), expect);
     // The posture E·q seen from the stance foot mirrors the posture q seen from the swing foot.
     let mut r = rng();
     let q = random_vec(&mut r, 1.0);

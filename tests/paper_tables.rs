@@ -106,7 +106,7 @@ fn differences(robot: &Robot) -> Vec<String> {
         } else {
             &robot.frame13
         };
-        cmp(format!("Table 1 row {j} alpha"), dh.alpha, alpha);
+        cmp(format!("Table 1 row {j} alpha"), dh.alpha(), alpha);
         cmp(
             format!("Table 1 row {j} theta offset"),
             dh.theta_offset,

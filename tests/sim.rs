@@ -70,7 +70,7 @@ fn two_leg_posture(robot: &Robot, bend: f64) -> [f64; NJ] {
     q[2] = -2.0 * bend;
     q[3] = bend;
     for k in 0..6 {
-        q[NJ - 1 - k] = robot.exchange_signs[NJ - 1 - k] * q[k];
+        q[NJ - 1 - k] = robot.exchange_signs()[NJ - 1 - k] * q[k];
     }
     q
 }
@@ -326,7 +326,7 @@ fn the_same_run_twice_is_bit_identical() {
     let q = two_leg_posture(&robot, 0.2);
     let mut amp = [0.0; NJ];
     amp[2] = -0.2;
-    amp[NJ - 3] = robot.exchange_signs[NJ - 3] * -0.2;
+    amp[NJ - 3] = robot.exchange_signs()[NJ - 3] * -0.2;
     let reference = Sway::new(&robot, q, amp, 0.2);
     let s = SimSettings {
         half_steps: 2,
@@ -348,7 +348,7 @@ fn a_synthetic_double_support_sway_replays_without_falling() {
     amp[2] = -0.2;
     amp[3] = 0.1;
     for k in 0..6 {
-        amp[NJ - 1 - k] = robot.exchange_signs[NJ - 1 - k] * amp[k];
+        amp[NJ - 1 - k] = robot.exchange_signs()[NJ - 1 - k] * amp[k];
     }
     let reference = Sway::new(&robot, q, amp, 0.4);
     let s = SimSettings {

@@ -55,7 +55,7 @@ fn export_then_import_gives_the_same_dynamics() {
     .unwrap();
     for robot in [Robot::spejbl(), longleg] {
         let back = round_trip(&robot);
-        assert_eq!(back.exchange_signs, robot.exchange_signs);
+        assert_eq!(back.exchange_signs(), robot.exchange_signs());
         for (a, b) in back.joints.iter().zip(&robot.joints) {
             assert_eq!(a.name, b.name);
             assert_eq!(a.limits, b.limits);

@@ -195,7 +195,7 @@ impl PyRobot {
         for j in &r.joints {
             let x = PyDict::new(py);
             x.set_item("name", &j.name)?;
-            x.set_item("alpha", j.dh.alpha)?;
+            x.set_item("alpha", j.dh.alpha())?;
             x.set_item("theta_offset", j.dh.theta_offset)?;
             x.set_item("r", j.dh.r)?;
             x.set_item("d", j.dh.d)?;
@@ -212,7 +212,7 @@ impl PyRobot {
         f.set_item("center", r.foot.center.to_vec())?;
         f.set_item("thickness", r.foot.thickness)?;
         d.set_item("foot", f)?;
-        d.set_item("exchange_signs", r.exchange_signs.to_vec())?;
+        d.set_item("exchange_signs", r.exchange_signs().to_vec())?;
         d.set_item("text", r.summary())?;
         Ok(d)
     }

@@ -54,11 +54,11 @@ impl<T: Real> Frame<T> {
 pub fn dh_transform<T: Real>(dh: &Dh, q: T) -> Frame<T> {
     let th = q + T::c(dh.theta_offset);
     let (st, ct) = th.sin_cos();
-    let (ca, sa) = (T::c(dh.ca), T::c(dh.sa));
+    let (ca, sa) = (T::c(dh.ca()), T::c(dh.sa()));
     let z = T::zero();
     Frame {
         rot: Matrix3::new(ct, -st, z, ca * st, ca * ct, -sa, sa * st, sa * ct, ca),
-        pos: Vector3::new(T::c(dh.d), T::c(-dh.sa * dh.r), T::c(dh.ca * dh.r)),
+        pos: Vector3::new(T::c(dh.d), T::c(-dh.sa() * dh.r), T::c(dh.ca() * dh.r)),
     }
 }
 
@@ -76,11 +76,11 @@ pub(crate) enum Twist {
 impl Twist {
     #[inline(always)]
     pub fn of(dh: &Dh) -> Twist {
-        if dh.sa == 0.0 && dh.ca == 1.0 {
+        if dh.sa() == 0.0 && dh.ca() == 1.0 {
             Twist::Zero
-        } else if dh.ca.abs() < 1e-15 && dh.sa == 1.0 {
+        } else if dh.ca().abs() < 1e-15 && dh.sa() == 1.0 {
             Twist::PlusHalfPi
-        } else if dh.ca.abs() < 1e-15 && dh.sa == -1.0 {
+        } else if dh.ca().abs() < 1e-15 && dh.sa() == -1.0 {
             Twist::MinusHalfPi
         } else {
             Twist::General
@@ -198,12 +198,12 @@ pub(crate) fn dh_rot<T: Real>(dh: &Dh, q: T) -> (DhRot<T>, Lever<T>) {
         DhRot {
             ct,
             st,
-            ca: T::c(dh.ca),
-            sa: T::c(dh.sa),
+            ca: T::c(dh.ca()),
+            sa: T::c(dh.sa()),
             twist: Twist::of(dh),
         },
         Lever {
-            p: Vector3::new(T::c(dh.d), T::c(-dh.sa * dh.r), T::c(dh.ca * dh.r)),
+            p: Vector3::new(T::c(dh.d), T::c(-dh.sa() * dh.r), T::c(dh.ca() * dh.r)),
             on_x: dh.r == 0.0,
         },
     )

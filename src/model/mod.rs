@@ -15,13 +15,15 @@ pub const NL: usize = 13;
 /// j−1 to frame j is `Rot_x(α) · Trans_x(d) · Rot_z(q + θ_offset) · Trans_z(r)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Dh {
-    pub alpha: f64,
+    /// α (private: cos α and sin α are derived from it; read it with [`Dh::alpha`]).
+    alpha: f64,
     pub theta_offset: f64,
     pub r: f64,
     pub d: f64,
-    /// cos α, sin α (precomputed).
-    pub ca: f64,
-    pub sa: f64,
+    /// cos α, sin α, derived from α when the row is made (private, so that they cannot drift
+    /// from it: a row with another α is a new row, [`Dh::new`]).
+    ca: f64,
+    sa: f64,
 }
 
 impl Dh {
@@ -34,6 +36,21 @@ impl Dh {
             ca: alpha.cos(),
             sa: alpha.sin(),
         }
+    }
+
+    /// The twist α (rad).
+    pub fn alpha(&self) -> f64 {
+        self.alpha
+    }
+
+    /// cos α.
+    pub fn ca(&self) -> f64 {
+        self.ca
+    }
+
+    /// sin α.
+    pub fn sa(&self) -> f64 {
+        self.sa
     }
 }
 
@@ -105,11 +122,17 @@ pub struct Robot {
     /// Magnitude of gravity (m/s²); in R0 gravity is (−g, 0, 0).
     pub gravity: f64,
     /// Signs of the leg exchange E (eq. 14): `(E q)_k = s_k q_{13−k}` (1-based), derived from
-    /// the geometry when the robot is built (see [`crate::kinematics::mirror`]).
-    pub exchange_signs: [f64; NJ],
+    /// the geometry when the robot is built (see [`crate::kinematics::mirror`]); read them with
+    /// [`Robot::exchange_signs`] (only the robot's builder sets them).
+    pub(crate) exchange_signs: [f64; NJ],
 }
 
 impl Robot {
+    /// The signs of the leg exchange E (eq. 14): `(E q)_k = s_k q_{13−k}` (1-based).
+    pub fn exchange_signs(&self) -> &[f64; NJ] {
+        &self.exchange_signs
+    }
+
     /// Total mass (kg).
     pub fn total_mass(&self) -> f64 {
         self.links.iter().map(|l| l.mass).sum()

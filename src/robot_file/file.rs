@@ -362,7 +362,7 @@ impl RobotFile {
                 .map(|(j, jt)| JointFile {
                     name: jt.name.clone(),
                     parent: j,
-                    alpha: jt.dh.alpha,
+                    alpha: jt.dh.alpha(),
                     theta_offset: jt.dh.theta_offset,
                     r: jt.dh.r,
                     d: jt.dh.d,
@@ -373,7 +373,7 @@ impl RobotFile {
                 })
                 .collect(),
             frame13: DhFile {
-                alpha: r.frame13.alpha,
+                alpha: r.frame13.alpha(),
                 theta_offset: r.frame13.theta_offset,
                 r: r.frame13.r,
                 d: r.frame13.d,

@@ -63,7 +63,7 @@ impl Robot {
                 "{:>3} {:<18} {:>8.4} {:>8.4} {:>7.4} {:>7.4} [{:>6.3}, {:>6.3}] {:>9.2} {:>8.2}",
                 j + 1,
                 jt.name,
-                dh.alpha,
+                dh.alpha(),
                 dh.theta_offset,
                 dh.r,
                 dh.d,
@@ -77,7 +77,12 @@ impl Robot {
         let _ = writeln!(
             s,
             "{:>3} {:<18} {:>8.4} {:>8.4} {:>7.4} {:>7.4}",
-            13, "swing sole (fixed)", f.alpha, f.theta_offset, f.r, f.d
+            13,
+            "swing sole (fixed)",
+            f.alpha(),
+            f.theta_offset,
+            f.r,
+            f.d
         );
         let fk = forward_kinematics(self, &[0.0; NJ]);
         let _ = writeln!(

@@ -286,7 +286,7 @@ fn robot_file(name: &str, b: &Biped, m: &mdh::Mdh, gravity: f64) -> RobotFile {
                 JointFile {
                     name: b.joints[k].name.clone(),
                     parent: k,
-                    alpha: dh.alpha,
+                    alpha: dh.alpha(),
                     theta_offset: dh.theta_offset,
                     r: dh.r,
                     d: dh.d,
@@ -298,7 +298,7 @@ fn robot_file(name: &str, b: &Biped, m: &mdh::Mdh, gravity: f64) -> RobotFile {
             })
             .collect(),
         frame13: DhFile {
-            alpha: m.frame13.alpha,
+            alpha: m.frame13.alpha(),
             theta_offset: m.frame13.theta_offset,
             r: m.frame13.r,
             d: m.frame13.d,
