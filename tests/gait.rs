@@ -464,7 +464,7 @@ fn the_verdict_uses_the_stated_tolerance() {
     // The report states that values up to 1e-6 count as satisfied; its verdict must say so for
     // a worst row of 9.98e-10 (what the optimiser leaves on an active row) and must not for
     // 2e-6.
-    use gaitlab::gait::report::constraint_report;
+    use gaitlab::report::gait::constraint_report;
     let (robot, settings, p) = setup();
     let model = GaitModel::new(robot.clone(), settings);
     let mut ev = evaluate(&model, &p).unwrap();

@@ -27,7 +27,7 @@ pub const FINE_STEP: f64 = 1e-5;
 /// Length of the finely sampled windows at both ends of the half step (s).
 pub const FINE_WINDOW: f64 = 2e-3;
 /// A path row counts as satisfied on the dense check when its scaled value is at most this
-/// (the optimiser's feasibility tolerance, [`crate::gait::report::FEASIBILITY_TOL`]).
+/// (the optimiser's feasibility tolerance, [`crate::gait::evaluation::FEASIBILITY_TOL`]).
 pub const DENSE_TOL: f64 = 1e-6;
 /// Local maxima of the samples above −CANDIDATE are located exactly (those below cannot hide a
 /// violation between samples 1 ms apart: the rows' curvature is far too small).

@@ -8,11 +8,13 @@ use super::criterion::{criterion, nodes};
 use super::dense::{dense_check_relaxed, DenseCheck};
 use super::half_step::{GaitError, HalfStep};
 use super::params::NP;
-use super::report::FEASIBILITY_TOL;
 use super::GaitSettings;
 use crate::model::{Robot, NJ};
 use num_dual::DualSVec64;
 use serde::Serialize;
+
+/// Scaled violation below which a row counts as satisfied (the SQP's feasibility tolerance).
+pub const FEASIBILITY_TOL: f64 = 1e-6;
 
 /// Directions per pass of the Jacobian.
 pub const CHUNK: usize = 4;

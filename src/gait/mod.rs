@@ -11,7 +11,6 @@ pub mod half_step;
 pub mod initial;
 pub mod nlp;
 pub mod params;
-pub mod report;
 pub mod spline;
 
 pub use constraint_set::ConstraintSet;

@@ -9,6 +9,7 @@
 //! * [`player_data`] — the motion data of the player: plan (chained half steps) and simulation.
 //! * [`stick`] — stick diagrams of one half step (PNG + SVG).
 //! * [`html`] — the page skeleton and its builders; `player.js` and `report.css` beside it.
+//! * [`gait`] — the text report of an evaluated gait (headline figures, the constraint table).
 //! * [`document`] — the document model (headings, paragraphs, tables, figures) and its three
 //!   renderers: terminal, Markdown, HTML.
 //! * [`scenario`] — a scenario's outcome as one document; its report directory (`summary.md`,
@@ -18,6 +19,7 @@
 
 pub mod body;
 pub mod document;
+pub mod gait;
 pub mod gait_figures;
 pub mod html;
 pub mod index;

@@ -7,7 +7,7 @@ use super::apply::{MismatchSpec, PushSpec, Value};
 use super::file::{Action, Study};
 use super::points::Point;
 use super::rng::{Rng, Stream};
-use crate::gait::report::FEASIBILITY_TOL;
+use crate::gait::evaluation::FEASIBILITY_TOL;
 use crate::gait::{Family, GaitSettings, NP};
 use crate::kinematics::size::Size;
 use crate::model::{Robot, NJ};

@@ -1,12 +1,9 @@
 //! The text report of an evaluated gait: headline figures and the constraint table by family.
 
-use super::evaluation::Evaluation;
-use super::file::stance_statistics;
+use crate::gait::evaluation::{Evaluation, FEASIBILITY_TOL};
+use crate::gait::file::stance_statistics;
 use crate::model::Robot;
 use std::fmt::Write;
-
-/// Scaled violation below which a row counts as satisfied (the SQP's feasibility tolerance).
-pub const FEASIBILITY_TOL: f64 = 1e-6;
 
 /// Headline figures and one line per constraint family: worst value, where, feasible or not.
 pub fn constraint_report(robot: &Robot, ev: &Evaluation) -> String {
