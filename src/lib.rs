@@ -44,8 +44,9 @@
 //!    simulator's reference.
 //! 7. [`validate`] — the analytic model against the simulation: comparison, metrics,
 //!    scenarios, verdicts, reports.
-//! 8. [`report`] — the report site: HTML pages with the walk player, `summary.md`, stick
-//!    diagrams.
+//! 8. [`report`] — what the runs say: a scenario's outcome as one document rendered to the
+//!    terminal, `summary.md` and its page; the report site (HTML pages with the walk player,
+//!    the index, stick diagrams); the gait's constraint report.
 //! 9. [`suite`] — `gaitlab validate` as a library call ([`suite::run_all`]): scenarios
 //!    checked, run and reported, the index, the baselines.
 //! 10. [`study`] — design and robustness studies: many plans and replays over a grid, one value
