@@ -108,12 +108,17 @@ fn a_stance_foot_shift_moves_the_cop_by_its_weights_moment() {
     use gaitlab::plan::reference::PlannedGait;
     use gaitlab::plan::{optimize, PlanRequest};
     use gaitlab::sim::Reference;
-    use gaitlab::validate::sensitivity::com_visibility;
+    use gaitlab::validate::sensitivity::{com_visibility, VisibilityTolerances};
     let robot = Robot::spejbl();
     let plan = optimize(&robot, &PlanRequest::default(), &mut |_| {}).unwrap();
     let gait = PlannedGait::from_plan(&robot, &plan);
     let n = 40;
-    let vis = com_visibility(&robot, &gait, n, Some(9.3e-4), Some(0.078));
+    let tol = VisibilityTolerances {
+        torque: Some(9.3e-4),
+        cop: Some(0.078),
+        bias: None,
+    };
+    let vis = com_visibility(&robot, &gait, n, tol);
     assert_eq!(vis.len(), NL);
     let foot = &vis[0];
     let weight = robot.links[0].mass * robot.gravity.abs();
@@ -153,4 +158,162 @@ fn a_stance_foot_shift_moves_the_cop_by_its_weights_moment() {
             v.link
         );
     }
+}
+
+/// The humanoid's stance-side ankle link (`r_ankle`, link 1, 1 kg) is carried by joint 1 alone:
+/// a shift δ of its centre of mass changes no other joint's torque, and joint 1's by the moment
+/// of its weight about the joint axis, z₁ · (δ × m₁g) (eq. 4 with the link almost at rest: it
+/// turns at most 0.38 rad/s), computed here by hand from forward kinematics at each compared
+/// step's measured posture. 5 mm along the link's y moves the RMS over the twelve joints
+/// (`mb_torque_rms_nm`) and the CoP (`mb_cop_rms_mm`) by less than their calibrated tolerances,
+/// so they miss it; the worst joint's torque bias (`mb_torque_bias_max_frac`: the mean
+/// error over the run relative to the joint's RMS torque) catches it. The feed-forward of the
+/// wrong model is off by the same amount, which the PD absorbs (k_p = 15151 N·m/rad, so
+/// the posture moves by 3 µrad): the applied torques stay those of the true robot.
+#[test]
+fn the_torque_bias_catches_a_stance_ankle_shift_the_rms_misses() {
+    use gaitlab::kinematics::forward_kinematics;
+    use gaitlab::model::NJ;
+    use gaitlab::validate::run::{judge, metric_map, model_view};
+    use gaitlab::validate::sensitivity::Quantity;
+    use gaitlab::validate::{replay_and_compare, Validation};
+    use nalgebra::Vector3;
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/humanoid_sensitivity.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    // The scenario without its detection table: the clean run and its calibrated tolerances.
+    let text = &text[..text.find("\n[sensitivity]").unwrap()];
+    let scn = Scenario::parse(text, &path).unwrap();
+    let options = RunOptions {
+        studies: false,
+        floors: false,
+    };
+    let clean = run_scenario_with(&scn, &PlanCache::default(), options, &mut |_| {}).unwrap();
+    assert!(clean.passed, "{:?}", clean.verdicts);
+    let (replay, planned) = (
+        clean.replay.as_ref().unwrap(),
+        clean.planned.as_ref().unwrap(),
+    );
+    let robot = &planned.robot;
+    let (link, delta) = (1, 5e-3);
+    assert_eq!(robot.links[link].name, "r_ankle");
+    let wrong = Quantity::Com.apply(robot, link, delta * 1e3, 1);
+    let gait = model_view(&wrong, planned, "test").unwrap();
+    let shifted = replay_and_compare(
+        robot,
+        &wrong,
+        &gait,
+        &replay.replay.settings,
+        &mut |_, _| {},
+    )
+    .unwrap();
+
+    // Mean (applied − model) torque of each joint over the compared steps, and (for the shifted
+    // run) the hand-computed gravity moment of the shift about joint 1 at the same steps.
+    let mean_error = |v: &Validation| {
+        let (mut sum, mut hand, mut n) = ([0.0; NJ], 0.0, 0.0);
+        for s in v.comparison.steps.iter().filter(|s| s.included) {
+            let (m, b) = (s.measured.unwrap(), s.predicted_moving_base.unwrap());
+            for j in 0..NJ {
+                sum[j] += m.tau[j] - b.tau[j];
+            }
+            let f = forward_kinematics(robot, &s.view.q);
+            let (z1, shift) = (
+                f[1].rot * Vector3::z(),
+                f[1].rot * Vector3::new(0.0, delta, 0.0),
+            );
+            let weight = Vector3::new(-robot.gravity * robot.links[link].mass, 0.0, 0.0);
+            // The model's joint 1 holds m₁g at c + δ: its torque changes by −z₁·(δ × m₁g), so
+            // applied − model changes by +z₁·(δ × m₁g).
+            hand += z1.dot(&shift.cross(&weight));
+            n += 1.0;
+        }
+        (sum.map(|x| x / n), hand / n)
+    };
+    let (e0, _) = mean_error(replay);
+    let (e1, hand) = mean_error(&shifted);
+    let change: Vec<f64> = (0..NJ).map(|j| e1[j] - e0[j]).collect();
+    println!(
+        "joint 1's mean error: clean {} N·m, shifted {} N·m; z₁·(δ × m₁g) = {hand} N·m",
+        e0[0], e1[0]
+    );
+    assert!(
+        hand.abs() > 0.8 * robot.links[link].mass * robot.gravity * delta,
+        "the shift is nearly along the axis of joint 1: {hand} N·m"
+    );
+    assert!(
+        (change[0] - hand).abs() <= 0.05 * hand.abs(),
+        "joint 1's mean error moved by {} N·m, z₁·(δ × m₁g) = {hand} N·m",
+        change[0]
+    );
+    for (j, c) in change.iter().enumerate().skip(1) {
+        assert!(
+            c.abs() <= 0.01 * hand.abs(),
+            "joint {} moved by {c} N·m: only joint 1 carries link 1",
+            j + 1
+        );
+    }
+
+    let tolerances = scn.tolerances();
+    let verdicts = judge(&tolerances, &metric_map(&shifted));
+    let verdict = |name: &str| verdicts.iter().find(|v| v.metric == name).unwrap().pass;
+    assert!(
+        verdict("mb_torque_rms_nm"),
+        "the RMS over the joints caught it"
+    );
+    assert!(verdict("mb_cop_rms_mm"), "the CoP caught it");
+    assert!(
+        !verdict("mb_torque_bias_max_frac"),
+        "the torque bias missed it"
+    );
+    // The metric is joint 1's mean error relative to its RMS applied torque there.
+    let tau_rms = {
+        let steps: Vec<_> = shifted
+            .comparison
+            .steps
+            .iter()
+            .filter(|s| s.included)
+            .collect();
+        let sum2: f64 = steps
+            .iter()
+            .map(|s| s.measured.unwrap().tau[0].powi(2))
+            .sum();
+        (sum2 / steps.len() as f64).sqrt()
+    };
+    let bias = shifted.comparison.metrics.mb_torque_bias_max_frac.unwrap();
+    assert!(
+        (bias - e1[0].abs() / tau_rms).abs() <= 1e-9 * bias,
+        "{bias} against joint 1's {}",
+        e1[0].abs() / tau_rms
+    );
+}
+
+/// The model given the stance foot's measured motion carries gravity in the direction of the
+/// sole's measured tilt (`compare::stance_motion`): what remains of its error is the
+/// simulator's, and shrinks with the step. On the humanoid, halving dt from 0.1 ms takes the
+/// moving-base torque error from 18 to 11 mN·m; with gravity along the tilted sole's normal it
+/// grew instead (26 to 35 mN·m: the robot's weight at the wrong angle on the stance ankle, a
+/// bias no step removes).
+#[test]
+fn the_moving_base_torque_error_shrinks_with_the_step() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/humanoid_sensitivity.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let text = &text[..text.find("\n[sensitivity]").unwrap()];
+    assert!(text.contains("dt = 0.0001\n"));
+    let plans = PlanCache::default();
+    let options = RunOptions {
+        studies: false,
+        floors: false,
+    };
+    let error = |dt: &str| {
+        let text = text.replace("dt = 0.0001\n", &format!("dt = {dt}\n"));
+        let scn = Scenario::parse(&text, &path).unwrap();
+        let out = run_scenario_with(&scn, &plans, options, &mut |_| {}).unwrap();
+        out.metrics["mb_torque_rms_nm"].unwrap()
+    };
+    let (coarse, fine) = (error("0.0001"), error("0.00005"));
+    println!("mb_torque_rms_nm: {coarse} N·m at 0.1 ms, {fine} N·m at 0.05 ms");
+    assert!(
+        fine < 0.75 * coarse,
+        "halving dt took the error from {coarse} to {fine} N·m"
+    );
 }

@@ -23,6 +23,7 @@ use super::model_dynamics::ModelDynamics;
 use crate::dynamics::{BaseMotion, InverseDynamics, Wrench};
 use crate::kinematics::{dh_transform, Frame};
 use crate::model::{Robot, NJ};
+use crate::sim::frame::WorldFrame;
 use crate::sim::measure::{ModelView, StepRecord};
 use crate::sim::replay::Touchdown;
 use crate::sim::world::{foot_index, foot_link};
@@ -210,7 +211,13 @@ fn stance_cop_points(records: &[StepRecord], n: usize) -> Option<(f64, f64)> {
 }
 
 /// The stance foot's motion at record n (central differences over n ± 1), in the model frame
-/// of record n: ω₀, ω̇₀ and the acceleration of the sole origin.
+/// of record n: ω₀, ω̇₀ and the acceleration of the sole origin, with gravity in the direction
+/// the foot's measured tilt gives it. Newton–Euler (eq. 1) carries gravity as the base's
+/// acceleration +|g| along R0's x; on a tilted sole R0's x is not the vertical, so `dv` is
+/// the sole origin's acceleration minus the world's gravity, both in R0, less the |g| x̂ that
+/// [`newton_euler`](crate::dynamics::newton_euler()) adds back. (Adding |g| x̂ whatever the tilt put the weight of the
+/// whole robot at the wrong angle: on the humanoid a third of the clean stance-ankle torque error
+/// and an error that grew as dt shrank.)
 fn stance_motion(robot: &Robot, records: &[StepRecord], n: usize, dt: f64) -> BaseMotion<f64> {
     let side = records[n].stance;
     let i = foot_index(side);
@@ -234,8 +241,31 @@ fn stance_motion(robot: &Robot, records: &[StepRecord], n: usize, dt: f64) -> Ba
     BaseMotion {
         omega: mf.pseudo(&records[n].foot_twists[i].1),
         domega: mf.pseudo(&((wb - wa) / (2.0 * dt))),
-        dv: mf.vector(&((vb - va) / (2.0 * dt))),
+        dv: {
+            let gravity = WorldFrame::new(robot.gravity).gravity;
+            let mut dv = mf.vector(&((vb - va) / (2.0 * dt) - gravity));
+            dv.x -= robot.gravity;
+            dv
+        },
     }
+}
+
+/// max over joints of |Σe_j/n_j| / √(Στ_j²/n_j) (`mb_torque_bias_max_frac`) from each joint's
+/// sums of errors e_j and torques² over its n_j samples, over the joints that carry a torque;
+/// `None` when no joint does.
+fn worst_relative_bias(
+    sum_err: &[f64; NJ],
+    sum_tau_sq: &[f64; NJ],
+    n: &[usize; NJ],
+) -> Option<f64> {
+    (0..NJ)
+        .filter(|&j| n[j] > 0 && sum_tau_sq[j] > 0.0)
+        .map(|j| {
+            let n = n[j] as f64;
+            (sum_err[j] / n).abs() / (sum_tau_sq[j] / n).sqrt()
+        })
+        .filter(|x| x.is_finite())
+        .fold(None, |a: Option<f64>, x| Some(a.map_or(x, |a| a.max(x))))
 }
 
 fn metrics_of(
@@ -263,6 +293,8 @@ fn metrics_of(
         Stat::default(),
     );
     let mut mb_torque = Stat::default();
+    // Per joint: Σ(τ − τ̂) and Σ τ² of the moving-base comparison (`mb_torque_bias_max_frac`).
+    let (mut mb_bias, mut tau_sq, mut n_tau) = ([0.0f64; NJ], [0.0f64; NJ], [0usize; NJ]);
     let mut tracking = Stat::default();
     let mut last_tracking = Stat::default();
     let last_half = steps
@@ -322,6 +354,11 @@ fn metrics_of(
         for j in 0..NJ {
             torque.push(m.tau[j] - p.tau[j]);
             mb_torque.push(m.tau[j] - b.tau[j]);
+            if (m.tau[j] - b.tau[j]).is_finite() {
+                mb_bias[j] += m.tau[j] - b.tau[j];
+                tau_sq[j] += m.tau[j] * m.tau[j];
+                n_tau[j] += 1;
+            }
             tracking.push(s.view.q_ref[j] - s.view.q[j]);
             if last {
                 last_tracking.push(s.view.q_ref[j] - s.view.q[j]);
@@ -354,6 +391,7 @@ fn metrics_of(
         mb_cop_rms_mm: mb_cop.rms(),
         mb_cop_max_mm: mb_cop.max_abs(),
         mb_torque_rms_nm: mb_torque.rms(),
+        mb_torque_bias_max_frac: worst_relative_bias(&mb_bias, &tau_sq, &n_tau),
         plan_normal_force_rms_frac_weight: p_normal.rms(),
         plan_normal_force_max_frac_weight: p_normal.max_abs(),
         plan_tangential_force_rms_frac_weight: p_tangential.rms(),

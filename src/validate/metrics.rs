@@ -84,6 +84,14 @@ metrics! {
     /// Largest CoP distance (mm) of the moving-base model.
     mb_cop_max_mm: "mm", "CoP max, measured foot motion", Higher, MovingBase, floor true, k None;
     mb_torque_rms_nm: "N·m", "joint torque RMS, measured foot motion", Higher, MovingBase, floor true, k E;
+    /// The worst joint's torque bias: max over joints j of |mean(τ_j − τ̂_j)| / RMS(τ_j), the
+    /// mean over the continuous phase of the applied minus the moving-base model's torque,
+    /// relative to the torque the joint carries (`None` when no joint carries any). A wrong
+    /// mass or centre of mass of link k changes the gravity moment m_k g × δ that every joint
+    /// between the stance foot and link k carries, a persistent offset that the mean keeps while
+    /// the simulator's step-to-step error averages out; the RMS over all joints
+    /// (`mb_torque_rms_nm`) dilutes a change at one joint by √12 and adds it to that noise.
+    mb_torque_bias_max_frac: "of the joint's RMS torque", "worst joint's torque bias, measured foot motion", Higher, MovingBase, floor true, k E;
     plan_normal_force_rms_frac_weight: "of the weight", "plan: normal force RMS", Higher, Plan, floor true, k E;
     plan_normal_force_max_frac_weight: "of the weight", "plan: normal force max", Higher, Plan, floor true, k None;
     plan_tangential_force_rms_frac_weight: "of the weight", "plan: tangential force RMS", Higher, Plan, floor true, k E;

@@ -147,16 +147,21 @@ pub struct SensitivityRow {
 
 /// How a centre-of-mass shift of a link shows in the model's predictions along the plan: per
 /// mm of shift along each axis of the link's frame, the RMS change of the twelve joint torques
-/// (N·m, as `torque_rms_nm` averages) and of the stance reaction's CoP (mm), by Newton–Euler
-/// (eq. 1, 4) on the shifted model. Both are linear in the shift.
+/// (N·m, as `torque_rms_nm` averages), of the stance reaction's CoP (mm), and the worst joint's
+/// mean torque change relative to its RMS torque (as `mb_torque_bias_max_frac` measures: max_j
+/// |mean Δτ_j| / RMS τ_j), by Newton–Euler (eq. 1, 4) on the shifted model. All are linear in
+/// the shift.
 #[derive(Debug, Clone, Serialize)]
 pub struct ComVisibility {
     pub link: String,
-    /// Per axis x, y, z: torque change RMS (N·m per mm) and CoP change RMS (mm per mm).
+    /// Per axis x, y, z: torque change RMS (N·m per mm), CoP change RMS (mm per mm) and the
+    /// worst joint's relative torque bias (per mm).
     pub torque_per_mm: [f64; 3],
     pub cop_per_mm: [f64; 3],
-    /// The axis the gait sees best: the largest of torque change / torque tolerance and CoP
-    /// change / CoP tolerance (a tolerance of 1 where the scenario judges none); x on a tie.
+    pub bias_per_mm: [f64; 3],
+    /// The axis the gait sees best: the largest of torque change / torque tolerance, CoP
+    /// change / CoP tolerance and bias / bias tolerance (a tolerance of 1 where the scenario
+    /// judges none); x on a tie.
     pub axis: usize,
 }
 
@@ -166,14 +171,22 @@ impl ComVisibility {
     }
 }
 
+/// The tolerances [`com_visibility`] weighs the axes with: `mb_torque_rms_nm` (N·m),
+/// `mb_cop_rms_mm` (mm) and `mb_torque_bias_max_frac`.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct VisibilityTolerances {
+    pub torque: Option<f64>,
+    pub cop: Option<f64>,
+    pub bias: Option<f64>,
+}
+
 /// [`ComVisibility`] of every link over `samples` instants of one planned half step, its best
-/// axis chosen against the tolerances `torque_tol` (N·m) and `cop_tol` (mm).
+/// axis chosen against the tolerances `tol`.
 pub fn com_visibility(
     robot: &Robot,
     gait: &dyn Reference,
     samples: usize,
-    torque_tol: Option<f64>,
-    cop_tol: Option<f64>,
+    tol: VisibilityTolerances,
 ) -> Vec<ComVisibility> {
     use crate::dynamics::newton_euler::inverse_dynamics;
     let ts = gait.ts();
@@ -191,15 +204,28 @@ pub fn com_visibility(
             .collect()
     };
     let base = predict(robot);
-    let (tt, ct) = (torque_tol.unwrap_or(1.0), cop_tol.unwrap_or(1.0));
+    // RMS of each joint's planned torque, the scale of `mb_torque_bias_max_frac`.
+    let tau_rms: [f64; NJ] = std::array::from_fn(|j| {
+        (base.iter().map(|(t, _)| t[j] * t[j]).sum::<f64>() / samples as f64).sqrt()
+    });
+    let (tt, ct, bt) = (
+        tol.torque.unwrap_or(1.0),
+        tol.cop.unwrap_or(1.0),
+        tol.bias.unwrap_or(1.0),
+    );
     (0..NL)
         .map(|k| {
-            let (mut torque_per_mm, mut cop_per_mm) = ([0.0; 3], [0.0; 3]);
+            let (mut torque_per_mm, mut cop_per_mm, mut bias_per_mm) =
+                ([0.0; 3], [0.0; 3], [0.0; 3]);
             for a in 0..3 {
                 let shifted = predict(&Quantity::Com.apply(robot, k, 1.0, a));
                 let (mut dt2, mut dc2, mut nc) = (0.0, 0.0, 0usize);
+                let mut dsum = [0.0f64; NJ];
                 for ((t0, c0), (t1, c1)) in base.iter().zip(&shifted) {
                     dt2 += t0.iter().zip(t1).map(|(x, y)| (y - x).powi(2)).sum::<f64>();
+                    for j in 0..NJ {
+                        dsum[j] += t1[j] - t0[j];
+                    }
                     if let (Some(c0), Some(c1)) = (c0, c1) {
                         dc2 += ((c1.0 - c0.0).powi(2) + (c1.1 - c0.1).powi(2)) * 1e6;
                         nc += 1;
@@ -211,13 +237,22 @@ pub fn com_visibility(
                 } else {
                     0.0
                 };
+                bias_per_mm[a] = (0..NJ)
+                    .filter(|&j| tau_rms[j] > 0.0)
+                    .map(|j| (dsum[j] / samples as f64).abs() / tau_rms[j])
+                    .fold(0.0, f64::max);
             }
-            let score = |a: usize| (torque_per_mm[a] / tt).max(cop_per_mm[a] / ct);
+            let score = |a: usize| {
+                (torque_per_mm[a] / tt)
+                    .max(cop_per_mm[a] / ct)
+                    .max(bias_per_mm[a] / bt)
+            };
             let axis = (0..3).fold(0, |best, a| if score(a) > score(best) { a } else { best });
             ComVisibility {
                 link: robot.links[k].name.clone(),
                 torque_per_mm,
                 cop_per_mm,
+                bias_per_mm,
                 axis,
             }
         })
@@ -339,6 +374,9 @@ pub struct Sensitivity {
     /// verdicts that catch most dynamics errors.
     pub torque_tolerance: Option<f64>,
     pub cop_tolerance: Option<f64>,
+    /// The `mb_torque_bias_max_frac` tolerance an undetected centre-of-mass shift is set
+    /// against, when the scenario judges it.
+    pub bias_tolerance: Option<f64>,
 }
 
 /// " (tolerance T)" for a tolerance the scenario judges, else nothing.
@@ -380,12 +418,15 @@ impl Sensitivity {
         let a = v.axis;
         format!(
             "not detected along {} up to {e} mm: {e} mm moves the model's torques by {:.2e} N·m \
-             RMS{} and its CoP by {:.2e} mm RMS{}",
+             RMS{}, its CoP by {:.2e} mm RMS{} and the worst joint's torque bias by {:.2e} of \
+             its RMS torque{}",
             v.axis_name(),
             v.torque_per_mm[a] * e,
             against(self.torque_tolerance),
             v.cop_per_mm[a] * e,
             against(self.cop_tolerance),
+            v.bias_per_mm[a] * e,
+            against(self.bias_tolerance),
         )
     }
 

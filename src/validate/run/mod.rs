@@ -7,7 +7,7 @@ use super::calibrate::Calibration;
 use super::drop::{drop_test, DropError, DropTest};
 use super::floor::{floor_jobs, floors, FloorJob, Floors};
 use super::sensitivity::{
-    com_visibility, inertia_visibility, Quantity, Sensitivity, SensitivityRow,
+    com_visibility, inertia_visibility, Quantity, Sensitivity, SensitivityRow, VisibilityTolerances,
 };
 use super::{replay_and_compare, Validation};
 use crate::gait::half_step::HalfStep;

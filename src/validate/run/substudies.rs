@@ -127,14 +127,15 @@ pub(super) fn sensitivity_study(
         .flat_map(|l| Quantity::ALL.map(|q| (l, q)))
         .filter(|(_, q)| !q.errors(spec).is_empty())
         .collect();
-    let (torque_tol, cop_tol) = (
-        tolerances.get("mb_torque_rms_nm").copied(),
-        tolerances.get("mb_cop_rms_mm").copied(),
-    );
+    let tol = VisibilityTolerances {
+        torque: tolerances.get("mb_torque_rms_nm").copied(),
+        cop: tolerances.get("mb_cop_rms_mm").copied(),
+        bias: tolerances.get("mb_torque_bias_max_frac").copied(),
+    };
     let com_visibility = if spec.com_mm.is_empty() {
         Vec::new()
     } else {
-        com_visibility(&setup.robot, &setup.planned, 200, torque_tol, cop_tol)
+        com_visibility(&setup.robot, &setup.planned, 200, tol)
     };
     let rows = in_parallel(&cells, progress, |&(l, q), progress| {
         let link = &setup.robot.links[l];
@@ -195,8 +196,9 @@ pub(super) fn sensitivity_study(
         rows,
         visibility,
         com_visibility,
-        torque_tolerance: torque_tol,
-        cop_tolerance: cop_tol,
+        torque_tolerance: tol.torque,
+        cop_tolerance: tol.cop,
+        bias_tolerance: tol.bias,
     }))
 }
 
