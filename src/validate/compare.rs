@@ -215,9 +215,10 @@ fn stance_cop_points(records: &[StepRecord], n: usize) -> Option<(f64, f64)> {
 /// the foot's measured tilt gives it. Newton–Euler (eq. 1) carries gravity as the base's
 /// acceleration +|g| along R0's x; on a tilted sole R0's x is not the vertical, so `dv` is
 /// the sole origin's acceleration minus the world's gravity, both in R0, less the |g| x̂ that
-/// [`newton_euler`](crate::dynamics::newton_euler()) adds back. (Adding |g| x̂ whatever the tilt put the weight of the
-/// whole robot at the wrong angle: on the humanoid a third of the clean stance-ankle torque error
-/// and an error that grew as dt shrank.)
+/// [`newton_euler`](crate::dynamics::newton_euler()) adds back. (Adding |g| x̂ whatever the
+/// tilt put the weight of the whole robot at the wrong angle: on the humanoid it was half of the
+/// clean stance-ankle torque error (78 mN·m RMS with it, 38 without), and an error that grew as
+/// dt shrank.)
 fn stance_motion(robot: &Robot, records: &[StepRecord], n: usize, dt: f64) -> BaseMotion<f64> {
     let side = records[n].stance;
     let i = foot_index(side);
