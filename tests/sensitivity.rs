@@ -213,8 +213,8 @@ fn the_torque_bias_catches_a_stance_ankle_shift_the_rms_misses() {
         let (mut sum, mut hand, mut n) = ([0.0; NJ], 0.0, 0.0);
         for s in v.comparison.steps.iter().filter(|s| s.included) {
             let (m, b) = (s.measured.unwrap(), s.predicted_moving_base.unwrap());
-            for j in 0..NJ {
-                sum[j] += m.tau[j] - b.tau[j];
+            for (j, e) in sum.iter_mut().enumerate() {
+                *e += m.tau[j] - b.tau[j];
             }
             let f = forward_kinematics(robot, &s.view.q);
             let (z1, shift) = (
