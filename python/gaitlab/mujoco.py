@@ -442,9 +442,10 @@ class _Records:
             a["foot_omega"][i, f] = r["twists"][f][1]
         self.n += 1
 
-    def done(self, dt, touchdowns):
+    def done(self, dt, touchdowns, gravity):
         out = {k: np.ascontiguousarray(v[: self.n]) for k, v in self.a.items()}
         out["dt"] = dt
+        out["gravity"] = np.array(gravity, dtype=float)
         td = np.array(touchdowns, dtype=float).reshape(-1, 5)
         out["touchdowns"] = {k: np.ascontiguousarray(td[:, j]) for j, k in enumerate(
             ("half_step", "record", "t_half", "late", "double_support"))}
@@ -465,7 +466,7 @@ def replay(plan: "gaitlab.Plan", half_steps: int = 10, dt: float = 5e-5,
     t0 = time.perf_counter()
     w = _Walk(plan, half_steps, dt, friction, progress, contact)
     reason = w.run()
-    records = w.rec.done(w.dt, w.touchdowns)
+    records = w.rec.done(w.dt, w.touchdowns, w.m.opt.gravity)
     metrics = gaitlab.compare(plan, records, half_steps=half_steps)
     return MujocoReplay(records=records, metrics=metrics, fell=reason is not None,
                         fall_reason=reason, half_steps_completed=len(w.touchdowns),

@@ -8,6 +8,7 @@
 //! | key | shape | meaning |
 //! |---|---|---|
 //! | `dt` | scalar | time step (s) |
+//! | `gravity` | 3 | the world's gravity (m/s²): which way is down in these axes |
 //! | `t`, `t_half` | N | time at the step's end since the start / since its half step began |
 //! | `half_step` | N | half-step index (0-based) |
 //! | `stance` | N | stance foot: 0 right (link 0), 1 left (link 12) |
@@ -50,6 +51,8 @@ pub fn to_records<'py>(py: Python<'py>, r: &ReplayResult) -> PyResult<Bound<'py,
     let n = recs.len();
     let d = PyDict::new(py);
     d.set_item("dt", r.settings.dt)?;
+    let gravity = recs.first().map_or(Vector3::zeros(), |x| x.gravity);
+    put(&d, "gravity", gravity.iter().copied().collect(), &[3])?;
     let col = |f: &dyn Fn(&StepRecord) -> f64| recs.iter().map(f).collect::<Vec<f64>>();
     put(&d, "t", col(&|x| x.t), &[n])?;
     // Each record's own step: `dt`, or the fine step inside an impact window.
@@ -245,6 +248,26 @@ pub fn from_records(d: &Bound<'_, PyDict>) -> PyResult<(f64, Vec<StepRecord>, Ve
         .ok_or_else(|| input_err("records: missing `dt`"))?
         .extract()
         .map_err(|_| input_err("records[dt]: expected a number (s)"))?;
+    let gravity = match d.get_item("gravity")? {
+        Some(g) => {
+            let v: Vec<f64> = as_f64(&g)
+                .map_err(|_| input_err("records[gravity]: expected 3 numbers (m/s², world axes)"))?
+                .as_slice()
+                .map_err(|_| input_err("records[gravity]: expected 3 numbers (m/s², world axes)"))?
+                .to_vec();
+            if v.len() != 3 || !v.iter().all(|x| x.is_finite()) {
+                return Err(input_err(
+                    "records[gravity]: expected 3 finite numbers (m/s², world axes)",
+                ));
+            }
+            Vector3::new(v[0], v[1], v[2])
+        }
+        None => {
+            return Err(input_err(
+                "records: missing `gravity` (the world's gravity, m/s², 3 numbers)",
+            ))
+        }
+    };
     let (t, n) = field(d, "t", None, &[])?;
     let n1 = Some(n);
     let g = |k: &str, s: &[usize]| field(d, k, n1, s).map(|x| x.0);
@@ -335,6 +358,7 @@ pub fn from_records(d: &Bound<'_, PyDict>) -> PyResult<(f64, Vec<StepRecord>, Ve
             com: v3(&com, i * 3),
             stance_slip: slip[i],
             stance_tilt: tilt[i],
+            gravity,
         });
     }
     let td = d

@@ -81,3 +81,21 @@ def test_the_comparison_judges_what_it_is_given(plan):
         bad = dict(rec)
         del bad["touchdowns"]
         gaitlab.compare(plan, bad)
+    with pytest.raises(gaitlab.InputError, match="records: missing `gravity`"):
+        bad = dict(rec)
+        del bad["gravity"]
+        gaitlab.compare(plan, bad)
+    with pytest.raises(gaitlab.InputError, match=r"records\[gravity\]: expected 3"):
+        bad = dict(rec)
+        bad["gravity"] = [0.0, -9.81]
+        gaitlab.compare(plan, bad)
+    # The moving-base model reads down from the records' own gravity: the same records with
+    # their world's gravity turned 90° about z make it see the weight sideways.
+    rec = rep.records()
+    assert np.allclose(rec["gravity"], [0.0, -9.81, 0.0]) or np.allclose(rec["gravity"], [0.0, 0.0, -9.81])
+    turned = dict(rec)
+    g = np.asarray(rec["gravity"], dtype=float)
+    turned["gravity"] = np.array([-g[1], g[0], g[2]]) if g[1] != 0.0 else np.array([g[2], g[1], 0.0])
+    ok = gaitlab.compare(plan, rec, half_steps=2)["mb_normal_force_rms_frac_weight"]
+    off = gaitlab.compare(plan, turned, half_steps=2)["mb_normal_force_rms_frac_weight"]
+    assert ok < 0.01 and off > 0.5

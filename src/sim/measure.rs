@@ -55,6 +55,9 @@ pub struct StepRecord {
     pub stance_slip: f64,
     /// Angle between the stance sole normal and the vertical (rad).
     pub stance_tilt: f64,
+    /// The world's gravity (m/s², world axes): which way is down in this simulator's world (a
+    /// comparison reads the records in whatever frame the simulator has).
+    pub gravity: Vector3<f64>,
 }
 
 /// A step seen in the model's convention of its half step.
@@ -242,6 +245,7 @@ pub fn record_step(
         com,
         stance_slip,
         stance_tilt,
+        gravity: sim.frame.gravity,
     }
 }
 

@@ -23,7 +23,6 @@ use super::model_dynamics::ModelDynamics;
 use crate::dynamics::{BaseMotion, InverseDynamics, Wrench};
 use crate::kinematics::{dh_transform, Frame};
 use crate::model::{Robot, NJ};
-use crate::sim::frame::WorldFrame;
 use crate::sim::measure::{ModelView, StepRecord};
 use crate::sim::replay::Touchdown;
 use crate::sim::world::{foot_index, foot_link};
@@ -243,8 +242,7 @@ fn stance_motion(robot: &Robot, records: &[StepRecord], n: usize, dt: f64) -> Ba
         omega: mf.pseudo(&records[n].foot_twists[i].1),
         domega: mf.pseudo(&((wb - wa) / (2.0 * dt))),
         dv: {
-            let gravity = WorldFrame::new(robot.gravity).gravity;
-            let mut dv = mf.vector(&((vb - va) / (2.0 * dt) - gravity));
+            let mut dv = mf.vector(&((vb - va) / (2.0 * dt) - records[n].gravity));
             dv.x -= robot.gravity;
             dv
         },
