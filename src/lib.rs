@@ -50,10 +50,11 @@
 //! 9. [`suite`] — `gaitlab validate` as a library call ([`suite::run_all`]): scenarios
 //!    checked, run and reported, the index, the baselines.
 //! 10. [`study`] — design and robustness studies: many plans and replays over a grid, one value
-//!    at a time, or seeded samples; warm starts, threads, shards and their merge.
+//!     at a time, or seeded samples; warm starts, threads, shards and their merge.
 //!
 //! Below them, with no gaitlab dependencies but [`seeded`]: [`scalar`] (f64 or dual numbers), [`optim`]
-//! (a generic SQP on Clarabel), [`plot`] (figures), [`io`] (atomic file writes), [`parallel`] (the ordered parallel map of the validation studies), [`seeded`]
+//! (a generic SQP on Clarabel), [`plot`] (figures), [`io`] (atomic file writes), [`fingerprint`]
+//! (a portable content hash), [`parallel`] (the ordered parallel map of the validation studies), [`seeded`]
 //! (a portable seeded random stream). [`batch`]
 //! evaluates the dynamics over CSV files for the command line, [`bench`](mod@bench) times them.
 
@@ -66,7 +67,7 @@ pub mod prelude {
     pub use crate::sim::{replay, SimSettings};
     pub use crate::study::Study;
     pub use crate::suite::{run_all, SuiteOptions};
-    pub use crate::validate::run::{run_scenario, PlanCache};
+    pub use crate::validate::run::{run_scenario, PlanStore};
     pub use crate::validate::scenario::Scenario;
     pub use crate::validate::{replay_and_compare, Validation};
 }
@@ -74,6 +75,7 @@ pub mod prelude {
 pub mod batch;
 pub mod bench;
 pub mod dynamics;
+pub mod fingerprint;
 pub mod gait;
 pub mod io;
 pub mod kinematics;

@@ -11,7 +11,7 @@ use crate::report::scenario::write_report;
 use crate::report::{write_index, write_scenario_pages, ReportError, ScenarioRun, Site};
 use crate::validate::baseline::{Baseline, BaselineError, Change, BASELINE_FILE};
 use crate::validate::run::{
-    check_inputs, run_scenario, PlanCache, ScenarioOutcome, ScenarioProgress, ValidateError,
+    check_inputs, run_scenario, PlanStore, ScenarioOutcome, ScenarioProgress, ValidateError,
 };
 use crate::validate::scenario::{check_unique_names, Expect, Scenario, ScenarioError};
 use std::path::{Path, PathBuf};
@@ -206,7 +206,7 @@ pub fn run_loaded(
     };
     // The scenarios run on the worker threads (each one's replays too); the sink sees them
     // one after the other, each one's events between its start and its end.
-    let plans = PlanCache::default();
+    let plans = PlanStore::default();
     let sink = std::cell::RefCell::new(sink);
     let runs = crate::parallel::ordered_map_with_done(
         &loaded,

@@ -487,7 +487,7 @@ fn impact_errors_are_vector_differences() {
 /// nothing measured fails (a comparison that measured nothing cannot pass).
 #[test]
 fn a_verdict_fails_a_larger_error_a_smaller_clearance_and_a_missing_value() {
-    use gaitlab::validate::run::judge;
+    use gaitlab::validate::experiment::judge;
     use std::collections::BTreeMap;
     let tol: BTreeMap<String, f64> = [
         ("normal_force_rms_frac_weight", 0.01),

@@ -9,13 +9,13 @@
 //!   far beyond its tolerance while the simulation is unchanged;
 //! * a rise speed that free fall would cancel is bad input naming `drop.rise_speed`.
 
-use gaitlab::validate::run::{run_scenario, PlanCache, ScenarioOutcome};
+use gaitlab::validate::run::{run_scenario, PlanStore, ScenarioOutcome};
 use gaitlab::validate::scenario::Scenario;
 use std::path::Path;
 
 const FILE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/impact_drop.toml");
 
-fn run(text: &str, plans: &mut PlanCache) -> ScenarioOutcome {
+fn run(text: &str, plans: &mut PlanStore) -> ScenarioOutcome {
     let scn = Scenario::parse(text, Path::new(FILE)).unwrap();
     run_scenario(&scn, plans, &mut |_| {}).unwrap()
 }
@@ -23,7 +23,7 @@ fn run(text: &str, plans: &mut PlanCache) -> ScenarioOutcome {
 #[test]
 fn the_drop_test_agrees_with_the_impact_map_and_a_wrong_map_fails() {
     let text = std::fs::read_to_string(FILE).unwrap();
-    let mut plans = PlanCache::default();
+    let mut plans = PlanStore::default();
     let clean = run(&text, &mut plans);
     let d = clean.drop_test.as_ref().unwrap();
     assert!(d.rows.len() >= 20 && d.all_measured(), "{d:?}");
@@ -141,11 +141,11 @@ fn the_drop_scaling_is_the_identity_on_spejbl() {
 fn the_humanoid_drop_test_is_scaled_and_catches_a_wrong_foot_mass() {
     let file = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/humanoid_drop.toml");
     let text = std::fs::read_to_string(file).unwrap();
-    let run = |t: &str, plans: &mut PlanCache| {
+    let run = |t: &str, plans: &mut PlanStore| {
         let scn = Scenario::parse(t, Path::new(file)).unwrap();
         run_scenario(&scn, plans, &mut |_| {}).unwrap()
     };
-    let mut plans = PlanCache::default();
+    let mut plans = PlanStore::default();
     let clean = run(&text, &mut plans);
     let d = clean.drop_test.as_ref().unwrap();
     assert!(d.rows.len() >= 20 && d.all_measured(), "{d:?}");

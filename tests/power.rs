@@ -31,11 +31,10 @@ use gaitlab::kinematics::size::Size;
 use gaitlab::model::{Robot, NJ, NL};
 use gaitlab::plan::reference::PlannedGait;
 use gaitlab::validate::drop::drop_test_with;
+use gaitlab::validate::experiment::{judge, metric_map, plan_friction_ratio};
 use gaitlab::validate::model_dynamics::ModelDynamics;
 use gaitlab::validate::replay_and_compare_with;
-use gaitlab::validate::run::{
-    judge, metric_map, plan_friction_ratio, run_scenario_with, PlanCache, RunOptions,
-};
+use gaitlab::validate::run::{run_scenario_with, PlanStore, RunOptions};
 use gaitlab::validate::scenario::Scenario;
 use nalgebra::{Matrix3, SVector, Vector3};
 use std::path::{Path, PathBuf};
@@ -68,9 +67,9 @@ const NO_FLOORS: RunOptions = RunOptions {
 };
 
 /// Plans shared by the tests of this file (each robot's gait is planned once).
-fn plans() -> &'static Mutex<PlanCache> {
-    static P: OnceLock<Mutex<PlanCache>> = OnceLock::new();
-    P.get_or_init(|| Mutex::new(PlanCache::default()))
+fn plans() -> &'static Mutex<PlanStore> {
+    static P: OnceLock<Mutex<PlanStore>> = OnceLock::new();
+    P.get_or_init(|| Mutex::new(PlanStore::default()))
 }
 
 /// A scenario run with `extra` TOML appended: (passed, failing verdicts).

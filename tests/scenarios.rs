@@ -6,15 +6,15 @@
 
 use gaitlab::report::scenario::summary_markdown;
 use gaitlab::validate::run::{
-    run_scenario, run_scenario_with, PlanCache, RunOptions, ScenarioOutcome,
+    run_scenario, run_scenario_with, PlanStore, RunOptions, ScenarioOutcome,
 };
 use gaitlab::validate::scenario::{Expect, Scenario};
 use std::path::Path;
 use std::sync::{Mutex, OnceLock};
 
-fn cache() -> &'static Mutex<PlanCache> {
-    static C: OnceLock<Mutex<PlanCache>> = OnceLock::new();
-    C.get_or_init(|| Mutex::new(PlanCache::default()))
+fn cache() -> &'static Mutex<PlanStore> {
+    static C: OnceLock<Mutex<PlanStore>> = OnceLock::new();
+    C.get_or_init(|| Mutex::new(PlanStore::default()))
 }
 
 /// A shipped scenario's verdicts, without the floor estimate's extra replays: the verdicts
@@ -257,7 +257,7 @@ fn a_scenario_can_replay_a_gait_directory() {
     let path = dir.join("from_file.toml");
     std::fs::write(&path, text).unwrap();
     let scn = Scenario::load(&path).unwrap();
-    let mut plans = PlanCache::default();
+    let mut plans = PlanStore::default();
     let o = run_scenario(&scn, &mut plans, &mut |_| {}).unwrap();
     assert_eq!(o.half_steps_completed, 2);
     assert!(o.passed, "{:?}", o.verdicts);

@@ -2,11 +2,11 @@
 //! that the nominal scenario (dt 1 ms, tolerances 2x) lets through: a 1 % torso mass error in the
 //! model fails the first and passes the second. The clean gait passes both.
 
-use gaitlab::validate::run::{run_scenario_with, PlanCache, RunOptions, ScenarioOutcome};
+use gaitlab::validate::run::{run_scenario_with, PlanStore, RunOptions, ScenarioOutcome};
 use gaitlab::validate::scenario::Scenario;
 use std::path::Path;
 
-fn run(name: &str, extra: &str, plans: &mut PlanCache) -> ScenarioOutcome {
+fn run(name: &str, extra: &str, plans: &mut PlanStore) -> ScenarioOutcome {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("scenarios/{name}.toml"));
     let text = std::fs::read_to_string(&path).unwrap() + extra;
     let scn = Scenario::parse(&text, &path).unwrap();
@@ -22,7 +22,7 @@ fn run(name: &str, extra: &str, plans: &mut PlanCache) -> ScenarioOutcome {
 
 #[test]
 fn the_sensitivity_scenario_catches_what_the_nominal_one_misses() {
-    let mut plans = PlanCache::default();
+    let mut plans = PlanStore::default();
     let torso = "\n[mismatch]\nside = \"model\"\nlink = \"torso\"\nmass = 1.01\n";
     let clean = run("sensitivity", "", &mut plans);
     assert!(clean.passed, "{:?}", clean.verdicts);
@@ -174,7 +174,7 @@ fn a_stance_foot_shift_moves_the_cop_by_its_weights_moment() {
 fn the_torque_bias_catches_a_stance_ankle_shift_the_rms_misses() {
     use gaitlab::kinematics::forward_kinematics;
     use gaitlab::model::NJ;
-    use gaitlab::validate::run::{judge, metric_map, model_view};
+    use gaitlab::validate::experiment::{judge, metric_map, model_view};
     use gaitlab::validate::sensitivity::Quantity;
     use gaitlab::validate::{replay_and_compare, Validation};
     use nalgebra::Vector3;
@@ -187,7 +187,7 @@ fn the_torque_bias_catches_a_stance_ankle_shift_the_rms_misses() {
         studies: false,
         floors: false,
     };
-    let clean = run_scenario_with(&scn, &PlanCache::default(), options, &mut |_| {}).unwrap();
+    let clean = run_scenario_with(&scn, &PlanStore::default(), options, &mut |_| {}).unwrap();
     assert!(clean.passed, "{:?}", clean.verdicts);
     let (replay, planned) = (
         clean.replay.as_ref().unwrap(),
@@ -197,7 +197,7 @@ fn the_torque_bias_catches_a_stance_ankle_shift_the_rms_misses() {
     let (link, delta) = (1, 5e-3);
     assert_eq!(robot.links[link].name, "r_ankle");
     let wrong = Quantity::Com.apply(robot, link, delta * 1e3, 1);
-    let gait = model_view(&wrong, planned, "test").unwrap();
+    let gait = model_view(&wrong, planned).unwrap();
     let shifted = replay_and_compare(
         robot,
         &wrong,
@@ -299,7 +299,7 @@ fn the_moving_base_torque_error_shrinks_with_the_step() {
     let text = std::fs::read_to_string(&path).unwrap();
     let text = &text[..text.find("\n[sensitivity]").unwrap()];
     assert!(text.contains("dt = 0.0001\n"));
-    let plans = PlanCache::default();
+    let plans = PlanStore::default();
     let options = RunOptions {
         studies: false,
         floors: false,

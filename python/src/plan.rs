@@ -465,7 +465,7 @@ impl PyReplay {
     #[getter]
     fn metrics<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
-        for (k, v) in gaitlab::validate::run::metric_map(&self.validation) {
+        for (k, v) in gaitlab::validate::experiment::metric_map(&self.validation) {
             d.set_item(k, v)?;
         }
         Ok(d)

@@ -4,7 +4,7 @@
 use super::progress::Progress;
 use anyhow::{bail, Result};
 use gaitlab::validate::calibrate::{diff, write_file, Calibration, HEADER};
-use gaitlab::validate::run::{check_inputs, run_scenario_with, PlanCache, RunOptions};
+use gaitlab::validate::run::{check_inputs, run_scenario_with, PlanStore, RunOptions};
 use gaitlab::validate::scenario::Scenario;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -66,7 +66,7 @@ pub fn calibrate(
         }
         jobs.push((scn, path));
     }
-    let plans = PlanCache::default();
+    let plans = PlanStore::default();
     let mut progress = Progress::new(quiet);
     let mut stale = Vec::new();
     let options = RunOptions {

@@ -14,7 +14,7 @@ use gaitlab::sim::SimSettings;
 use gaitlab::suite::{run_loaded, Baselines, ScenarioResult, SuiteOptions, SuiteSink};
 use gaitlab::validate::baseline::change_table;
 use gaitlab::validate::replay_and_compare;
-use gaitlab::validate::run::{run_scenario, PlanCache, PlanSpec, ScenarioProgress};
+use gaitlab::validate::run::{run_scenario, PlanSpec, PlanStore, ScenarioProgress};
 use gaitlab::validate::scenario::Scenario;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -269,7 +269,7 @@ pub fn main_job(quiet: bool) -> Result<ExitCode> {
             "scenarios/calibration/nominal.toml",
         )?);
     }
-    let plans = PlanCache::default();
+    let plans = PlanStore::default();
     plans.insert(
         &r,
         PlanSpec {

@@ -4,9 +4,9 @@
 //! the file, the field and the problem — for every point, before any work.
 
 use super::apply::{gait_keys, pin, Change, Config, Kind, MismatchSpec, PushSpec, Target, Value};
-use super::fingerprint::Fingerprint;
 use super::points::{point_set, Design, Point, Spec, Variable};
 use super::StudyError;
+use crate::fingerprint::Fingerprint;
 use crate::gait::{GaitKey, GaitSettings};
 use crate::model::{Robot, NJ};
 use crate::plan::reference::PlannedGait;

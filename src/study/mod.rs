@@ -11,13 +11,12 @@
 //! * [`schedule`] — the points over threads, each plan warm-started from the nearest solved
 //!   point of its block: the same results with any number of threads and in any shard.
 //! * [`table`], [`summary`], [`figures`] — `study.json`, `study.csv`, `summary.md` and the
-//!   figures; [`merge`] — shards into the whole study's output; [`fingerprint`] — the hashes
-//!   that keep shards of different studies apart.
+//!   figures; [`merge`] — shards into the whole study's output
+//!   ([`crate::fingerprint`] keeps shards of different studies apart).
 
 pub mod apply;
 pub mod figures;
 pub mod file;
-pub mod fingerprint;
 pub mod merge;
 pub mod points;
 pub mod rng;

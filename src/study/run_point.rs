@@ -15,10 +15,7 @@ use crate::plan::reference::PlannedGait;
 use crate::plan::sweep::active_families;
 use crate::plan::{optimize, Plan, PlanError, PlanRequest};
 use crate::robot_file::ModelError;
-use crate::validate::replay_and_compare;
-use crate::validate::run::{
-    judge, metric_map, mismatched, model_view, plan_friction_ratio, Perturbed,
-};
+use crate::validate::experiment::{mismatched, model_view, plan_friction_ratio, Judged, Run};
 use crate::validate::scenario::{LinkRef, Mismatch, SimSpec, MAX_PUSH, MISMATCH_FACTOR_RANGE};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -388,8 +385,7 @@ pub fn replay_point(
     gait: &PlannedGait,
     index: usize,
 ) -> Result<ReplayOutcome, String> {
-    let file = study.path.display().to_string();
-    let gait = model_view(&built.robot, gait, &file).map_err(|e| e.to_string())?;
+    let gait = model_view(&built.robot, gait).map_err(|e| mismatch_error(study, e))?;
     // The harness defaults for the point's robot (gains scale with its size), `[sim]` over them.
     let settings = built
         .sim
@@ -408,33 +404,20 @@ pub fn replay_point(
         }
         None => (built.robot.clone(), built.robot.clone()),
     };
-    let model_gait = model_view(&model_robot, &gait, &file).map_err(|e| e.to_string())?;
+    let model_gait = model_view(&model_robot, &gait).map_err(|e| mismatch_error(study, e))?;
     let push = built
         .push
         .as_ref()
         .map(|p| push_vector(p, study.seed, index));
-    let result = match push {
-        Some(dq) => replay_and_compare(
-            &sim_robot,
-            &model_gait.robot,
-            &Perturbed {
-                inner: &model_gait,
-                dq,
-            },
-            &settings,
-            &mut |_, _| {},
-        ),
-        None => replay_and_compare(
-            &sim_robot,
-            &model_gait.robot,
-            &model_gait,
-            &settings,
-            &mut |_, _| {},
-        ),
+    let result = Run {
+        sim_robot: &sim_robot,
+        model_gait: &model_gait,
+        settings: &settings,
+        push,
     }
+    .replay(&mut |_, _| {})
     .map_err(|e| format!("simulation: {e}"))?;
-    let metrics = metric_map(&result);
-    let verdicts = judge(&study.tolerances, &metrics);
+    let Judged { metrics, verdicts } = Judged::of(&result, &study.tolerances);
     let r = &result.replay;
     let walked = !r.fell && r.half_steps_completed >= settings.half_steps;
     Ok(ReplayOutcome {
@@ -453,6 +436,15 @@ pub fn replay_point(
         push: push.map(|p| p.to_vec()),
         metrics,
     })
+}
+
+/// A model that does not define the point's half step, as the scenario runner words it.
+fn mismatch_error(study: &Study, source: crate::gait::GaitError) -> String {
+    crate::validate::run::ValidateError::Mismatch {
+        file: study.path.display().to_string(),
+        source,
+    }
+    .to_string()
 }
 
 /// Runs a point from its warm start: the plan (if the study plans) and the replay (if it

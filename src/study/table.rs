@@ -4,11 +4,11 @@
 
 use super::apply::{Kind, Value};
 use super::file::{Action, Study};
-use super::fingerprint::Fingerprint;
 use super::points::{Design, Point, Shard};
 use super::run_point::{PlanOutcome, PointResult};
 use super::schedule::StudyRun;
 use super::summary::Summary;
+use crate::fingerprint::Fingerprint;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeSet;
 

@@ -9,6 +9,9 @@
 //!   facts about each (unit, label, worse direction, group, floor, calibration factor).
 //! * [`floor`] — the simulator's own share of each metric (refined and contact-varied replays).
 //! * [`calibrate`] — tolerances from the floor and the clean model's error.
+//! * [`experiment`] — the engine: one run (simulated robot, the model's view of a gait,
+//!   settings, push) to its replay, metrics and verdicts; every replay of a scenario, of its
+//!   sub-studies and of a study point is one.
 //! * [`run`] — a validation scenario: gait, simulator, model mismatch, verdicts; its plan cache,
 //!   its sub-studies (convergence, detection, sensitivity, floors, recovery) and the scenarios of
 //!   a robot with no scenario file.
@@ -19,6 +22,7 @@ pub mod baseline;
 pub mod calibrate;
 pub mod compare;
 pub mod drop;
+pub mod experiment;
 pub mod figures;
 pub mod floor;
 pub mod impact;

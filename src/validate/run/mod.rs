@@ -5,29 +5,31 @@
 
 use super::calibrate::Calibration;
 use super::drop::{drop_test, DropError, DropTest};
+use super::experiment::{
+    judge, metric_map, mismatched, model_view, plan_friction_ratio, Judged, Run,
+};
 use super::floor::{floor_jobs, floors, FloorJob, Floors};
 use super::sensitivity::{
     com_visibility, inertia_visibility, Quantity, Sensitivity, SensitivityRow, VisibilityTolerances,
 };
-use super::{replay_and_compare, Validation};
-use crate::gait::half_step::HalfStep;
+use super::Validation;
 use crate::gait::ConstraintSet;
 use crate::model::{Robot, NJ};
 use crate::optim::IterationLog;
 use crate::plan::reference::PlannedGait;
 use crate::plan::{optimize, PlanRequest};
-use crate::sim::reference::{PlannedImpact, RefSample, Reference};
+use crate::sim::reference::Reference;
 use crate::sim::settings::SimSettings;
-use crate::validate::scenario::{DropSpec, Expect, MismatchSide, Scenario, ScenarioError};
+use crate::validate::scenario::{DropSpec, Expect, Scenario, ScenarioError};
 use serde::Serialize;
 use std::collections::BTreeMap;
 
-mod plan_cache;
+mod plan_store;
 mod replays;
 mod robot_scenarios;
 mod substudies;
 
-pub use plan_cache::{plan_request, plan_spec, PlanCache, PlanSpec};
+pub use plan_store::{plan_request, plan_spec, PlanSpec, PlanStore};
 use replays::{ReplayJob, Replays};
 pub use robot_scenarios::robot_scenarios;
 use substudies::*;
@@ -221,84 +223,6 @@ impl ValidateError {
     }
 }
 
-/// A reference whose initial joint rates are perturbed (the targets are not).
-pub struct Perturbed<'a> {
-    pub inner: &'a dyn Reference,
-    /// Added to the initial joint rates (rad/s).
-    pub dq: [f64; NJ],
-}
-
-impl Reference for Perturbed<'_> {
-    fn ts(&self) -> f64 {
-        self.inner.ts()
-    }
-    fn sample(&self, t: f64) -> RefSample {
-        self.inner.sample(t)
-    }
-    fn impact(&self) -> PlannedImpact {
-        self.inner.impact()
-    }
-    fn initial_state(&self) -> ([f64; NJ], [f64; NJ]) {
-        let (q, dq) = self.inner.initial_state();
-        (q, std::array::from_fn(|j| dq[j] + self.dq[j]))
-    }
-}
-
-/// Largest friction ratio the plan needs: stance reaction on a fine grid, and the impulse.
-pub fn plan_friction_ratio(gait: &PlannedGait) -> f64 {
-    let ts = gait.ts();
-    let mut worst: f64 = 0.0;
-    for k in 0..=400 {
-        let r = gait.sample(ts * k as f64 / 400.0).reaction.force;
-        if r.x > 0.0 {
-            worst = worst.max((r.y * r.y + r.z * r.z).sqrt() / r.x);
-        }
-    }
-    let i = gait.half_step.impact.impulse.force;
-    if i.x > 0.0 {
-        worst = worst.max((i.y * i.y + i.z * i.z).sqrt() / i.x);
-    }
-    worst
-}
-
-/// Each tolerance against its metric.
-pub fn judge(
-    tolerances: &BTreeMap<String, f64>,
-    metrics: &BTreeMap<String, Option<f64>>,
-) -> Vec<Verdict> {
-    tolerances
-        .iter()
-        .map(|(k, tol)| {
-            let value = metrics.get(k).copied().flatten();
-            Verdict {
-                metric: k.clone(),
-                value,
-                tolerance: *tol,
-                pass: value.is_some_and(|v| match super::metric_table::worse_when_lower(k) {
-                    true => v >= *tol,
-                    false => v <= *tol,
-                }),
-            }
-        })
-        .collect()
-}
-
-/// The metrics of a replay by name.
-pub fn metric_map(r: &Validation) -> BTreeMap<String, Option<f64>> {
-    r.comparison.metrics.pairs().into_iter().collect()
-}
-
-/// The robot with the scenario's mismatch applied at `factor` on the mass (and the file's
-/// inertia/COM factors).
-fn perturbed(
-    robot: &Robot,
-    link: usize,
-    m: &crate::validate::scenario::Mismatch,
-    mass: f64,
-) -> Robot {
-    robot.scaled(link, mass, m.inertia, m.com)
-}
-
 /// Checks a scenario's inputs without running it: its robot file, its gait directory (read and
 /// checked whole) and its mismatch link. `gaitlab validate` calls it for every scenario before
 /// the first simulation.
@@ -400,7 +324,7 @@ impl Default for RunOptions {
 /// for. `plans` caches planned gaits across scenarios.
 pub fn run_scenario(
     scn: &Scenario,
-    plans: &PlanCache,
+    plans: &PlanStore,
     progress: &mut dyn FnMut(ScenarioProgress),
 ) -> Result<ScenarioOutcome, ValidateError> {
     run_scenario_with(scn, plans, RunOptions::default(), progress)
@@ -433,7 +357,7 @@ fn tolerances_of(
 /// [`run_scenario`] with a choice of what runs besides the replay.
 pub fn run_scenario_with(
     scn: &Scenario,
-    plans: &PlanCache,
+    plans: &PlanStore,
     options: RunOptions,
     progress: &mut dyn FnMut(ScenarioProgress),
 ) -> Result<ScenarioOutcome, ValidateError> {
@@ -611,7 +535,7 @@ impl Setup {
 
     fn new(
         scn: &Scenario,
-        plans: &PlanCache,
+        plans: &PlanStore,
         progress: &mut dyn FnMut(ScenarioProgress),
     ) -> Result<Setup, ValidateError> {
         let file = scn.path.display().to_string();
@@ -642,7 +566,7 @@ impl Setup {
             (Some(m), Some(l)) => mismatched(&robot, l, m, m.mass),
             _ => (robot.clone(), robot.clone()),
         };
-        let model_gait = model_view(&model_robot, &planned, &file)?;
+        let model_gait = model_view_in(&model_robot, &planned, &file)?;
         let perturbation = spec
             .perturbation
             .as_ref()
@@ -671,26 +595,26 @@ impl Setup {
         what: &str,
         progress: &mut dyn FnMut(ScenarioProgress),
     ) -> Result<Validation, ValidateError> {
-        let model = &self.model_gait;
-        let result = match self.perturbation.filter(|_| pushed) {
-            Some(dq) => replay_with_progress(
-                &self.sim_robot,
-                &model.robot,
-                &Perturbed { inner: model, dq },
+        self.replay(
+            &Run {
+                sim_robot: &self.sim_robot,
+                model_gait: &self.model_gait,
                 settings,
-                what,
-                progress,
-            ),
-            None => replay_with_progress(
-                &self.sim_robot,
-                &model.robot,
-                model,
-                settings,
-                what,
-                progress,
-            ),
-        };
-        result.map_err(|source| ValidateError::Sim {
+                push: self.perturbation.filter(|_| pushed),
+            },
+            what,
+            progress,
+        )
+    }
+
+    /// Runs `run` ([`replay_with_progress`]), its failure named by the scenario's file.
+    fn replay(
+        &self,
+        run: &Run,
+        what: &str,
+        progress: &mut dyn FnMut(ScenarioProgress),
+    ) -> Result<Validation, ValidateError> {
+        replay_with_progress(run, what, progress).map_err(|source| ValidateError::Sim {
             file: self.file.clone(),
             source,
         })
@@ -703,26 +627,23 @@ const PROGRESS_MARKS: f64 = 100.0;
 /// One replay, its start, steps (one per hundredth of a half step) and end reported to
 /// `progress`.
 fn replay_with_progress(
-    sim_robot: &Robot,
-    model: &Robot,
-    reference: &dyn Reference,
-    settings: &SimSettings,
+    run: &Run,
     what: &str,
     progress: &mut dyn FnMut(ScenarioProgress),
 ) -> Result<Validation, crate::sim::SimError> {
+    let ts = run.model_gait.ts();
     progress(ScenarioProgress::Replay {
         what: what.to_string(),
-        half_steps: settings.half_steps,
-        ts: reference.ts(),
-        dt: settings.dt,
+        half_steps: run.settings.half_steps,
+        ts,
+        dt: run.settings.dt,
     });
     // A step is reported when it enters a new hundredth of its half step: the bar moves as
     // smoothly, and a replay on a worker thread sends 100 events per half step to the
     // progress thread instead of one per step (at dt 0.1 ms, 58 times fewer wake-ups).
-    let ts = reference.ts();
     let mut shown = None;
     let started = std::time::Instant::now();
-    let result = replay_and_compare(sim_robot, model, reference, settings, &mut |k, t| {
+    let result = run.replay(&mut |k, t| {
         let mark = (k, (t / ts * PROGRESS_MARKS) as u64);
         if shown != Some(mark) {
             shown = Some(mark);
@@ -754,7 +675,7 @@ pub fn scenario_robot(scn: &Scenario) -> Result<Robot, ValidateError> {
 fn scenario_gait(
     scn: &Scenario,
     robot: &Robot,
-    plans: &PlanCache,
+    plans: &PlanStore,
     progress: &mut dyn FnMut(ScenarioProgress),
 ) -> Result<PlannedGait, ValidateError> {
     let file = scn.path.display().to_string();
@@ -772,45 +693,15 @@ fn scenario_gait(
     }
 }
 
-/// (simulated robot, analytic model) with the mismatch applied at mass factor `mass` on the
-/// side the scenario names.
-pub fn mismatched(
-    robot: &Robot,
-    link: usize,
-    m: &crate::validate::scenario::Mismatch,
-    mass: f64,
-) -> (Robot, Robot) {
-    match m.side {
-        MismatchSide::Model => (robot.clone(), perturbed(robot, link, m, mass)),
-        MismatchSide::Simulator => (perturbed(robot, link, m, mass), robot.clone()),
-    }
-}
-
-/// The planned parameters seen by another model of the robot: same postures and intermediate
-/// configurations, the model's own impact map and torques.
-pub fn model_view(
+/// The analytic model `model`'s view of `planned` ([`model_view`]), its failure named by the
+/// scenario `file`.
+fn model_view_in(
     model: &Robot,
     planned: &PlannedGait,
     file: &str,
 ) -> Result<PlannedGait, ValidateError> {
-    if *model == planned.robot {
-        return Ok(planned.clone());
-    }
-    let settings = crate::gait::GaitSettings {
-        ts: planned.ts(),
-        ..crate::gait::GaitSettings::for_robot(model)
-    };
-    let half_step = HalfStep::build(model, &settings, &planned.params).map_err(|source| {
-        ValidateError::Mismatch {
-            file: file.into(),
-            source,
-        }
-    })?;
-    Ok(PlannedGait {
-        robot: model.clone(),
-        params: planned.params,
-        half_step,
-        // The planned gait's J (gait.json's), not the other model's view of it.
-        criterion: planned.criterion,
+    model_view(model, planned).map_err(|source| ValidateError::Mismatch {
+        file: file.into(),
+        source,
     })
 }

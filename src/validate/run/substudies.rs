@@ -79,19 +79,16 @@ pub(super) fn detection_study(
         let (sim_r, model_r) = mismatched(&setup.robot, l, m, factor);
         // The model drives the feed-forward as well as the predictions, so each factor is
         // simulated anew.
-        let g = model_view(&model_r, &setup.planned, &setup.file)?;
+        let g = model_view_in(&model_r, &setup.planned, &setup.file)?;
         let what = format!("detection, mass ×{factor}");
-        let r = replay_with_progress(&sim_r, &g.robot, &g, &setup.settings, &what, progress)
-            .map_err(|source| ValidateError::Sim {
-                file: setup.file.clone(),
-                source,
-            })?;
-        let v = judge(tolerances, &metric_map(&r));
-        let failing: Vec<String> = v
-            .iter()
-            .filter(|x| !x.pass)
-            .map(|x| x.metric.clone())
-            .collect();
+        let run = Run {
+            sim_robot: &sim_r,
+            model_gait: &g,
+            settings: &setup.settings,
+            push: None,
+        };
+        let r = setup.replay(&run, &what, progress)?;
+        let failing = Judged::of(&r, tolerances).failing();
         Ok(DetectionRow {
             factor,
             detected: !failing.is_empty() || r.replay.fell,
@@ -154,31 +151,22 @@ pub(super) fn sensitivity_study(
             for &e in errors {
                 row.largest_tried = Some(e);
                 let model_r = q.apply(&setup.robot, l, e, seen.map_or(0, |v| v.axis));
-                let g = model_view(&model_r, &setup.planned, &setup.file)?;
+                let g = model_view_in(&model_r, &setup.planned, &setup.file)?;
                 let what = format!(
                     "detection table, {} {} {}",
                     link.name,
                     q.name(),
                     q.format(e)
                 );
-                let r = replay_with_progress(
-                    &setup.sim_robot,
-                    &g.robot,
-                    &g,
-                    &setup.settings,
-                    &what,
-                    progress,
-                )
-                .map_err(|source| ValidateError::Sim {
-                    file: setup.file.clone(),
-                    source,
-                })?;
+                let run = Run {
+                    sim_robot: &setup.sim_robot,
+                    model_gait: &g,
+                    settings: &setup.settings,
+                    push: None,
+                };
+                let r = setup.replay(&run, &what, progress)?;
                 row.tried += 1;
-                let failing: Vec<String> = judge(tolerances, &metric_map(&r))
-                    .into_iter()
-                    .filter(|v| !v.pass)
-                    .map(|v| v.metric)
-                    .collect();
+                let failing = Judged::of(&r, tolerances).failing();
                 if !failing.is_empty() || r.replay.fell {
                     row.smallest_detected = Some(e);
                     row.failing = failing;

@@ -1,5 +1,6 @@
-//! A stable 64-bit fingerprint (FNV-1a) of a study's inputs and of its point set, recorded in
-//! every output so that shards of different studies are never merged. FNV-1a is defined by its
+//! A stable 64-bit fingerprint (FNV-1a) of some content: a study's inputs and its point set
+//! (recorded in every output so that shards of different studies are never merged), the robot
+//! and request a stored plan answers ([`crate::validate::run::PlanStore`]). FNV-1a is defined by its
 //! two constants, so a fingerprint is the same on every machine and with every Rust version
 //! (unlike `std`'s `DefaultHasher`); it guards against mistakes, not against forgery.
 
@@ -34,6 +35,11 @@ impl Fingerprint {
     pub fn add(&mut self, bytes: &[u8]) {
         self.0 = fnv1a(self.0, &(bytes.len() as u64).to_le_bytes());
         self.0 = fnv1a(self.0, bytes);
+    }
+
+    /// The hash.
+    pub fn value(&self) -> u64 {
+        self.0
     }
 
     /// 16 hex digits.
