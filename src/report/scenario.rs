@@ -93,7 +93,24 @@ pub fn scenario_document(o: &ScenarioOutcome, figures: Vec<Figure>, detail: Deta
         ));
         let mut facts = vec![
             format!("robot: {}; gait: {}", o.robot, o.gait).into(),
-            format!("simulator: dt = {} s, ground friction μ = {:.3} (the plan needs {:.3}), {} half steps requested, {} completed", o.dt, o.friction, o.plan_friction_ratio, o.half_steps, o.half_steps_completed).into(),
+            format!(
+                "simulator: dt = {} s, ground friction μ = {:.3} (the plan needs {:.3}), {}",
+                o.dt,
+                o.friction,
+                o.plan_friction_ratio,
+                match &o.drop_test {
+                    Some(t) => format!(
+                        "{} landings dropped, {} measured",
+                        t.rows.len(),
+                        t.rows.iter().filter(|r| r.note.is_none()).count()
+                    ),
+                    None => format!(
+                        "{} half steps requested, {} completed",
+                        o.half_steps, o.half_steps_completed
+                    ),
+                }
+            )
+            .into(),
         ];
         if o.fell {
             facts.push(Inline::new().mark(false, "the robot fell").text(format!(
@@ -128,8 +145,12 @@ pub fn scenario_document(o: &ScenarioOutcome, figures: Vec<Figure>, detail: Deta
         }
         d.push(Block::Para(
             format!(
-                "half steps completed {}/{}, dt {} s, μ {:.3} (plan needs {:.3})",
-                o.half_steps_completed, o.half_steps, o.dt, o.friction, o.plan_friction_ratio
+                "{} {}, dt {} s, μ {:.3} (plan needs {:.3})",
+                run_count(o).1,
+                run_count(o).0,
+                o.dt,
+                o.friction,
+                o.plan_friction_ratio
             )
             .into(),
         ));
@@ -455,4 +476,23 @@ pub fn write_report(dir: &Path, o: &ScenarioOutcome) -> Result<Vec<PathBuf>, Wri
     files.push(p);
     files.extend(figures);
     Ok(files)
+}
+
+/// How much of its run a scenario completed, as (count, what it counts): the half steps of a
+/// walk, the landings of a drop test measured.
+pub(crate) fn run_count(o: &ScenarioOutcome) -> (String, &'static str) {
+    match &o.drop_test {
+        Some(t) => (
+            format!(
+                "{}/{}",
+                t.rows.iter().filter(|r| r.note.is_none()).count(),
+                t.rows.len()
+            ),
+            "landings measured",
+        ),
+        None => (
+            format!("{}/{}", o.half_steps_completed, o.half_steps),
+            "half steps completed",
+        ),
+    }
 }

@@ -112,10 +112,8 @@ pub fn scenario_headline(o: &ScenarioOutcome, gait: bool) -> String {
         ));
         items.push((num(Some(n.criterion), 3), "J (N²·m·s), eq. 27".into()));
     }
-    items.push((
-        format!("{}/{}", o.half_steps_completed, o.half_steps),
-        "half steps completed".into(),
-    ));
+    let (count, what) = super::scenario::run_count(o);
+    items.push((count, what.into()));
     for (key, what, scale, digits) in KEY_METRICS {
         if let Some(v) = o.metrics.get(key).copied().flatten() {
             // With the floor measured, the card says whether this is the model's error (resolved

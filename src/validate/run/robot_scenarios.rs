@@ -26,7 +26,8 @@ pub fn robot_scenarios(
             source,
         })?;
     let size = crate::kinematics::size::Size::of(&robot);
-    let ts = ts.unwrap_or_else(|| ((0.58 * size.time() / 0.05).round() * 0.05).clamp(0.4, 1.0));
+    // A multiple of 0.05 s, divided (k / 20 is the double nearest k·0.05; k·0.05 may not be).
+    let ts = ts.unwrap_or_else(|| ((0.58 * size.time() / 0.05).round() / 20.0).clamp(0.4, 1.0));
     let name: String = robot
         .name
         .chars()
