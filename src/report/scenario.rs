@@ -183,24 +183,28 @@ pub fn scenario_document(o: &ScenarioOutcome, figures: Vec<Figure>, detail: Deta
     }
     if full {
         d.push(Block::Heading("All metrics".into()));
-        let rows = o
+        // A walk has no drop metric and a drop test no walk metric: each lists its own kind
+        // (summary.json keeps every key).
+        let drop = o.drop_test.is_some();
+        let rows: Vec<_> = o
             .metrics
             .iter()
+            .filter(|(k, _)| info(k).is_none_or(|m| (m.group == Group::Drop) == drop))
             .map(|(k, v)| vec![Inline::new().code(k).into(), Cell::Num(*v, 6)])
             .collect();
+        let lead = if drop {
+            Inline::new().text("Each landing's measured jumps and impulse against the impact map (eqs. 11–13) at its pre-impact state: the worst and the median landing.")
+        } else {
+            Inline::new()
+                .text("Model on the simulated motion (no prefix), the same with the measured stance-foot motion (")
+                .code("mb_")
+                .text("), and the plan against the simulation (")
+                .code("plan_")
+                .text(").")
+        };
         d.push(Block::Details {
-            summary: format!("{} metrics", o.metrics.len()),
-            body: vec![
-                Block::Lead(
-                    Inline::new()
-                        .text("Model on the simulated motion (no prefix), the same with the measured stance-foot motion (")
-                        .code("mb_")
-                        .text("), and the plan against the simulation (")
-                        .code("plan_")
-                        .text(")."),
-                ),
-                Block::table(&["metric", "value"], rows),
-            ],
+            summary: format!("{} metrics", rows.len()),
+            body: vec![Block::Lead(lead), Block::table(&["metric", "value"], rows)],
         });
     }
     study_blocks(&mut d, o, detail);

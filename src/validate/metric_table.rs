@@ -32,9 +32,9 @@ pub enum Group {
     Impact,
     /// How the controller and the contact behaved (not a model error).
     Behaviour,
-    /// Counts.
+    /// Counts of a walk.
     Count,
-    /// The drop test.
+    /// The drop test (its count of states measured included).
     Drop,
 }
 

@@ -150,7 +150,7 @@ metrics! {
     /// moves the median.
     drop_velocity_jump_rel_err_median: "relative", "drop: joint-velocity jump, median state", Higher, Drop, floor false, k E;
     drop_impulse_rel_err_median: "relative", "drop: impulse force, median state", Higher, Drop, floor false, k E;
-    drop_states_measured: "", "drop: states measured", Lower, Count, floor false, k None;
+    drop_states_measured: "", "drop: states measured", Lower, Drop, floor false, k None;
     /// The links' shapes over the replay ([`crate::sim::measure::link_contacts`]): the smallest
     /// signed distance (mm) between the swing and the stance leg and between the swing leg's
     /// non-foot links and the ground (worse when smaller); the number of
