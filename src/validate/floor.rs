@@ -13,7 +13,8 @@
 //!   is assumed (rapier's semi-implicit Euler is first order).
 //! * **Richardson extrapolation** v∞ = v_f + (v_f − v_c)/(2^p − 1) over the two finest
 //!   values (v_c the coarser, v_f the finer): the value at a zero step. Without monotone
-//!   convergence of three values there is none, and the step part is the spread max |v₀ − vᵢ|.
+//!   convergence of three values there is none, and the step part is the range of the values
+//!   (max − min over v₀, v₁, v₂: every pair, not only the distance from v₀).
 //! * **The floor** F = max(|v₀ − v∞|, |v₀ − v(contact ×2)|, |v₀ − v(ζ ×2)|): the largest
 //!   change the simulator's own discretisation or contact model makes to the metric.
 //! * **Verdict on the model error:** *resolved* when v₀ > [`RESOLVE_FACTOR`] · F (the model's
@@ -143,7 +144,15 @@ pub fn metric_floor(
     let (order, extrapolated) = richardson(&values);
     let step_part = match extrapolated {
         Some(x) => (value - x).abs(),
-        None => values.iter().map(|v| (value - v).abs()).fold(0.0, f64::max),
+        // Not converging yet: the range of all the values (oscillatory convergence: the
+        // discretisation uncertainty is at least the spread of the solutions, Celik et al.
+        // 2008, J. Fluids Eng. 130(7) 078001), not only their distance from v₀.
+        None => {
+            let (lo, hi) = values
+                .iter()
+                .fold((value, value), |(lo, hi), v| (lo.min(*v), hi.max(*v)));
+            hi - lo
+        }
     };
     let contact: Vec<(String, f64)> = contact
         .iter()
@@ -223,6 +232,17 @@ mod tests {
         assert_eq!(richardson(&[1.0, 2.0, 1.5]), (None, None));
         let f = metric_floor("x", 1.0, &[(1.0, 1.0), (0.5, 2.0), (0.25, 1.5)], &[]);
         assert_eq!(f.floor, 1.0);
+        assert_eq!(f.resolution, Resolution::WithinFloor);
+        // Oscillating about v₀ (the nominal walk's joint-jump error at dt 1, 0.5, 0.25 ms, impact
+        // step 0.05, 0.025, 0.0125 ms: 1.08 %, 0.57 %, 1.47 %): the floor is the range, 0.90 %,
+        // not the largest distance from v₀ (0.51 %, which would call 1.08 % resolved).
+        let f = metric_floor(
+            "x",
+            0.0108,
+            &[(1.0, 0.0108), (0.5, 0.0057), (0.25, 0.0147)],
+            &[],
+        );
+        assert!((f.floor - 0.0090).abs() < 1e-12, "{f:?}");
         assert_eq!(f.resolution, Resolution::WithinFloor);
     }
 
