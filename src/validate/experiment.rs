@@ -8,7 +8,6 @@
 //! of this engine, built from their file's inputs by [`mismatched`] and [`model_view`]; plans
 //! are shared through [`super::run::PlanStore`].
 
-use super::run::Verdict;
 use super::{replay_and_compare, Validation};
 use crate::gait::half_step::HalfStep;
 use crate::gait::GaitError;
@@ -18,6 +17,7 @@ use crate::sim::reference::{PlannedImpact, RefSample, Reference};
 use crate::sim::settings::SimSettings;
 use crate::sim::SimError;
 use crate::validate::scenario::{Mismatch, MismatchSide};
+use serde::Serialize;
 use std::collections::BTreeMap;
 
 /// One run: `sim_robot` in rapier tracking `model_gait` (the analytic model's view of the gait:
@@ -47,6 +47,15 @@ impl Run<'_> {
             None => replay_and_compare(self.sim_robot, &model.robot, model, self.settings, on_step),
         }
     }
+}
+
+/// One metric against its tolerance.
+#[derive(Debug, Clone, Serialize)]
+pub struct Verdict {
+    pub metric: String,
+    pub value: Option<f64>,
+    pub tolerance: f64,
+    pub pass: bool,
 }
 
 /// A run's metrics by name and its verdicts against a set of tolerances.

@@ -5,6 +5,7 @@
 
 use super::calibrate::Calibration;
 use super::drop::{drop_test, DropError, DropTest};
+pub use super::experiment::Verdict;
 use super::experiment::{
     judge, metric_map, mismatched, model_view, plan_friction_ratio, Judged, Run,
 };
@@ -39,15 +40,6 @@ use substudies::*;
 /// The rigid-foot variant (`normal_force_rms_frac_weight`, the planner's assumption) adds the
 /// stance foot's rocking in the compliant contact, which is not a property of the dynamics.
 pub const CENTRAL_METRIC: &str = "mb_normal_force_rms_frac_weight";
-
-/// One metric against its tolerance.
-#[derive(Debug, Clone, Serialize)]
-pub struct Verdict {
-    pub metric: String,
-    pub value: Option<f64>,
-    pub tolerance: f64,
-    pub pass: bool,
-}
 
 /// One time step of the convergence study.
 #[derive(Debug, Clone, Serialize)]
