@@ -99,3 +99,8 @@ def test_the_comparison_judges_what_it_is_given(plan):
     ok = gaitlab.compare(plan, rec, half_steps=2)["mb_normal_force_rms_frac_weight"]
     off = gaitlab.compare(plan, turned, half_steps=2)["mb_normal_force_rms_frac_weight"]
     assert ok < 0.01 and off > 0.5
+    # Only the direction is read from the records: the model's |g| is the robot's, so a world
+    # whose gravity is twice as strong is the simulator's error, not the model's.
+    doubled = dict(rec)
+    doubled["gravity"] = 2.0 * g
+    assert gaitlab.compare(plan, doubled, half_steps=2)["mb_normal_force_rms_frac_weight"] == ok

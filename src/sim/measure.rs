@@ -56,7 +56,8 @@ pub struct StepRecord {
     /// Angle between the stance sole normal and the vertical (rad).
     pub stance_tilt: f64,
     /// The world's gravity (m/s², world axes): which way is down in this simulator's world (a
-    /// comparison reads the records in whatever frame the simulator has).
+    /// comparison reads the records in whatever frame the simulator has; the model's gravity
+    /// keeps the robot's |g|, only its direction comes from here).
     pub gravity: Vector3<f64>,
 }
 

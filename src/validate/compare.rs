@@ -213,7 +213,8 @@ fn stance_cop_points(records: &[StepRecord], n: usize) -> Option<(f64, f64)> {
 /// of record n: ω₀, ω̇₀ and the acceleration of the sole origin, with gravity in the direction
 /// the foot's measured tilt gives it. Newton–Euler (eq. 1) carries gravity as the base's
 /// acceleration +|g| along R0's x; on a tilted sole R0's x is not the vertical, so `dv` is
-/// the sole origin's acceleration minus the world's gravity, both in R0, less the |g| x̂ that
+/// the sole origin's acceleration minus gravity (the robot's |g| along the simulator's down,
+/// [`StepRecord::gravity`]), both in R0, less the |g| x̂ that
 /// [`newton_euler`](crate::dynamics::newton_euler()) adds back. (Adding |g| x̂ whatever the
 /// tilt put the weight of the whole robot at the wrong angle: on the humanoid it was half of the
 /// clean stance-ankle torque error (78 mN·m RMS with it, 38 without), and an error that grew as
@@ -242,7 +243,11 @@ fn stance_motion(robot: &Robot, records: &[StepRecord], n: usize, dt: f64) -> Ba
         omega: mf.pseudo(&records[n].foot_twists[i].1),
         domega: mf.pseudo(&((wb - wa) / (2.0 * dt))),
         dv: {
-            let mut dv = mf.vector(&((vb - va) / (2.0 * dt) - records[n].gravity));
+            // The model's gravity — the robot's |g| — along the simulator's down (the direction
+            // of its world's gravity, in the axes its records are in): a simulator whose gravity
+            // is off in size is seen, one whose world is turned is read in its own axes.
+            let down = records[n].gravity.try_normalize(0.0).unwrap_or_default();
+            let mut dv = mf.vector(&((vb - va) / (2.0 * dt) - robot.gravity * down));
             dv.x -= robot.gravity;
             dv
         },
