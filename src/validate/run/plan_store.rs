@@ -18,18 +18,23 @@ pub struct PlanSpec {
 /// ([`Fingerprint`]) of the whole robot description and the spec (T_s, speed, swing clearance,
 /// constraint set), and found again only by an equal robot and spec (a hash collision plans
 /// anew). Shared by scenarios running on several threads: the first to ask for a plan plans it,
-/// the others asking for the same one wait for it (a plan that fails is not kept: the next
-/// scenario asking tries again and reports its own failure).
+/// the others asking for the same one wait for it. An infeasible answer is kept too (the
+/// planner is deterministic: the next scenario asking reports it under its own file without
+/// planning again); a planner error is not (the next one tries again and reports its own).
 #[derive(Default)]
 pub struct PlanStore {
     plans: Mutex<BTreeMap<u64, Vec<Stored>>>,
 }
 
+/// The planner's answer: the planned gait, or its status and worst violation when the plan
+/// is not feasible.
+type Answer = Result<PlannedGait, (String, f64)>;
+
 /// One stored plan (or the slot of one being planned) and what it answers.
 struct Stored {
     robot: Robot,
     spec: PlanSpec,
-    plan: Arc<Mutex<Option<PlannedGait>>>,
+    plan: Arc<Mutex<Option<Answer>>>,
 }
 
 impl PlanStore {
@@ -43,8 +48,13 @@ impl PlanStore {
         let PlanSpec { ts, speed, .. } = spec;
         let slot = self.slot(robot, &spec);
         let mut slot = slot.lock().unwrap_or_else(|e| e.into_inner());
-        if let Some(p) = &*slot {
-            return Ok(p.clone());
+        let infeasible = |(status, violation): (String, f64)| ValidateError::Infeasible {
+            file: file.into(),
+            status,
+            violation,
+        };
+        if let Some(answer) = &*slot {
+            return answer.clone().map_err(infeasible);
         }
         progress(ScenarioProgress::Planning {
             robot: robot.name.clone(),
@@ -63,19 +73,18 @@ impl PlanStore {
             file: file.into(),
             source,
         })?;
-        if !plan.evaluation.is_feasible() {
-            return Err(ValidateError::Infeasible {
-                file: file.into(),
-                status: plan.status.to_string(),
-                violation: plan
-                    .evaluation
+        let answer = if plan.evaluation.is_feasible() {
+            Ok(PlannedGait::from_plan(robot, &plan))
+        } else {
+            Err((
+                plan.status.to_string(),
+                plan.evaluation
                     .max_violation
                     .max(plan.evaluation.dense.max_violation),
-            });
-        }
-        let planned = PlannedGait::from_plan(robot, &plan);
-        *slot = Some(planned.clone());
-        Ok(planned)
+            ))
+        };
+        *slot = Some(answer.clone());
+        answer.map_err(infeasible)
     }
 
     /// The content hash of a robot and a plan's spec.
@@ -95,17 +104,17 @@ impl PlanStore {
     /// Stores an already planned gait (the main job plans once, with progress).
     pub fn insert(&self, robot: &Robot, spec: PlanSpec, planned: PlannedGait) {
         let slot = self.slot(robot, &spec);
-        *slot.lock().unwrap_or_else(|e| e.into_inner()) = Some(planned);
+        *slot.lock().unwrap_or_else(|e| e.into_inner()) = Some(Ok(planned));
     }
 
     /// The slot of the plan of `robot` and `spec`, made empty if new.
-    fn slot(&self, robot: &Robot, spec: &PlanSpec) -> Arc<Mutex<Option<PlannedGait>>> {
+    fn slot(&self, robot: &Robot, spec: &PlanSpec) -> Arc<Mutex<Option<Answer>>> {
         let mut plans = self.plans.lock().unwrap_or_else(|e| e.into_inner());
         let same = plans.entry(Self::key(robot, spec)).or_default();
         match same.iter().find(|s| s.robot == *robot && s.spec == *spec) {
             Some(s) => s.plan.clone(),
             None => {
-                let plan = Arc::<Mutex<Option<PlannedGait>>>::default();
+                let plan = Arc::<Mutex<Option<Answer>>>::default();
                 same.push(Stored {
                     robot: robot.clone(),
                     spec: *spec,
@@ -186,5 +195,35 @@ mod tests {
             &planted,
             &collided.plans.lock().unwrap()[&PlanStore::key(&a, &spec)][0].plan
         ));
+    }
+
+    /// An infeasible answer stays in the store: the next scenario asking gets it under its own
+    /// file without planning (a plan of this feasible spec would succeed if it planned).
+    #[test]
+    fn an_infeasible_answer_is_reported_again_without_planning() {
+        let robot = Robot::load_or_default(None).unwrap();
+        let spec = PlanSpec {
+            ts: 0.58,
+            speed: None,
+            clearance: None,
+            constraints: ConstraintSet::default(),
+        };
+        let store = PlanStore::default();
+        *store.slot(&robot, &spec).lock().unwrap() = Some(Err(("numerical failure".into(), 3.0)));
+        let mut events = 0;
+        match store.get(&robot, spec, "b.toml", &mut |_| events += 1) {
+            Err(ValidateError::Infeasible {
+                file,
+                status,
+                violation,
+            }) => {
+                assert_eq!(
+                    (file.as_str(), status.as_str(), violation),
+                    ("b.toml", "numerical failure", 3.0)
+                );
+            }
+            other => panic!("{:?}", other.map(|_| ())),
+        }
+        assert_eq!(events, 0, "it planned");
     }
 }
