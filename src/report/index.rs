@@ -6,6 +6,7 @@
 use super::html::{badge, esc, figure, headline, href, num, page, player_section, table};
 use super::scenario_page::{caption, pngs, scenario_headline, verdict_line};
 use super::{iterations_text, link, GaitNumbers, ScenarioPages, Site};
+use crate::validate::experiment::failing;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
@@ -24,11 +25,8 @@ fn verdict_rows(site: &Site, extras: &[ScenarioPages]) -> Vec<Vec<String>> {
         .map(|(run, x)| {
             let o = run.outcome;
             let g = o.planned.as_ref().map(GaitNumbers::of);
-            let failing: Vec<String> = o
-                .verdicts
-                .iter()
-                .filter(|v| !v.pass)
-                .map(|v| format!("<code>{}</code>", esc(&v.metric)))
+            let failing: Vec<String> = failing(&o.verdicts)
+                .map(|m| format!("<code>{}</code>", esc(m)))
                 .collect();
             vec![
                 format!(

@@ -102,7 +102,7 @@ pub fn scenario_document(o: &ScenarioOutcome, figures: Vec<Figure>, detail: Deta
                     Some(t) => format!(
                         "{} landings dropped, {} measured",
                         t.rows.len(),
-                        t.rows.iter().filter(|r| r.note.is_none()).count()
+                        t.measured()
                     ),
                     None => format!(
                         "{} half steps requested, {} completed",
@@ -487,11 +487,7 @@ pub fn write_report(dir: &Path, o: &ScenarioOutcome) -> Result<Vec<PathBuf>, Wri
 pub(crate) fn run_count(o: &ScenarioOutcome) -> (String, &'static str) {
     match &o.drop_test {
         Some(t) => (
-            format!(
-                "{}/{}",
-                t.rows.iter().filter(|r| r.note.is_none()).count(),
-                t.rows.len()
-            ),
+            format!("{}/{}", t.measured(), t.rows.len()),
             "landings measured",
         ),
         None => (

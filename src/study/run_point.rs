@@ -15,7 +15,9 @@ use crate::plan::reference::PlannedGait;
 use crate::plan::sweep::active_families;
 use crate::plan::{optimize, Plan, PlanError, PlanRequest};
 use crate::robot_file::ModelError;
-use crate::validate::experiment::{mismatched, model_view, plan_friction_ratio, Judged, Run};
+use crate::validate::experiment::{
+    failing, mismatched, model_view, plan_friction_ratio, Judged, Run,
+};
 use crate::validate::scenario::{LinkRef, Mismatch, SimSpec, MAX_PUSH, MISMATCH_FACTOR_RANGE};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -427,11 +429,7 @@ pub fn replay_point(
         half_steps_completed: r.half_steps_completed,
         walked,
         passed: (!study.tolerances.is_empty()).then(|| walked && verdicts.iter().all(|v| v.pass)),
-        failing: verdicts
-            .iter()
-            .filter(|v| !v.pass)
-            .map(|v| v.metric.clone())
-            .collect(),
+        failing: failing(&verdicts).map(str::to_string).collect(),
         friction: settings.friction,
         push: push.map(|p| p.to_vec()),
         metrics,

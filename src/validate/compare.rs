@@ -357,9 +357,10 @@ fn metrics_of(
         );
         for j in 0..NJ {
             torque.push(m.tau[j] - p.tau[j]);
-            mb_torque.push(m.tau[j] - b.tau[j]);
-            if (m.tau[j] - b.tau[j]).is_finite() {
-                mb_bias[j] += m.tau[j] - b.tau[j];
+            let mb_err = m.tau[j] - b.tau[j];
+            mb_torque.push(mb_err);
+            if mb_err.is_finite() {
+                mb_bias[j] += mb_err;
                 tau_sq[j] += m.tau[j] * m.tau[j];
                 n_tau[j] += 1;
             }

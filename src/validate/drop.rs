@@ -126,7 +126,7 @@ impl DropTest {
             drop_impulse_moment_err_mm: self.worst(|r| r.impulse_moment_err_mm),
             drop_velocity_jump_rel_err_median: self.median(|r| r.velocity_jump_rel_err),
             drop_impulse_rel_err_median: self.median(|r| r.impulse_rel_err),
-            drop_states_measured: Some(self.rows.iter().filter(|r| r.note.is_none()).count() as f64),
+            drop_states_measured: Some(self.measured() as f64),
             ..Metrics::default()
         }
     }
@@ -175,7 +175,7 @@ impl DropTest {
             "{} of {} states measured (dt {} s); worst joint-velocity jump error {}, base velocity \
              jump {} of the landing speed, impulse force {}, impulse moment {} mm; median \
              joint-velocity jump error {}, impulse force {}",
-            self.rows.iter().filter(|r| r.note.is_none()).count(),
+            self.measured(),
             self.rows.len(),
             self.dt,
             pct(m.drop_velocity_jump_rel_err),
@@ -188,9 +188,14 @@ impl DropTest {
         )
     }
 
+    /// The states that landed and were measured (no note).
+    pub fn measured(&self) -> usize {
+        self.rows.iter().filter(|r| r.note.is_none()).count()
+    }
+
     /// Every state landed and was measured.
     pub fn all_measured(&self) -> bool {
-        self.rows.iter().all(|r| r.note.is_none())
+        self.measured() == self.rows.len()
     }
 }
 

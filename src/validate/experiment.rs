@@ -75,12 +75,16 @@ impl Judged {
 
     /// The metrics over their tolerance (or missing), in the tolerances' order.
     pub fn failing(&self) -> Vec<String> {
-        self.verdicts
-            .iter()
-            .filter(|v| !v.pass)
-            .map(|v| v.metric.clone())
-            .collect()
+        failing(&self.verdicts).map(str::to_string).collect()
     }
+}
+
+/// The metrics of `verdicts` that fail (over their tolerance, or missing), in their order.
+pub fn failing(verdicts: &[Verdict]) -> impl Iterator<Item = &str> {
+    verdicts
+        .iter()
+        .filter(|v| !v.pass)
+        .map(|v| v.metric.as_str())
 }
 
 /// Each tolerance against its metric: a missing metric fails; the direction that is worse is

@@ -7,7 +7,7 @@ use super::calibrate::Calibration;
 use super::drop::{drop_test, DropError, DropTest};
 pub use super::experiment::Verdict;
 use super::experiment::{
-    judge, metric_map, mismatched, model_view, plan_friction_ratio, Judged, Run,
+    failing, judge, metric_map, mismatched, model_view, plan_friction_ratio, Judged, Run,
 };
 use super::floor::{floor_jobs, floors, FloorJob, Floors};
 use super::sensitivity::{
@@ -419,11 +419,7 @@ pub fn run_scenario_with(
         (None, None)
     };
     let recovery = unpushed.map(|job| recovery_summary(&result, &replays.take(&job)));
-    let failed: Vec<&str> = verdicts
-        .iter()
-        .filter(|v| !v.pass)
-        .map(|v| v.metric.as_str())
-        .collect();
+    let failed: Vec<&str> = failing(&verdicts).collect();
     let as_expected = spec.as_expected(passed, &failed);
     Ok(ScenarioOutcome {
         name: spec.name.clone(),
@@ -481,11 +477,7 @@ fn drop_scenario(
     let calibrate_hint = tolerances.is_empty().then(|| scn.calibrate_hint());
     let verdicts = judge(&tolerances, &metrics);
     let passed = test.all_measured() && !tolerances.is_empty() && verdicts.iter().all(|v| v.pass);
-    let failed: Vec<&str> = verdicts
-        .iter()
-        .filter(|v| !v.pass)
-        .map(|v| v.metric.as_str())
-        .collect();
+    let failed: Vec<&str> = failing(&verdicts).collect();
     let as_expected = scn.spec.as_expected(passed, &failed);
     Ok(ScenarioOutcome {
         name: scn.spec.name.clone(),
