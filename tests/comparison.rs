@@ -482,6 +482,55 @@ fn impact_errors_are_vector_differences() {
     );
 }
 
+/// The map given the landing foot's exit (the drop test's comparison): on a measured impact,
+/// (a) a foot that stopped — the measurement set to the map's own post-impact state — gives the
+/// same prediction as the map with the foot at rest, to rounding; (b) a further impulse on the
+/// landing foot alone, which leaves the foot moving, is no error of the map given the exit
+/// (the foot-at-rest map is then off by what the foot kept); (c) a change of one joint's rate,
+/// which no impulse on the foot produces, is an error of both. The foot-only velocity change of
+/// (b) is U − map(U) for an arbitrary U: the map removes from U exactly a velocity change
+/// D⁻¹ D_f ι (eq. 11), so this checks the comparison's algebra, not the map (the drop test
+/// checks that against rapier).
+#[test]
+fn the_map_given_the_foots_exit_sees_what_no_foot_impulse_makes() {
+    use gaitlab::validate::impact::compare_impact_given_exit;
+    use gaitlab::validate::model_dynamics::ModelDynamics;
+    let r = run();
+    let robot = &r.gait.robot;
+    let m0 = r.clean.impacts[1].measured;
+    let [v0, w0] = m0.base_minus;
+    let map = impact_map_moving(robot, &m0.q, &v0, &w0, &m0.dq_minus).unwrap();
+    let given = |m| compare_impact_given_exit(&ModelDynamics::EXACT, robot, 1, &m);
+    let at_rest = |m| compare_impact(robot, 1, &m, None);
+    let mut m = m0;
+    m.dq_plus = map.dq_plus;
+    m.base_plus = [map.v0, map.w0];
+    let (g, a) = (given(m), at_rest(m));
+    let (pg, pa) = (g.predicted.unwrap(), a.predicted.unwrap());
+    let scale = map.dq_plus.iter().fold(0.0f64, |s, x| s.max(x.abs()));
+    for j in 0..NJ {
+        assert!((pg.dq_plus[j] - pa.dq_plus[j]).abs() < 1e-9 * scale, "(a) joint {j}");
+    }
+    assert!((pg.impulse.force - pa.impulse.force).norm() < 1e-9 * pa.impulse.force.norm());
+    assert!(g.velocity_jump_rel_err.unwrap() < 1e-9);
+
+    // (b) U: an arbitrary velocity (base twist and joint rates of the order of the landing's).
+    let u_dq: [f64; NJ] = std::array::from_fn(|j| 0.3 * ((j as f64) * 1.7).sin());
+    let (u_v, u_w) = (Vector3::new(0.05, -0.1, 0.08), Vector3::new(0.4, -0.2, 0.3));
+    let mu = impact_map_moving(robot, &m0.q, &u_v, &u_w, &u_dq).unwrap();
+    m.dq_plus = std::array::from_fn(|j| map.dq_plus[j] + u_dq[j] - mu.dq_plus[j]);
+    m.base_plus = [map.v0 + u_v - mu.v0, map.w0 + u_w - mu.w0];
+    let e_given = given(m).velocity_jump_rel_err.unwrap();
+    let e_rest = at_rest(m).velocity_jump_rel_err.unwrap();
+    assert!(e_given < 1e-9, "(b) a foot impulse read as an error: {e_given}");
+    assert!(e_rest > 0.05, "(b) the foot-at-rest map missed the foot's exit: {e_rest}");
+
+    // (c) One joint's rate changed after the impact: no foot impulse does that alone.
+    m.dq_plus[4] += 0.2;
+    let e_given = given(m).velocity_jump_rel_err.unwrap();
+    assert!(e_given > 0.01, "(c) a joint-only change is not seen: {e_given}");
+}
+
 /// The verdict itself: an error passes at or below its tolerance and fails above it, a
 /// worse-when-lower metric (a clearance, a count) the other way round, and a metric with
 /// nothing measured fails (a comparison that measured nothing cannot pass).

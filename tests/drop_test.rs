@@ -7,7 +7,9 @@
 //!   built from the model's Jacobian; rapier's sole velocity is an independent check of them);
 //! * a wrong impact map fails: the model's landing-foot mass 20 % off moves the impulse error
 //!   far beyond its tolerance while the simulation is unchanged;
-//! * a rise speed that free fall would cancel is bad input naming `drop.rise_speed`.
+//! * a rise speed that free fall would cancel is bad input naming `drop.rise_speed`;
+//! * the humanoid's landings meet the ground flat (released flat, they arrive tilted by
+//!   milliradians), and its worst landing is within the 3 % goal.
 
 use gaitlab::validate::run::{run_scenario, PlanStore, ScenarioOutcome};
 use gaitlab::validate::scenario::Scenario;
@@ -166,6 +168,31 @@ fn the_humanoid_drop_test_is_scaled_and_catches_a_wrong_foot_mass() {
             "state {}: landing speed {measured} against {expected}",
             r.state
         );
+    }
+    // Levelled release: every landing sole meets the ground flat (residual tilt of order
+    // ω̇ ΔT², sim::drop::level_release), where released flat the passive joints' coupling turns
+    // it by milliradians over the flight.
+    for r in &d.rows {
+        let tilt = r.landing_tilt_mrad.unwrap();
+        assert!(tilt < 0.1, "state {}: landing tilt {tilt} mrad", r.state);
+    }
+    let flat = run(
+        &text.replace("[drop]\n", "[drop]\nlevel_landing = false\n"),
+        &mut plans,
+    );
+    let tilted = flat
+        .drop_test
+        .as_ref()
+        .unwrap()
+        .rows
+        .iter()
+        .filter(|r| r.landing_tilt_mrad.unwrap() > 1.0)
+        .count();
+    assert!(tilted >= 20, "released flat, {tilted} of 24 landings tilted over 1 mrad");
+    // The goal for the humanoid's drop test: worst joint jump and impulse within 3 %.
+    for k in ["drop_velocity_jump_rel_err", "drop_impulse_rel_err"] {
+        let v = clean.metrics[k].unwrap();
+        assert!(v <= 0.03, "{k} = {v}");
     }
     let wrong = run(
         &format!("{text}\n[mismatch]\nside = \"model\"\nlink = 12\nmass = 1.2\n"),

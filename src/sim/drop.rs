@@ -6,15 +6,25 @@
 //! rises). No joint torque acts (PD off, no feed-forward). The run stops
 //! [`SimSettings::impact_record_steps`] steps after the first contact, or after `max_time`
 //! without one.
+//!
+//! **A flat landing.** Released flat, the landing sole does not arrive flat: in flight the
+//! passive joints' coupling turns it (on the humanoid 2–7 mrad after 24 ms), so a corner
+//! touches 0.4–1.9 ms before the rest of the sole and takes up to 44 % of the impulse — a
+//! corner impact followed by a flat one, not the flat-foot impact of eq. 11–13. With
+//! [`DropState::level`] the whole robot is turned at release so that the sole meets the ground
+//! flat ([`level_release`]): in uniform gravity the motion relative to the centre of mass does
+//! not depend on the orientation, so turning the release state (poses and velocities) by R
+//! turns the landing sole's pose at every later instant by R; a trial flight gives the tilt at
+//! touchdown, and R undoes it.
 
-use super::frame::Side;
+use super::frame::{Side, WorldFrame};
 use super::measure::{record_step, StepContext, StepRecord};
 use super::world::{foot_index, SimWorld};
 use super::{SimError, SimSettings};
 use crate::dynamics::Wrench;
 use crate::kinematics::Frame;
 use crate::model::{Robot, NJ};
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 
 /// The state a drop starts from (model convention: right foot = R0, left foot lands).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -26,6 +36,9 @@ pub struct DropState {
     pub w0: Vector3<f64>,
     /// Height of R0 above the ground at the start (m).
     pub gap: f64,
+    /// Turn the release so that the landing sole meets the ground flat ([`level_release`]);
+    /// `false` releases R0 flat.
+    pub level: bool,
 }
 
 /// A recorded drop.
@@ -45,17 +58,92 @@ pub fn drop(
     max_time: f64,
 ) -> Result<Drop, SimError> {
     settings.validate()?;
-    let mut sim = SimWorld::new(robot, settings)?;
-    let up = sim.frame.up();
-    let sole0 = Frame {
-        rot: sim.frame.sole_rotation(Side::Right),
-        pos: up * state.gap,
+    let flat = flat_release(robot, state);
+    let release = if state.level {
+        level_release(robot, state, settings, max_time, &flat)?
+    } else {
+        flat
     };
+    fly(robot, state, settings, max_time, &release, settings.impact_record_steps())
+}
+
+/// R0's sole at release when it starts flat, `gap` above the ground.
+fn flat_release(robot: &Robot, state: &DropState) -> Frame<f64> {
+    let frame = WorldFrame::new(robot.gravity);
+    Frame {
+        rot: frame.sole_rotation(Side::Right),
+        pos: frame.up() * state.gap,
+    }
+}
+
+/// R0's sole at release such that the landing sole meets the ground flat (see the module doc).
+///
+/// A trial flight from `release` ends at the first contact; from its last free record (time
+/// T, landing sole origin at height h moving down at v) the flat contact comes ΔT = h / v
+/// later, with the sole turned further by its angular velocity ω over ΔT. R takes that sole's
+/// normal to the vertical, about the point o = x(T + ΔT) + ½ g (T + ΔT)² (up): turning the
+/// release by R about o leaves the landing sole origin where it was at T + ΔT, flat. The
+/// residual tilt is of order ω̇ ΔT² (4·10⁻⁵ rad on the humanoid).
+pub fn level_release(
+    robot: &Robot,
+    state: &DropState,
+    settings: &SimSettings,
+    max_time: f64,
+    release: &Frame<f64>,
+) -> Result<Frame<f64>, SimError> {
+    let trial = fly(robot, state, settings, max_time, release, 0)?;
+    let landing = foot_index(Side::Left);
+    let up = WorldFrame::new(robot.gravity).up();
+    // No landing, or one in the first two steps: nothing to measure the tilt on.
+    let Some(c) = trial.first_contact else {
+        return Ok(*release);
+    };
+    let [.., before, last] = &trial.records[..c] else {
+        return Ok(*release);
+    };
+    let sole = &last.soles[landing];
+    let v = (sole.pos - before.soles[landing].pos) / last.dt;
+    let down = -v.dot(&up);
+    let wait = if down > 0.0 { (sole.pos.dot(&up) / down).max(0.0) } else { 0.0 };
+    let turned = nalgebra::Rotation3::new(last.foot_twists[landing].1 * wait).matrix() * sole.rot;
+    let (t, g) = (last.t + wait, robot.gravity);
+    let pivot = sole.pos + v * wait + up * (0.5 * g * (t * t - wait * wait));
+    let Some(r) = nalgebra::Rotation3::rotation_between(&sole_normal(&turned), &up) else {
+        return Ok(*release);
+    };
+    let r = r.into_inner();
+    Ok(Frame {
+        rot: r * release.rot,
+        pos: pivot + r * (release.pos - pivot),
+    })
+}
+
+/// The landing (left) sole's outward normal, world, from its physical frame (x down when flat).
+fn sole_normal(rot: &Matrix3<f64>) -> Vector3<f64> {
+    -rot.column(0).into_owned()
+}
+
+/// The landing sole's tilt from the ground plane in a record (rad).
+pub fn landing_tilt(robot: &Robot, rec: &StepRecord) -> f64 {
+    let up = WorldFrame::new(robot.gravity).up();
+    sole_normal(&rec.soles[foot_index(Side::Left)].rot).angle(&up)
+}
+
+/// The flight from `release` until `after_contact` steps after the first contact.
+fn fly(
+    robot: &Robot,
+    state: &DropState,
+    settings: &SimSettings,
+    max_time: f64,
+    release: &Frame<f64>,
+    after_contact: usize,
+) -> Result<Drop, SimError> {
+    let mut sim = SimWorld::new(robot, settings)?;
     sim.set_state_moving(
         Side::Right,
         &state.q,
         &state.dq,
-        &sole0,
+        release,
         (&state.v0, &state.w0),
     )?;
     sim.set_gain_scale(0.0);
@@ -98,7 +186,7 @@ pub fn drop(
         if first_contact.is_none() && rec.feet[foot_index(Side::Left)].touching() {
             first_contact = Some(records.len() - 1);
         }
-        if first_contact.is_some_and(|c| records.len() > c + settings.impact_record_steps()) {
+        if first_contact.is_some_and(|c| records.len() > c + after_contact) {
             break;
         }
     }

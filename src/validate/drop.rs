@@ -12,10 +12,18 @@
 //! assumption — it leaves without impulse — is the simulator's too; a state where it touches
 //! all the same is reported, not measured.
 //!
-//! Each state is dropped in rapier with no joint torque ([`crate::sim::drop`]), and its impact
-//! is measured ([`measure_impact`]) and compared with [`impact_map_moving`](crate::dynamics::impact_map_moving) on the measured
-//! pre-impact state ([`compare_impact`](super::impact::compare_impact)): joint-velocity jump, base-twist jump, impulse force
-//! and impulse moment about O13.
+//! Each state is dropped in rapier with no joint torque ([`crate::sim::drop`]), the whole robot
+//! turned at release so that the landing sole meets the ground flat (`level_landing`, the
+//! default: released flat, every humanoid landing began on a corner 0.4–1.9 ms before the rest
+//! of the sole). Its impact is measured ([`measure_impact`]) and compared with the impact map on
+//! the measured pre-impact state given the landing foot's measured exit
+//! ([`compare_impact_given_exit`]): joint-velocity jump, base-twist jump, impulse force and
+//! impulse moment about O13. rapier's compliant contact does not always stop the foot (after
+//! its force pulse of a few steps it may slide, spin or lift off), and against the map with
+//! the foot at rest such a landing is off by what the foot kept, not by the dynamics: on the
+//! humanoid at 0.1 ms the worst landing's joint jump is 5.3 % off that map with 19 % of its
+//! landing speed left, 0.15 % off the map given its exit. Each row also reports the foot's
+//! speed after the impact and the error against the map with the foot at rest (eq. 13).
 //!
 //! **Any robot.** The `[drop]` speeds, flight time and joint rates are given at SPEJBL's size
 //! and scaled to the robot's at equal Froude number ([`Size`]): speeds and the flight time by
@@ -26,7 +34,9 @@
 //! ([`drop_settings`]). Every ratio is exactly 1 for SPEJBL, whose drop test is unchanged bit
 //! for bit.
 
-use super::impact::{compare_impact_with, measure_impact, ImpactComparison};
+use super::impact::{
+    compare_impact_given_exit, compare_impact_with, measure_impact, ImpactComparison,
+};
 use super::metrics::Metrics;
 use super::model_dynamics::ModelDynamics;
 use super::scenario::DropSpec;
@@ -37,7 +47,7 @@ use crate::kinematics::{forward_kinematics, jacobian_at, Frame};
 use crate::model::{exchange, Robot, NJ, NL};
 use crate::plan::reference::PlannedGait;
 use crate::seeded::SplitMix64;
-use crate::sim::drop::{drop, DropState};
+use crate::sim::drop::{drop, landing_tilt, DropState};
 use crate::sim::frame::Side;
 use crate::sim::world::foot_index;
 use crate::sim::{SimError, SimSettings};
@@ -79,6 +89,15 @@ pub struct DropRow {
     pub base_angular_jump_err_frac: Option<f64>,
     pub impulse_rel_err: Option<f64>,
     pub impulse_moment_err_mm: Option<f64>,
+    /// The landing sole's speed just after the impact (its origin's speed plus its angular
+    /// speed times the sole's length) as a fraction of the landing speed: the map has the foot
+    /// stop (0); measured from the simulation alone.
+    pub residual_speed_frac: Option<f64>,
+    /// The joint-jump error against the map with the foot at rest after the impact (eq. 13),
+    /// what the walk's comparison uses: large where the simulated foot did not stop.
+    pub velocity_jump_rel_err_stopped: Option<f64>,
+    /// The landing sole's tilt from the ground in the last step before the first contact (mrad).
+    pub landing_tilt_mrad: Option<f64>,
     /// Why the state has no measurement (no landing, the old stance foot touched), if so.
     pub note: Option<String>,
 }
@@ -132,7 +151,7 @@ impl DropTest {
     }
 
     /// The per-state table: column heads and formatted rows (for the reports).
-    pub fn table(&self) -> ([&'static str; 10], Vec<[String; 10]>) {
+    pub fn table(&self) -> ([&'static str; 13], Vec<[String; 13]>) {
         let num = |x: Option<f64>, d: usize| x.map_or("—".into(), |v| format!("{v:.d$}"));
         let rows = self
             .rows
@@ -148,6 +167,9 @@ impl DropTest {
                     num(r.base_velocity_jump_err_frac, 5),
                     num(r.impulse_rel_err, 4),
                     num(r.impulse_moment_err_mm, 3),
+                    num(r.residual_speed_frac, 4),
+                    num(r.velocity_jump_rel_err_stopped, 4),
+                    num(r.landing_tilt_mrad, 3),
                     r.note.clone().unwrap_or_default(),
                 ]
             })
@@ -162,6 +184,9 @@ impl DropTest {
             "base velocity jump err / speed",
             "impulse err",
             "impulse moment err (mm)",
+            "foot speed after / landing speed",
+            "joint jump err, foot at rest (eq. 13)",
+            "landing tilt (mrad)",
             "note",
         ];
         (head, rows)
@@ -241,7 +266,14 @@ fn draw_states(gait: &PlannedGait, spec: &DropSpec) -> Result<(Vec<Drawn>, usize
         let w0 = Vector3::zeros();
         let gap = down * spec.flight + 0.5 * G * spec.flight * spec.flight;
         kept.push(Drawn {
-            state: DropState { q, dq, v0, w0, gap },
+            state: DropState {
+                q,
+                dq,
+                v0,
+                w0,
+                gap,
+                level: spec.level_landing,
+            },
             approach_speed: down,
             tangential_speed: side.norm(),
             rise_speed: rise,
@@ -364,7 +396,11 @@ pub fn drop_test_with(
                     min_normal,
                 )
             });
-            Ok::<_, DropError>(row(k, d, cmp))
+            let tilt = run
+                .first_contact
+                .filter(|&c| c > 0)
+                .map(|c| landing_tilt(sim_robot, &run.records[c - 1]));
+            Ok::<_, DropError>(row(k, d, cmp, tilt, sim_robot.foot.length))
         },
         &mut |Started(k)| progress(k, drawn.len()),
     )
@@ -398,17 +434,24 @@ fn measure_drop(
     records: &[crate::sim::measure::StepRecord],
     c: usize,
     min_normal: f64,
-) -> Result<ImpactComparison, &'static str> {
+) -> Result<(ImpactComparison, Option<f64>), &'static str> {
     let old = foot_index(Side::Right);
     if records[c..].iter().any(|r| r.feet[old].touching()) {
         return Err("the old stance foot touched the ground");
     }
     let m = measure_impact(sim_robot, settings, records, c, Side::Right, min_normal)
         .ok_or("the impact window or its fit runs past the records")?;
-    Ok(compare_impact_with(dynamics, model, 0, &m, None))
+    let stopped = compare_impact_with(dynamics, model, 0, &m, None).velocity_jump_rel_err;
+    Ok((compare_impact_given_exit(dynamics, model, 0, &m), stopped))
 }
 
-fn row(k: usize, d: &Drawn, cmp: Option<Result<ImpactComparison, &str>>) -> DropRow {
+fn row(
+    k: usize,
+    d: &Drawn,
+    cmp: Option<Result<(ImpactComparison, Option<f64>), &str>>,
+    landing_tilt: Option<f64>,
+    foot_length: f64,
+) -> DropRow {
     let mut r = DropRow {
         state: k,
         approach_speed: d.approach_speed,
@@ -422,12 +465,16 @@ fn row(k: usize, d: &Drawn, cmp: Option<Result<ImpactComparison, &str>>) -> Drop
         base_angular_jump_err_frac: None,
         impulse_rel_err: None,
         impulse_moment_err_mm: None,
+        residual_speed_frac: None,
+        velocity_jump_rel_err_stopped: None,
+        landing_tilt_mrad: landing_tilt.map(|a| a * 1e3),
         note: None,
     };
     match cmp {
         None => r.note = Some("no landing".into()),
         Some(Err(why)) => r.note = Some(why.into()),
-        Some(Ok(c)) => {
+        Some(Ok((c, stopped))) => {
+            r.velocity_jump_rel_err_stopped = stopped;
             r.landing_speed = Some(c.measured.landing_speed);
             r.window_steps = Some(c.measured.window_steps);
             r.velocity_jump_rel_err = c.velocity_jump_rel_err;
@@ -435,6 +482,9 @@ fn row(k: usize, d: &Drawn, cmp: Option<Result<ImpactComparison, &str>>) -> Drop
             r.base_angular_jump_err_frac = c.base_angular_jump_err_frac;
             r.impulse_rel_err = c.impulse_rel_err;
             r.impulse_moment_err_mm = c.impulse_moment_err_mm;
+            let [v, w] = c.measured.landing_plus;
+            r.residual_speed_frac = (c.measured.landing_speed > 1e-9)
+                .then(|| (v.norm() + w.norm() * foot_length) / c.measured.landing_speed);
         }
     }
     r

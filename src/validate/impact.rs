@@ -32,7 +32,7 @@
 //! is reported.
 
 use super::model_dynamics::ModelDynamics;
-use crate::dynamics::{Impact, Wrench};
+use crate::dynamics::{crba_full, Impact, Wrench};
 use crate::kinematics::{dh_transform, Frame};
 use crate::model::{Robot, NJ};
 use crate::sim::frame::Side;
@@ -60,6 +60,9 @@ pub struct MeasuredImpact {
     /// before and after.
     pub base_minus: [Vector3<f64>; 2],
     pub base_plus: [Vector3<f64>; 2],
+    /// The landing sole's twist (velocity of O13, angular velocity; R0 axes) just after: the map
+    /// has it 0 (the foot stops); the simulator's foot may slide, spin or bounce instead.
+    pub landing_plus: [Vector3<f64>; 2],
     /// Speed of the landing sole's origin just before the impact (m/s): the scale of the
     /// base-twist errors.
     pub landing_speed: f64,
@@ -270,6 +273,7 @@ pub fn measure_impact(
             .collect()
     };
     let base = |i: usize| sole_twist(robot, &records[i], side, &mf);
+    let landing_twist = |i: usize| sole_twist(robot, &records[i], side.other(), &mf);
     let cum = cumulative(landing, o13);
     let cum_old = cumulative(old, mf.origin);
     // Impact instant (after the end of p): normal-impulse-weighted mean of the window steps'
@@ -294,6 +298,7 @@ pub fn measure_impact(
         dq_plus: vpost.dq,
         base_minus: twist_of(&base(p)),
         base_plus: twist_of(&base(p + w)),
+        landing_plus: twist_of(&landing_twist(p + w)),
         landing_speed: twist_of(&sole_twist(robot, pre, side.other(), &mf))[0].norm(),
         impulse: raw_impulse,
         old_stance_impulse: wrench(&std::array::from_fn(|i| {
@@ -316,7 +321,9 @@ pub fn measure_impact(
         m.dq_minus = line_at(&tb, &rates(before.clone()), t_c);
         m.dq_plus = line_at(&ta, &rates(after.clone()), t_c);
         m.base_minus = twist_of(&line_at(&tb, &twists(before), t_c));
-        m.base_plus = twist_of(&line_at(&ta, &twists(after), t_c));
+        m.base_plus = twist_of(&line_at(&ta, &twists(after.clone()), t_c));
+        let landing: Vec<_> = after.map(landing_twist).collect();
+        m.landing_plus = twist_of(&line_at(&ta, &landing, t_c));
         m.impulse = wrench(&line_at(&ta, &cum[w - 1..], t_c));
         m.q = std::array::from_fn(|j| vpre.q[j] + vpre.dq[j] * t_c);
         let old_cum = line_at(&ta, &cum_old[w - 1..], t_c);
@@ -343,11 +350,70 @@ pub fn compare_impact_with(
     m: &MeasuredImpact,
     plan: Option<&crate::sim::PlannedImpact>,
 ) -> ImpactComparison {
-    let impact_map_moving = dynamics.impact_map;
     let [v0, w0] = &m.base_minus;
-    let pred = impact_map_moving(robot, &m.q, v0, w0, &m.dq_minus).ok();
+    let pred = (dynamics.impact_map)(robot, &m.q, v0, w0, &m.dq_minus).ok();
+    comparison(dynamics, robot, half_step, m, pred, plan)
+}
+
+/// The impact map on a measured impact given the landing foot's measured exit, against the
+/// measurement: eq. (11) — the velocity changes by D⁻¹ D_f ι for an impulse ι on the landing
+/// foot alone — with the simulated foot's post-impact twist in place of eq. (12)–(13)'s foot at
+/// rest. A compliant contact does not always stop the foot (it may slide, spin or lift off
+/// after its force pulse: up to a third of the landing speed on the humanoid); the rigid map
+/// then describes another impact, and its error is the foot's exit, not the dynamics.
+///
+/// The map is linear in the pre-impact velocity V⁻ = [⁰V₀, ⁰ω₀, q̇] (D and D_f depend on q
+/// only), so with V⁺ₘ the measured post-impact velocity, `map(V⁻ − V⁺ₘ)` is the change that
+/// stops the foot relative to V⁺ₘ, and `map(V⁻ − V⁺ₘ) + V⁺ₘ` is the velocity after the impulse
+/// that leaves the foot with V⁺ₘ's twist; the impulse is `map(V⁻ − V⁺ₘ)`'s. A foot that
+/// stopped gives the map itself. The error is what of the measured change no foot impulse can
+/// produce through the model's D and D_f: D, D_f and the Schur complement are tested whether
+/// or not the simulator's foot sticks. Uses the given dynamics' map, so a wrong map stays wrong.
+pub fn compare_impact_given_exit(
+    dynamics: &ModelDynamics,
+    robot: &Robot,
+    half_step: usize,
+    m: &MeasuredImpact,
+) -> ImpactComparison {
+    let [v0, w0] = &m.base_minus;
+    let [v0p, w0p] = &m.base_plus;
+    let rel_dq = diff(&m.dq_minus, &m.dq_plus);
+    let pred = (dynamics.impact_map)(robot, &m.q, &(v0 - v0p), &(w0 - w0p), &rel_dq)
+        .ok()
+        .map(|i| {
+            let dq_plus = std::array::from_fn(|j| i.dq_plus[j] + m.dq_plus[j]);
+            let (v0, w0) = (i.v0 + v0p, i.w0 + w0p);
+            let energy = |v: &Vector3<f64>, w: &Vector3<f64>, dq: &[f64; NJ]| {
+                let d = crba_full(robot, &m.q);
+                let x = SVector::<f64, { NJ + 6 }>::from_iterator(
+                    v.iter().chain(w.iter()).chain(dq.iter()).copied(),
+                );
+                0.5 * (x.transpose() * d * x)[0]
+            };
+            Impact {
+                dq_plus,
+                v0,
+                w0,
+                energy_before: energy(&m.base_minus[0], &m.base_minus[1], &m.dq_minus),
+                energy_after: energy(&v0, &w0, &dq_plus),
+                ..i
+            }
+        });
+    comparison(dynamics, robot, half_step, m, pred, None)
+}
+
+/// The errors of a measured impact against a predicted one (`pred`, on its pre-impact state).
+fn comparison(
+    dynamics: &ModelDynamics,
+    robot: &Robot,
+    half_step: usize,
+    m: &MeasuredImpact,
+    pred: Option<Impact<f64>>,
+    plan: Option<&crate::sim::PlannedImpact>,
+) -> ImpactComparison {
+    let [v0, w0] = &m.base_minus;
     let z = Vector3::zeros();
-    let pred_raw = impact_map_moving(robot, &m.raw_q, &z, &z, &m.raw_dq_minus).ok();
+    let pred_raw = (dynamics.impact_map)(robot, &m.raw_q, &z, &z, &m.raw_dq_minus).ok();
     let jump = diff(&m.dq_plus, &m.dq_minus);
     let base_jump = [m.base_plus[0] - v0, m.base_plus[1] - w0];
     ImpactComparison {

@@ -105,6 +105,14 @@ pub struct DropSpec {
     pub posture_spread: f64,
     /// Time in flight before the landing (s); at least the post-impact fit's duration.
     pub flight: f64,
+    /// Turn the robot at release so that the landing sole meets the ground flat (default; see
+    /// `sim::drop`): released flat, every landing of the humanoid's drop test began on a corner.
+    #[serde(default = "level_landing_default")]
+    pub level_landing: bool,
+}
+
+fn level_landing_default() -> bool {
+    true
 }
 
 /// The gait to replay.

@@ -87,6 +87,7 @@ pub fn robot_scenarios(
             joint_rate: 0.5,
             posture_spread: 0.01,
             flight: 0.012,
+            level_landing: true,
         }),
         ..base(
             "drop",
