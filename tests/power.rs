@@ -439,6 +439,7 @@ fn each_known_bad_scenario_fails_on_its_named_verdicts() {
         "humanoid_swing_thigh_inertia_plus_150pct.toml",
         "humanoid_landing_thigh_inertia_plus_50pct.toml",
         "humanoid_simulated_pelvis_com_x1_2.toml",
+        "humanoid_landing_foot_com_x1_5.toml",
     ] {
         let scn = Scenario::load(&file(name)).unwrap();
         assert!(!scn.spec.expect_fail.is_empty(), "{name}");
