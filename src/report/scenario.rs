@@ -193,7 +193,7 @@ pub fn scenario_document(o: &ScenarioOutcome, figures: Vec<Figure>, detail: Deta
             .map(|(k, v)| vec![Inline::new().code(k).into(), Cell::Num(*v, 6)])
             .collect();
         let lead = if drop {
-            Inline::new().text("Each landing's measured jumps and impulse against the impact map (eqs. 11–13) at its pre-impact state: the worst and the median landing.")
+            Inline::new().text("Each landing's measured jumps and impulse against the impact map at its pre-impact state given the landing foot's measured exit (eq. 11; the per-state table also gives the foot's speed after the impact and the error with the foot at rest, eq. 13): the worst and the median landing.")
         } else {
             Inline::new()
                 .text("Model on the simulated motion (no prefix), the same with the measured stance-foot motion (")
