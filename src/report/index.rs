@@ -17,6 +17,15 @@ fn stem(p: &Path) -> String {
         .into_owned()
 }
 
+/// A walk's half steps completed of those asked, or a drop test's landings measured.
+fn run_cell(o: &crate::validate::run::ScenarioOutcome) -> String {
+    let (count, _) = super::scenario::run_count(o);
+    match o.drop_test {
+        Some(_) => format!("{count} landings"),
+        None => count,
+    }
+}
+
 /// Verdict, expected, half steps, T_s, d, v, J and the failing metrics of each scenario.
 fn verdict_rows(site: &Site, extras: &[ScenarioPages]) -> Vec<Vec<String>> {
     site.scenarios
@@ -35,7 +44,7 @@ fn verdict_rows(site: &Site, extras: &[ScenarioPages]) -> Vec<Vec<String>> {
                     esc(&o.name)
                 ),
                 verdict_line(o),
-                format!("{}/{}", o.half_steps_completed, o.half_steps),
+                run_cell(o),
                 num(g.map(|g| g.ts), 2),
                 num(g.map(|g| g.step_length), 3),
                 num(g.map(|g| g.speed), 3),
@@ -53,7 +62,7 @@ fn verdict_rows(site: &Site, extras: &[ScenarioPages]) -> Vec<Vec<String>> {
 const VERDICT_HEAD: [&str; 8] = [
     "scenario",
     "verdict",
-    "half steps",
+    "half steps (landings)",
     "T_s (s)",
     "d (m)",
     "v (m/s)",
@@ -210,7 +219,7 @@ pub fn summary_markdown(site: &Site, extras: &[ScenarioPages]) -> String {
         site.command
     );
     if !site.scenarios.is_empty() {
-        s.push_str("| scenario | verdict | expected | half steps | page | summary |\n|---|---|---|---|---|---|\n");
+        s.push_str("| scenario | verdict | expected | half steps (landings) | page | summary |\n|---|---|---|---|---|---|\n");
         for (run, x) in site.scenarios.iter().zip(extras) {
             let o = run.outcome;
             let summary = run
@@ -221,7 +230,7 @@ pub fn summary_markdown(site: &Site, extras: &[ScenarioPages]) -> String {
                 .unwrap_or_default();
             let _ = writeln!(
                 s,
-                "| `{}` | {} | {:?} ({}) | {}/{} | {} | {} |",
+                "| `{}` | {} | {:?} ({}) | {} | {} | {} |",
                 o.name,
                 if o.passed { "PASS" } else { "**FAIL**" },
                 o.expect,
@@ -230,8 +239,7 @@ pub fn summary_markdown(site: &Site, extras: &[ScenarioPages]) -> String {
                 } else {
                     "**not as expected**"
                 },
-                o.half_steps_completed,
-                o.half_steps,
+                run_cell(o),
                 md_link(site, &x.page),
                 summary
             );
