@@ -630,3 +630,48 @@ fn a_controlled_landing_matches_the_impact_map() {
         assert!(old.abs() < 0.1, "old stance impulse {old}");
     }
 }
+
+/// rapier's own books while walking: the mean vertical residual of its momentum balance,
+/// (p_n − p_{n−1})/dt − (ΣF_contact + M g), over the tracked steps of three half steps of the
+/// default gait (the passive impact windows and the first 50 ms left out), as a fraction of the
+/// weight. It is the simulator's, not the model's: no model enters it. It shrinks with the step
+/// and is the floor of the moving-base normal-force error (the README's detection table: a 1 %
+/// shin mass on SPEJBL moves that force by less than twice this bias). Printed with
+/// `cargo test --release --test sim -- --nocapture walking_momentum`.
+#[test]
+fn walking_momentum_balance_residual_shrinks_with_the_step() {
+    use gaitlab::plan::reference::PlannedGait;
+    use gaitlab::plan::{optimize, PlanRequest};
+    let robot = Robot::spejbl();
+    let plan = optimize(&robot, &PlanRequest::default(), &mut |_| {}).unwrap();
+    let gait = PlannedGait::from_plan(&robot, &plan);
+    let mut residuals = Vec::new();
+    for dt in [2e-4, 1e-4, 5e-5] {
+        let settings = SimSettings {
+            half_steps: 3,
+            ..SimSettings::default()
+        }
+        .with_dt(dt);
+        let r = gaitlab::sim::replay(&gait.robot, &gait, &settings, &mut |_, _| {}).unwrap();
+        assert!(!r.fell, "dt {dt}: {:?}", r.fall_reason);
+        let w = r.weight;
+        let mass = w / robot.gravity;
+        let (mut sum, mut n) = (0.0, 0usize);
+        for pair in r.records.windows(2) {
+            let (a, b) = (&pair[0], &pair[1]);
+            if a.dt != dt || b.dt != dt || b.t < 0.05 || b.passive {
+                continue;
+            }
+            let up = -b.gravity.normalize();
+            let f = b.feet[0].force + b.feet[1].force + b.gravity * mass;
+            sum += ((b.momentum - a.momentum) / b.dt - f).dot(&up) / w;
+            n += 1;
+        }
+        let mean = sum / n as f64;
+        println!("walking, dt {dt} s: mean vertical momentum residual {mean:.3e} W over {n} steps");
+        residuals.push(mean.abs());
+    }
+    // Below the standing test's 1e-3 W bound at every step, and smaller at each halving.
+    assert!(residuals.iter().all(|&x| x < 1e-3), "{residuals:?}");
+    assert!(residuals.windows(2).all(|p| p[1] < p[0]), "{residuals:?}");
+}
