@@ -509,7 +509,10 @@ fn the_map_given_the_foots_exit_sees_what_no_foot_impulse_makes() {
     let (pg, pa) = (g.predicted.unwrap(), a.predicted.unwrap());
     let scale = map.dq_plus.iter().fold(0.0f64, |s, x| s.max(x.abs()));
     for j in 0..NJ {
-        assert!((pg.dq_plus[j] - pa.dq_plus[j]).abs() < 1e-9 * scale, "(a) joint {j}");
+        assert!(
+            (pg.dq_plus[j] - pa.dq_plus[j]).abs() < 1e-9 * scale,
+            "(a) joint {j}"
+        );
     }
     assert!((pg.impulse.force - pa.impulse.force).norm() < 1e-9 * pa.impulse.force.norm());
     assert!(g.velocity_jump_rel_err.unwrap() < 1e-9);
@@ -522,13 +525,22 @@ fn the_map_given_the_foots_exit_sees_what_no_foot_impulse_makes() {
     m.base_plus = [map.v0 + u_v - mu.v0, map.w0 + u_w - mu.w0];
     let e_given = given(m).velocity_jump_rel_err.unwrap();
     let e_rest = at_rest(m).velocity_jump_rel_err.unwrap();
-    assert!(e_given < 1e-9, "(b) a foot impulse read as an error: {e_given}");
-    assert!(e_rest > 0.05, "(b) the foot-at-rest map missed the foot's exit: {e_rest}");
+    assert!(
+        e_given < 1e-9,
+        "(b) a foot impulse read as an error: {e_given}"
+    );
+    assert!(
+        e_rest > 0.05,
+        "(b) the foot-at-rest map missed the foot's exit: {e_rest}"
+    );
 
     // (c) One joint's rate changed after the impact: no foot impulse does that alone.
     m.dq_plus[4] += 0.2;
     let e_given = given(m).velocity_jump_rel_err.unwrap();
-    assert!(e_given > 0.01, "(c) a joint-only change is not seen: {e_given}");
+    assert!(
+        e_given > 0.01,
+        "(c) a joint-only change is not seen: {e_given}"
+    );
 }
 
 /// The verdict itself: an error passes at or below its tolerance and fails above it, a

@@ -188,7 +188,10 @@ fn the_humanoid_drop_test_is_scaled_and_catches_a_wrong_foot_mass() {
         .iter()
         .filter(|r| r.landing_tilt_mrad.unwrap() > 1.0)
         .count();
-    assert!(tilted >= 20, "released flat, {tilted} of 24 landings tilted over 1 mrad");
+    assert!(
+        tilted >= 20,
+        "released flat, {tilted} of 24 landings tilted over 1 mrad"
+    );
     // The goal for the humanoid's drop test: worst joint jump and impulse within 3 %.
     for k in ["drop_velocity_jump_rel_err", "drop_impulse_rel_err"] {
         let v = clean.metrics[k].unwrap();

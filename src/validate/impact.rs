@@ -383,8 +383,8 @@ pub fn compare_impact_given_exit(
         .map(|i| {
             let dq_plus = std::array::from_fn(|j| i.dq_plus[j] + m.dq_plus[j]);
             let (v0, w0) = (i.v0 + v0p, i.w0 + w0p);
+            let d = crba_full(robot, &m.q);
             let energy = |v: &Vector3<f64>, w: &Vector3<f64>, dq: &[f64; NJ]| {
-                let d = crba_full(robot, &m.q);
                 let x = SVector::<f64, { NJ + 6 }>::from_iterator(
                     v.iter().chain(w.iter()).chain(dq.iter()).copied(),
                 );
