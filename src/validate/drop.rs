@@ -199,7 +199,9 @@ impl DropTest {
         format!(
             "{} of {} states measured (dt {} s); worst joint-velocity jump error {}, base velocity \
              jump {} of the landing speed, impulse force {}, impulse moment {} mm; median \
-             joint-velocity jump error {}, impulse force {}",
+             joint-velocity jump error {}, impulse force {} (the map given the landing foot's \
+             exit: it kept up to {} of its landing speed; with the foot at rest the worst joint \
+             jump error is {})",
             self.measured(),
             self.rows.len(),
             self.dt,
@@ -210,6 +212,8 @@ impl DropTest {
                 .map_or("—".into(), |v| format!("{v:.3}")),
             pct(m.drop_velocity_jump_rel_err_median),
             pct(m.drop_impulse_rel_err_median),
+            pct(self.worst(|r| r.residual_speed_frac)),
+            pct(self.worst(|r| r.velocity_jump_rel_err_stopped)),
         )
     }
 
