@@ -289,12 +289,26 @@ fn sorted_entries(dir: &Path) -> std::io::Result<Vec<OsString>> {
 /// unreadable directory counts as foreign itself. `None`: every entry is gaitlab's (an empty
 /// directory too), so the directory may be replaced whole.
 pub fn foreign_entry(dir: &Path) -> Option<PathBuf> {
-    let listed = read_mark(dir).unwrap_or_default();
-    let names = match sorted_entries(dir) {
-        Ok(names) => names,
-        // Gone meanwhile (another run moved it aside): nothing of it is left to lose.
-        Err(e) if e.kind() == ErrorKind::NotFound => return None,
-        Err(_) => return Some(dir.to_path_buf()),
+    // Another run may move the directory aside and put its own in its place while this one
+    // reads it, so the mark and the entries are read until the mark read before the entries
+    // is the one read after them: both then come from one directory (a few attempts; without a
+    // stable view the directory counts as foreign, and nothing is replaced).
+    let mut view = None;
+    for _ in 0..20 {
+        let before = read_mark(dir);
+        let names = match sorted_entries(dir) {
+            Ok(names) => names,
+            // Gone meanwhile (another run moved it aside): nothing of it is left to lose.
+            Err(e) if e.kind() == ErrorKind::NotFound => return None,
+            Err(_) => return Some(dir.to_path_buf()),
+        };
+        if read_mark(dir) == before {
+            view = Some((before.unwrap_or_default(), names));
+            break;
+        }
+    }
+    let Some((listed, names)) = view else {
+        return Some(dir.to_path_buf());
     };
     for n in names {
         let p = dir.join(&n);
@@ -593,8 +607,16 @@ impl OutputDir {
                     result = Ok(self.target.clone());
                     break;
                 }
-                // Another run put its directory there in the meantime: move it aside again.
-                Err(_) if std::fs::symlink_metadata(&self.target).is_ok() => continue,
+                // Another run put its directory there in the meantime (it may be gone again
+                // by now): move it aside again.
+                Err(e)
+                    if matches!(
+                        e.kind(),
+                        ErrorKind::DirectoryNotEmpty | ErrorKind::AlreadyExists
+                    ) || std::fs::symlink_metadata(&self.target).is_ok() =>
+                {
+                    continue
+                }
                 Err(e) => {
                     result = Err(err(e));
                     break;

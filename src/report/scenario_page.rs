@@ -27,6 +27,9 @@ pub fn caption(stem: &str) -> String {
         }
         "tracking_error" => "joint tracking error over the run",
         "convergence" => "model error against the simulator's time step",
+        "drop_landings" => {
+            "each landing's joint-jump error against the foot's speed after the impact: the map given the foot's exit and with the foot at rest"
+        }
         "stick_plan" => "stick diagram of the planned half step (sagittal and frontal)",
         "stick_simulation" => "stick diagram of a simulated half step (sagittal and frontal)",
         other => other,

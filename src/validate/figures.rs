@@ -34,6 +34,9 @@ pub fn scenario_figures(dir: &Path, o: &ScenarioOutcome) -> Result<Vec<PathBuf>,
 
 fn figures(dir: &Path, o: &ScenarioOutcome) -> Result<Vec<PathBuf>, PlotError> {
     let mut files = Vec::new();
+    if let Some(d) = &o.drop_test {
+        files.extend(save(&drop_landings(o, d), &dir.join("drop_landings"))?);
+    }
     let Some(r) = &o.replay else { return Ok(files) };
     let s = Series::of(r);
     files.extend(save(&normal_force(o, &s), &dir.join("normal_force"))?);
@@ -211,6 +214,40 @@ fn impact_jumps(o: &ScenarioOutcome, imp: &ImpactComparison) -> Figure {
             joints,
             (0..NJ).map(|j| pred[j] - m.dq_minus[j]).collect::<Vec<_>>(),
         );
+    }
+    fig
+}
+
+/// The drop test's landings: each one's joint-jump error against how much of its landing speed
+/// the simulated foot kept after the impact, for the map given the foot's exit (what the verdict
+/// judges) and the map with the foot at rest (eq. 13), and the verdict's tolerance.
+fn drop_landings(o: &ScenarioOutcome, d: &super::drop::DropTest) -> Figure {
+    let pct = |f: fn(&super::drop::DropRow) -> Option<f64>| -> (Vec<f64>, Vec<f64>) {
+        d.rows
+            .iter()
+            .filter_map(|r| Some((100.0 * r.residual_speed_frac?, 100.0 * f(r)?)))
+            .unzip()
+    };
+    let (xg, yg) = pct(|r| r.velocity_jump_rel_err);
+    let (xr, yr) = pct(|r| r.velocity_jump_rel_err_stopped);
+    // Room above the highest landing for the legend (top right).
+    let top = yg.iter().chain(&yr).fold(0.0f64, |m, &y| m.max(y)) * 1.35;
+    let mut fig = Figure::new(
+        format!("{}: the landings' joint-jump errors", o.name),
+        "landing foot's speed after the impact (% of its landing speed)",
+        "joint-velocity jump error (%)",
+    )
+    .points("impact map given the foot's exit (eq. 11)", xg, yg)
+    .points("impact map with the foot at rest (eq. 13)", xr, yr);
+    if top > 0.0 {
+        fig = fig.y_range(0.0, top);
+    }
+    if let Some(v) = o
+        .verdicts
+        .iter()
+        .find(|v| v.metric == "drop_velocity_jump_rel_err")
+    {
+        fig = fig.hline(100.0 * v.tolerance, "tolerance (worst landing)");
     }
     fig
 }
