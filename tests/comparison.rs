@@ -65,14 +65,13 @@ fn compare_records(
     replay: &ReplayResult,
     records: &[StepRecord],
 ) -> Comparison {
-    let min_normal = settings.cop_min_normal_frac * replay.weight;
     compare(
         &gait.robot,
         gait,
         settings,
         records,
         &replay.touchdowns,
-        min_normal,
+        &gait.robot,
     )
 }
 
@@ -148,6 +147,45 @@ fn an_offset_normal_force_reaches_the_model_plan_and_moving_base_errors_whole() 
         m.mb_normal_force_rms_frac_weight,
         0.05,
         c.mb_normal_force_rms_frac_weight,
+    );
+}
+
+/// `mb_momentum_force_rms_frac_weight` reads the simulated momentum, not the contact forces: an
+/// offset stance force (what rapier's contact bookkeeping adds) leaves it as it was, bit for
+/// bit, while a steady horizontal force in the momentum's change — the momentum ramped by
+/// δ·t, δ = 5 % of the weight across the vertical — reaches it whole. Across the vertical, so
+/// that a comparison of the forces' norms would miss it: |F + δ| − |F| ≈ |δ|²/(2|F|), 0.13 %.
+#[test]
+fn the_momentum_force_reads_the_momentum_not_the_contact_forces() {
+    let r = run();
+    let c = &r.clean.metrics;
+    let offset = doctored(|_, rec| {
+        let i = foot_index(rec.stance);
+        let u = stance_normal(rec);
+        rec.feet[i].force += u * (0.05 * r.replay.weight);
+    });
+    assert!(offset.mb_normal_force_rms_frac_weight > c.mb_normal_force_rms_frac_weight.map(|x| x + 0.04));
+    assert_eq!(
+        offset.mb_momentum_force_rms_frac_weight,
+        c.mb_momentum_force_rms_frac_weight
+    );
+    let ramped = doctored(|_, rec| {
+        // A horizontal direction of the simulator's world, whichever axis is its vertical.
+        let g = rec.gravity.normalize();
+        let a = if g.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
+        let across = (a - g * a.dot(&g)).normalize();
+        rec.momentum += across * (0.05 * r.replay.weight * rec.t);
+    });
+
+    within(
+        "moving-base force against the momentum",
+        ramped.mb_momentum_force_rms_frac_weight,
+        0.05,
+        c.mb_momentum_force_rms_frac_weight,
+    );
+    assert_eq!(
+        ramped.mb_normal_force_rms_frac_weight,
+        c.mb_normal_force_rms_frac_weight
     );
 }
 

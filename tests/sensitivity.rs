@@ -1,6 +1,7 @@
 //! The sensitivity scenario (dt 0.1 ms, tolerances 1.5x its own errors) catches model errors
-//! that the nominal scenario (dt 1 ms, tolerances 2x) lets through: a 1 % torso mass error in the
-//! model fails the first and passes the second. The clean gait passes both.
+//! that the nominal scenario (dt 1 ms) lets through: a 5 % torso inertia error in the model fails
+//! the first and passes the second. The clean gait passes both. Mass errors of 1 % are caught
+//! by both, through the moving-base force against the simulated momentum.
 
 use gaitlab::validate::run::{run_scenario_with, PlanStore, RunOptions, ScenarioOutcome};
 use gaitlab::validate::scenario::Scenario;
@@ -23,19 +24,51 @@ fn run(name: &str, extra: &str, plans: &mut PlanStore) -> ScenarioOutcome {
 #[test]
 fn the_sensitivity_scenario_catches_what_the_nominal_one_misses() {
     let mut plans = PlanStore::default();
-    let torso = "\n[mismatch]\nside = \"model\"\nlink = \"torso\"\nmass = 1.01\n";
+    let torso = "\n[mismatch]\nside = \"model\"\nlink = \"torso\"\ninertia = 1.05\n";
     let clean = run("sensitivity", "", &mut plans);
     assert!(clean.passed, "{:?}", clean.verdicts);
     let caught = run("sensitivity", torso, &mut plans);
     assert!(
         !caught.passed,
-        "a 1 % torso mass error passed the sensitivity scenario"
+        "a 5 % torso inertia error passed the sensitivity scenario"
     );
     let nominal = run("nominal", torso, &mut plans);
     assert!(
         nominal.passed,
-        "the nominal scenario caught a 1 % torso mass error: the comparison would need another example"
+        "the nominal scenario caught a 5 % torso inertia error: the comparison would need another example"
     );
+}
+
+fn failed(outcome: &ScenarioOutcome, metric: &str) -> bool {
+    outcome
+        .verdicts
+        .iter()
+        .any(|v| v.metric == metric && !v.pass)
+}
+
+/// The moving-base force against the simulated momentum (`mb_momentum_force_rms_frac_weight`)
+/// sees a 1 % mass error of either shin in either direction at 0.1 ms, and of the torso at
+/// the nominal 1 ms. The contact force it replaces for this job carries rapier's walking bias
+/// (its momentum change and its contact forces disagree by 1–3·10⁻⁴ of the weight, about
+/// what a shin 1 % heavier moves the reaction the other way: `mb_normal_force_rms_frac_weight`
+/// passed the +1 % stance shin, the README's detection table).
+#[test]
+fn a_one_percent_mass_error_moves_the_force_the_momentum_needs() {
+    const METRIC: &str = "mb_momentum_force_rms_frac_weight";
+    let mut plans = PlanStore::default();
+    let mismatch = |link: &str, mass: f64| {
+        format!("\n[mismatch]\nside = \"model\"\nlink = {link}\nmass = {mass}\n")
+    };
+    assert!(!failed(&run("sensitivity", "", &mut plans), METRIC));
+    for link in ["2", "10"] {
+        for mass in [0.99, 1.01] {
+            let o = run("sensitivity", &mismatch(link, mass), &mut plans);
+            assert!(failed(&o, METRIC), "link {link}, mass ×{mass}: {:?}", o.verdicts);
+        }
+    }
+    assert!(!failed(&run("nominal", "", &mut plans), METRIC));
+    let o = run("nominal", &mismatch("\"torso\"", 1.01), &mut plans);
+    assert!(failed(&o, METRIC), "nominal, torso mass ×1.01: {:?}", o.verdicts);
 }
 
 /// The detection table's explanation of an unseen inertia error (`inertia_visibility`: the

@@ -480,6 +480,7 @@ THREE_WAY_METRICS = (
     "plan_normal_force_rms_frac_weight",
     "normal_force_rms_frac_weight",
     "mb_normal_force_rms_frac_weight",
+    "mb_momentum_force_rms_frac_weight",
     "tangential_force_rms_frac_weight",
     "plan_cop_rms_mm",
     "cop_rms_mm",

@@ -408,12 +408,12 @@ pub fn compare<'py>(
     if recs.is_empty() {
         return Err(input_err("records: no steps"));
     }
-    let min_normal = settings.cop_min_normal_frac * plan.robot.weight();
     let robot = &plan.robot;
     let gait = &plan.gait;
     let c = crate::detached(py, || {
-        // The link-shape contacts too, as `validate::replay_and_compare` adds them.
-        let mut c = gaitlab::validate::compare(robot, gait, &settings, &recs, &tds, min_normal);
+        // The records are of the plan's robot (its MJCF); the link-shape contacts too, as
+        // `validate::replay_and_compare` adds them.
+        let mut c = gaitlab::validate::compare(robot, gait, &settings, &recs, &tds, robot);
         let contacts = gaitlab::sim::measure::link_contacts(robot, &recs);
         c.metrics.set_link_contacts(&contacts);
         c

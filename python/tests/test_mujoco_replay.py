@@ -25,6 +25,7 @@ def mj(plan):
 def test_mujoco_walks_the_plan_and_agrees_with_it(mj, robot):
     m = mj.metrics
     print({k: m[k] for k in ("plan_normal_force_rms_frac_weight", "plan_cop_rms_mm", "mb_cop_rms_mm",
+                             "mb_momentum_force_rms_frac_weight",
                              "impact_velocity_jump_rel_err", "stance_slip_max_mm")})
     assert not mj.fell and mj.half_steps_completed == HALF_STEPS
     # The issue's tolerances: normal force RMS ≤ 1 % of the weight, CoP ≤ 2 mm (sim vs plan).
@@ -33,6 +34,10 @@ def test_mujoco_walks_the_plan_and_agrees_with_it(mj, robot):
     # The model on MuJoCo's own motion (the stance foot's measured motion as base): the
     # simulator and the Newton–Euler model agree far below the plan tolerance.
     assert m["mb_normal_force_rms_frac_weight"] <= 1e-3 and m["mb_cop_rms_mm"] <= 0.1
+    # MuJoCo's own momentum against the model's stance force on its motion (no contact force in
+    # it): below what a 1 % error of SPEJBL's lightest link moves it, 0.01 × 0.0558 kg / 2.14 kg
+    # = 2.6e-4 of the weight (measured 8.5e-5; rapier 3.9e-5 at this step).
+    assert m["mb_momentum_force_rms_frac_weight"] <= 0.01 * 0.0558 / robot.mass
     # Impacts: the issue asks ≤ 10 % against the impact map; with the MJCF's contact (solref
     # 0.5 ms, ζ = 2; solimp 0.85, 0.95, 1 mm) MuJoCo measures 4.0 % over ten half steps (16 % at
     # 2 ms, ζ = 1).

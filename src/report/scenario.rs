@@ -20,8 +20,9 @@ pub enum Detail {
 }
 
 /// The convergence table's columns (the central metric first).
-const CONVERGENCE_KEYS: [&str; 7] = [
+const CONVERGENCE_KEYS: [&str; 8] = [
     CENTRAL_METRIC,
+    "mb_momentum_force_rms_frac_weight",
     "mb_cop_rms_mm",
     "normal_force_rms_frac_weight",
     "stance_tilt_max_deg",

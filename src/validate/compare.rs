@@ -27,6 +27,7 @@ use crate::sim::measure::{ModelView, StepRecord};
 use crate::sim::replay::Touchdown;
 use crate::sim::world::{foot_index, foot_link};
 use crate::sim::{Reference, SimSettings};
+use nalgebra::Vector3;
 
 /// One step: the measurement in the model convention, the model's prediction and the plan.
 #[derive(Debug, Clone, Copy)]
@@ -59,6 +60,13 @@ pub struct Measured {
     /// by their normal impulses over both steps — not from the wrench (so that the model's
     /// [`Wrench::cop`] is checked, not used on both sides); `None` below the load threshold.
     pub stance_cop: Option<(f64, f64)>,
+    /// The stance reaction the simulated robot's momentum needs, R0 axes: the central
+    /// difference (p_{n+1} − p_{n−1}) / (2 dt) of its total linear momentum, less its own weight
+    /// M g (the simulated robot's mass, the world's gravity) and the swing foot's mean measured
+    /// force. It is what moved the simulated bodies, whatever the contact solver reported: a
+    /// simulator whose contact forces and momentum change disagree (rapier's walking residual,
+    /// about 10⁻⁴ of the weight) biases `stance` but not this.
+    pub momentum_force: Vector3<f64>,
 }
 
 /// The comparison of a whole replay.
@@ -76,14 +84,15 @@ fn mean_wrench(a: &Wrench<f64>, b: &Wrench<f64>) -> Wrench<f64> {
     }
 }
 
-/// Compares the replay's records with the model and the plan and computes the metrics.
+/// Compares the replay's records of the `simulated` robot with the model (`robot`) and the
+/// plan and computes the metrics.
 pub fn compare(
     robot: &Robot,
     reference: &dyn Reference,
     settings: &SimSettings,
     records: &[StepRecord],
     touchdowns: &[Touchdown],
-    min_normal: f64,
+    simulated: &Robot,
 ) -> Comparison {
     compare_with(
         &ModelDynamics::EXACT,
@@ -92,7 +101,7 @@ pub fn compare(
         settings,
         records,
         touchdowns,
-        min_normal,
+        simulated,
     )
 }
 
@@ -104,9 +113,11 @@ pub fn compare_with(
     settings: &SimSettings,
     records: &[StepRecord],
     touchdowns: &[Touchdown],
-    min_normal: f64,
+    simulated: &Robot,
 ) -> Comparison {
     let newton_euler = dynamics.newton_euler;
+    let min_normal = settings.cop_min_normal_frac * simulated.weight();
+    let sim_mass = simulated.total_mass();
     let views: Vec<ModelView> = records
         .iter()
         .map(|r| r.view(robot, r.stance, min_normal))
@@ -128,9 +139,15 @@ pub fn compare_with(
         if central {
             let (a, b) = (&views[n], &views[n + 1]);
             let stance = mean_wrench(&a.stance, &b.stance);
+            let swing = mean_wrench(&a.swing, &b.swing);
+            let dp = (records[n + 1].momentum - records[n - 1].momentum) / (2.0 * dt);
             let m = Measured {
                 stance,
-                swing: mean_wrench(&a.swing, &b.swing),
+                swing,
+                momentum_force: records[n]
+                    .model_frame()
+                    .vector(&(dp - rec.gravity * sim_mass))
+                    - swing.force,
                 tau: std::array::from_fn(|j| 0.5 * (a.tau[j] + b.tau[j])),
                 stance_cop: (stance.force.x > min_normal)
                     .then(|| stance_cop_points(records, n))
@@ -297,6 +314,7 @@ fn metrics_of(
         Stat::default(),
     );
     let mut mb_torque = Stat::default();
+    let mut mb_momentum = Stat::default();
     // Per joint: Σ(τ − τ̂) and Σ τ² of the moving-base comparison (`mb_torque_bias_max_frac`).
     let (mut mb_bias, mut tau_sq, mut n_tau) = ([0.0f64; NJ], [0.0f64; NJ], [0usize; NJ]);
     let mut tracking = Stat::default();
@@ -355,6 +373,7 @@ fn metrics_of(
             &mut mb_moment,
             &mut mb_cop,
         );
+        mb_momentum.push((m.momentum_force - b.reaction.force).norm() / w);
         for j in 0..NJ {
             torque.push(m.tau[j] - p.tau[j]);
             let mb_err = m.tau[j] - b.tau[j];
@@ -393,6 +412,7 @@ fn metrics_of(
         torque_rms_nm: torque.rms(),
         torque_max_nm: torque.max_abs(),
         mb_normal_force_rms_frac_weight: mb_normal.rms(),
+        mb_momentum_force_rms_frac_weight: mb_momentum.rms(),
         mb_cop_rms_mm: mb_cop.rms(),
         mb_cop_max_mm: mb_cop.max_abs(),
         mb_torque_rms_nm: mb_torque.rms(),

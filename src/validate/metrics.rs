@@ -80,6 +80,11 @@ metrics! {
     /// The same three with the model given the stance foot's measured motion (`mb_` = moving
     /// base): what remains is the model, not its fixed-foot assumption.
     mb_normal_force_rms_frac_weight: "of the weight", "normal force RMS, measured foot motion", Higher, MovingBase, floor true, k E;
+    /// RMS of |F_p − F̂| / weight: the stance reaction the simulated momentum needs
+    /// ([`Measured::momentum_force`](super::compare::Measured::momentum_force)) against the
+    /// moving-base model's. The model's masses against the simulator's, through the motion alone:
+    /// no contact force enters it, so the simulator's contact-force bookkeeping does not either.
+    mb_momentum_force_rms_frac_weight: "of the weight", "force RMS against the simulated momentum, measured foot motion", Higher, MovingBase, floor true, k E;
     mb_cop_rms_mm: "mm", "CoP RMS, measured foot motion", Higher, MovingBase, floor true, k E;
     /// Largest CoP distance (mm) of the moving-base model.
     mb_cop_max_mm: "mm", "CoP max, measured foot motion", Higher, MovingBase, floor true, k None;

@@ -82,7 +82,6 @@ pub fn replay_and_compare_with(
     progress: &mut dyn FnMut(usize, f64),
 ) -> Result<Validation, SimError> {
     let replay = replay(robot, reference, settings, progress)?;
-    let min_normal = settings.cop_min_normal_frac * replay.weight;
     let mut comparison = compare::compare_with(
         dynamics,
         model,
@@ -90,7 +89,7 @@ pub fn replay_and_compare_with(
         settings,
         &replay.records,
         &replay.touchdowns,
-        min_normal,
+        robot,
     );
     let link_contacts = crate::sim::measure::link_contacts(robot, &replay.records);
     comparison.metrics.set_link_contacts(&link_contacts);
