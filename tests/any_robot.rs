@@ -143,3 +143,51 @@ fn a_new_robot_from_its_urdf_to_a_judged_report() {
         assert!(index.contains(name), "index.html: {name}");
     }
 }
+
+/// A robot the planner finds no feasible gait for still gets its drop test: the impact map
+/// needs only a double-support posture, and without a plan the drop test takes the initial
+/// guess's, says so where the gait is named, and claims no friction ratio of a plan. Unitree
+/// G1's legs (`tests/fixtures/pinocchio/g1.toml`, imported from its URDF) walk on 6 cm wide
+/// soles with their feet 0.24 m apart: from the built-in initial guess the SQP ends infeasible
+/// (the CoP across the sole, the lift-off after the impact; 1.7 of the scaled violation).
+#[test]
+fn a_robot_without_a_feasible_gait_still_gets_its_drop_test() {
+    let dir = scratch("g1");
+    let g1 = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/pinocchio/g1.toml");
+    let o = gaitlab()
+        .args(["-q", "validate", "--robot"])
+        .arg(&g1)
+        .args(["-o", "rep"])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    // The walk and the detection table need the gait: they fail and say why (exit 1).
+    assert_eq!(o.status.code(), Some(1), "{stdout}");
+    assert_eq!(
+        stdout.matches("the planner did not find a feasible gait").count(),
+        2,
+        "the walk and the detection table, named by their error (if the planner now walks G1, \
+         this test needs a robot it cannot walk):\n{stdout}"
+    );
+    let drop = json(&dir.join("rep/g1_29dof_rev_1_0_drop/summary.json"));
+    assert_eq!(drop["passed"], true, "{drop}");
+    assert_eq!(drop["as_expected"], true);
+    let gait = drop["gait"].as_str().unwrap();
+    assert!(
+        gait.starts_with("not planned: the initial guess's posture")
+            && gait.contains("no feasible gait"),
+        "{gait}"
+    );
+    assert!(drop["plan_friction_ratio"].is_null(), "{drop}");
+    let rows = drop["drop_test"]["rows"].as_array().unwrap();
+    assert!(rows.len() >= 10 && rows.iter().all(|r| r["note"].is_null()), "{rows:?}");
+    // Judged on its own calibration, and the impact map holds on G1 as on the humanoid
+    // (measured: worst joint jump 0.05 %, impulse 0.25 %): within the issue's 3 % goal.
+    for m in ["drop_velocity_jump_rel_err", "drop_impulse_rel_err"] {
+        let v = drop["metrics"][m].as_f64().unwrap();
+        assert!(v <= 0.03, "{m}: {v}");
+    }
+    let page = std::fs::read_to_string(dir.join("rep/g1_29dof_rev_1_0_drop/summary.md")).unwrap();
+    assert!(!page.contains("plan needs"), "{page}");
+}

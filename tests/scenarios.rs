@@ -100,7 +100,7 @@ fn torso_mass_error_is_detected() {
 fn low_friction_fails_with_a_slip_verdict() {
     let o = run("low_friction");
     assert!(!o.passed && o.as_expected);
-    assert!((o.friction - 0.5 * o.plan_friction_ratio).abs() < 1e-12);
+    assert!((o.friction - 0.5 * o.plan_friction_ratio.unwrap()).abs() < 1e-12);
     let slip = o
         .verdicts
         .iter()

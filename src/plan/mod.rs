@@ -201,6 +201,20 @@ pub enum PlanError {
     Speed(String),
 }
 
+/// The built-in initial guess of `req` (its T_s, its constraint settings) as a gait, unplanned:
+/// a double-support posture and the splines through it, evaluated once. What a test that needs
+/// only a posture near the gait's (the drop test) uses when the planner finds no feasible gait.
+pub fn initial_gait(
+    robot: &Robot,
+    req: &PlanRequest,
+) -> Result<reference::PlannedGait, PlanError> {
+    let settings = duration_settings(req)?;
+    let start = initial_guess(robot, &settings).map_err(PlanError::InitialGuess)?;
+    let model = crate::gait::evaluation::GaitModel::new(robot.clone(), settings);
+    let evaluation = crate::gait::evaluate(&model, &start).map_err(PlanError::Start)?;
+    Ok(reference::PlannedGait::from_evaluation(robot, &evaluation))
+}
+
 /// Checks the T_s bounds of a request and puts the starting T_s inside them.
 fn duration_settings(req: &PlanRequest) -> Result<GaitSettings, PlanError> {
     let mut settings = req.settings.clone();

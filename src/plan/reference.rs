@@ -4,7 +4,7 @@
 use crate::dynamics::inverse_dynamics;
 use crate::gait::file::{read_gait, GaitFile, GaitFileError};
 use crate::gait::half_step::HalfStep;
-use crate::gait::{GaitError, SettingsError, NP};
+use crate::gait::{Evaluation, GaitError, SettingsError, NP};
 use crate::model::Robot;
 use crate::sim::reference::{PlannedImpact, RefSample, Reference};
 
@@ -92,11 +92,16 @@ impl PlannedGait {
 
     /// The gait a plan produced.
     pub fn from_plan(robot: &Robot, plan: &super::Plan) -> PlannedGait {
+        Self::from_evaluation(robot, &plan.evaluation)
+    }
+
+    /// The gait of an evaluated parameter vector.
+    pub fn from_evaluation(robot: &Robot, evaluation: &Evaluation) -> PlannedGait {
         PlannedGait {
             robot: robot.clone(),
-            params: plan.evaluation.params,
-            half_step: plan.evaluation.half_step.clone(),
-            criterion: plan.evaluation.criterion,
+            params: evaluation.params,
+            half_step: evaluation.half_step.clone(),
+            criterion: evaluation.criterion,
         }
     }
 }

@@ -31,6 +31,12 @@ const CONVERGENCE_KEYS: [&str; 8] = [
     "impact_impulse_moment_err_mm",
 ];
 
+/// " (WHAT 0.527)": the friction ratio the plan needs, when the gait was planned.
+fn plan_needs(o: &ScenarioOutcome, what: &str) -> String {
+    o.plan_friction_ratio
+        .map_or(String::new(), |r| format!(" ({what} {r:.3})"))
+}
+
 /// Formats a metric value with its table unit (3 significant digits).
 pub fn fmt_value(x: f64) -> String {
     if x == 0.0 {
@@ -95,10 +101,10 @@ pub fn scenario_document(o: &ScenarioOutcome, figures: Vec<Figure>, detail: Deta
         let mut facts = vec![
             format!("robot: {}; gait: {}", o.robot, o.gait).into(),
             format!(
-                "simulator: dt = {} s, ground friction μ = {:.3} (the plan needs {:.3}), {}",
+                "simulator: dt = {} s, ground friction μ = {:.3}{}, {}",
                 o.dt,
                 o.friction,
-                o.plan_friction_ratio,
+                plan_needs(o, "the plan needs"),
                 match &o.drop_test {
                     Some(t) => format!(
                         "{} landings dropped, {} measured",
@@ -146,12 +152,12 @@ pub fn scenario_document(o: &ScenarioOutcome, figures: Vec<Figure>, detail: Deta
         }
         d.push(Block::Para(
             format!(
-                "{} {}, dt {} s, μ {:.3} (plan needs {:.3})",
+                "{} {}, dt {} s, μ {:.3}{}",
                 run_count(o).1,
                 run_count(o).0,
                 o.dt,
                 o.friction,
-                o.plan_friction_ratio
+                plan_needs(o, "plan needs")
             )
             .into(),
         ));

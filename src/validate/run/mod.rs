@@ -18,7 +18,7 @@ use crate::gait::ConstraintSet;
 use crate::model::{Robot, NJ};
 use crate::optim::IterationLog;
 use crate::plan::reference::PlannedGait;
-use crate::plan::{optimize, PlanRequest};
+use crate::plan::{initial_gait, optimize, PlanRequest};
 use crate::sim::reference::Reference;
 use crate::sim::settings::SimSettings;
 use crate::validate::scenario::{DropSpec, Expect, Scenario, ScenarioError};
@@ -117,8 +117,9 @@ pub struct ScenarioOutcome {
     pub robot: String,
     pub gait: String,
     pub friction: f64,
-    /// Largest |F_t|/F_n the plan needs (stance over the half step, and the impact impulse).
-    pub plan_friction_ratio: f64,
+    /// Largest |F_t|/F_n the plan needs (stance over the half step, and the impact impulse);
+    /// `None` when the gait was not planned (a drop test from the initial guess's posture).
+    pub plan_friction_ratio: Option<f64>,
     pub dt: f64,
     pub half_steps: usize,
     pub half_steps_completed: usize,
@@ -284,7 +285,7 @@ struct Setup {
     robot: Robot,
     planned: PlannedGait,
     gait_desc: String,
-    plan_friction_ratio: f64,
+    plan_friction_ratio: Option<f64>,
     settings: SimSettings,
     /// Link index of the scenario's model mismatch.
     link: Option<usize>,
@@ -506,7 +507,8 @@ fn drop_scenario(
         tolerances_from,
         calibrate_hint,
         replay: None,
-        planned: Some(setup.model_gait),
+        // Not planned (the initial guess's posture): no gait numbers, no stick diagram of a plan.
+        planned: setup.plan_friction_ratio.map(|_| setup.model_gait),
     })
 }
 
@@ -525,10 +527,13 @@ impl Setup {
         let file = scn.path.display().to_string();
         let spec = &scn.spec;
         let robot = scenario_robot(scn)?;
-        let planned = scenario_gait(scn, &robot, plans, progress)?;
-        let gait_desc = match &scn.gait_path {
-            Some(p) => p.display().to_string(),
-            None => format!(
+        let (planned, unplanned) = scenario_gait(scn, &robot, plans, progress)?;
+        let ratio = plan_friction_ratio(&planned);
+        let planned_ratio = unplanned.is_none().then_some(ratio);
+        let gait_desc = match (&scn.gait_path, unplanned) {
+            (Some(p), _) => p.display().to_string(),
+            (None, Some(why)) => why,
+            (None, None) => format!(
                 "planned: T_s = {} s{}{}, constraint set {}",
                 planned.ts(),
                 spec.gait
@@ -542,7 +547,6 @@ impl Setup {
                 spec.gait.constraints.unwrap_or_default()
             ),
         };
-        let ratio = plan_friction_ratio(&planned);
         let settings = scn.sim_settings(ratio, &crate::kinematics::size::Size::of(&robot));
         // The simulated robot and the analytic model.
         let link = scn.mismatch_link(&robot)?;
@@ -560,7 +564,7 @@ impl Setup {
             robot,
             planned,
             gait_desc,
-            plan_friction_ratio: ratio,
+            plan_friction_ratio: planned_ratio,
             settings,
             link,
             sim_robot,
@@ -661,13 +665,32 @@ fn scenario_gait(
     robot: &Robot,
     plans: &PlanStore,
     progress: &mut dyn FnMut(ScenarioProgress),
-) -> Result<PlannedGait, ValidateError> {
+) -> Result<(PlannedGait, Option<String>), ValidateError> {
     let file = scn.path.display().to_string();
     match (&scn.gait_path, plan_spec(scn)) {
-        (Some(p), _) => Ok(PlannedGait::load(p)
-            .map_err(|source| ValidateError::Gait { file, source })?
-            .0),
-        (None, Some(spec)) => plans.get(robot, spec, &file, progress),
+        (Some(p), _) => Ok((
+            PlannedGait::load(p)
+                .map_err(|source| ValidateError::Gait { file, source })?
+                .0,
+            None,
+        )),
+        (None, Some(spec)) => match plans.get(robot, spec, &file, progress) {
+            // The drop test needs only a double-support posture near the gait's: without a
+            // feasible gait it drops from the initial guess's, and says so.
+            Err(ValidateError::Infeasible {
+                status, violation, ..
+            }) if scn.spec.drop.is_some() => {
+                let gait = initial_gait(robot, &plan_request(robot, &spec))
+                    .map_err(|source| ValidateError::Plan { file, source })?;
+                let why = format!(
+                    "not planned: the initial guess's posture at T_s = {} s (the planner found no \
+                     feasible gait: {status}; max violation {violation:.2e})",
+                    spec.ts
+                );
+                Ok((gait, Some(why)))
+            }
+            other => other.map(|g| (g, None)),
+        },
         (None, None) => Err(ScenarioError::Invalid {
             file,
             key: "gait".into(),
