@@ -146,18 +146,20 @@ fn a_new_robot_from_its_urdf_to_a_judged_report() {
 
 /// A robot the planner finds no feasible gait for still gets its drop test: the impact map
 /// needs only a double-support posture, and without a plan the drop test takes the initial
-/// guess's, says so where the gait is named, and claims no friction ratio of a plan. Unitree
-/// G1's legs (`tests/fixtures/pinocchio/g1.toml`, imported from its URDF) walk on 6 cm wide
-/// soles with their feet 0.24 m apart: from the built-in initial guess the SQP ends infeasible
-/// (the CoP across the sole, the lift-off after the impact; 1.7 of the scaled violation).
+/// guess's, says so where the gait is named, and claims no friction ratio of a plan. The robot:
+/// SPEJBL with every joint's velocity limit a hundredth of its own (0.06 rad/s against
+/// the several rad/s a step needs): the planner ends locally infeasible.
 #[test]
 fn a_robot_without_a_feasible_gait_still_gets_its_drop_test() {
-    let dir = scratch("g1");
-    let g1 = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/pinocchio/g1.toml");
+    let dir = scratch("weak");
+    let mut weak = gaitlab::model::Robot::spejbl();
+    weak.name = "weak".into();
+    for j in &mut weak.joints {
+        j.limits.dq_max *= 0.01;
+    }
+    std::fs::write(dir.join("weak.toml"), weak.to_toml()).unwrap();
     let o = gaitlab()
-        .args(["-q", "validate", "--robot"])
-        .arg(&g1)
-        .args(["-o", "rep"])
+        .args(["-q", "validate", "--robot", "weak.toml", "-o", "rep"])
         .current_dir(&dir)
         .output()
         .unwrap();
@@ -167,10 +169,9 @@ fn a_robot_without_a_feasible_gait_still_gets_its_drop_test() {
     assert_eq!(
         stdout.matches("the planner did not find a feasible gait").count(),
         2,
-        "the walk and the detection table, named by their error (if the planner now walks G1, \
-         this test needs a robot it cannot walk):\n{stdout}"
+        "the walk and the detection table, named by their error:\n{stdout}"
     );
-    let drop = json(&dir.join("rep/g1_29dof_rev_1_0_drop/summary.json"));
+    let drop = json(&dir.join("rep/weak_drop/summary.json"));
     assert_eq!(drop["passed"], true, "{drop}");
     assert_eq!(drop["as_expected"], true);
     let gait = drop["gait"].as_str().unwrap();
@@ -182,12 +183,47 @@ fn a_robot_without_a_feasible_gait_still_gets_its_drop_test() {
     assert!(drop["plan_friction_ratio"].is_null(), "{drop}");
     let rows = drop["drop_test"]["rows"].as_array().unwrap();
     assert!(rows.len() >= 10 && rows.iter().all(|r| r["note"].is_null()), "{rows:?}");
-    // Judged on its own calibration, and the impact map holds on G1 as on the humanoid
-    // (measured: worst joint jump 0.05 %, impulse 0.25 %): within the issue's 3 % goal.
+    // The drop is unpowered: the slow joints do not matter, the impact map holds as on SPEJBL
+    // (its shipped drop test: worst joint jump 0.31 %, impulse 0.37 %), within the issue's 3 %.
     for m in ["drop_velocity_jump_rel_err", "drop_impulse_rel_err"] {
         let v = drop["metrics"][m].as_f64().unwrap();
         assert!(v <= 0.03, "{m}: {v}");
     }
-    let page = std::fs::read_to_string(dir.join("rep/g1_29dof_rev_1_0_drop/summary.md")).unwrap();
+    let page = std::fs::read_to_string(dir.join("rep/weak_drop/summary.md")).unwrap();
     assert!(!page.contains("plan needs"), "{page}");
+}
+
+/// A real robot whose hip axes do not meet in one point: Unitree G1's legs
+/// (`tests/fixtures/pinocchio/g1.toml`, imported from its URDF, arms and waist locked; the hip
+/// yaw axis 2.5 cm from the pitch joint, 6 cm wide soles, feet 0.24 m apart). Its gait is
+/// planned (the reach and eq. 19 measured to the hip joint next to the pelvis: measured to
+/// frame 4, the IK refused postures the leg reaches, q = 0 among them, and no T_s from 0.58 to
+/// 1.2 s planned), and the walk, the drop test and the detection table pass on their own
+/// calibration.
+#[test]
+fn a_robot_whose_hip_axes_do_not_meet_is_planned_and_judged() {
+    let dir = scratch("g1");
+    let g1 = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/pinocchio/g1.toml");
+    let robot = gaitlab::model::Robot::load(&g1).unwrap();
+    // The straight leg at q = 0 is within its own reach: the IK solves the posture it has.
+    let f = gaitlab::kinematics::forward_kinematics::<f64>(&robot, &[0.0; 12]);
+    let reach = gaitlab::kinematics::ik::leg_reach(&robot);
+    assert!(((f[6].pos - f[1].pos).norm() - reach).abs() < 1e-12);
+    assert!((f[4].pos - f[6].pos).norm() > 0.02, "the hip axes meet: not the case tested");
+    let o = gaitlab()
+        .args(["-q", "validate", "--robot"])
+        .arg(&g1)
+        .args(["-o", "rep"])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{stdout}");
+    for name in ["walk", "drop", "sensitivity"] {
+        let s = json(&dir.join(format!("rep/g1_29dof_rev_1_0_{name}/summary.json")));
+        assert_eq!(s["passed"], true, "{name}");
+        assert!(s["gait"].as_str().unwrap().starts_with("planned"), "{name}: {}", s["gait"]);
+    }
+    let walk = json(&dir.join("rep/g1_29dof_rev_1_0_walk/summary.json"));
+    assert_eq!(walk["half_steps_completed"], walk["half_steps"]);
 }

@@ -637,7 +637,11 @@ pub fn once_values<T: Real>(
     // Eq. (19) at the initial double support (the final one is its mirror image).
     let reach = leg_reach(robot) * settings.hip_reach;
     let f0 = forward_kinematics(robot, &hs.q_i);
-    for (leg, (hip, ankle)) in [(4usize, 1usize), (9, 12)].iter().enumerate() {
+    // Each hip is the frame of the hip joint next to the pelvis (6 right, 7 left), as in
+    // `leg_reach` and the posture's IK: frames 9 and 4 lie on the hip yaw axes, at the knee end
+    // for the left leg's chain (0.34 m from the ankle on G1 at q = 0), so they measure a hip
+    // only where the hip axes meet.
+    for (leg, (hip, ankle)) in [(6usize, 1usize), (7, 12)].iter().enumerate() {
         let d = (f0[*hip].pos - f0[*ankle].pos).norm();
         v[leg] = d / T::c(reach) - T::one();
     }

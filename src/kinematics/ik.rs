@@ -272,10 +272,14 @@ pub fn pitch_joints(robot: &Robot, leg: Leg) -> PitchJoints {
     }
 }
 
-/// Straight-leg reach: distance from the ankle (frame 1) to the hip centre (frame 4) at q = 0.
+/// Straight-leg reach: distance from the ankle (frame 1) to the hip (frame 6, on the axis of
+/// the hip joint next to the pelvis) at q = 0, the distance [`solve_posture`] checks. Where the
+/// three hip axes meet in one point (SPEJBL, the shipped humanoid) frames 4, 5 and 6 share
+/// their origin bit for bit; where they do not (Unitree G1: 2.5 cm apart), frame 4's origin
+/// (on the hip yaw axis) is not the hip, and a reach measured to it is shorter than the leg.
 pub fn leg_reach(robot: &Robot) -> f64 {
     let f = forward_kinematics::<f64>(robot, &[0.0; NJ]);
-    (f[4].pos - f[1].pos).norm()
+    (f[6].pos - f[1].pos).norm()
 }
 
 /// Solves the double-support posture for q (12 joints), right foot at R0.

@@ -54,6 +54,18 @@ pub enum Quantity {
     Com,
 }
 
+/// A shift in mm to three significant digits, trailing zeros dropped: 0.5, 2, 20, and a
+/// robot's scaled shifts as 5.45 rather than 5.451391487589468.
+fn short_mm(e: f64) -> String {
+    let digits = (2 - e.abs().log10().floor() as i32).max(0) as usize;
+    let s = format!("{e:.digits$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
 impl Quantity {
     pub const ALL: [Quantity; 3] = [Quantity::Mass, Quantity::Inertia, Quantity::Com];
 
@@ -77,7 +89,7 @@ impl Quantity {
     /// An error as text: `+2 %` or `5 mm`.
     pub fn format(self, e: f64) -> String {
         match self {
-            Quantity::Com => format!("{e} mm"),
+            Quantity::Com => format!("{} mm", short_mm(e)),
             _ => format!("+{} %", 100.0 * e),
         }
     }
@@ -416,8 +428,9 @@ impl Sensitivity {
             return "not detected".into();
         };
         let a = v.axis;
+        let shift = Quantity::Com.format(e);
         format!(
-            "not detected along {} up to {e} mm: {e} mm moves the model's torques by {:.2e} N·m \
+            "not detected along {} up to {shift}: {shift} moves the model's torques by {:.2e} N·m \
              RMS{}, its CoP by {:.2e} mm RMS{} and the worst joint's torque bias by {:.2e} of \
              its RMS torque{}",
             v.axis_name(),
