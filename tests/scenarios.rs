@@ -79,8 +79,11 @@ fn torso_mass_error_is_detected() {
     );
     let d = o.detection.as_ref().unwrap();
     let smallest = d.smallest_detected.expect("some factor is detected");
+    // 1 % of the torso (0.397 of SPEJBL's 2.14 kg) moves the force the simulated momentum
+    // needs by 1.9e-3 of the weight, twice the nominal tolerance (8.6e-4): caught at 1 % or less
+    // (measured 0.3 %).
     assert!(
-        smallest <= 0.05,
+        smallest <= 0.01,
         "smallest detected torso mass error {smallest}"
     );
     // Detection is monotone: every factor beyond the smallest detected one is detected too.
