@@ -57,6 +57,9 @@ pub enum Quantity {
 /// A shift in mm to three significant digits, trailing zeros dropped: 0.5, 2, 20, and a
 /// robot's scaled shifts as 5.45 rather than 5.451391487589468.
 fn short_mm(e: f64) -> String {
+    if e == 0.0 || !e.is_finite() {
+        return format!("{e}");
+    }
     let digits = (2 - e.abs().log10().floor() as i32).max(0) as usize;
     let s = format!("{e:.digits$}");
     if s.contains('.') {
@@ -489,5 +492,27 @@ impl Sensitivity {
             ],
             rows,
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::short_mm;
+
+    /// The shipped lists print as written; a robot's scaled shifts to three digits.
+    #[test]
+    fn shifts_print_to_three_significant_digits() {
+        let cases = [
+            (0.5, "0.5"),
+            (2.0, "2"),
+            (20.0, "20"),
+            (0.05, "0.05"),
+            (5.451391487589468, "5.45"),
+            (54.51391487589468, "54.5"),
+            (13.62847871897367, "13.6"),
+        ];
+        for (e, s) in cases {
+            assert_eq!(short_mm(e), s, "{e}");
+        }
     }
 }
