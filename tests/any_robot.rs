@@ -167,7 +167,9 @@ fn a_robot_without_a_feasible_gait_still_gets_its_drop_test() {
     // The walk and the detection table need the gait: they fail and say why (exit 1).
     assert_eq!(o.status.code(), Some(1), "{stdout}");
     assert_eq!(
-        stdout.matches("the planner did not find a feasible gait").count(),
+        stdout
+            .matches("the planner did not find a feasible gait")
+            .count(),
         2,
         "the walk and the detection table, named by their error:\n{stdout}"
     );
@@ -182,7 +184,10 @@ fn a_robot_without_a_feasible_gait_still_gets_its_drop_test() {
     );
     assert!(drop["plan_friction_ratio"].is_null(), "{drop}");
     let rows = drop["drop_test"]["rows"].as_array().unwrap();
-    assert!(rows.len() >= 10 && rows.iter().all(|r| r["note"].is_null()), "{rows:?}");
+    assert!(
+        rows.len() >= 10 && rows.iter().all(|r| r["note"].is_null()),
+        "{rows:?}"
+    );
     // The drop is unpowered: the slow joints do not matter, the impact map holds as on SPEJBL
     // (its shipped drop test: worst joint jump 0.31 %, impulse 0.37 %), within the 3 %.
     for m in ["drop_velocity_jump_rel_err", "drop_impulse_rel_err"] {
@@ -209,7 +214,10 @@ fn a_robot_whose_hip_axes_do_not_meet_is_planned_and_judged() {
     let f = gaitlab::kinematics::forward_kinematics::<f64>(&robot, &[0.0; 12]);
     let reach = gaitlab::kinematics::ik::leg_reach(&robot);
     assert!(((f[6].pos - f[1].pos).norm() - reach).abs() < 1e-12);
-    assert!((f[4].pos - f[6].pos).norm() > 0.02, "the hip axes meet: not the case tested");
+    assert!(
+        (f[4].pos - f[6].pos).norm() > 0.02,
+        "the hip axes meet: not the case tested"
+    );
     let o = gaitlab()
         .args(["-q", "validate", "--robot"])
         .arg(&g1)
@@ -222,7 +230,11 @@ fn a_robot_whose_hip_axes_do_not_meet_is_planned_and_judged() {
     for name in ["walk", "drop", "sensitivity"] {
         let s = json(&dir.join(format!("rep/g1_29dof_rev_1_0_{name}/summary.json")));
         assert_eq!(s["passed"], true, "{name}");
-        assert!(s["gait"].as_str().unwrap().starts_with("planned"), "{name}: {}", s["gait"]);
+        assert!(
+            s["gait"].as_str().unwrap().starts_with("planned"),
+            "{name}: {}",
+            s["gait"]
+        );
     }
     let walk = json(&dir.join("rep/g1_29dof_rev_1_0_walk/summary.json"));
     assert_eq!(walk["half_steps_completed"], walk["half_steps"]);

@@ -164,7 +164,10 @@ fn the_momentum_force_reads_the_momentum_not_the_contact_forces() {
         let u = stance_normal(rec);
         rec.feet[i].force += u * (0.05 * r.replay.weight);
     });
-    assert!(offset.mb_normal_force_rms_frac_weight > c.mb_normal_force_rms_frac_weight.map(|x| x + 0.04));
+    assert!(
+        offset.mb_normal_force_rms_frac_weight
+            > c.mb_normal_force_rms_frac_weight.map(|x| x + 0.04)
+    );
     assert_eq!(
         offset.mb_momentum_force_rms_frac_weight,
         c.mb_momentum_force_rms_frac_weight
@@ -172,7 +175,11 @@ fn the_momentum_force_reads_the_momentum_not_the_contact_forces() {
     let ramped = doctored(|_, rec| {
         // A horizontal direction of the simulator's world, whichever axis is its vertical.
         let g = rec.gravity.normalize();
-        let a = if g.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
+        let a = if g.x.abs() < 0.9 {
+            Vector3::x()
+        } else {
+            Vector3::y()
+        };
         let across = (a - g * a.dot(&g)).normalize();
         rec.momentum += across * (0.05 * r.replay.weight * rec.t);
     });

@@ -63,12 +63,20 @@ fn a_one_percent_mass_error_moves_the_force_the_momentum_needs() {
     for link in ["2", "10"] {
         for mass in [0.99, 1.01] {
             let o = run("sensitivity", &mismatch(link, mass), &mut plans);
-            assert!(failed(&o, METRIC), "link {link}, mass ×{mass}: {:?}", o.verdicts);
+            assert!(
+                failed(&o, METRIC),
+                "link {link}, mass ×{mass}: {:?}",
+                o.verdicts
+            );
         }
     }
     assert!(!failed(&run("nominal", "", &mut plans), METRIC));
     let o = run("nominal", &mismatch("\"torso\"", 1.01), &mut plans);
-    assert!(failed(&o, METRIC), "nominal, torso mass ×1.01: {:?}", o.verdicts);
+    assert!(
+        failed(&o, METRIC),
+        "nominal, torso mass ×1.01: {:?}",
+        o.verdicts
+    );
 }
 
 /// The detection table's explanation of an unseen inertia error (`inertia_visibility`: the

@@ -204,10 +204,7 @@ pub enum PlanError {
 /// The built-in initial guess of `req` (its T_s, its constraint settings) as a gait, unplanned:
 /// a double-support posture and the splines through it, evaluated once. What a test that needs
 /// only a posture near the gait's (the drop test) uses when the planner finds no feasible gait.
-pub fn initial_gait(
-    robot: &Robot,
-    req: &PlanRequest,
-) -> Result<reference::PlannedGait, PlanError> {
+pub fn initial_gait(robot: &Robot, req: &PlanRequest) -> Result<reference::PlannedGait, PlanError> {
     let settings = duration_settings(req)?;
     let start = initial_guess(robot, &settings).map_err(PlanError::InitialGuess)?;
     let model = crate::gait::evaluation::GaitModel::new(robot.clone(), settings);
