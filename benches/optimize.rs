@@ -1,4 +1,6 @@
-//! The default plan (T_s = 0.58 s, built-in initial guess) end to end.
+//! The default plan (T_s = 0.58 s, built-in initial guess) end to end; and the same with every
+//! QP sent to Clarabel (no start from the last QP's active set), to measure that start in one
+//! build.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use gaitlab::model::Robot;
@@ -12,6 +14,18 @@ fn bench(c: &mut Criterion) {
     g.sample_size(10);
     g.bench_function("default", |b| {
         b.iter(|| black_box(optimize(&robot, &req, &mut |_| {}).unwrap().result.f))
+    });
+    let mut clarabel_only = PlanRequest::default();
+    clarabel_only.sqp.qp_active_set = false;
+    g.bench_function("default_clarabel_only", |b| {
+        b.iter(|| {
+            black_box(
+                optimize(&robot, &clarabel_only, &mut |_| {})
+                    .unwrap()
+                    .result
+                    .f,
+            )
+        })
     });
     g.finish();
 }

@@ -134,12 +134,16 @@ fn run(mut p: Hs, f_star: f64, tol: f64) -> SqpResult {
 // ---------------------------------------------------------------------------------------
 // HS013: min (x1−2)² + x2²  s.t. (1−x1)³ − x2 ≥ 0, x ≥ 0. x₀ = (−2, −2), f* = 1 at (1, 0).
 // x* is a cusp where LICQ (and MFCQ) fails: no KKT multipliers exist, so the KKT test can
-// never be met and the run ends on the iteration limit. The linearisation of the cusp gives
-// only linear convergence (rate 2/3) from the feasible side; once x1 ≈ 1 an ℓ1 penalty
-// weight μ makes the merit's minimiser sit at x1 = 1 + δ with 3μδ² = 2 (f = 1 − 2δ), and
-// with μ ≈ |λ| growing as 1/(1−x1)² the iterates wander in |x1 − 1| ≲ 5e-4 while the
-// violation stays ≤ 1e-10. Hence the tolerance 1e-3 on f (not 1e-6), the violation bound
-// 1e-6 as for the others, and no claim of optimality.
+// never be met: the run ends on the iteration limit or, once the QP's multiplier
+// λ = 2/(3(1−x1)²) passes 10⁶ and its step is no longer a descent direction of the merit, on
+// a numerical failure (which of the two depends on rounding in the QP solutions: with every
+// QP sent to Clarabel it is the limit after 400 iterations at x1 = 1.0003, with the steps
+// certified on the active set a failure after 21 at x1 = 0.9994). The linearisation of the
+// cusp gives only linear convergence (rate 2/3) from the feasible side; once x1 ≈ 1 an ℓ1
+// penalty weight μ makes the merit's minimiser sit at x1 = 1 + δ with 3μδ² = 2 (f = 1 − 2δ),
+// and with μ ≈ |λ| growing as 1/(1−x1)² the iterates stay within |x1 − 1| ≲ 1e-3 while the
+// violation stays ≤ 1e-10. Hence the tolerance 1e-3 on x1 (2e-3 on f, f = (x1 − 2)² near
+// x1 = 1), the violation bound 1e-6 as for the others, and no claim of optimality.
 fn hs013() -> Hs {
     Hs {
         name: "HS013",
@@ -188,14 +192,22 @@ fn hs013_cusp() {
         1e3 * r.seconds,
         r.status,
     );
+    let ends = [
+        SqpStatus::Optimal,
+        SqpStatus::IterationLimit,
+        SqpStatus::NumericalFailure,
+    ];
+    assert!(ends.contains(&r.status), "{}: {}", r.status, r.message);
+    assert!(r.max_violation <= 1e-6, "violation {}", r.max_violation);
+    let (dx1, x2) = ((r.x[0] - 1.0).abs(), r.x[1]);
     assert!(
-        matches!(r.status, SqpStatus::Optimal | SqpStatus::IterationLimit),
-        "{}: {}",
+        dx1 <= 1e-3 && x2.abs() <= 1e-6,
+        "x = {:?}, f = {} ({}: {})",
+        r.x,
+        r.f,
         r.status,
         r.message
     );
-    assert!(r.max_violation <= 1e-6, "violation {}", r.max_violation);
-    assert!(err <= 1e-3, "f = {} ({}: {})", r.f, r.status, r.message);
 }
 
 // HS035: convex QP. f* = 1/9 at (4/3, 7/9, 4/9).

@@ -10,6 +10,7 @@
 //! Clarabel form: `min ½zᵀPz + qᵀz s.t. Az + s = b, s ∈ K`, KKT `Pz + q + Aᵀy = 0`, so the
 //! multipliers of the rows above are exactly the Lagrange multipliers of `L = f + λᵀc + νᵀh`.
 
+use super::active_set::ActiveSet;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettings, DefaultSolution, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
@@ -55,6 +56,9 @@ pub(crate) struct QpSolution {
     pub nu: Vec<f64>,
     /// Σv + Σw⁺ + Σw⁻ (elastic mode), else 0.
     pub slack_sum: f64,
+    /// The rows and step-box bounds at their limits (an interior-point solution's: those
+    /// whose multiplier exceeds their slack).
+    pub active: ActiveSet,
 }
 
 impl QpSolution {
@@ -65,6 +69,7 @@ impl QpSolution {
             lam: vec![0.0; r],
             nu: vec![0.0; q],
             slack_sum: 0.0,
+            active: ActiveSet::default(),
         }
     }
 }
@@ -246,6 +251,7 @@ fn solution(sol: &DefaultSolution<f64>, data: &QpData, shape: &Shape) -> QpSolut
     let ok = status == QpStatus::Solved
         && sol.x.len() == shape.nz
         && sol.z.len() == shape.m_rows
+        && sol.s.len() == shape.m_rows
         && sol.x.iter().chain(&sol.z).all(|v| v.is_finite());
     if !ok {
         let mut out = QpSolution::failed(n, r, q, String::new());
@@ -255,11 +261,30 @@ fn solution(sol: &DefaultSolution<f64>, data: &QpData, shape: &Shape) -> QpSolut
         };
         return out;
     }
+    let at_limit = |row: usize| sol.z[row] > sol.s[row];
+    let active = ActiveSet {
+        rows: (0..r)
+            .filter(|&t| at_limit(q + t))
+            .map(|t| data.rows[t])
+            .collect(),
+        bounds: (0..n)
+            .filter_map(|k| {
+                if at_limit(q + r + k) {
+                    Some((k, true))
+                } else if at_limit(q + r + n + k) {
+                    Some((k, false))
+                } else {
+                    None
+                }
+            })
+            .collect(),
+    };
     QpSolution {
         status,
         d: sol.x[..n].to_vec(),
         lam: sol.z[q..q + r].to_vec(),
         nu: sol.z[..q].to_vec(),
         slack_sum: sol.x[n..].iter().map(|v| v.max(0.0)).sum(),
+        active,
     }
 }

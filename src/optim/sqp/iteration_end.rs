@@ -139,6 +139,7 @@ impl<'s> Sqp<'s> {
             evaluations: self.info.evals,
             derivative_evaluations: self.info.deriv_evals,
             qp_solves: self.info.qp_solves,
+            qp_active_set: self.info.qp_active_set,
             seconds: self.info.start.elapsed().as_secs_f64(),
             log: self.info.log,
             hessian: self.hess.bfgs.matrix().to_vec(),

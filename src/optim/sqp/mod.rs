@@ -47,6 +47,7 @@ use std::time::Instant;
 
 use serde::Serialize;
 
+use super::active_set::{solve_on_active_set, ActiveSet};
 use super::bfgs::DampedBfgs;
 use super::problem::Problem;
 use super::qp::{solve_qp, QpData, QpSolution, QpStatus};
@@ -81,6 +82,9 @@ pub struct SqpSettings {
     pub elastic_penalty_max: f64,
     /// Interior-point iteration cap for each QP.
     pub qp_max_iter: u32,
+    /// Solve each QP first from the last one's active set (`optim::active_set`), keeping the
+    /// step only when its KKT conditions certify it; `false` sends every QP to Clarabel.
+    pub qp_active_set: bool,
     /// Print one line per iteration on stderr.
     pub verbose: bool,
 }
@@ -100,6 +104,7 @@ impl Default for SqpSettings {
             elastic_penalty_init: 10.0,
             elastic_penalty_max: 1e6,
             qp_max_iter: 200,
+            qp_active_set: true,
             verbose: false,
         }
     }
@@ -259,6 +264,9 @@ pub struct SqpResult {
     pub derivative_evaluations: usize,
     /// Number of QP subproblems solved.
     pub qp_solves: usize,
+    /// Of those, the ones certified on the last QP's active set (`optim::active_set`); the
+    /// others went to Clarabel.
+    pub qp_active_set: usize,
     pub seconds: f64,
     pub log: Vec<IterationLog>,
     /// The final quasi-Newton matrix B (row-major n×n), to warm-start a related solve
@@ -406,6 +414,7 @@ impl<'s> Sqp<'s> {
                 evals: 0,
                 deriv_evals: 0,
                 qp_solves: 0,
+                qp_active_set: 0,
                 stat: f64::INFINITY,
                 comp: f64::INFINITY,
                 kkt: f64::INFINITY,

@@ -37,6 +37,7 @@ impl<'s> Sqp<'s> {
             work.d_lo[k] = (data.lo[k] - cur.x[k]).max(-delta).min(0.0);
             work.d_hi[k] = (data.hi[k] - cur.x[k]).min(delta).max(0.0);
         }
+        work.clarabel_only = false;
         self.merit.mu_prev.copy_from_slice(&self.merit.mu);
         self.merit.nu_prev.copy_from_slice(&self.merit.nu);
         Iteration {
@@ -187,7 +188,21 @@ impl<'s> Sqp<'s> {
                 f64::INFINITY
             },
         };
-        solve_qp(&data)
+        let warm = self
+            .set
+            .qp_active_set
+            .then(|| solve_on_active_set(&data, &work.guess));
+        let sol = match warm.flatten() {
+            Some(sol) => {
+                self.info.qp_active_set += 1;
+                sol
+            }
+            None => solve_qp(&data),
+        };
+        if sol.status == QpStatus::Solved && elastic.is_none() {
+            self.work.guess = sol.active.clone();
+        }
+        sol
     }
 
     /// Constraint generation: adds the screened-out rows whose linearisation the step d

@@ -343,6 +343,16 @@ pub(super) struct Workspace {
     /// Trial values of the plain step while the corrected step is tried.
     pub(super) saved_c: Vec<f64>,
     pub(super) saved_h: Vec<f64>,
+    /// The last QP's active set: the next QP is first solved on it
+    /// ([`solve_on_active_set`]).
+    pub(super) guess: ActiveSet,
+    /// This iteration's QPs go to Clarabel: a step certified on the active set was given
+    /// up on (not a descent direction, or the line search failed), and Clarabel's
+    /// interior-point step (its multipliers split over degenerate rows) is tried before B
+    /// is reset.
+    pub(super) clarabel_only: bool,
+    /// The last QP's step was certified on the active set.
+    pub(super) certified: bool,
 }
 
 impl Workspace {
@@ -358,6 +368,9 @@ impl Workspace {
             step: vec![0.0; n],
             saved_c: vec![0.0; m],
             saved_h: vec![0.0; q],
+            guess: ActiveSet::default(),
+            clarabel_only: false,
+            certified: false,
         }
     }
 }
@@ -369,6 +382,7 @@ pub(super) struct Info {
     pub(super) evals: usize,
     pub(super) deriv_evals: usize,
     pub(super) qp_solves: usize,
+    pub(super) qp_active_set: usize,
     /// Scaled stationarity and complementarity errors, and their maximum.
     pub(super) stat: f64,
     pub(super) comp: f64,
