@@ -31,9 +31,10 @@ const TOL_PRIMAL: f64 = 1e-9;
 /// An inequality's multiplier may be this far below zero, relative to the largest one, and
 /// still count as non-negative (rounding on a degenerate row); it is then reported as 0.
 const TOL_DUAL: f64 = 1e-10;
-/// The Schur complement YᵀY counts as singular when a pivot of its Cholesky factor falls
-/// below this fraction of the largest (dependent active rows: not a vertex the guess can
-/// certify).
+/// A held row counts as dependent on the others when the part of its column of Y orthogonal
+/// to theirs is below this fraction of its norm (it is then left out of the solve), and the
+/// Schur complement YᵀY of the rest as singular when a pivot of its Cholesky factor falls
+/// below this fraction of the largest (the QP then goes to Clarabel).
 const TOL_PIVOT: f64 = 1e-7;
 
 /// Which rows and bounds a QP solution has at their limits (the next QP's guess).
@@ -47,8 +48,9 @@ pub(crate) struct ActiveSet {
 }
 
 /// How many single-row corrections a guess gets before the QP goes to Clarabel: about the
-/// number of variables, the most a warm guess needed on the default gait (most need none,
-/// three quarters fewer than 12).
+/// number of variables. On the default gait 18 of the 73 QPs need none and three quarters at
+/// most 11; with 80 allowed, two more were certified after 62 and 80, at about the cost of a
+/// Clarabel solve.
 const CORRECTIONS: usize = 40;
 
 /// Solves the QP `data` (not elastic) from the active set `guess`, corrected at most
@@ -70,6 +72,11 @@ pub(crate) fn solve_on_active_set(data: &QpData, guess: &ActiveSet) -> Option<Qp
     let factor = DMatrix::from_row_slice(data.n, data.n, data.hess).cholesky()?;
     for _ in 0..=CORRECTIONS {
         let (d, mu) = equality_qp(data, factor.l_dirty(), &set)?;
+        if !equalities_hold(data, &d) {
+            // An equality left out as dependent is not consistent with the others: no
+            // correction of the inequalities mends that.
+            return None;
+        }
         match verdict(data, &set, &d, &mu) {
             Verdict::Certified(sol) => return Some(sol),
             Verdict::Corrected(next) => set = next,
@@ -136,6 +143,16 @@ fn equality_qp(
         .chain(mu.iter())
         .all(|v| v.is_finite())
         .then_some((d, mu))
+}
+
+/// Every equality row holds at `d` to [`TOL_PRIMAL`] (those left out of the solve as
+/// dependent included).
+fn equalities_hold(data: &QpData, d: &DVector<f64>) -> bool {
+    let n = data.n;
+    (0..data.h.len()).all(|j| {
+        let lin: f64 = (0..n).map(|k| data.jh[j * n + k] * d[k]).sum();
+        (data.h[j] + lin).abs() <= TOL_PRIMAL
+    })
 }
 
 /// The columns of `y`, in order, that are linearly independent of the ones kept before them
