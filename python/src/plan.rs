@@ -10,6 +10,7 @@ use gaitlab::io::OutputDir;
 use gaitlab::kinematics::size::Size;
 use gaitlab::model::{Robot, NJ};
 use gaitlab::plan::reference::PlannedGait;
+use gaitlab::plan::sweep::SweepEvent;
 use gaitlab::plan::{optimize as plan_optimize, PlanRequest};
 use gaitlab::sim::{Reference, Side, SimSettings};
 use gaitlab::validate::{replay_and_compare, Validation};
@@ -445,8 +446,12 @@ pub fn sweep<'py>(
     }
     let cb = progress.as_ref();
     let result = detached(py, || {
-        gaitlab::plan::sweep::sweep(r, &speeds, &req, &|p| {
-            callback(cb, |_py| Ok((p.speed, p.criterion, p.status.to_string())))
+        gaitlab::plan::sweep::sweep(r, &speeds, &req, &|e| match e {
+            // Ctrl-C is looked for at every SQP iteration, the speed edge's solves included.
+            SweepEvent::Iteration => callback(None, |_py| Ok(())),
+            SweepEvent::Point(p) => {
+                callback(cb, |_py| Ok((p.speed, p.criterion, p.status.to_string())))
+            }
         })
     })?;
     to_py(py, &result)

@@ -81,7 +81,7 @@ def test_keyboard_interrupt_stops_a_long_call(robot):
 
 @pytest.mark.usefixtures("sigint_handled")
 def test_keyboard_interrupt_reaches_a_sweeps_worker_threads(robot):
-    # Ctrl-C half way through a sweep (5 s here), while its two chains plan on worker threads
+    # Ctrl-C part way through a sweep (5–7 s here), while it plans on worker threads
     # and the calling thread only waits: Python sees signals on the main thread alone, so the
     # call must look for them there, not only in the workers' callbacks.
     timer = threading.Timer(2.5, _thread.interrupt_main)

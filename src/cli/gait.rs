@@ -14,7 +14,7 @@ use gaitlab::gait::{ConstraintSet, GaitSettings, ParamFile};
 use gaitlab::io::write_atomic;
 use gaitlab::model::Robot;
 use gaitlab::plan::speed_edge::edge_report;
-use gaitlab::plan::sweep::{parse_speeds, SweepPoint};
+use gaitlab::plan::sweep::{parse_speeds, SweepEvent, SweepPoint};
 use gaitlab::plan::{optimize as plan, Plan, PlanRequest};
 use gaitlab::report::gait::constraint_report;
 use gaitlab::report::gait_figures::{criterion_vs_speed, gait_figures, ts_vs_speed};
@@ -203,7 +203,11 @@ pub fn sweep(planner: &PlannerOptions, speeds: &str, output: &Path, quiet: bool)
         req.settings.constraints
     ));
     let bar = progress.sweep(speeds.len());
-    let result = gaitlab::plan::sweep::sweep(&r, &speeds, &req, &|p| bar.point(p));
+    let result = gaitlab::plan::sweep::sweep(&r, &speeds, &req, &|e| {
+        if let SweepEvent::Point(p) = e {
+            bar.point(p)
+        }
+    });
     drop(bar);
     let csv = result.to_csv();
     if let Err((line, column)) = gaitlab::io::check_csv_finite(&csv) {

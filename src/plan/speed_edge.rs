@@ -144,12 +144,23 @@ fn max_speed_request(
     req
 }
 
+/// Called at every SQP iteration of the edge's solves (from their threads): where a caller
+/// can see that it should stop (a Python caller's Ctrl-C), since these solves report no
+/// result until the edge is measured.
+pub type Heartbeat<'a> = &'a (dyn Fn() + Sync);
+
 /// The speed edge from the gait `start` (at half-step duration `ts`), and each active family's
 /// effect on it: [`edge_plan`] then [`measure_edge`].
-pub fn speed_edge(robot: &Robot, base: &PlanRequest, start: [f64; NP], ts: f64) -> SpeedEdge {
+pub fn speed_edge(
+    robot: &Robot,
+    base: &PlanRequest,
+    start: [f64; NP],
+    ts: f64,
+    beat: Heartbeat,
+) -> SpeedEdge {
     let t0 = std::time::Instant::now();
-    match edge_plan(robot, base, start, ts) {
-        Some(plan) => measure_edge(robot, base, &plan, t0),
+    match edge_plan(robot, base, start, ts, beat) {
+        Some(plan) => measure_edge(robot, base, &plan, t0, beat),
         None => SpeedEdge {
             speed: None,
             feasible_speed: None,
@@ -170,9 +181,15 @@ pub fn speed_edge(robot: &Robot, base: &PlanRequest, start: [f64; NP], ts: f64) 
 /// The max-speed solve from the gait `start` (on the uniform grid, then refined: the
 /// refinement rows of a slower gait sit where that gait's maxima were, and starting from them
 /// made the solve fail). `None` if the planner could not start.
-pub fn edge_plan(robot: &Robot, base: &PlanRequest, start: [f64; NP], ts: f64) -> Option<Plan> {
+pub fn edge_plan(
+    robot: &Robot,
+    base: &PlanRequest,
+    start: [f64; NP],
+    ts: f64,
+    beat: Heartbeat,
+) -> Option<Plan> {
     let req = max_speed_request(base, start, ts, Refinements::default());
-    optimize(robot, &req, &mut |_| {}).ok()
+    optimize(robot, &req, &mut |_| beat()).ok()
 }
 
 /// Each active family's effect on the edge of `plan` (a max-speed plan): its multipliers, and
@@ -183,6 +200,7 @@ pub fn measure_edge(
     base: &PlanRequest,
     plan: &Plan,
     t0: std::time::Instant,
+    beat: Heartbeat,
 ) -> SpeedEdge {
     let edge = plan.status.is_feasible().then_some(plan.evaluation.speed);
     let mut effects = active_effects(plan);
@@ -228,7 +246,7 @@ pub fn measure_edge(
                                             .map(|(lo, hi)| (lo * (1.0 - TS_RELAXATION), hi))
                                     }
                                 }
-                                (f, optimize(robot, &r, &mut |_| {}).ok())
+                                (f, optimize(robot, &r, &mut |_| beat()).ok())
                             })
                             .collect::<Vec<_>>()
                     })

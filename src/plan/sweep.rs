@@ -140,19 +140,28 @@ impl SweepResult {
     }
 }
 
+/// What [`sweep`] reports while it works (from its threads, in completion order).
+#[derive(Debug, Clone, Copy)]
+pub enum SweepEvent<'a> {
+    /// An SQP iteration of any of the sweep's solves (the free optimum, a speed, the speed
+    /// edge and its re-solves): where a caller can stop it.
+    Iteration,
+    /// A speed finished.
+    Point(&'a SweepPoint),
+}
+
+/// The sweep's progress callback.
+type Report<'a> = &'a (dyn Fn(SweepEvent) + Sync);
+
 /// A gait to warm-start from: parameters and T_s.
 type Warm = Option<([f64; NP], f64)>;
 
 /// Solves the speed-constrained problem at each of `speeds` (see the module docs) and
 /// measures the speed edge. Never panics on an impossible speed: that point is reported with
-/// its non-optimal status. `progress` is called once per finished speed (from the worker
-/// threads, in completion order).
-pub fn sweep(
-    robot: &Robot,
-    speeds: &[f64],
-    base: &PlanRequest,
-    progress: &(dyn Fn(&SweepPoint) + Sync),
-) -> SweepResult {
+/// its non-optimal status. `progress` is called once per finished speed and at every SQP
+/// iteration ([`SweepEvent`]).
+pub fn sweep(robot: &Robot, speeds: &[f64], base: &PlanRequest, progress: Report) -> SweepResult {
+    let beat = &|| progress(SweepEvent::Iteration);
     let start = std::time::Instant::now();
     let mut order: Vec<usize> = (0..speeds.len()).collect();
     order.sort_by(|&a, &b| speeds[a].total_cmp(&speeds[b]));
@@ -166,7 +175,7 @@ pub fn sweep(
                 speed: None,
                 ..base.clone()
             },
-            &mut |_| {},
+            &mut |_| beat(),
         )
         .ok()
         .filter(|p| p.status.is_feasible());
@@ -188,7 +197,7 @@ pub fn sweep(
             // Upward: the edge from the free optimum first, then the speeds up to it.
             let hu = s.spawn(|| {
                 let t0 = std::time::Instant::now();
-                let ep = root.and_then(|(p, ts)| edge_plan(robot, base, p, ts));
+                let ep = root.and_then(|(p, ts)| edge_plan(robot, base, p, ts, beat));
                 let v_edge = ep
                     .as_ref()
                     .filter(|p| p.status.is_feasible())
@@ -202,7 +211,7 @@ pub fn sweep(
                 let ep = match ep {
                     Some(p) if !p.status.is_feasible() && c.from.is_some() => c
                         .warm
-                        .and_then(|(p, ts)| edge_plan(robot, base, p, ts))
+                        .and_then(|(p, ts)| edge_plan(robot, base, p, ts, beat))
                         .filter(|e| e.status.is_feasible())
                         .or(Some(p)),
                     ep => ep,
@@ -227,7 +236,7 @@ pub fn sweep(
                     ),
                 );
                 p.status = PlanStatus::Solver(crate::optim::SqpStatus::LocallyInfeasible);
-                progress(&p);
+                progress(SweepEvent::Point(&p));
                 points[i] = Some(p);
             }
             rest = (c.rest, c.warm, c.from);
@@ -246,7 +255,7 @@ pub fn sweep(
             points[i] = Some(p);
         }
     }
-    let edge = edge.map(|(p, t0)| measure_edge(robot, base, &p, t0));
+    let edge = edge.map(|(p, t0)| measure_edge(robot, base, &p, t0, beat));
     // A chain thread that panicked leaves its points unsolved; report them as failures.
     let points: Vec<SweepPoint> = points
         .into_iter()
@@ -288,14 +297,14 @@ fn chain(
     speeds: &[f64],
     indices: &[usize],
     mut warm: Warm,
-    progress: &(dyn Fn(&SweepPoint) + Sync),
+    progress: Report,
 ) -> Chain {
     let mut from = None;
     let mut out = Vec::with_capacity(indices.len());
     let mut last = None;
     for (n, &i) in indices.iter().enumerate() {
-        let p = solve_at(robot, base, speeds[i], warm, from);
-        progress(&p);
+        let p = solve_at(robot, base, speeds[i], warm, from, progress);
+        progress(SweepEvent::Point(&p));
         let feasible = p.is_feasible();
         let (params, ts) = (p.params.clone(), p.ts);
         out.push((i, p));
@@ -324,7 +333,7 @@ fn lanes(
     indices: &[usize],
     start: Warm,
     from: Option<usize>,
-    progress: &(dyn Fn(&SweepPoint) + Sync),
+    progress: Report,
 ) -> Vec<(usize, SweepPoint)> {
     let results: Vec<Vec<(usize, SweepPoint)>> = std::thread::scope(|s| {
         let handles: Vec<_> = (0..2)
@@ -335,8 +344,8 @@ fn lanes(
                         .skip(lane)
                         .step_by(2)
                         .map(|&i| {
-                            let p = solve_at(robot, base, speeds[i], start, from);
-                            progress(&p);
+                            let p = solve_at(robot, base, speeds[i], start, from, progress);
+                            progress(SweepEvent::Point(&p));
                             (i, p)
                         })
                         .collect::<Vec<_>>()
@@ -375,6 +384,7 @@ fn solve_at(
     speed: f64,
     start: Warm,
     from: Option<usize>,
+    progress: Report,
 ) -> SweepPoint {
     let t = std::time::Instant::now();
     let mut req = PlanRequest {
@@ -388,7 +398,7 @@ fn solve_at(
     // Warm-started feasible solves take 10–40 iterations; beyond the feasible range the solver
     // wanders in elastic mode, so cap it.
     req.sqp.max_iter = req.sqp.max_iter.min(SWEEP_MAX_ITER);
-    match optimize(robot, &req, &mut |_| {}) {
+    match optimize(robot, &req, &mut |_| progress(SweepEvent::Iteration)) {
         Ok(plan) => summarize(&plan, speed, from, t.elapsed().as_secs_f64()),
         Err(_) => {
             let mut p = failed_point(speed, "planner error");
