@@ -224,10 +224,6 @@ impl<'s> Sqp<'s> {
         elastic: bool,
         why: Failure,
     ) -> Option<Outcome> {
-        if self.work.certified {
-            self.work.clarabel_only = true;
-            return None;
-        }
         if !self.hess.bfgs.is_fresh() && it.resets < 2 {
             it.resets += 1;
             self.hess.reset();

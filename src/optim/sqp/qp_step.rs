@@ -37,7 +37,6 @@ impl<'s> Sqp<'s> {
             work.d_lo[k] = (data.lo[k] - cur.x[k]).max(-delta).min(0.0);
             work.d_hi[k] = (data.hi[k] - cur.x[k]).min(delta).max(0.0);
         }
-        work.clarabel_only = false;
         self.merit.mu_prev.copy_from_slice(&self.merit.mu);
         self.merit.nu_prev.copy_from_slice(&self.merit.nu);
         Iteration {

@@ -346,13 +346,6 @@ pub(super) struct Workspace {
     /// The last QP's active set: the next QP is first solved on it
     /// ([`solve_on_active_set`]).
     pub(super) guess: ActiveSet,
-    /// This iteration's QPs go to Clarabel: a step certified on the active set was given
-    /// up on (not a descent direction, or the line search failed), and Clarabel's
-    /// interior-point step (its multipliers split over degenerate rows) is tried before B
-    /// is reset.
-    pub(super) clarabel_only: bool,
-    /// The last QP's step was certified on the active set.
-    pub(super) certified: bool,
 }
 
 impl Workspace {
@@ -369,8 +362,6 @@ impl Workspace {
             saved_c: vec![0.0; m],
             saved_h: vec![0.0; q],
             guess: ActiveSet::default(),
-            clarabel_only: false,
-            certified: false,
         }
     }
 }
