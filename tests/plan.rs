@@ -1,7 +1,8 @@
 //! Planner acceptance tests: the default plan is optimal and feasible, obeys the vertical
 //! momentum balance of a periodic half step, a speed-constrained solve hits its speed, an
 //! impossible speed is reported as not optimal (never a panic), and the sweep's speed edge is
-//! the highest speed and its measured family effects are consistent.
+//! the highest speed and its measured family effects are consistent; the QPs solved from the
+//! last one's active set reach the optimum of the QPs all solved by Clarabel.
 
 use gaitlab::gait::file::stance_statistics;
 use gaitlab::model::Robot;
@@ -115,4 +116,40 @@ fn the_sweep_measures_the_speed_edge() {
         .max_by(|a, b| a.0.total_cmp(&b.0))
         .unwrap();
     assert_eq!(r.limiting_family, Some(top.1));
+}
+
+/// The QP steps certified on the last QP's active set (`optim::active_set`) lead to the
+/// optimum the SQP reaches with every QP solved by Clarabel, an interior-point method that
+/// needs no guess: the same J to 1e-8 relative (both stop at a KKT error of 1e-6, so J's last
+/// digits follow rounding in the QP solutions: measured 4.7e-10 here, up to 8e-9 on the
+/// humanoid, G1, T_s free and an imposed speed), no more iterations, and most QPs certified.
+#[test]
+fn qps_from_the_active_set_reach_clarabels_optimum() {
+    let warm = plan(&PlanRequest::default());
+    let mut req = PlanRequest::default();
+    req.sqp.qp_active_set = false;
+    let cold = plan(&req);
+    for p in [&warm, &cold] {
+        assert_eq!(p.status(), PlanStatus::Optimal, "{}", p.result.message);
+    }
+    let rel = (warm.result.f - cold.result.f).abs() / cold.result.f.abs();
+    assert!(
+        rel <= 1e-8,
+        "J {} against {} ({rel:.1e})",
+        warm.result.f,
+        cold.result.f
+    );
+    assert!(
+        warm.iterations <= cold.iterations,
+        "{} > {}",
+        warm.iterations,
+        cold.iterations
+    );
+    assert_eq!(cold.result.qp_active_set, 0);
+    assert!(
+        2 * warm.result.qp_active_set > warm.result.qp_solves,
+        "{} of {} QPs certified",
+        warm.result.qp_active_set,
+        warm.result.qp_solves
+    );
 }
