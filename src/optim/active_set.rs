@@ -224,24 +224,21 @@ fn verdict(data: &QpData, set: &ActiveSet, d: &DVector<f64>, mu: &DVector<f64>) 
         })
         .filter(|&(e, _)| e > TOL_PRIMAL)
         .max_by(|a, b| a.0.total_cmp(&b.0));
-    let hold_row = match (worst_row, worst_bound) {
-        (None, None) => return Verdict::Certified(solution(data, set, d, mu)),
-        (Some((er, _)), Some((eb, _))) => er >= eb,
-        (row, _) => row.is_some(),
-    };
     match (worst_row, worst_bound) {
-        (Some((_, i)), _) if hold_row => {
+        (None, None) => Verdict::Certified(solution(data, set, d, mu)),
+        (Some((er, i)), bound) if bound.is_none_or(|(eb, _)| er >= eb) => {
             let at = next.rows.partition_point(|&r| r < i);
             next.rows.insert(at, i);
+            Verdict::Corrected(next)
         }
         (_, Some((_, (k, upper)))) => {
             next.bounds.retain(|&(v, _)| v != k);
             let at = next.bounds.partition_point(|&(v, _)| v < k);
             next.bounds.insert(at, (k, upper));
+            Verdict::Corrected(next)
         }
-        _ => unreachable!("a violated row or bound was found"),
+        (Some(_), None) => unreachable!("a row with no violated bound is held above"),
     }
-    Verdict::Corrected(next)
 }
 
 /// The QP's solution from a certified step: the held rows' multipliers in the working set's
@@ -273,20 +270,7 @@ mod tests {
 
     use super::*;
     use crate::optim::qp::solve_qp;
-
-    /// A small deterministic generator (SplitMix64) for uniform numbers in [−1, 1).
-    struct Gen(u64);
-
-    impl Gen {
-        fn next(&mut self) -> f64 {
-            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut z = self.0;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            z ^= z >> 31;
-            2.0 * (z >> 11) as f64 / (1u64 << 53) as f64 - 1.0
-        }
-    }
+    use crate::seeded::SplitMix64;
 
     /// A QP with n variables, m inequality rows (some violated at d = 0), q equalities, a
     /// step box of ±0.5 and B = MᵀM + 0.1 I.
@@ -304,8 +288,8 @@ mod tests {
     }
 
     impl Qp {
-        fn random(g: &mut Gen, n: usize, m: usize, q: usize) -> Qp {
-            let mm: Vec<f64> = (0..n * n).map(|_| g.next()).collect();
+        fn random(g: &mut SplitMix64, n: usize, m: usize, q: usize) -> Qp {
+            let mm: Vec<f64> = (0..n * n).map(|_| g.uniform(-1.0, 1.0)).collect();
             let mut hess = vec![0.0; n * n];
             for i in 0..n {
                 for j in 0..n {
@@ -316,12 +300,12 @@ mod tests {
             Qp {
                 n,
                 hess,
-                grad: (0..n).map(|_| 3.0 * g.next()).collect(),
-                c: (0..m).map(|_| 0.3 * g.next() - 0.1).collect(),
-                jc: (0..m * n).map(|_| g.next()).collect(),
+                grad: (0..n).map(|_| 3.0 * g.uniform(-1.0, 1.0)).collect(),
+                c: (0..m).map(|_| 0.3 * g.uniform(-1.0, 1.0) - 0.1).collect(),
+                jc: (0..m * n).map(|_| g.uniform(-1.0, 1.0)).collect(),
                 rows: (0..m).collect(),
-                h: (0..q).map(|_| 0.1 * g.next()).collect(),
-                jh: (0..q * n).map(|_| g.next()).collect(),
+                h: (0..q).map(|_| 0.1 * g.uniform(-1.0, 1.0)).collect(),
+                jh: (0..q * n).map(|_| g.uniform(-1.0, 1.0)).collect(),
                 lo: vec![-0.5; n],
                 hi: vec![0.5; n],
             }
@@ -365,7 +349,7 @@ mod tests {
     /// that the test cannot pass by certifying nothing.
     #[test]
     fn a_certified_step_is_the_interior_point_solution() {
-        let mut g = Gen(7);
+        let mut g = SplitMix64(7);
         let (mut from_own, mut from_empty, mut from_wrong, mut solved) = (0, 0, 0, 0);
         for trial in 0..200 {
             let (n, m, q) = (4 + trial % 9, 6 + trial % 23, trial % 3);
