@@ -3,7 +3,9 @@
 //! alone, and the replay alone.
 
 use criterion::{criterion_group, criterion_main, Criterion};
+use gaitlab::study::plans::BlockPlans;
 use gaitlab::study::run_point::{plan_point, replay_point, run_point, WarmStart};
+use gaitlab::study::schedule::base_start;
 use gaitlab::study::Study;
 use std::hint::black_box;
 use std::path::Path;
@@ -22,16 +24,19 @@ fn bench(c: &mut Criterion) {
     let study = Study::parse(STUDY, Path::new("bench.toml")).unwrap();
     let point = study.points().unwrap().remove(0);
     let base = study.build(&point).unwrap();
-    let mut base_built = base.clone();
-    base_built.robot = study.base_robot.clone();
-    let (_, base_plan) = plan_point(&study, &base_built, None).unwrap();
-    let warm = Some((WarmStart::Base, base_plan.evaluation.params));
+    let (base_plan, _) = base_start(&study).unwrap();
+    let base_params = base_plan.as_ref().unwrap().outcome().params.clone();
+    let warm = Some((WarmStart::Base, std::array::from_fn(|k| base_params[k])));
     let (_, plan) = plan_point(&study, &base, warm).unwrap();
     let gait = gaitlab::plan::reference::PlannedGait::from_plan(&base.robot, &plan);
     let mut g = c.benchmark_group("study");
     g.sample_size(10);
     g.bench_function("point_plan_and_validate", |b| {
-        b.iter(|| black_box(run_point(&study, &point, warm, None).0.seconds))
+        // A fresh block each time: the point (a smaller sole) starts from the base plan.
+        b.iter(|| {
+            let mut plans = BlockPlans::new(base_plan.as_ref());
+            black_box(run_point(&study, &point, &mut plans, None).seconds)
+        })
     });
     g.bench_function("point_plan", |b| {
         b.iter(|| black_box(plan_point(&study, &base, warm).unwrap().0.iterations))

@@ -322,8 +322,8 @@ fn threads_and_shards_give_the_same_files() {
 }
 
 #[test]
-fn a_warm_start_from_the_same_problem_converges_at_once() {
-    // Two identical points in one block: the second starts from the first's optimum.
+fn a_warm_start_from_a_near_problem_converges_at_once() {
+    // Two soles 0.1 % apart in one block: the second starts from the first's optimum.
     let s = study(
         r#"
 name = "w"
@@ -332,7 +332,7 @@ action = "plan"
 grid = 12
 [[vary]]
 path = "foot.width"
-scale = [0.9, 0.9]
+scale = [0.9, 0.901]
 "#,
     );
     let pts = s.points().unwrap();
@@ -343,21 +343,99 @@ scale = [0.9, 0.9]
     );
     assert_eq!(p0.warm_start, WarmStart::Base);
     assert_eq!(p1.warm_start, WarmStart::Point(0));
-    assert!(p0.feasible && p1.feasible);
+    assert!(p0.feasible && p1.feasible && !p0.reused && !p1.reused);
     // From the built-in initial guess the same problem takes many iterations.
     let (cold, _) = plan_point(&s, &s.build(&pts[1]).unwrap(), None).unwrap();
     assert_eq!(cold.warm_start, WarmStart::InitialGuess);
     // The first solve (before the dense check's refinement rounds, which each point runs anew).
     let first = |o: &gaitlab::study::run_point::PlanOutcome| o.iterations - o.refinement_iterations;
-    // The start is the optimum of the refined layout, so the plain grid's first solve moves a
-    // little; still well under a third of the cold solve's iterations.
+    // The start is the optimum of the refined layout of a sole 0.1 % narrower, so the plain
+    // grid's first solve moves a little; still well under a third of the cold solve's.
     assert!(
         3 * first(p1) <= first(&cold) && first(&cold) >= 10,
         "warm {} cold {}",
         first(p1),
         first(&cold)
     );
-    assert!((p1.criterion.unwrap() - p0.criterion.unwrap()).abs() <= 1e-6 * p0.criterion.unwrap());
+    // The two optima differ by what 0.1 % of the sole moves J, not by a fresh local optimum.
+    assert!((p1.criterion.unwrap() - p0.criterion.unwrap()).abs() <= 1e-2 * p0.criterion.unwrap());
+    assert!(
+        (p1.criterion.unwrap() - cold.criterion.unwrap()).abs() <= 1e-6 * cold.criterion.unwrap()
+    );
+}
+
+#[test]
+fn a_point_with_the_same_plan_inputs_reuses_its_plan_and_replays_its_own() {
+    // The friction is a replay setting: of the four points (two soles × two frictions, one
+    // block) only the narrower sole's first point plans; the full sole's two take the base plan
+    // (the same robot and settings), the narrower's second takes its first's.
+    let s = study(
+        r#"
+name = "r"
+action = "plan_and_validate"
+block = 4
+[gait]
+grid = 12
+[sim]
+half_steps = 1
+[[vary]]
+path = "foot.width"
+scale = [1.0, 0.9]
+[[vary]]
+path = "sim.friction"
+values = [0.6, 0.9]
+"#,
+    );
+    let pts = s.points().unwrap();
+    let r = run(&s, &pts, None, 1, &|_| {}).unwrap();
+    let base = r.base.as_ref().unwrap();
+    let plan = |i: usize| r.results[i].plan.as_ref().unwrap();
+    let width = |i: usize| num(&r.results[i].values[0]);
+    let mut solved = 0;
+    for (i, p) in r.results.iter().enumerate() {
+        let o = plan(i);
+        assert!(o.feasible, "point {i}: {}", o.status);
+        let source = match (o.reused, o.warm_start) {
+            (false, _) => {
+                solved += 1;
+                assert!(o.iterations > 0);
+                continue;
+            }
+            (true, WarmStart::Base) => {
+                assert_eq!(width(i), 1.0, "point {i} took the base plan");
+                base
+            }
+            (true, WarmStart::Point(j)) => {
+                assert!(
+                    j < i && width(j) == width(i),
+                    "point {i} took point {j}'s plan"
+                );
+                plan(j)
+            }
+            (true, w) => panic!("point {i} reused {w}"),
+        };
+        // The very plan, bit for bit, with nothing solved for it.
+        assert_eq!(o.params, source.params, "point {i}");
+        assert_eq!((o.iterations, o.criterion), (0, source.criterion));
+        assert!(
+            o.start_label().starts_with("same_as_"),
+            "{}",
+            o.start_label()
+        );
+        // The replay is the point's own: its friction.
+        let f = num(&p.values[1]);
+        assert_eq!(p.replay.as_ref().unwrap().friction, f, "point {i}");
+    }
+    assert_eq!(solved, 1, "one plan made for the four points");
+    // Run alone (a scheduler outside gaitlab), the last point reuses the same plan.
+    let (_, alone) = gaitlab::study::single::run_single(&s, &pts, 3).unwrap();
+    let json = |r: &gaitlab::study::run_point::PointResult| {
+        support::without_seconds(serde_json::to_value(r).unwrap())
+    };
+    assert_eq!(json(&alone), json(&r.results[3]));
+    // A narrower sole is another plan.
+    let narrow: Vec<_> = (0..4).filter(|&i| width(i) == 0.9).collect();
+    assert_ne!(plan(narrow[0]).params, base.params);
 }
 
 // ---------------------------------------------------------------------------------------------

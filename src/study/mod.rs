@@ -18,6 +18,7 @@ pub mod apply;
 pub mod figures;
 pub mod file;
 pub mod merge;
+pub mod plans;
 pub mod points;
 pub mod rng;
 pub mod run_point;

@@ -5,6 +5,7 @@
 
 use super::apply::{MismatchSpec, PushSpec, Value};
 use super::file::{Action, Study};
+use super::plans::{BlockPlans, Made};
 use super::points::Point;
 use super::rng::{Rng, Stream};
 use crate::gait::evaluation::FEASIBILITY_TOL;
@@ -64,6 +65,10 @@ pub struct PlanOutcome {
     pub iterations: usize,
     pub refinement_iterations: usize,
     pub warm_start: WarmStart,
+    /// The plan of `warm_start` taken as it is: this point's plan inputs (robot, gait settings,
+    /// speed) are the same as its ([`super::plans`]); nothing was solved.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub reused: bool,
     /// The warm-started solve failed and the plan was solved again from the initial guess.
     pub retried_cold: bool,
     /// Then: how the warm-started solve ended.
@@ -76,6 +81,17 @@ pub struct PlanOutcome {
     pub params: Vec<f64>,
     /// Wall time of the plan (s).
     pub seconds: f64,
+}
+
+impl PlanOutcome {
+    /// Where the plan came from, as the study table's `warm_start` column says it: the start
+    /// (`initial_guess`, `base` or a point's index), or `same_as_` it when that plan was reused.
+    pub fn start_label(&self) -> String {
+        match self.reused {
+            true => format!("same_as_{}", self.warm_start),
+            false => self.warm_start.to_string(),
+        }
+    }
 }
 
 /// What a replay gave.
@@ -370,6 +386,7 @@ fn outcome(
         iterations: plan.iterations,
         refinement_iterations: plan.refinement_iterations,
         warm_start: from,
+        reused: false,
         retried_cold: warm_status.is_some(),
         warm_status,
         active: active.iter().map(|f| f.key().to_string()).collect(),
@@ -445,15 +462,16 @@ fn mismatch_error(study: &Study, source: crate::gait::GaitError) -> String {
     .to_string()
 }
 
-/// Runs a point from its warm start: the plan (if the study plans) and the replay (if it
+/// Runs a point: the plan (if the study plans: the block's plan of the same inputs, or solved
+/// from the block's warm start, [`super::plans`]; added to `plans`) and the replay (if it
 /// replays, of a feasible plan or of the study's gait). Never fails: a point that cannot be run
 /// records why.
 pub fn run_point(
     study: &Study,
     point: &Point,
-    start: Option<(WarmStart, [f64; NP])>,
+    plans: &mut BlockPlans,
     given: Option<&PlannedGait>,
-) -> (PointResult, Option<[f64; NP]>) {
+) -> PointResult {
     let t = std::time::Instant::now();
     let mut r = PointResult {
         index: point.index,
@@ -466,24 +484,31 @@ pub fn run_point(
         error: None,
         seconds: 0.0,
     };
-    let mut solved = None;
     let built = match study.build(point) {
         Ok(b) => b,
         Err((f, p)) => {
             r.error = Some(format!("{f}: {p}"));
-            return (r, None);
+            return r;
         }
     };
     r.absolute = built.absolute.clone();
     let mut gait = given.cloned();
     if study.action.plans() {
-        match plan_point(study, &built, start) {
-            Ok((o, plan)) => {
-                if o.feasible {
-                    solved = Some(plan.evaluation.params);
-                    gait = Some(PlannedGait::from_plan(&built.robot, &plan));
-                }
-                r.plan = Some(o);
+        let made = match plans.same(&built) {
+            Some(m) => Ok(m.reused_by(point.index, &point.values)),
+            None => plan_point(study, &built, plans.warm_start(study, point)).map(|(o, plan)| {
+                let g = o
+                    .feasible
+                    .then(|| PlannedGait::from_plan(&built.robot, &plan));
+                let me = WarmStart::Point(point.index);
+                Made::new(me, &point.values, &built, o, g)
+            }),
+        };
+        match made {
+            Ok(m) => {
+                gait = m.gait.clone();
+                r.plan = Some(m.outcome.clone());
+                plans.push(m);
             }
             Err(e) => r.error = Some(format!("plan: {e}")),
         }
@@ -498,5 +523,5 @@ pub fn run_point(
     }
     debug_assert!(study.action != Action::Validate || given.is_some());
     r.seconds = t.elapsed().as_secs_f64();
-    (r, solved)
+    r
 }

@@ -2,18 +2,16 @@
 //!
 //! The base plan (the study's base, from the built-in initial guess) is solved first, by every
 //! run and every shard alike. The points then run block by block: the blocks go to the worker
-//! threads in order, and within a block the points run in order, each plan warm-started from the
-//! nearest (normalised input distance, [`distance`]) feasible plan among the base plan and the
-//! earlier points *of its block*. Nothing a point sees depends on the other blocks, so the
-//! results are the same with any number of threads and in any shard (only the `seconds` fields
-//! differ).
+//! threads in order, and within a block the points run in order, each reusing or starting from
+//! the plans of the base and of the earlier points *of its block* ([`super::plans`]). Nothing a
+//! point sees depends on the other blocks, so the results are the same with any number of
+//! threads and in any shard (only the `seconds` fields differ).
 
-use super::apply::Value;
 use super::file::Study;
-use super::points::{distance, Point, Shard};
+use super::plans::{BlockPlans, Made};
+use super::points::{Point, Shard};
 use super::run_point::{plan_point, run_point, PlanOutcome, PointResult, WarmStart};
 use super::StudyError;
-use crate::gait::NP;
 use crate::plan::reference::PlannedGait;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
@@ -55,7 +53,7 @@ pub fn run(
 ) -> Result<StudyRun, StudyError> {
     let t0 = Instant::now();
     progress(StudyProgress::Base);
-    let (base, warm_base, given) = base_start(study)?;
+    let (base, given) = base_start(study)?;
     let mine: Vec<&Point> = points
         .iter()
         .filter(|p| shard.is_none_or(|s| s.owns(p.block)))
@@ -75,13 +73,9 @@ pub fn run(
     let worker = || loop {
         let b = next.fetch_add(1, Ordering::Relaxed);
         let Some(block) = blocks.get(b) else { break };
-        let mut solved: Vec<(usize, &[Value], [f64; NP])> = Vec::new();
+        let mut plans = BlockPlans::new(base.as_ref());
         for p in block {
-            let start = warm_start(study, p, warm_base, &solved);
-            let (r, params) = run_point(study, p, start, given.as_ref());
-            if let Some(x) = params {
-                solved.push((p.index, &p.values, x));
-            }
+            let r = run_point(study, p, &mut plans, given.as_ref());
             let (done, failed) = {
                 let mut c = counts.lock().unwrap_or_else(|e| e.into_inner());
                 c.0 += 1;
@@ -109,36 +103,32 @@ pub fn run(
     let mut results = results.into_inner().unwrap_or_else(|e| e.into_inner());
     results.sort_by_key(|r| r.index);
     Ok(StudyRun {
-        base,
+        base: base.map(|b| b.outcome),
         results,
         seconds: t0.elapsed().as_secs_f64(),
     })
 }
 
-/// The base plan, the warm start it gives the points (its parameters, when feasible) and the
-/// gait every point of a `validate` study replays (its own, or the base plan's).
-#[allow(clippy::type_complexity)]
-pub(super) fn base_start(
-    study: &Study,
-) -> Result<(Option<PlanOutcome>, Option<[f64; NP]>, Option<PlannedGait>), StudyError> {
-    let (base, base_gait) = base_plan(study)?;
-    let warm_base = base
-        .as_ref()
-        .filter(|b| b.feasible)
-        .map(|b| std::array::from_fn::<f64, NP, _>(|k| b.params[k]));
+/// The base plan (the points' first candidate to reuse or start from) and the gait every point
+/// of a `validate` study replays (its own, or the base plan's).
+pub fn base_start(study: &Study) -> Result<(Option<Made>, Option<PlannedGait>), StudyError> {
+    let base = base_plan(study)?;
     let given = if study.action.plans() {
         None
     } else {
-        study.gait.clone().or(base_gait)
+        study
+            .gait
+            .clone()
+            .or_else(|| base.as_ref().and_then(|b| b.gait.clone()))
     };
-    Ok((base, warm_base, given))
+    Ok((base, given))
 }
 
-/// The base plan (for a study that plans, or replays the base gait), and that gait.
-fn base_plan(study: &Study) -> Result<(Option<PlanOutcome>, Option<PlannedGait>), StudyError> {
+/// The base plan, for a study that plans or replays the base gait.
+fn base_plan(study: &Study) -> Result<Option<Made>, StudyError> {
     let needs = study.action.plans() || study.gait.is_none();
     if !needs {
-        return Ok((None, None));
+        return Ok(None);
     }
     let file = study.path.display().to_string();
     let c = &study.base;
@@ -168,41 +158,12 @@ fn base_plan(study: &Study) -> Result<(Option<PlanOutcome>, Option<PlannedGait>)
     let gait = outcome
         .feasible
         .then(|| PlannedGait::from_plan(&study.base_robot, &plan));
-    Ok((Some(outcome), gait))
-}
-
-/// The start of a point's plan: the nearest feasible plan among the base's and those of the
-/// earlier points of its block (`solved`); ties go to the earlier one, the base first.
-pub(super) fn warm_start(
-    study: &Study,
-    p: &Point,
-    base: Option<[f64; NP]>,
-    solved: &[(usize, &[Value], [f64; NP])],
-) -> Option<(WarmStart, [f64; NP])> {
-    if !study.action.plans() {
-        return None;
-    }
-    let base_values: Vec<_> = study.variables.iter().map(|v| v.base.clone()).collect();
-    let mut best: Option<(f64, WarmStart, [f64; NP])> = None;
-    let mut consider = |d: f64, w: WarmStart, x: [f64; NP]| {
-        let d = if d.is_nan() { f64::INFINITY } else { d };
-        if best.as_ref().is_none_or(|b| d < b.0) {
-            best = Some((d, w, x));
-        }
-    };
-    if let Some(x) = base {
-        consider(
-            distance(&study.variables, &p.values, &base_values),
-            WarmStart::Base,
-            x,
-        );
-    }
-    for (i, values, x) in solved {
-        consider(
-            distance(&study.variables, &p.values, values),
-            WarmStart::Point(*i),
-            *x,
-        );
-    }
-    best.map(|(_, w, x)| (w, x))
+    let values: Vec<_> = study.variables.iter().map(|v| v.base.clone()).collect();
+    Ok(Some(Made::new(
+        WarmStart::Base,
+        &values,
+        &built,
+        outcome,
+        gait,
+    )))
 }

@@ -179,7 +179,7 @@ impl StudyOutput {
                     o.dense_max_violation
                         .map_or(String::new(), |v| format!("{v:e}")),
                     o.iterations.to_string(),
-                    o.warm_start.to_string(),
+                    o.start_label(),
                     o.retried_cold.to_string(),
                     o.limiting.clone().unwrap_or_default(),
                     o.active.join(";"),
