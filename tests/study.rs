@@ -483,6 +483,8 @@ fn bad_study_files_name_the_file_and_the_field() {
         ("design = \"random\"\nsamples = 3\n[[vary]]\npath = \"foot.width\"\nscale = { uniform = [1, 0.5] }\n", &["vary[0].scale", "empty"]),
         ("design = \"random\"\n[[vary]]\npath = \"foot.width\"\nscale = [1]\n", &["samples"]),
         ("[[vary]]\npath = \"mismatch.mass\"\nvalues = [1.1]\n", &["vary[0].path", "[mismatch]"]),
+        ("[mismatch]\nside = \"model\"\nlink = \"tail\"\n[[vary]]\npath = \"mismatch.mass\"\nvalues = [1.1]\n", &["mismatch.link", "no link named `tail`", "torso"]),
+        ("[mismatch]\nside = \"model\"\nlink = 3\ndetect = [1.1]\n[[vary]]\npath = \"mismatch.mass\"\nvalues = [1.1]\n", &["mismatch.detect", "varies `mismatch.mass`"]),
         ("", &["vary", "at least one"]),
     ];
     for (k, (body, needles)) in cases.iter().enumerate() {

@@ -11,7 +11,7 @@ use crate::gait::{GaitKey, GaitSettings};
 use crate::model::{Robot, NJ};
 use crate::plan::reference::PlannedGait;
 use crate::robot_file::RobotFile;
-use crate::validate::scenario::{check_name, LinkRef, MismatchSide, SimSpec};
+use crate::validate::scenario::{check_name, Mismatch, SimSpec};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -54,29 +54,12 @@ struct StudyToml {
     gait: toml::Table,
     #[serde(default)]
     sim: SimSpec,
-    mismatch: Option<MismatchToml>,
+    mismatch: Option<Mismatch>,
     perturbation: Option<PushToml>,
     #[serde(default)]
     tolerances: BTreeMap<String, f64>,
     #[serde(default)]
     vary: Vec<VaryToml>,
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct MismatchToml {
-    side: MismatchSide,
-    link: LinkRef,
-    #[serde(default = "one")]
-    mass: f64,
-    #[serde(default = "one")]
-    inertia: f64,
-    #[serde(default = "one")]
-    com: f64,
-}
-
-fn one() -> f64 {
-    1.0
 }
 
 #[derive(Debug, Deserialize)]
@@ -509,29 +492,19 @@ impl GaitBase {
     }
 }
 
-fn mismatch_spec(m: &MismatchToml, robot: &Robot) -> Result<MismatchSpec, (String, String)> {
-    let link = match &m.link {
-        LinkRef::Index(i) if *i < robot.links.len() => *i,
-        LinkRef::Index(i) => return Err(("mismatch.link".into(), format!("no link {i} (0..12)"))),
-        LinkRef::Name(n) => robot
-            .links
-            .iter()
-            .position(|l| l.name == *n)
-            .ok_or_else(|| {
-                (
-                    "mismatch.link".to_string(),
-                    format!(
-                        "no link named `{n}` (links: {})",
-                        robot
-                            .links
-                            .iter()
-                            .map(|l| l.name.as_str())
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    ),
-                )
-            })?,
-    };
+/// `[mismatch]`, the scenario file's section but for its `detect` search (a study varies
+/// `mismatch.mass` instead).
+fn mismatch_spec(m: &Mismatch, robot: &Robot) -> Result<MismatchSpec, (String, String)> {
+    if !m.detect.is_empty() {
+        return Err((
+            "mismatch.detect".into(),
+            "a scenario's detection search; a study varies `mismatch.mass` instead".into(),
+        ));
+    }
+    let link = m
+        .link
+        .index(robot)
+        .map_err(|p| ("mismatch.link".into(), p))?;
     Ok(MismatchSpec {
         side: m.side,
         link,

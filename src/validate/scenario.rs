@@ -229,6 +229,24 @@ pub enum LinkRef {
     Name(String),
 }
 
+impl LinkRef {
+    /// The link's index on `robot`, or what is wrong (for the `mismatch.link` key).
+    pub fn index(&self, robot: &crate::model::Robot) -> Result<usize, String> {
+        match self {
+            LinkRef::Index(i) if *i < robot.links.len() => Ok(*i),
+            LinkRef::Index(i) => Err(format!("no link {i} (0..12)")),
+            LinkRef::Name(n) => robot
+                .links
+                .iter()
+                .position(|l| l.name == *n)
+                .ok_or_else(|| {
+                    let names: Vec<_> = robot.links.iter().map(|l| l.name.as_str()).collect();
+                    format!("no link named `{n}` (links: {})", names.join(", "))
+                }),
+        }
+    }
+}
+
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Perturbation {
@@ -727,34 +745,13 @@ impl Scenario {
         let Some(m) = &self.spec.mismatch else {
             return Ok(None);
         };
-        let file = self.path.display().to_string();
-        let idx = match &m.link {
-            LinkRef::Index(i) if *i < robot.links.len() => *i,
-            LinkRef::Index(i) => {
-                return Err(ScenarioError::Invalid {
-                    file,
-                    key: "mismatch.link".into(),
-                    problem: format!("no link {i} (0..12)"),
-                })
-            }
-            LinkRef::Name(n) => robot
-                .links
-                .iter()
-                .position(|l| l.name == *n)
-                .ok_or_else(|| ScenarioError::Invalid {
-                    file,
-                    key: "mismatch.link".into(),
-                    problem: format!(
-                        "no link named `{n}` (links: {})",
-                        robot
-                            .links
-                            .iter()
-                            .map(|l| l.name.as_str())
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    ),
-                })?,
-        };
-        Ok(Some(idx))
+        m.link
+            .index(robot)
+            .map(Some)
+            .map_err(|problem| ScenarioError::Invalid {
+                file: self.path.display().to_string(),
+                key: "mismatch.link".into(),
+                problem,
+            })
     }
 }
