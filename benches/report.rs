@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 fn bench(c: &mut Criterion) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/nominal.toml");
     let scn = Scenario::load(&path).expect("nominal scenario");
-    let outcome = run_scenario(&scn, &mut PlanStore::default(), &mut |_| {}).expect("run");
+    let outcome = run_scenario(&scn, &PlanStore::default(), &mut |_| {}).expect("run");
     let gait = outcome.planned.as_ref().expect("planned gait");
     let replay = &outcome.replay.as_ref().expect("replay").replay;
     let root = std::env::temp_dir().join(format!("gaitlab-bench-report-{}", std::process::id()));

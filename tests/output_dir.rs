@@ -517,7 +517,7 @@ fn the_validate_root_overwrites_only_its_own_index_and_summary() {
     );
     // The root is not wholly gaitlab's: the main job will not replace it.
     let out = gaitlab()
-        .current_dir(&dir.join("t"))
+        .current_dir(dir.join("t"))
         .args(["-q", "evaluate", "--params", "../p.toml", "-o", "../t"])
         .output()
         .unwrap();

@@ -76,8 +76,8 @@ fn plans() -> &'static Mutex<PlanStore> {
 fn run_text(name: &str, extra: &str) -> (bool, Vec<String>) {
     let text = format!("{}\n{extra}", text_without_table(name));
     let scn = Scenario::parse(&text, &file(name)).unwrap();
-    let mut plans = plans().lock().unwrap_or_else(|e| e.into_inner());
-    let o = run_scenario_with(&scn, &mut plans, NO_FLOORS, &mut |_| {}).unwrap();
+    let plans = plans().lock().unwrap_or_else(|e| e.into_inner());
+    let o = run_scenario_with(&scn, &plans, NO_FLOORS, &mut |_| {}).unwrap();
     let failing = o
         .verdicts
         .iter()
@@ -91,8 +91,8 @@ fn run_text(name: &str, extra: &str) -> (bool, Vec<String>) {
 fn clean_gait(name: &str) -> PlannedGait {
     let text = text_without_table(name);
     let scn = Scenario::parse(&text, &file(name)).unwrap();
-    let mut plans = plans().lock().unwrap_or_else(|e| e.into_inner());
-    let o = run_scenario_with(&scn, &mut plans, NO_FLOORS, &mut |_| {}).unwrap();
+    let plans = plans().lock().unwrap_or_else(|e| e.into_inner());
+    let o = run_scenario_with(&scn, &plans, NO_FLOORS, &mut |_| {}).unwrap();
     assert!(o.passed, "{name} clean: {:?}", o.verdicts);
     o.planned.unwrap()
 }
@@ -443,8 +443,8 @@ fn each_known_bad_scenario_fails_on_its_named_verdicts() {
     ] {
         let scn = Scenario::load(&file(name)).unwrap();
         assert!(!scn.spec.expect_fail.is_empty(), "{name}");
-        let mut plans = plans().lock().unwrap_or_else(|e| e.into_inner());
-        let o = run_scenario_with(&scn, &mut plans, NO_FLOORS, &mut |_| {}).unwrap();
+        let plans = plans().lock().unwrap_or_else(|e| e.into_inner());
+        let o = run_scenario_with(&scn, &plans, NO_FLOORS, &mut |_| {}).unwrap();
         assert!(o.as_expected && !o.passed, "{name}: {:?}", o.verdicts);
         for m in &scn.spec.expect_fail {
             assert!(

@@ -35,8 +35,8 @@ fn run_with(name: &str, options: RunOptions) -> ScenarioOutcome {
         .join("scenarios")
         .join(format!("{name}.toml"));
     let scn = Scenario::load(&path).unwrap();
-    let mut plans = cache().lock().unwrap_or_else(|e| e.into_inner());
-    run_scenario_with(&scn, &mut plans, options, &mut |_| {}).unwrap()
+    let plans = cache().lock().unwrap_or_else(|e| e.into_inner());
+    run_scenario_with(&scn, &plans, options, &mut |_| {}).unwrap()
 }
 
 #[test]
@@ -150,8 +150,8 @@ fn push_recovers_and_a_harder_push_fails() {
         .unwrap()
         .replace("0.5, 0.5, 0.0, 0.0, 0.5", "8.0, 8.0, 0.0, 0.0, 8.0");
     let scn = Scenario::parse(&text, &path).unwrap();
-    let mut plans = cache().lock().unwrap_or_else(|e| e.into_inner());
-    let hard = run_scenario(&scn, &mut plans, &mut |_| {}).unwrap();
+    let plans = cache().lock().unwrap_or_else(|e| e.into_inner());
+    let hard = run_scenario(&scn, &plans, &mut |_| {}).unwrap();
     assert!(hard.fell, "an 8 rad/s push did not topple the robot");
     assert!(!hard.passed && !hard.as_expected);
 }
@@ -260,13 +260,13 @@ fn a_scenario_can_replay_a_gait_directory() {
     let path = dir.join("from_file.toml");
     std::fs::write(&path, text).unwrap();
     let scn = Scenario::load(&path).unwrap();
-    let mut plans = PlanStore::default();
-    let o = run_scenario(&scn, &mut plans, &mut |_| {}).unwrap();
+    let plans = PlanStore::default();
+    let o = run_scenario(&scn, &plans, &mut |_| {}).unwrap();
     assert_eq!(o.half_steps_completed, 2);
     assert!(o.passed, "{:?}", o.verdicts);
     // A missing gait directory is an error naming it.
     std::fs::remove_dir_all(dir.join("gait")).unwrap();
-    let err = run_scenario(&scn, &mut plans, &mut |_| {})
+    let err = run_scenario(&scn, &plans, &mut |_| {})
         .unwrap_err()
         .to_string();
     assert!(err.contains("gait"), "{err}");

@@ -35,8 +35,8 @@ pub fn constraint_report(robot: &Robot, ev: &Evaluation) -> String {
     );
     let _ = writeln!(
         s,
-        "\n{:<20} {:>10}  {:<28} {:<10} {}",
-        "family", "worst", "where", "status", "meaning"
+        "\n{:<20} {:>10}  {:<28} {:<10} meaning",
+        "family", "worst", "where", "status"
     );
     for w in &ev.worst {
         let status = if w.value <= FEASIBILITY_TOL {

@@ -115,9 +115,9 @@ fn gait_section(site: &Site) -> String {
         .collect();
     if let Some(c) = &gr.plan.record.shape_clearance {
         let (l, g) = (&c.swing_to_stance, &c.swing_to_ground);
-        let _ = write!(s, "<p>Link shapes (negative: overlap): swing to stance leg {:.1} mm ({} – {}, t = {:.3} s); swing leg to ground {:.1} mm ({}, t = {:.3} s).</p>\n", l.distance * 1e3, esc(&l.links[0]), esc(&l.links[1]), l.time, g.distance * 1e3, esc(&g.links[0]), g.time);
+        let _ = writeln!(s, "<p>Link shapes (negative: overlap): swing to stance leg {:.1} mm ({} – {}, t = {:.3} s); swing leg to ground {:.1} mm ({}, t = {:.3} s).</p>", l.distance * 1e3, esc(&l.links[0]), esc(&l.links[1]), l.time, g.distance * 1e3, esc(&g.links[0]), g.time);
     }
-    let _ = write!(s, "<p>Gait files: {}.</p>\n", links.join(", "));
+    let _ = writeln!(s, "<p>Gait files: {}.</p>", links.join(", "));
     s
 }
 
@@ -182,9 +182,9 @@ pub fn index_page(site: &Site, extras: &[ScenarioPages], player: Option<&str>) -
         b.push_str(&gallery(site, &pngs(&gr.files)));
     }
     for (run, x) in site.scenarios.iter().zip(extras) {
-        let _ = write!(
+        let _ = writeln!(
             b,
-            "<h3>Scenario <a href=\"{}\"><code>{}</code></a></h3>\n",
+            "<h3>Scenario <a href=\"{}\"><code>{}</code></a></h3>",
             href(&link(site, &x.page)),
             esc(&run.outcome.name)
         );

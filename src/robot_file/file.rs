@@ -310,7 +310,7 @@ impl RobotFile {
             let mass = c.positive_bounded(&format!("{field}.mass"), lf.mass, MAX_MASS, "kg")?;
             if mass < MIN_MASS {
                 return Err(c.err(
-                    &format!("{field}.mass"),
+                    format!("{field}.mass"),
                     format!(
                         "{mass:e} kg is lighter than a link can be ({MIN_MASS} kg, a gram: a link carries at least a joint's bearing); such a robot's torques vanish and the planner cannot converge"
                     ),

@@ -169,7 +169,7 @@ metrics! {
 impl Metrics {
     /// The link-contact metrics of a replay.
     pub fn set_link_contacts(&mut self, c: &crate::sim::measure::LinkContacts) {
-        self.shape_clearance_min_mm = c.min_clearance.is_finite().then(|| c.min_clearance * 1e3);
+        self.shape_clearance_min_mm = c.min_clearance.is_finite().then_some(c.min_clearance * 1e3);
         self.link_contacts = Some(c.steps as f64);
         self.link_contact_first_s = c.first.as_ref().map(|f| f.0);
     }
