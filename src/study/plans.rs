@@ -2,14 +2,14 @@
 //! starts from ([`super::schedule`]).
 //!
 //! A point whose plan inputs — the robot, the gait settings and the speed — equal the base's or
-//! those of an earlier point of its block takes that plan as it is, without solving: the
-//! planner's answer depends only on those inputs and its start, and solved again from the other
-//! plan's optimum it would only move by the solver's tolerance. (A study varying a replay
-//! setting, the friction say, beside a plan input so plans each plan once per block.) Any other
-//! point starts from the nearest feasible plan (normalised input distance, [`distance`]) among
-//! the base's and those of the earlier points of its block; ties go to the earlier one, the base
-//! first. Nothing here depends on the other blocks, so a point's result is the same with any
-//! number of threads and in any shard.
+//! those of an earlier point of its block takes that plan as it is, without solving: the planner's
+//! answer depends only on those inputs and its start, and solved again from the other plan's
+//! optimum it would only move by the solver's tolerance. (So a study that varies a replay setting,
+//! the friction say, beside a plan input makes each plan once per block.) Any other point starts
+//! from the nearest feasible plan (normalised input distance, [`distance`]) among the base's and
+//! those of the earlier points of its block; ties go to the earlier one, the base first. Nothing
+//! here depends on the other blocks, so a point's result is the same with any number of threads and
+//! in any shard.
 
 use super::apply::Value;
 use super::file::Study;
