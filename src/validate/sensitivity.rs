@@ -186,12 +186,17 @@ impl ComVisibility {
     }
 }
 
-/// The tolerances [`com_visibility`] weighs the axes with: `mb_torque_rms_nm` (N·m),
-/// `mb_cop_rms_mm` (mm) and `mb_torque_bias_max_frac`.
-#[derive(Debug, Clone, Copy, Default)]
+/// The tolerances, when the scenario judges them, that [`com_visibility`] weighs the axes with
+/// and that an undetected error is set against: the moving-base model's `mb_torque_rms_nm`
+/// (N·m) and `mb_cop_rms_mm` (mm), the verdicts that catch most dynamics errors (an inertia
+/// error), and `mb_torque_bias_max_frac` (a centre-of-mass shift).
+#[derive(Debug, Clone, Copy, Default, Serialize)]
 pub struct VisibilityTolerances {
+    #[serde(rename = "torque_tolerance")]
     pub torque: Option<f64>,
+    #[serde(rename = "cop_tolerance")]
     pub cop: Option<f64>,
+    #[serde(rename = "bias_tolerance")]
     pub bias: Option<f64>,
 }
 
@@ -384,14 +389,9 @@ pub struct Sensitivity {
     /// Per link, how visible a centre-of-mass shift is, and the axis it was tried along (empty
     /// when no shift was tried).
     pub com_visibility: Vec<ComVisibility>,
-    /// The tolerances an undetected inertia error is set against, when the scenario judges
-    /// them: the moving-base model's `mb_torque_rms_nm` (N·m) and `mb_cop_rms_mm` (mm), the
-    /// verdicts that catch most dynamics errors.
-    pub torque_tolerance: Option<f64>,
-    pub cop_tolerance: Option<f64>,
-    /// The `mb_torque_bias_max_frac` tolerance an undetected centre-of-mass shift is set
-    /// against, when the scenario judges it.
-    pub bias_tolerance: Option<f64>,
+    /// What an undetected error is set against.
+    #[serde(flatten)]
+    pub tolerances: VisibilityTolerances,
 }
 
 /// " (tolerance T)" for a tolerance the scenario judges, else nothing.
@@ -417,9 +417,9 @@ impl Sensitivity {
             v.main_axis,
             100.0 * v.error,
             v.torque_change_rms,
-            against(self.torque_tolerance),
+            against(self.tolerances.torque),
             v.cop_change_rms_mm,
-            against(self.cop_tolerance),
+            against(self.tolerances.cop),
         )
     }
 
@@ -438,11 +438,11 @@ impl Sensitivity {
              its RMS torque{}",
             v.axis_name(),
             v.torque_per_mm[a] * e,
-            against(self.torque_tolerance),
+            against(self.tolerances.torque),
             v.cop_per_mm[a] * e,
-            against(self.cop_tolerance),
+            against(self.tolerances.cop),
             v.bias_per_mm[a] * e,
-            against(self.bias_tolerance),
+            against(self.tolerances.bias),
         )
     }
 

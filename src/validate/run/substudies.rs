@@ -184,9 +184,7 @@ pub(super) fn sensitivity_study(
         rows,
         visibility,
         com_visibility,
-        torque_tolerance: tol.torque,
-        cop_tolerance: tol.cop,
-        bias_tolerance: tol.bias,
+        tolerances: tol,
     }))
 }
 
