@@ -433,6 +433,26 @@ values = [0.6, 0.9]
         support::without_seconds(serde_json::to_value(r).unwrap())
     };
     assert_eq!(json(&alone), json(&r.results[3]));
+    // An infeasible plan (cut off after three iterations) is not taken over: the next point of
+    // the same inputs solves its own.
+    let cut = study(
+        r#"
+name = "c"
+action = "plan"
+[gait]
+grid = 12
+max_iter = 3
+[[vary]]
+path = "foot.width"
+scale = [0.9, 0.9]
+"#,
+    );
+    let cut_pts = cut.points().unwrap();
+    let c = run(&cut, &cut_pts, None, 1, &|_| {}).unwrap();
+    for p in &c.results {
+        let o = p.plan.as_ref().unwrap();
+        assert!(!o.feasible && !o.reused && o.iterations > 0, "{o:?}");
+    }
     // A narrower sole is another plan.
     let narrow: Vec<_> = (0..4).filter(|&i| width(i) == 0.9).collect();
     assert_ne!(plan(narrow[0]).params, base.params);

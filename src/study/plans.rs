@@ -1,15 +1,17 @@
 //! The plans a block of study points has made, which each next point of the block reuses or
 //! starts from ([`super::schedule`]).
 //!
-//! A point whose plan inputs — the robot, the gait settings and the speed — equal the base's or
-//! those of an earlier point of its block takes that plan as it is, without solving: the planner's
-//! answer depends only on those inputs and its start, and solved again from the other plan's
-//! optimum it would only move by the solver's tolerance. (So a study that varies a replay setting,
-//! the friction say, beside a plan input makes each plan once per block.) Any other point starts
-//! from the nearest feasible plan (normalised input distance, [`distance`]) among the base's and
-//! those of the earlier points of its block; ties go to the earlier one, the base first. Nothing
-//! here depends on the other blocks, so a point's result is the same with any number of threads and
-//! in any shard.
+//! A point whose plan inputs — the robot, the gait settings and the speed — equal those of the
+//! base's feasible plan or of a feasible plan of an earlier point of its block takes that plan as
+//! it is, without solving: solved again from another start it would reach the same optimum to the
+//! solver's tolerance, or another local optimum, and the points' replays would then differ by more
+//! than the replay settings they vary. (So a study that varies a replay setting, the friction say,
+//! beside a plan input makes each feasible plan once per block.) An infeasible plan is not taken
+//! over: from its own start the next point may find a feasible one. Any other point starts from the
+//! nearest feasible plan (normalised input distance, [`distance`]) among the base's and those of
+//! the earlier points of its block; ties go to the earlier one, the base first. Nothing here
+//! depends on the other blocks, so a point's result is the same with any number of threads and in
+//! any shard.
 
 use super::apply::Value;
 use super::file::Study;
@@ -109,9 +111,9 @@ impl<'a> BlockPlans<'a> {
         self.base.into_iter().chain(&self.made)
     }
 
-    /// The plan made from the same inputs as `built`, the base's first.
+    /// The feasible plan made from the same inputs as `built`, the base's first.
     pub fn same(&self, built: &Built) -> Option<&Made> {
-        self.all().find(|m| m.answers(built))
+        self.all().find(|m| m.outcome.feasible && m.answers(built))
     }
 
     /// The start of point `p`'s plan: the nearest feasible plan; ties go to the earlier one,
