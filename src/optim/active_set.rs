@@ -70,8 +70,11 @@ pub(crate) fn solve_on_active_set(data: &QpData, guess: &ActiveSet) -> Option<Qp
         bounds: guess.bounds.clone(),
     };
     let factor = DMatrix::from_row_slice(data.n, data.n, data.hess).cholesky()?;
+    let l = factor.l_dirty();
+    // w = L⁻¹g does not change with the held set.
+    let w = l.solve_lower_triangular(&DVector::from_column_slice(data.grad))?;
     for _ in 0..=CORRECTIONS {
-        let (d, mu) = equality_qp(data, factor.l_dirty(), &set)?;
+        let (d, mu) = equality_qp(data, l, &w, &set)?;
         if !equalities_hold(data, &d) {
             // An equality left out as dependent is not consistent with the others: no
             // correction of the inequalities mends that.
@@ -87,11 +90,12 @@ pub(crate) fn solve_on_active_set(data: &QpData, guess: &ActiveSet) -> Option<Qp
 
 /// The step and multipliers of the QP with the rows and bounds of `set` held at their limits
 /// (the range-space equations of the module doc), with `l` the Cholesky factor of B (its
-/// strict upper triangle unread). The multipliers are in the order equalities, `set.rows`,
+/// strict upper triangle unread) and `w = L⁻¹g`. The multipliers are in the order equalities, `set.rows`,
 /// `set.bounds`. `None` when the held rows are too close to dependent to give multipliers.
 fn equality_qp(
     data: &QpData,
     l: &DMatrix<f64>,
+    w: &DVector<f64>,
     set: &ActiveSet,
 ) -> Option<(DVector<f64>, DVector<f64>)> {
     let (n, q) = (data.n, data.h.len());
@@ -115,7 +119,6 @@ fn equality_qp(
         b[col] = if upper { data.d_hi[v] } else { -data.d_lo[v] };
     }
     let y_all = l.solve_lower_triangular(&at)?;
-    let w = l.solve_lower_triangular(&DVector::from_column_slice(data.grad))?;
     // Held rows that depend on the others (a degenerate vertex) are left out of the solve:
     // with μ = 0 they keep the KKT conditions if the step satisfies them, which the verdict
     // requires of every row.
@@ -132,9 +135,9 @@ fn equality_qp(
         if !(lo > TOL_PIVOT * hi) {
             return None;
         }
-        schur.solve(&(-b.select_rows(&keep) - y.tr_mul(&w)))
+        schur.solve(&(-b.select_rows(&keep) - y.tr_mul(w)))
     };
-    let d = l.tr_solve_lower_triangular(&(-(&w + &y * &mu_kept)))?;
+    let d = l.tr_solve_lower_triangular(&(-(w + &y * &mu_kept)))?;
     let mut mu = DVector::<f64>::zeros(na);
     for (k, &j) in keep.iter().enumerate() {
         mu[j] = mu_kept[k];

@@ -57,7 +57,8 @@ pub(crate) struct QpSolution {
     /// Σv + Σw⁺ + Σw⁻ (elastic mode), else 0.
     pub slack_sum: f64,
     /// The rows and step-box bounds at their limits (an interior-point solution's: those
-    /// whose multiplier exceeds their slack).
+    /// whose multiplier exceeds their slack); empty in elastic mode, whose rows are relaxed
+    /// and whose active set no next QP starts from.
     pub active: ActiveSet,
 }
 
@@ -262,22 +263,26 @@ fn solution(sol: &DefaultSolution<f64>, data: &QpData, shape: &Shape) -> QpSolut
         return out;
     }
     let at_limit = |row: usize| sol.z[row] > sol.s[row];
-    let active = ActiveSet {
-        rows: (0..r)
-            .filter(|&t| at_limit(q + t))
-            .map(|t| data.rows[t])
-            .collect(),
-        bounds: (0..n)
-            .filter_map(|k| {
-                if at_limit(q + r + k) {
-                    Some((k, true))
-                } else if at_limit(q + r + n + k) {
-                    Some((k, false))
-                } else {
-                    None
-                }
-            })
-            .collect(),
+    let active = if data.elastic.is_some() {
+        ActiveSet::default()
+    } else {
+        ActiveSet {
+            rows: (0..r)
+                .filter(|&t| at_limit(q + t))
+                .map(|t| data.rows[t])
+                .collect(),
+            bounds: (0..n)
+                .filter_map(|k| {
+                    if at_limit(q + r + k) {
+                        Some((k, true))
+                    } else if at_limit(q + r + n + k) {
+                        Some((k, false))
+                    } else {
+                        None
+                    }
+                })
+                .collect(),
+        }
     };
     QpSolution {
         status,
