@@ -87,9 +87,10 @@ impl PlanOutcome {
     /// Where the plan came from, as the study table's `warm_start` column says it: the start
     /// (`initial_guess`, `base` or a point's index), or `same_as_` it when that plan was reused.
     pub fn start_label(&self) -> String {
-        match self.reused {
-            true => format!("same_as_{}", self.warm_start),
-            false => self.warm_start.to_string(),
+        if self.reused {
+            format!("same_as_{}", self.warm_start)
+        } else {
+            self.warm_start.to_string()
         }
     }
 }
